@@ -1,0 +1,6 @@
+"""drake_brake: keep a robot arm from hitting what is in its way by braking-trajectory prediction."""
+
+from drake_brake.errors import DrakeBrakeError
+
+__all__ = ["DrakeBrakeError"]
+__version__ = "0.1.0"

@@ -1,0 +1,70 @@
+"""Parameters of the braking controllers, validated in one place."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+from drake_brake.errors import DrakeBrakeError
+
+CONTROLLERS = ("joint_damping", "hypercube", "simultaneous")
+SMOOTHINGS = ("none", "small_region", "oscillation_check")
+
+# About 40 /s times each joint's diagonal inertia at a typical LWR pose: every joint's velocity
+# then decays with a time constant near 0.025 s, and k·dt/m stays far below the zero-order-hold
+# stability limit of 2 even for the 7e-5 kg·m² wrist.
+LWR_DAMPING = [46.0, 76.0, 14.0, 16.0, 0.3, 0.14, 0.0028]
+
+
+@dataclasses.dataclass
+class BrakingParams:
+    """Which braking law, and its gains. Loadable from YAML (all fields have defaults)."""
+
+    # joint_damping (§3.2), hypercube (Algorithm 1) or simultaneous (Algorithm 2).
+    controller: str = "simultaneous"
+    # For the bang-bang laws (hypercube, simultaneous): none, small_region (3.11) or
+    # oscillation_check (Algorithm 3). joint_damping is smooth and ignores it.
+    smoothing: str = "oscillation_check"
+    # Fraction of the effort limits τ_max the braking torque may use, in (0, 1] (thesis: 0.5).
+    limit_scale: float = 0.5
+    # Joint damping gains K_d, N·m·s/rad, one per joint, ≥ 0 (joint_damping only).
+    damping: list[float] = dataclasses.field(default_factory=lambda: list(LWR_DAMPING))
+    # ε of the small-region smoothing (3.11), rad/s, > 0: below it the torque fades linearly.
+    # The fade acts as a damping of gain a/ε (a: deceleration); held for a period dt it is stable
+    # only for a·dt/ε < 2. The LWR decelerates at up to ~80 rad/s² at half torque: 0.2 leaves margin.
+    small_region_velocity: float = 0.2
+    # Control period: the law is evaluated and its torque held (zero-order hold) this long, s, > 0.
+    control_period: float = 0.001
+
+    def __post_init__(self):
+        self.validate()
+
+    def validate(self, n: int | None = None) -> BrakingParams:
+        """Raises DrakeBrakeError naming the first bad field; n checks the damping's length."""
+        if self.controller not in CONTROLLERS:
+            raise DrakeBrakeError(
+                f"braking.controller: unknown '{self.controller}'; allowed: {', '.join(CONTROLLERS)}"
+            )
+        if self.smoothing not in SMOOTHINGS:
+            raise DrakeBrakeError(
+                f"braking.smoothing: unknown '{self.smoothing}'; allowed: {', '.join(SMOOTHINGS)}"
+            )
+        if not (math.isfinite(self.limit_scale) and 0.0 < self.limit_scale <= 1.0):
+            raise DrakeBrakeError(f"braking.limit_scale must be in (0, 1], got {self.limit_scale}")
+        if not all(math.isfinite(k) and k >= 0.0 for k in self.damping):
+            raise DrakeBrakeError(
+                f"braking.damping: every gain must be finite and ≥ 0 N·m·s/rad, got {self.damping}"
+            )
+        if n is not None and len(self.damping) != n:
+            raise DrakeBrakeError(
+                f"braking.damping: needs {n} gains (one per joint), got {len(self.damping)}"
+            )
+        if not (math.isfinite(self.small_region_velocity) and self.small_region_velocity > 0):
+            raise DrakeBrakeError(
+                f"braking.small_region_velocity must be > 0 rad/s, got {self.small_region_velocity}"
+            )
+        if not (math.isfinite(self.control_period) and 0.0 < self.control_period <= 0.1):
+            raise DrakeBrakeError(
+                f"braking.control_period must be in (0, 0.1] s, got {self.control_period}"
+            )
+        return self

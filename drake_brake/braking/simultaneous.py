@@ -1,0 +1,27 @@
+"""Simultaneous braking (thesis §3.3.2, Algorithm 2): every modal coordinate stops at once.
+
+The decoupled direction τ_base,Q,i = −m_Q,i q̇_Q,i gives equal stopping times t_i = m q̇/τ (3.7);
+in joint space it is τ_base = Q τ_base,Q = −M q̇. It is then scaled by the largest r that keeps
+r·τ_base inside the torque box, so one joint always brakes at its limit (bang-bang).
+"""
+
+import numpy as np
+
+
+def simultaneous_ratio(tau_base: np.ndarray, u_min: np.ndarray, u_max: np.ndarray) -> float:
+    """Largest r ≥ 0 with r·τ_base inside [u_min, u_max]; 0 for τ_base = 0 or a box without 0."""
+    limit = np.where(tau_base > 0.0, u_max, u_min)
+    moving = tau_base != 0.0
+    if not np.any(moving):
+        return 0.0
+    # Algorithm 2 prints min |τ_base/τ_limit|; the ratio that fits τ_base into the box is the inverse.
+    r = np.min(limit[moving] / tau_base[moving])
+    return float(max(r, 0.0))
+
+
+def simultaneous_braking(
+    M: np.ndarray, v: np.ndarray, u_min: np.ndarray, u_max: np.ndarray
+) -> np.ndarray:
+    """ũ = r·τ_base with τ_base = −M q̇ (Algorithm 2)."""
+    tau_base = -(M @ v)
+    return simultaneous_ratio(tau_base, u_min, u_max) * tau_base

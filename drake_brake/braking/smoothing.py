@@ -1,0 +1,23 @@
+"""The two smoothings of bang-bang braking near rest (thesis §3.4)."""
+
+import numpy as np
+
+
+def small_region(u: np.ndarray, v: np.ndarray, epsilon: float) -> np.ndarray:
+    """(3.11): joint i's torque fades as |q̇_i|/ε inside |q̇_i| < ε."""
+    return u * np.minimum(1.0, np.abs(v) / epsilon)
+
+
+def oscillation_check(
+    u: np.ndarray, m_Q: np.ndarray, Q: np.ndarray, v: np.ndarray, period: float
+) -> np.ndarray:
+    """Algorithm 3: a modal coordinate that would cross zero within one control period gets the
+    torque −m_Q,i q̇_Q,i / period, which brings it to rest exactly at the period's end."""
+    u_Q = Q.T @ u
+    p_Q = m_Q * (Q.T @ v)  # modal momentum
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_check = np.abs(p_Q / u_Q)
+    # 0/0 (already at rest, no torque) counts as arriving now, giving the zero torque it has.
+    arrives = ~(t_check > period)
+    u_Q = np.where(arrives, -p_Q / period, u_Q)
+    return Q @ u_Q

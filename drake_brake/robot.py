@@ -1,0 +1,197 @@
+"""The robot: loading its model into a MultibodyPlant, its joint limits and end-effector frame."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from pydrake.geometry import CollisionFilterDeclaration, GeometrySet, SceneGraph
+from pydrake.multibody.parsing import Parser
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import ModelInstanceIndex
+
+from drake_brake.errors import DrakeBrakeError
+
+MODELS_DIR = Path(__file__).resolve().parents[1] / "models"
+MODELS_PACKAGE = "drake_brake_models"
+DEFAULT_MODEL = f"package://{MODELS_PACKAGE}/lwr4plus.urdf"
+DEFAULT_BASE_FRAME = "lwr_link_0"
+DEFAULT_EE_FRAME = "lwr_flange"
+
+# Slack on limit checks, so that a state read back from a file or a log at a limit still passes.
+_LIMIT_TOLERANCE = 1e-9
+
+
+def make_parser(plant: MultibodyPlant) -> Parser:
+    """A Parser that resolves package://drake_brake_models/... to the project's models/."""
+    parser = Parser(plant)
+    if not parser.package_map().Contains(MODELS_PACKAGE):
+        parser.package_map().Add(MODELS_PACKAGE, str(MODELS_DIR))
+    return parser
+
+
+def resolve_model_path(model: str) -> Path:
+    """The file behind a model path or package:// URL; raises if there is none."""
+    if model.startswith("package://"):
+        package, _, rest = model[len("package://") :].partition("/")
+        if package != MODELS_PACKAGE:
+            raise DrakeBrakeError(
+                f"robot model: unknown package '{package}' in '{model}'; "
+                f"allowed: package://{MODELS_PACKAGE}/... or a file path"
+            )
+        path = MODELS_DIR / rest
+    else:
+        path = Path(model).expanduser()
+    if not path.is_file():
+        raise DrakeBrakeError(f"robot model: no such file '{model}' (resolved to {path})")
+    if path.suffix.lower() not in (".urdf", ".sdf", ".xml"):
+        raise DrakeBrakeError(
+            f"robot model: '{model}' must be a URDF (.urdf) or SDFormat (.sdf) file"
+        )
+    return path
+
+
+def add_robot(
+    plant: MultibodyPlant,
+    *,
+    model: str = DEFAULT_MODEL,
+    base_frame: str = DEFAULT_BASE_FRAME,
+) -> ModelInstanceIndex:
+    """Parses the robot into an unfinalized plant and welds its base frame to the world."""
+    path = resolve_model_path(model)
+    try:
+        (instance,) = make_parser(plant).AddModels(str(path))
+    except ValueError as e:
+        raise DrakeBrakeError(f"robot model: '{model}' holds more than one model") from e
+    except RuntimeError as e:
+        raise DrakeBrakeError(f"robot model: cannot parse '{model}': {e}") from e
+    if not plant.HasFrameNamed(base_frame, instance):
+        raise DrakeBrakeError(f"robot model: '{model}' has no base frame '{base_frame}'")
+    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(base_frame, instance))
+    return instance
+
+
+def exclude_self_collisions(
+    plant: MultibodyPlant, scene_graph: SceneGraph, instance: ModelInstanceIndex
+) -> None:
+    """Filters every robot-robot geometry pair: no self-contact, no self-distance queries."""
+    bodies = [plant.get_body(index) for index in plant.GetBodyIndices(instance)]
+    geometries = plant.CollectRegisteredGeometries(bodies)
+    scene_graph.collision_filter_manager().Apply(
+        CollisionFilterDeclaration().ExcludeWithin(GeometrySet(geometries))
+    )
+
+
+@dataclass(frozen=True)
+class JointLimits:
+    """Limits of the actuated joints, in the plant's joint order."""
+
+    position_lower: np.ndarray  # rad
+    position_upper: np.ndarray  # rad
+    velocity: np.ndarray  # rad/s, symmetric
+    effort: np.ndarray  # N·m, symmetric
+
+    @classmethod
+    def from_plant(cls, plant: MultibodyPlant) -> JointLimits:
+        effort_lower, effort_upper = plant.GetEffortLowerLimits(), plant.GetEffortUpperLimits()
+        velocity_upper = plant.GetVelocityUpperLimits()
+        if not (np.all(np.isfinite(effort_upper)) and np.all(effort_upper > 0)):
+            raise DrakeBrakeError(
+                "robot model: every joint needs a finite, positive effort limit and an actuator "
+                "(in URDF, <limit effort=...> and a <transmission> per joint)"
+            )
+        if not np.all(np.isfinite(velocity_upper)):
+            raise DrakeBrakeError(
+                "robot model: every joint needs a finite velocity limit (<limit velocity=...>)"
+            )
+        np.testing.assert_array_equal(-effort_lower, effort_upper)
+        return cls(
+            position_lower=plant.GetPositionLowerLimits(),
+            position_upper=plant.GetPositionUpperLimits(),
+            velocity=velocity_upper,
+            effort=effort_upper,
+        )
+
+
+class Robot:
+    """A finalized plant that holds one arm, with its joint limits and end-effector frame.
+
+    The arm's positions and velocities must be all of the plant's (nq = nv = number of actuators).
+    Forward kinematics runs on one context owned by this object: build once, reuse.
+    """
+
+    def __init__(
+        self,
+        plant: MultibodyPlant,
+        instance: ModelInstanceIndex,
+        *,
+        ee_frame: str = DEFAULT_EE_FRAME,
+    ):
+        if not plant.is_finalized():
+            raise DrakeBrakeError("Robot needs a finalized MultibodyPlant")
+        n = plant.num_positions()
+        if plant.num_velocities() != n or plant.num_actuators() != n:
+            raise DrakeBrakeError(
+                f"robot model: every joint must be a 1-dof actuated joint; got nq={n}, "
+                f"nv={plant.num_velocities()}, actuators={plant.num_actuators()}"
+            )
+        if not plant.HasFrameNamed(ee_frame, instance):
+            raise DrakeBrakeError(f"robot model: no end-effector frame '{ee_frame}'")
+        self.plant = plant
+        self.instance = instance
+        self.n = n
+        self.limits = JointLimits.from_plant(plant)
+        self.ee_frame = plant.GetFrameByName(ee_frame, instance)
+        self._context = plant.CreateDefaultContext()
+
+    @classmethod
+    def load(
+        cls,
+        *,
+        model: str = DEFAULT_MODEL,
+        base_frame: str = DEFAULT_BASE_FRAME,
+        ee_frame: str = DEFAULT_EE_FRAME,
+    ) -> Robot:
+        """A robot on a plant of its own (continuous, no SceneGraph): for dynamics and prediction."""
+        plant = MultibodyPlant(time_step=0.0)
+        instance = add_robot(plant, model=model, base_frame=base_frame)
+        plant.Finalize()
+        return cls(plant, instance, ee_frame=ee_frame)
+
+    def check_state(self, q, v, *, check_velocity: bool = True) -> tuple[np.ndarray, np.ndarray]:
+        """Returns (q, v) as float arrays; raises DrakeBrakeError naming what is wrong."""
+        q = np.asarray(q, dtype=float)
+        v = np.asarray(v, dtype=float)
+        for name, x in (("q", q), ("v", v)):
+            if x.shape != (self.n,):
+                raise DrakeBrakeError(f"state: {name} must have shape ({self.n},), got {x.shape}")
+            if not np.all(np.isfinite(x)):
+                raise DrakeBrakeError(f"state: {name} must be finite, got {x}")
+        lo, hi = self.limits.position_lower, self.limits.position_upper
+        bad = np.flatnonzero((q < lo - _LIMIT_TOLERANCE) | (q > hi + _LIMIT_TOLERANCE))
+        if bad.size:
+            i = bad[0]
+            raise DrakeBrakeError(
+                f"state: q[{i}] = {q[i]:.6g} rad is outside the joint limits "
+                f"[{lo[i]:.6g}, {hi[i]:.6g}] rad"
+            )
+        if check_velocity:
+            vmax = self.limits.velocity
+            bad = np.flatnonzero(np.abs(v) > vmax * (1 + _LIMIT_TOLERANCE))
+            if bad.size:
+                i = bad[0]
+                raise DrakeBrakeError(
+                    f"state: v[{i}] = {v[i]:.6g} rad/s is outside the velocity limits "
+                    f"[{-vmax[i]:.6g}, {vmax[i]:.6g}] rad/s"
+                )
+        return q, v
+
+    def ee_position(self, q: np.ndarray) -> np.ndarray:
+        """p_WE: the end-effector frame's origin in world, shape (3,)."""
+        self.plant.SetPositions(self._context, q)
+        return self.ee_frame.CalcPoseInWorld(self._context).translation()
+
+    def ee_positions(self, qs: np.ndarray) -> np.ndarray:
+        """p_WE for each row of qs, shape (N, 3)."""
+        return np.array([self.ee_position(q) for q in np.atleast_2d(qs)]).reshape(-1, 3)
