@@ -1,4 +1,4 @@
-"""drake_brake: keep a robot arm from hitting what is in its way by braking-trajectory prediction."""
+"""drake_brake: stop a robot arm short of what is in its way, by braking-trajectory prediction."""
 
 from drake_brake.errors import DrakeBrakeError
 

@@ -153,7 +153,7 @@ class Robot:
         base_frame: str = DEFAULT_BASE_FRAME,
         ee_frame: str = DEFAULT_EE_FRAME,
     ) -> Robot:
-        """A robot on a plant of its own (continuous, no SceneGraph): for dynamics and prediction."""
+        """A robot on a plant of its own (continuous, no SceneGraph): for dynamics, prediction."""
         plant = MultibodyPlant(time_step=0.0)
         instance = add_robot(plant, model=model, base_frame=base_frame)
         plant.Finalize()

@@ -2,8 +2,9 @@
 
 The thesis' ref. [20] looks for the largest hypercube k·[ũ_min, ũ_max] in decoupled space whose
 image under Q lies inside the joint-space box. Algorithm 1 finds k by visiting the box's 2ⁿ
-vertices; the image of a box under a linear map reaches, in each joint j, Σ_i max(Q_ji a_i, Q_ji b_i)
-at most and Σ_i min(...) at least, so the same k follows in O(n²) without the vertex loop.
+vertices; the image of a box under a linear map reaches, in each joint j,
+Σ_i max(Q_ji a_i, Q_ji b_i) at most and Σ_i min(...) at least, so the same k follows in O(n²)
+without the vertex loop.
 """
 
 import numpy as np

@@ -31,7 +31,7 @@ class BrakingParams:
     damping: list[float] = dataclasses.field(default_factory=lambda: list(LWR_DAMPING))
     # ε of the small-region smoothing (3.11), rad/s, > 0: below it the torque fades linearly.
     # The fade acts as a damping of gain a/ε (a: deceleration); held for a period dt it is stable
-    # only for a·dt/ε < 2. The LWR decelerates at up to ~80 rad/s² at half torque: 0.2 leaves margin.
+    # only for a·dt/ε < 2. The LWR decelerates at up to ~80 rad/s² at half torque: 0.2 has margin.
     small_region_velocity: float = 0.2
     # Control period: the law is evaluated and its torque held (zero-order hold) this long, s, > 0.
     control_period: float = 0.001
@@ -43,7 +43,8 @@ class BrakingParams:
         """Raises DrakeBrakeError naming the first bad field; n checks the damping's length."""
         if self.controller not in CONTROLLERS:
             raise DrakeBrakeError(
-                f"braking.controller: unknown '{self.controller}'; allowed: {', '.join(CONTROLLERS)}"
+                f"braking.controller: unknown '{self.controller}'; "
+                f"allowed: {', '.join(CONTROLLERS)}"
             )
         if self.smoothing not in SMOOTHINGS:
             raise DrakeBrakeError(

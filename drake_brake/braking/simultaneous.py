@@ -14,7 +14,7 @@ def simultaneous_ratio(tau_base: np.ndarray, u_min: np.ndarray, u_max: np.ndarra
     moving = tau_base != 0.0
     if not np.any(moving):
         return 0.0
-    # Algorithm 2 prints min |τ_base/τ_limit|; the ratio that fits τ_base into the box is the inverse.
+    # Algorithm 2 prints min |τ_base/τ_limit|; the ratio fitting τ_base into the box is its inverse.
     r = np.min(limit[moving] / tau_base[moving])
     return float(max(r, 0.0))
 
