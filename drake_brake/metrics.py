@@ -10,9 +10,8 @@ from drake_brake.simulation import BrakingLog
 
 def braking_torque(log: BrakingLog, dynamics: Dynamics) -> np.ndarray:
     """ũ = τ − C q̇ − g at every tick: the torque the law spends on braking, (N, n) N·m."""
-    return np.array(
-        [tau - Cv - g for tau, (_, Cv, g) in zip(log.tau, map(dynamics.terms, log.q, log.v))]
-    )
+    terms = map(dynamics.terms, log.q, log.v)
+    return np.array([tau - Cv - g for tau, (_, Cv, g) in zip(log.tau, terms, strict=True)])
 
 
 def chattering(
