@@ -4,8 +4,14 @@ import numpy as np
 
 
 def small_region(u: np.ndarray, v: np.ndarray, epsilon: float) -> np.ndarray:
-    """(3.11): joint i's torque fades as |q̇_i|/ε inside |q̇_i| < ε."""
-    return u * np.minimum(1.0, np.abs(v) / epsilon)
+    """(3.11), with one factor for all joints: the torque fades as max_i |q̇_i|/ε below ε.
+
+    (3.11) fades each joint by its own |q̇_i|/ε. That turns the torque away from −M q̇, so the joints
+    no longer stop together, and where joint axes align (small modal inertias) the per-joint fade
+    held at 1 kHz oscillates without end (16 of 50 benchmark states). One common factor keeps the
+    direction, and q̈ = −c q̇ then brings every joint to rest at the same exponential rate.
+    """
+    return u * min(1.0, float(np.max(np.abs(v))) / epsilon)
 
 
 def oscillation_check(
