@@ -27,9 +27,7 @@ class BrakingLaw:
         self.tau_limit = params.limit_scale * effort_limit
         self._effort_limit = effort_limit
         self._damping = np.asarray(params.damping, dtype=float)
-        self._modal = params.controller == "hypercube" or (
-            params.controller == "simultaneous" and params.smoothing == "oscillation_check"
-        )
+        self._modal = params.controller == "hypercube" or params.smoothing == "oscillation_check"
 
     def box(self, Cv: np.ndarray, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         return torque_box(self._effort_limit, Cv, g, self.params.limit_scale)
@@ -44,11 +42,11 @@ class BrakingLaw:
     ) -> np.ndarray:
         """ũ, the torque beyond C q̇ + g; `decomposition` = decouple(M) if the caller has it."""
         p = self.params
-        if p.controller == "joint_damping":
-            return joint_damping(v, self._damping, u_min, u_max)
         if self._modal:
             m_Q, Q = decomposition if decomposition is not None else decouple(M)
-        if p.controller == "hypercube":
+        if p.controller == "joint_damping":
+            u = joint_damping(v, self._damping, u_min, u_max)
+        elif p.controller == "hypercube":
             m_Q, Q = align_modes(m_Q, Q)
             u = hypercube_braking(m_Q, Q, v, u_min, u_max)
         else:

@@ -8,12 +8,13 @@ from drake_brake.errors import DrakeBrakeError
 CONTROLLERS = ("joint_damping", "hypercube", "simultaneous")
 SMOOTHINGS = ("none", "small_region", "oscillation_check")
 
-# Held for a control period dt, ũ = −K_d q̇ is stable only while every eigenvalue of dt·M⁻¹K_d
-# stays below 2. Where joint axes align (q2, q4 or q6 near 0) the LWR's effective inertias drop to
-# ~1e-2 kg·m² (joints 1, 3) and 7e-5 kg·m² (joint 7): these gains, about 100 /s times each joint's
-# median effective inertia 1/(M⁻¹)_ii, keep max dt·ρ(M⁻¹K_d) at 1.13 over 3000 configurations
-# (random, and with q2, q4, q6 aligned) at dt = 1 ms. Faster gains chatter or diverge there.
-LWR_DAMPING = [12.0, 100.0, 1.5, 20.0, 1.0, 0.5, 0.01]
+# About 40 /s times each joint's diagonal inertia at a typical LWR pose (time constants near
+# 0.025 s). Held for a control period dt, plain ũ = −K_d q̇ is stable only while dt·ρ(M⁻¹K_d) < 2;
+# where joint axes align (q2, q4, q6 near 0) the LWR's effective inertias drop to ~1e-2 kg·m² and
+# these gains reach 5.3 there. With smoothing oscillation_check (the default) every modal coordinate
+# that would overshoot zero is brought to rest dead-beat instead, which is stable at any gain; with
+# smoothing none, use gains like [12, 100, 1.5, 20, 1, 0.5, 0.01] (max 1.13, but ~1.2 s to stop).
+LWR_DAMPING = [46.0, 76.0, 14.0, 16.0, 0.3, 0.14, 0.0028]
 
 
 # No `from __future__ import annotations` here: yaml_load_typed reads the field types at runtime.
@@ -23,8 +24,8 @@ class BrakingParams:
 
     # joint_damping (§3.2), hypercube (Algorithm 1) or simultaneous (Algorithm 2).
     controller: str = "simultaneous"
-    # For the bang-bang laws (hypercube, simultaneous): none, small_region (3.11) or
-    # oscillation_check (Algorithm 3). joint_damping is smooth and ignores it.
+    # none, small_region (3.11) or oscillation_check (Algorithm 3). Meant for the bang-bang laws
+    # (hypercube, simultaneous); oscillation_check also keeps joint_damping stable at 1 kHz.
     smoothing: str = "oscillation_check"
     # Fraction of the effort limits τ_max the braking torque may use, in (0, 1] (thesis: 0.5).
     limit_scale: float = 0.5
