@@ -6,7 +6,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from pydrake.geometry import CollisionFilterDeclaration, GeometrySet, SceneGraph
+from pydrake.geometry import CollisionFilterDeclaration, SceneGraph
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex
@@ -77,9 +77,9 @@ def exclude_self_collisions(
 ) -> None:
     """Filters every robot-robot geometry pair: no self-contact, no self-distance queries."""
     bodies = [plant.get_body(index) for index in plant.GetBodyIndices(instance)]
-    geometries = plant.CollectRegisteredGeometries(bodies)
+    geometries = plant.CollectRegisteredGeometries(bodies)  # already a GeometrySet
     scene_graph.collision_filter_manager().Apply(
-        CollisionFilterDeclaration().ExcludeWithin(GeometrySet(geometries))
+        CollisionFilterDeclaration().ExcludeWithin(geometries)
     )
 
 
