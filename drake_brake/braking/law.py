@@ -55,7 +55,9 @@ class BrakingLaw:
             u = small_region(u, v, p.small_region_velocity)
         elif p.smoothing == "oscillation_check":
             u = oscillation_check(u, m_Q, Q, v, p.control_period)
-        return u
+        # The oscillation check can turn a joint-damping ũ out of the box (by up to 28 % of the
+        # limit on the LWR); clipped here, ũ is what __call__ sends, so predictors integrate that.
+        return np.clip(u, u_min, u_max)
 
     def __call__(self, M: np.ndarray, Cv: np.ndarray, g: np.ndarray, v: np.ndarray) -> np.ndarray:
         """The joint torque τ to send, clipped to ±limit_scale·τ_max against rounding."""

@@ -1,0 +1,61 @@
+"""Shared fixtures and data-sheet figures for the drake_brake tests (reach them via fixtures)."""
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from drake_brake.dynamics import Dynamics
+from drake_brake.robot import Robot
+
+JOINT_NAMES = [f"lwr_a{i}" for i in range(1, 8)]
+
+# KUKA LWR 4+ data sheet (/work/shared/lwr_model_data.md), in the sheet's own units.
+POSITION_LIMIT_DEG = np.array([170.0, 120.0, 170.0, 120.0, 170.0, 120.0, 170.0])
+VELOCITY_LIMIT_DEG_S = np.array([110.0, 110.0, 128.0, 128.0, 204.0, 184.0, 184.0])
+EFFORT_LIMIT_NM = np.array([176.0, 176.0, 100.0, 100.0, 100.0, 38.0, 38.0])
+
+# Where braking starts: the brief's reference pose, then poses drawn once (fixed seed) over the
+# whole joint range; every joint at its maximum velocity, with a sign pattern per state.
+NOMINAL_Q = np.array([0.0, 0.5, 0.0, -1.2, 0.0, 0.8, 0.0])
+
+
+def _braking_states(count: int, seed: int = 2) -> list[tuple[np.ndarray, np.ndarray]]:
+    """(q0, v0) pairs: q0 within the joint limits, v0 = ±v_max per joint."""
+    q_max = np.deg2rad(POSITION_LIMIT_DEG)
+    v_max = np.deg2rad(VELOCITY_LIMIT_DEG_S)
+    rng = np.random.default_rng(seed)
+    states = [(NOMINAL_Q.copy(), v_max.copy())]
+    while len(states) < count:
+        q0 = rng.uniform(-q_max, q_max)
+        states.append((q0, rng.choice([-1.0, 1.0], size=7) * v_max))
+    return states
+
+
+@pytest.fixture(scope="module")
+def robot() -> Robot:
+    return Robot.load()
+
+
+@pytest.fixture(scope="module")
+def dynamics(robot) -> Dynamics:
+    return Dynamics(robot.plant)
+
+
+# Tests parametrize over range(N_BRAKING_STATES) and take the state from `braking_states`.
+N_BRAKING_STATES = 4
+
+
+@pytest.fixture(scope="session")
+def braking_states() -> list[tuple[np.ndarray, np.ndarray]]:
+    return _braking_states(N_BRAKING_STATES)
+
+
+@pytest.fixture(scope="session")
+def data_sheet() -> SimpleNamespace:
+    return SimpleNamespace(
+        joint_names=JOINT_NAMES,
+        position_limit_deg=POSITION_LIMIT_DEG,
+        velocity_limit_deg_s=VELOCITY_LIMIT_DEG_S,
+        effort_limit_nm=EFFORT_LIMIT_NM,
+    )

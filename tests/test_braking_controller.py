@@ -1,0 +1,130 @@
+"""BrakingController: the braking law as a LeafSystem, sampled and held at the control rate."""
+
+import numpy as np
+import pytest
+from pydrake.systems.analysis import Simulator
+
+from drake_brake.braking import BrakingLaw, BrakingParams
+from drake_brake.systems import BrakingController
+
+LAWS = [
+    ("joint_damping", "none"),
+    ("hypercube", "oscillation_check"),
+    ("simultaneous", "none"),
+    ("simultaneous", "small_region"),
+    ("simultaneous", "oscillation_check"),
+]
+
+
+@pytest.fixture(scope="module", params=LAWS, ids=["-".join(law) for law in LAWS])
+def setup(request, robot):
+    controller, smoothing = request.param
+    params = BrakingParams(controller=controller, smoothing=smoothing)
+    dut = BrakingController(plant=robot.plant, params=params)
+    # The reference: the same law evaluated directly (its own BrakingLaw, the robot's dynamics).
+    law = BrakingLaw(params, robot.limits.effort)
+    return dut, law
+
+
+def _states(robot, count=3, seed=21):
+    rng = np.random.default_rng(seed)
+    lim = robot.limits
+    q = rng.uniform(lim.position_lower, lim.position_upper, size=(count, 7))
+    v = rng.uniform(-1, 1, size=(count, 7)) * lim.velocity
+    return list(np.hstack([q, v]))
+
+
+def _expected(law, dynamics, x):
+    M, Cv, g = dynamics.terms(x[:7], x[7:])
+    return law(M, Cv, g, x[7:])
+
+
+def test_ports(setup):
+    dut, _ = setup
+    assert dut.num_input_ports() == 1 and dut.num_output_ports() == 1
+    assert dut.get_input_port(0).get_name() == "state"
+    assert dut.GetInputPort("state").size() == 14
+    assert dut.get_output_port(0).get_name() == "actuation"
+    assert dut.GetOutputPort("actuation").size() == 7
+    # The output is state: no direct feedthrough, so the plant -> controller loop is algebraic-free.
+    assert not dut.HasDirectFeedthrough(input_port=0, output_port=0)
+
+
+def test_periodic_update_at_control_rate(setup):
+    dut, law = setup
+    attribute = dut.GetUniquePeriodicDiscreteUpdateAttribute()
+    assert attribute.period_sec() == law.params.control_period
+    assert attribute.offset_sec() == 0.0
+
+
+def test_initialization_computes_the_law(setup, robot, dynamics):
+    dut, law = setup
+    for x in _states(robot):
+        context = dut.CreateDefaultContext()
+        dut.GetInputPort("state").FixValue(context, x)
+        np.testing.assert_array_equal(dut.GetOutputPort("actuation").Eval(context), np.zeros(7))
+        dut.ExecuteInitializationEvents(context)
+        tau = dut.GetOutputPort("actuation").Eval(context)
+        np.testing.assert_allclose(tau, _expected(law, dynamics, x), rtol=1e-12, atol=1e-12)
+        assert np.all(np.abs(tau) <= law.tau_limit)
+        np.testing.assert_allclose(dut.torque(x), tau, rtol=1e-12, atol=1e-12)
+
+
+def test_torque_is_held_between_ticks(setup, robot, dynamics):
+    dut, law = setup
+    x1, x2 = _states(robot, count=2, seed=22)
+    tau1, tau2 = _expected(law, dynamics, x1), _expected(law, dynamics, x2)
+    assert np.linalg.norm(tau1 - tau2) > 1e-3  # the two states do ask for different torques
+    context = dut.CreateDefaultContext()
+    port = dut.GetInputPort("state")
+    port.FixValue(context, x1)
+    dut.ExecuteInitializationEvents(context)
+    # A new measurement alone does not change the output ...
+    port.FixValue(context, x2)
+    np.testing.assert_allclose(dut.GetOutputPort("actuation").Eval(context), tau1, rtol=1e-12)
+    # ... the periodic update does.
+    context.SetDiscreteState(dut.EvalUniquePeriodicDiscreteUpdate(context).get_vector().value())
+    np.testing.assert_allclose(
+        dut.GetOutputPort("actuation").Eval(context), tau2, rtol=1e-12, atol=1e-12
+    )
+
+
+def test_zero_order_hold_in_a_simulator(setup, robot, dynamics):
+    """Tick k samples the state at t_k = k·dt and holds the torque over [t_k, t_k+1).
+
+    Drake applies the update of tick k at the start of the step leaving t_k, so right after
+    AdvanceTo(t_k) the output still holds tick k−1's torque.
+    """
+    dut, law = setup
+    dt = law.params.control_period
+    x1, x2, x3 = _states(robot, count=3, seed=23)
+    tau1, tau2, tau3 = (_expected(law, dynamics, x) for x in (x1, x2, x3))
+    assert min(np.linalg.norm(tau1 - tau2), np.linalg.norm(tau2 - tau3)) > 1e-3
+    simulator = Simulator(dut)
+    context = simulator.get_mutable_context()
+    port = dut.GetInputPort("state")
+    actuation = dut.GetOutputPort("actuation")
+
+    def check(tau):
+        np.testing.assert_allclose(actuation.Eval(context), tau, rtol=1e-12, atol=1e-12)
+
+    port.FixValue(context, x1)
+    simulator.Initialize()
+    check(tau1)
+    simulator.AdvanceTo(0.5 * dt)  # tick 0 sampled x1
+    check(tau1)
+    port.FixValue(context, x2)
+    simulator.AdvanceTo(dt)
+    check(tau1)
+    simulator.AdvanceTo(1.5 * dt)  # tick 1 sampled x2
+    check(tau2)
+    port.FixValue(context, x3)
+    simulator.AdvanceTo(1.99 * dt)
+    check(tau2)
+    simulator.AdvanceTo(2.5 * dt)
+    check(tau3)
+
+
+def test_control_period_is_a_parameter(robot):
+    dut = BrakingController(plant=robot.plant, params=BrakingParams(control_period=0.004))
+    assert dut.GetUniquePeriodicDiscreteUpdateAttribute().period_sec() == 0.004

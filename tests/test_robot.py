@@ -1,0 +1,201 @@
+"""The LWR4+ model: clean parsing, actuators, data-sheet limits and kinematics, state checks."""
+
+import logging
+
+import numpy as np
+import pytest
+from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, MultibodyPlant
+from pydrake.systems.framework import DiagramBuilder
+
+from drake_brake.errors import DrakeBrakeError
+from drake_brake.robot import (
+    DEFAULT_MODEL,
+    Robot,
+    add_robot,
+    exclude_self_collisions,
+    make_parser,
+    resolve_model_path,
+)
+
+# A URDF that Drake accepts with a warning (it ignores joint friction): the negative control.
+_WARNING_URDF = """<?xml version="1.0"?>
+<robot name="warns">
+  <link name="a"><inertial><mass value="1"/>
+    <inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
+  <link name="b"><inertial><mass value="1"/>
+    <inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>
+  <joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>
+    <limit lower="-1" upper="1" effort="1" velocity="1"/><dynamics friction="2"/></joint>
+</robot>
+"""
+
+
+def _strict_parse(path: str) -> MultibodyPlant:
+    plant = MultibodyPlant(time_step=0.0)
+    parser = make_parser(plant)
+    parser.SetStrictParsing()  # every parser warning becomes an error
+    parser.AddModels(path)
+    return plant
+
+
+def test_model_parses_strictly(data_sheet):
+    plant = _strict_parse(str(resolve_model_path(DEFAULT_MODEL)))
+    assert all(plant.HasJointNamed(name) for name in data_sheet.joint_names)
+    assert plant.num_actuators() == 7
+
+
+def test_strict_parsing_catches_warnings(tmp_path):
+    """The check above can fail: a model Drake warns about is rejected."""
+    path = tmp_path / "warns.urdf"
+    path.write_text(_WARNING_URDF)
+    with pytest.raises(RuntimeError, match="friction"):
+        _strict_parse(str(path))
+
+
+def test_load_logs_no_warnings(caplog, tmp_path):
+    with caplog.at_level(logging.WARNING, logger="drake"):
+        Robot.load()
+    assert [r.getMessage() for r in caplog.records if r.levelno >= logging.WARNING] == []
+    # The capture works: the warning model is logged.
+    path = tmp_path / "warns.urdf"
+    path.write_text(_WARNING_URDF)
+    with caplog.at_level(logging.WARNING, logger="drake"):
+        add_robot(MultibodyPlant(time_step=0.0), model=str(path), base_frame="a")
+    assert any("friction" in r.getMessage() for r in caplog.records)
+
+
+def test_every_joint_has_an_actuator(robot, data_sheet):
+    names, effort = data_sheet.joint_names, data_sheet.effort_limit_nm
+    plant = robot.plant
+    assert plant.num_actuators() == 7
+    actuated = {}
+    for index in plant.GetJointActuatorIndices():
+        actuator = plant.get_joint_actuator(index)
+        actuated[actuator.joint().name()] = actuator
+    assert sorted(actuated) == names
+    for i, name in enumerate(names):
+        # Actuation input i drives the joint whose velocity is v[i].
+        assert actuated[name].input_start() == i
+        assert plant.GetJointByName(name).velocity_start() == i
+        assert actuated[name].effort_limit() == pytest.approx(effort[i], rel=1e-12)
+
+
+def test_limits_match_data_sheet(robot, data_sheet):
+    limits = robot.limits
+    q_max = np.deg2rad(data_sheet.position_limit_deg)
+    np.testing.assert_allclose(limits.position_upper, q_max, rtol=1e-9)
+    np.testing.assert_allclose(limits.position_lower, -q_max, rtol=1e-9)
+    v_max = np.deg2rad(data_sheet.velocity_limit_deg_s)
+    np.testing.assert_allclose(limits.velocity, v_max, rtol=1e-9)
+    np.testing.assert_allclose(limits.effort, data_sheet.effort_limit_nm, rtol=1e-12)
+    # The plant itself holds them too (what a discrete plant or an optimiser would use).
+    np.testing.assert_allclose(robot.plant.GetVelocityLowerLimits(), -limits.velocity)
+    np.testing.assert_allclose(robot.plant.GetEffortLowerLimits(), -data_sheet.effort_limit_nm)
+
+
+def _dh_flange_position(q: np.ndarray) -> np.ndarray:
+    """The data sheet's standard DH chain (a = 0), evaluated independently of the URDF."""
+    d = [0.3105, 0.0, 0.40, 0.0, 0.39, 0.0, 0.078]
+    alpha = np.array([1, -1, -1, 1, 1, -1, 0]) * np.pi / 2
+    T = np.eye(4)
+    for theta, d_i, a_i in zip(q, d, alpha, strict=True):
+        ct, st, ca, sa = np.cos(theta), np.sin(theta), np.cos(a_i), np.sin(a_i)
+        T = T @ np.array(
+            [
+                [ct, -st * ca, st * sa, 0.0],
+                [st, ct * ca, -ct * sa, 0.0],
+                [0.0, sa, ca, d_i],
+                [0.0, 0.0, 0.0, 1.0],
+            ]
+        )
+    return T[:3, 3]
+
+
+def test_kinematics_match_dh_table(robot):
+    np.testing.assert_allclose(robot.ee_position(np.zeros(7)), [0.0, 0.0, 1.1785], atol=1e-12)
+    rng = np.random.default_rng(7)
+    qs = rng.uniform(robot.limits.position_lower, robot.limits.position_upper, size=(20, 7))
+    expected = np.array([_dh_flange_position(q) for q in qs])
+    np.testing.assert_allclose(robot.ee_positions(qs), expected, atol=1e-12)
+    assert robot.ee_positions(qs[0]).shape == (1, 3)
+
+
+def test_exclude_self_collisions_filters_every_robot_pair():
+    builder = DiagramBuilder()
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=0.0)
+    instance = add_robot(plant)
+    plant.Finalize()
+    exclude_self_collisions(plant, scene_graph, instance)
+    diagram = builder.Build()
+    context = diagram.CreateDefaultContext()
+    inspector = (
+        scene_graph.get_query_output_port()
+        .Eval(scene_graph.GetMyContextFromRoot(context))
+        .inspector()
+    )
+    assert inspector.num_geometries() > 8  # the arm does have collision geometry
+    assert inspector.GetCollisionCandidates() == set()
+
+
+def test_check_state_accepts_states_at_the_limits(robot):
+    lim = robot.limits
+    q, v = robot.check_state(list(lim.position_upper), -lim.velocity)
+    assert q.dtype == float and v.shape == (7,)
+    robot.check_state(lim.position_lower, lim.velocity)
+
+
+@pytest.mark.parametrize(
+    ("q", "v", "match"),
+    [
+        (np.zeros(6), np.zeros(7), r"q must have shape \(7,\), got \(6,\)"),
+        (np.zeros(7), np.zeros(14), r"v must have shape \(7,\), got \(14,\)"),
+        (np.zeros((1, 7)), np.zeros(7), r"q must have shape \(7,\)"),
+        ([0, 0, np.nan, 0, 0, 0, 0], np.zeros(7), "q must be finite"),
+        (np.zeros(7), [0, 0, 0, np.inf, 0, 0, 0], "v must be finite"),
+        ([0, 2.2, 0, 0, 0, 0, 0], np.zeros(7), r"q\[1\] = 2\.2 rad is outside the joint limits"),
+        ([0, 0, 0, 0, 0, 0, -3.0], np.zeros(7), r"q\[6\] .* outside the joint limits \[-2\.96"),
+        (np.zeros(7), [0, 0, 0, 0, 3.6, 0, 0], r"v\[4\] = 3\.6 rad/s is outside the velocity"),
+        (np.zeros(7), [-1.93, 0, 0, 0, 0, 0, 0], r"v\[0\] .* velocity limits \[-1\.91986"),
+    ],
+)
+def test_check_state_rejects(robot, q, v, match):
+    with pytest.raises(DrakeBrakeError, match=match):
+        robot.check_state(q, v)
+
+
+def test_check_state_can_skip_velocity(robot):
+    robot.check_state(np.zeros(7), np.full(7, 10.0), check_velocity=False)
+
+
+@pytest.mark.parametrize(
+    ("model", "match"),
+    [
+        ("/nonexistent/lwr.urdf", "robot model: no such file '/nonexistent/lwr.urdf'"),
+        ("package://drake_brake_models/nope.urdf", "robot model: no such file"),
+        ("package://other_models/lwr4plus.urdf", "robot model: unknown package 'other_models'"),
+    ],
+)
+def test_bad_model_path(model, match):
+    with pytest.raises(DrakeBrakeError, match=match):
+        Robot.load(model=model)
+
+
+def test_model_with_wrong_suffix(tmp_path):
+    path = tmp_path / "lwr.txt"
+    path.write_text("not a model")
+    with pytest.raises(DrakeBrakeError, match="must be a URDF"):
+        resolve_model_path(str(path))
+
+
+def test_bad_frames():
+    with pytest.raises(DrakeBrakeError, match="no base frame 'nope'"):
+        Robot.load(base_frame="nope")
+    with pytest.raises(DrakeBrakeError, match="no end-effector frame 'nope'"):
+        Robot.load(ee_frame="nope")
+
+
+def test_robot_needs_finalized_plant():
+    plant = MultibodyPlant(time_step=0.0)
+    instance = add_robot(plant)
+    with pytest.raises(DrakeBrakeError, match="finalized"):
+        Robot(plant, instance)
