@@ -1,0 +1,133 @@
+"""BrakingTrajectoryPredictor: runs a braking-trajectory predictor every control period."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.systems.framework import EventStatus, LeafSystem
+
+from drake_brake.errors import DrakeBrakeError
+from drake_brake.prediction.base import Prediction, Predictor
+
+
+@dataclass(frozen=True)
+class PredictionResult:
+    """The latest prediction, or why there is none (then the trigger brakes).
+
+    Immutable (its arrays are read-only copies, see BrakingTrajectoryPredictor.predict), so the
+    copies Drake makes of abstract state share it instead of deep-copying it every period.
+    """
+
+    prediction: Prediction | None
+    error: str = ""  # empty when prediction is not None
+    compute_time: float = math.nan  # s, wall time of the predict call
+
+    def __copy__(self) -> PredictionResult:
+        return self
+
+    def __deepcopy__(self, memo) -> PredictionResult:
+        return self
+
+
+NO_PREDICTION = PredictionResult(None, "no prediction yet")
+
+
+def _read_only(x) -> np.ndarray:
+    x = np.array(x, dtype=float)  # a copy: the predictor may reuse its buffers
+    x.flags.writeable = False
+    return x
+
+
+def _frozen(p: Prediction) -> Prediction:
+    return Prediction(
+        t=_read_only(p.t),
+        q=_read_only(p.q),
+        v=_read_only(p.v),
+        stop_time=float(p.stop_time),
+        ee=_read_only(p.ee),
+    )
+
+
+def _non_finite(prediction: Prediction) -> str:
+    for name in ("t", "q", "v", "ee"):
+        if not np.all(np.isfinite(np.asarray(getattr(prediction, name), dtype=float))):
+            return f"prediction.{name} is not finite"
+    if not math.isfinite(prediction.stop_time):
+        return "prediction.stop_time is not finite"
+    if len(prediction.q) == 0:
+        return "prediction.q is empty"
+    return ""
+
+
+class BrakingTrajectoryPredictor(LeafSystem):
+    """Predicts, every ``period`` s, the braking trajectory from the measured state, and holds it.
+
+    .. pydrake_system::
+
+        name: BrakingTrajectoryPredictor
+        input_ports:
+        - state
+        output_ports:
+        - prediction
+        - compute_time
+
+    ``state`` is the plant's [q; v] (2n). ``prediction`` is a :class:`PredictionResult`: the
+    :class:`Prediction` made at the latest update, or ``None`` with the reason if the predictor
+    raised or returned non-finite numbers. ``compute_time`` is the wall time of that predict
+    call, s (NaN before the first); it is measured in the update event and held in the state, so
+    the output's Calc has no side effects.
+
+    The result is abstract state, set by an unrestricted update at initialization and every
+    ``period`` s. Drake's Simulator applies all unrestricted updates of a time step before any
+    discrete update, so a discrete-state consumer updating at the same instants (the
+    BrakingTrigger) sees the prediction made from the state at the same instant.
+    """
+
+    def __init__(self, *, predictor: Predictor, period: float):
+        super().__init__()
+        if not (isinstance(period, int | float) and math.isfinite(period) and period > 0):
+            raise DrakeBrakeError(f"predictor: period must be a finite number > 0 s, got {period}")
+        self.predictor = predictor
+        self.period = float(period)
+        self._n = predictor.robot.n
+        self._state = self.DeclareVectorInputPort("state", 2 * self._n)
+        self._result = self.DeclareAbstractState(AbstractValue.Make(NO_PREDICTION))
+        self.DeclareStateOutputPort("prediction", self._result)
+        self.DeclareVectorOutputPort(
+            "compute_time",
+            1,
+            self._calc_compute_time,
+            prerequisites_of_calc={self.abstract_state_ticket(self._result)},
+        )
+        self.DeclarePeriodicUnrestrictedUpdateEvent(
+            period_sec=self.period, offset_sec=0.0, update=self._update
+        )
+        self.DeclareInitializationUnrestrictedUpdateEvent(update=self._update)
+
+    def predict(self, x: np.ndarray) -> PredictionResult:
+        """The result for the state x = [q; v]; never raises."""
+        start = time.perf_counter()
+        try:
+            prediction = self.predictor.predict(x[: self._n], x[self._n :])
+            elapsed = time.perf_counter() - start
+            error = _non_finite(prediction)
+            if not error:
+                prediction = _frozen(prediction)
+        except Exception as e:  # noqa: BLE001 — any failure must reach the trigger as "brake"
+            return PredictionResult(None, f"{type(e).__name__}: {e}", time.perf_counter() - start)
+        if error:
+            return PredictionResult(None, error, elapsed)
+        return PredictionResult(prediction, "", elapsed)
+
+    def _update(self, context, state) -> EventStatus:
+        x = np.array(self._state.Eval(context), dtype=float)
+        state.get_mutable_abstract_state(self._result).set_value(self.predict(x))
+        return EventStatus.Succeeded()
+
+    def _calc_compute_time(self, context, output) -> None:
+        result = context.get_abstract_state(self._result).get_value()
+        output.SetAtIndex(0, result.compute_time)

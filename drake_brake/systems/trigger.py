@@ -1,0 +1,135 @@
+"""BrakingTrigger: brakes when the predicted stop comes closer to an obstacle than ε."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from pydrake.common.value import AbstractValue
+from pydrake.geometry import QueryObject, SceneGraph
+from pydrake.systems.framework import EventStatus, LeafSystem
+
+from drake_brake.clearance import Clearance
+from drake_brake.errors import DrakeBrakeError
+from drake_brake.systems.predictor import NO_PREDICTION, PredictionResult
+
+# Discrete state layout.
+FIRED, TIME_FIRED, PREDICTED_DISTANCE = 0, 1, 2
+
+
+class BrakingTrigger(LeafSystem):
+    """Fires, and stays fired, when the predicted minimum distance to the obstacles is ≤ ε.
+
+    .. pydrake_system::
+
+        name: BrakingTrigger
+        input_ports:
+        - query_object
+        - prediction
+        output_ports:
+        - predicted_distance
+        - fired
+        - time_fired
+
+    ``query_object`` is SceneGraph's query output (the live configuration); ``prediction`` a
+    :class:`~drake_brake.systems.predictor.PredictionResult` from BrakingTrajectoryPredictor.
+    The predicted minimum distance d̂ is the minimum signed distance robot–obstacles (m) over the
+    current configuration and every configuration of the predicted braking trajectory; the
+    trigger fires when d̂ ≤ ``threshold`` (thesis eq. 5.1: y = step(ε − d̂)).
+
+    Discrete state [fired (0/1), time_fired (s, NaN until fired), predicted_distance (m)],
+    updated at initialization and every ``period`` s; the outputs are this state. Once fired it
+    stays fired (the latch) and time_fired keeps the first firing time; predicted_distance keeps
+    being updated, for the plots.
+
+    Fails safe: a missing prediction (None, no input, the predictor raised or returned non-finite
+    numbers), a NaN distance, or any exception while computing the distance fires it, with
+    predicted_distance NaN.
+
+    The live distances are computed on ``query_object`` for ``clearance``'s pairs; if the
+    Clearance was built on a diagram other than the one feeding ``query_object``, pass that
+    diagram's ``scene_graph`` so the pairs are mapped onto it (else every query fails and the
+    trigger fires at once).
+
+    Timing: at each update instant t_k Drake's Simulator applies all unrestricted updates, then
+    all discrete updates, each group reading the context as the group before left it. The
+    predictor (unrestricted) therefore stores the prediction from x(t_k) before this trigger
+    (discrete) reads it: the decision at t_k uses the prediction from x(t_k), and the
+    TorqueSwitch (stateless) passes the BrakingController's torque, also computed from x(t_k),
+    from t_k on; braking starts where the prediction assumed (tested in test_trigger.py). Were
+    both discrete (or both unrestricted), the trigger at t_k would read the prediction from
+    x(t_{k-1}): one period of latency, the arm travelling one period further than predicted
+    (at 2 m/s and 1 kHz, 2 mm; this variant is not tested here). The predicted path is checked
+    at its samples (rows of Prediction.q) only; ε must cover the motion between samples.
+    """
+
+    def __init__(
+        self,
+        *,
+        clearance: Clearance,
+        threshold: float,
+        period: float,
+        scene_graph: SceneGraph | None = None,
+    ):
+        super().__init__()
+        if not (isinstance(threshold, int | float) and math.isfinite(threshold) and threshold >= 0):
+            raise DrakeBrakeError(
+                f"trigger: threshold must be a finite number >= 0 m, got {threshold}"
+            )
+        if not (isinstance(period, int | float) and math.isfinite(period) and period > 0):
+            raise DrakeBrakeError(f"trigger: period must be a finite number > 0 s, got {period}")
+        self.clearance = clearance
+        self.threshold = float(threshold)
+        self.period = float(period)
+        self._pairs = (
+            clearance.pairs
+            if scene_graph is None
+            else clearance.pairs_for(scene_graph.model_inspector())
+        )
+        self._query = self.DeclareAbstractInputPort(
+            "query_object", AbstractValue.Make(QueryObject())
+        )
+        self._prediction = self.DeclareAbstractInputPort(
+            "prediction", AbstractValue.Make(NO_PREDICTION)
+        )
+        self._xd = self.DeclareDiscreteState(np.array([0.0, math.nan, math.nan]))
+        for name, index in (
+            ("predicted_distance", PREDICTED_DISTANCE),
+            ("fired", FIRED),
+            ("time_fired", TIME_FIRED),
+        ):
+            self.DeclareVectorOutputPort(
+                name,
+                1,
+                lambda context, output, i=index: output.SetAtIndex(
+                    0, context.get_discrete_state(self._xd).GetAtIndex(i)
+                ),
+                prerequisites_of_calc={self.xd_ticket()},
+            )
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            period_sec=self.period, offset_sec=0.0, update=self._update
+        )
+        self.DeclareInitializationDiscreteUpdateEvent(update=self._update)
+
+    def predicted_distance(self, context) -> float:
+        """d̂ for the inputs in ``context`` (m); NaN when it cannot be computed. Never raises."""
+        try:
+            now = Clearance.min_distance(self._query.Eval(context), self._pairs)
+            result = self._prediction.Eval(context)
+            if not isinstance(result, PredictionResult) or result.prediction is None:
+                return math.nan
+            along, _ = self.clearance.min_along(result.prediction.q)
+            return float(np.min([now, along]))  # NaN propagates
+        except Exception:  # noqa: BLE001 — whatever went wrong, the answer is "brake"
+            return math.nan
+
+    def _update(self, context, discrete_state) -> EventStatus:
+        old = context.get_discrete_state(self._xd).get_value()
+        d = self.predicted_distance(context)
+        fire = not d > self.threshold  # NaN fires
+        fired = old[FIRED] > 0.5
+        time_fired = old[TIME_FIRED] if fired else (context.get_time() if fire else math.nan)
+        discrete_state.get_mutable_vector(self._xd).SetFromVector(
+            [1.0 if (fired or fire) else 0.0, time_fired, d]
+        )
+        return EventStatus.Succeeded()
