@@ -1,5 +1,16 @@
 """LeafSystems: thin wrappers over the braking laws and predictors."""
 
 from drake_brake.systems.braking_controller import BrakingController
+from drake_brake.systems.nominal_controller import NominalController
+from drake_brake.systems.predictor import BrakingTrajectoryPredictor, PredictionResult
+from drake_brake.systems.torque_switch import TorqueSwitch
+from drake_brake.systems.trigger import BrakingTrigger
 
-__all__ = ["BrakingController"]
+__all__ = [
+    "BrakingController",
+    "NominalController",
+    "BrakingTrajectoryPredictor",
+    "PredictionResult",
+    "TorqueSwitch",
+    "BrakingTrigger",
+]

@@ -1,0 +1,99 @@
+"""The exact braking prediction: the full nonlinear closed loop, integrated.
+
+Every control period the braking torque is computed by the same BrakingLaw the controller runs, on
+the predicted state, and held (zero-order hold); in between the plant's forward dynamics (Drake's
+articulated-body algorithm via EvalTimeDerivatives) are integrated with classical Runge–Kutta 4 at
+a fixed sub-step. It is the reference the closed-form predictors trade accuracy for speed against,
+and it tracks the BrakingSimulator (error-controlled RK3) to well under a millimetre.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from drake_brake.braking import BrakingLaw
+from drake_brake.dynamics import Dynamics
+from drake_brake.errors import DrakeBrakeError
+from drake_brake.prediction.base import Prediction, Predictor
+from drake_brake.prediction.constant_inertia import (
+    DEFAULT_MAX_TIME,
+    DEFAULT_STOP_VELOCITY,
+    EEPath,
+    StateCheck,
+    check_predictor_options,
+)
+from drake_brake.robot import Robot
+
+
+class ExactPredictor(Predictor):
+    """Fixed-step RK4 of the plant under the held braking torque; rest as in BrakingSimulator."""
+
+    name = "exact"
+
+    def __init__(
+        self,
+        *,
+        robot: Robot,
+        law: BrakingLaw,
+        substeps: int = 1,
+        v_stop: float = DEFAULT_STOP_VELOCITY,
+        max_time: float = DEFAULT_MAX_TIME,
+    ):
+        super().__init__(robot=robot, law=law)
+        check_predictor_options(2, v_stop, max_time)
+        if not (isinstance(substeps, int | np.integer) and substeps >= 1):
+            raise DrakeBrakeError(
+                f"exact predictor substeps must be an integer ≥ 1, got {substeps}"
+            )
+        if law.n != robot.n:
+            raise DrakeBrakeError(f"prediction: law has {law.n} joints, robot {robot.n}")
+        self.substeps = int(substeps)
+        self.v_stop = float(v_stop)
+        self.max_time = float(max_time)
+        plant = robot.plant
+        self._plant = plant
+        self._dynamics = Dynamics(plant)
+        self._context = plant.CreateDefaultContext()
+        self._actuation = plant.get_actuation_input_port()
+        self._actuation.FixValue(self._context, np.zeros(robot.n))
+        self._ee = EEPath(robot)
+        self._check = StateCheck(robot)
+
+    def _derivative(self, x: np.ndarray) -> np.ndarray:
+        self._plant.SetPositionsAndVelocities(self._context, x)
+        return self._plant.EvalTimeDerivatives(self._context).CopyToVector()
+
+    def predict(self, q, v) -> Prediction:
+        q, v = self._check(q, v)
+        n = self.robot.n
+        period = self.law.params.control_period
+        h = period / self.substeps
+        ticks = int(round(self.max_time / period))
+        X = np.empty((ticks + 1, 2 * n))
+        X[0, :n], X[0, n:] = q, v
+        f = self._derivative
+        stop_index = 0 if np.max(np.abs(v)) <= self.v_stop else None
+        k = 0
+        while stop_index is None and k < ticks:
+            x = X[k]
+            M, Cv, g = self._dynamics.terms(x[:n], x[n:])
+            tau = self.law(M, Cv, g, x[n:])
+            self._actuation.FixValue(self._context, tau)
+            for _ in range(self.substeps):
+                k1 = f(x)
+                k2 = f(x + 0.5 * h * k1)
+                k3 = f(x + 0.5 * h * k2)
+                k4 = f(x + h * k3)
+                x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+            k += 1
+            X[k] = x
+            if np.max(np.abs(x[n:])) <= self.v_stop:
+                stop_index = k
+        Qs = X[: k + 1, :n]
+        return Prediction(
+            t=period * np.arange(k + 1),
+            q=Qs.copy(),
+            v=X[: k + 1, n:].copy(),
+            stop_time=float(period * stop_index) if stop_index is not None else np.inf,
+            ee=self._ee(Qs),
+        )

@@ -1,0 +1,186 @@
+"""Varying-inertia braking prediction (thesis §4.3.4): the constant-inertia solution, re-linearised
+as the prediction goes.
+
+M, C q̇, g, the torque box and the braking torque (the same BrakingLaw the controller runs) are
+evaluated at predicted states every Δ = `step` seconds of predicted time; over each step the
+motion is the constant-inertia closed form from the step's start state (constant_inertia.py). Two
+schemes place the evaluations:
+
+- "start" (the thesis): one evaluation at each step's start, steps of Δ. First order in Δ.
+- "midpoint" (the default for simultaneous braking): steps of 2Δ, evaluated at their start and
+  again at their predicted middle; the step is then taken from its start with the middle's torque
+  and inertia (the midpoint rule).
+  The evaluation rate is the same 1/Δ, the cost nearly the same, and the error second order in Δ
+  (measured over the 50-state campaign: 0.9 mm against 4.0 mm at Δ = 0.01 s, simultaneous).
+
+For the bang-bang laws each modal coordinate stops at its own zero crossing inside a step instead
+of overshooting rest (modes already at rest at the middle keep the start's deceleration); for joint
+damping the step ends where every |q̇_i| reaches v_stop. Works for every controller.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from drake_brake.braking import BrakingLaw
+from drake_brake.dynamics import Dynamics, decouple
+from drake_brake.errors import DrakeBrakeError
+from drake_brake.prediction.base import Prediction, Predictor
+from drake_brake.prediction.constant_inertia import (
+    DEFAULT_MAX_TIME,
+    DEFAULT_STOP_VELOCITY,
+    DampingMotion,
+    EEPath,
+    StateCheck,
+    check_predictor_options,
+    damping_saturated_phase,
+    modal_stop_times,
+    uniform_modal_motion,
+    uniform_modal_step,
+)
+from drake_brake.robot import Robot
+
+DEFAULT_STEP = 0.01  # s, the thesis' update interval
+# Where each step's torque and inertia are evaluated: at its start (the thesis, first order in Δ)
+# or, for the bang-bang laws, also at its predicted middle (second order, two evaluations a step).
+SCHEMES = ("start", "midpoint")
+
+
+def default_scheme(law: BrakingLaw) -> str:
+    """midpoint for simultaneous braking, start for the others (measured, 50-state campaign at
+    Δ = 0.01 s: simultaneous 0.9 mm midpoint vs 4.0 mm start; hypercube, whose modes stop one by
+    one inside the longer midpoint steps, and joint damping are no better with midpoint)."""
+    return "midpoint" if law.params.controller == "simultaneous" else "start"
+
+
+class VaryingInertiaPredictor(Predictor):
+    """§4.3.4: M, C q̇, g and the braking torque updated every `step` seconds of predicted time."""
+
+    name = "varying_inertia"
+
+    def __init__(
+        self,
+        *,
+        robot: Robot,
+        law: BrakingLaw,
+        step: float = DEFAULT_STEP,
+        v_stop: float = DEFAULT_STOP_VELOCITY,
+        max_time: float = DEFAULT_MAX_TIME,
+        scheme: str | None = None,
+    ):
+        super().__init__(robot=robot, law=law)
+        check_predictor_options(2, v_stop, max_time)
+        if scheme is None:
+            scheme = default_scheme(law)
+        if scheme not in SCHEMES:
+            raise DrakeBrakeError(
+                f"varying_inertia scheme: unknown '{scheme}'; allowed: {', '.join(SCHEMES)}"
+            )
+        self.scheme = scheme
+        if not (np.isfinite(step) and step > 0.0):
+            raise DrakeBrakeError(f"predictor step must be > 0 s (finite), got {step}")
+        if law.n != robot.n:
+            raise DrakeBrakeError(f"prediction: law has {law.n} joints, robot {robot.n}")
+        self.step = float(step)
+        self._window = self.step if scheme == "start" else 2.0 * self.step
+        self.v_stop = float(v_stop)
+        self.max_time = float(max_time)
+        self._dynamics = Dynamics(robot.plant)
+        self._ee = EEPath(robot)
+        self._check = StateCheck(robot)
+        self._damping = np.asarray(law.params.damping, dtype=float)
+        self._is_damping = law.params.controller == "joint_damping"
+        self._period = law.params.control_period
+        self._lock = law.params.smoothing == "oscillation_check"
+
+    def predict(self, q, v) -> Prediction:
+        q, v = self._check(q, v)
+        advance = self._damping_step if self._is_damping else self._bang_bang_step
+        ts, dqs, vs = [np.zeros(1)], [np.zeros((1, len(q)))], [v[None, :]]
+        q0, t = q, 0.0
+        stop = 0.0 if np.max(np.abs(v)) <= self.v_stop else np.inf
+        while stop == np.inf and t < self.max_time - 1e-12:
+            dt = min(self._window, self.max_time - t)
+            t_rel, dq, V, at_rest = advance(q, v, dt)
+            ts.append(t + t_rel)
+            dqs.append((q - q0) + dq)
+            vs.append(V)
+            q, v, t = q + dq[-1], V[-1], t + float(t_rel[-1])
+            if at_rest:
+                stop = t
+        Qs = q0 + np.concatenate(dqs)
+        return Prediction(
+            t=np.concatenate(ts), q=Qs, v=np.concatenate(vs), stop_time=stop, ee=self._ee(Qs)
+        )
+
+    def _sample_times(self, span: float) -> np.ndarray:
+        """Output samples within a step of length span: every Δ/2, the step's end included."""
+        k = max(1, int(round(2.0 * span / self.step)))
+        return np.linspace(span / k, span, k)
+
+    def _acceleration(self, q, v) -> tuple[np.ndarray, np.ndarray]:
+        """(Q, q̈): M's modal basis at q and the braking law's joint acceleration M⁻¹ũ there."""
+        M, Cv, g = self._dynamics.terms(q, v)
+        u_min, u_max = self.law.box(Cv, g)
+        m_Q, Q = decouple(M)
+        u = self.law.compensated(M, v, u_min, u_max, decomposition=(m_Q, Q))
+        return Q, Q @ ((Q.T @ u) / m_Q)
+
+    def _bang_bang_step(self, q, v, dt):
+        """Constant braking acceleration over the step; each mode of M stops at its own zero
+        crossing. "midpoint": the acceleration is re-evaluated at the predicted middle of the
+        step's motion, except for the modes already at rest by then."""
+        Q, a = self._acceleration(q, v)
+        v_Q, a_Q = Q.T @ v, Q.T @ a
+        t_stop = modal_stop_times(v_Q, a_Q)
+        last = float(np.max(t_stop))
+        if self.scheme == "midpoint":
+            t_mid = 0.5 * min(dt, last)
+            dq, v_mid = uniform_modal_step(Q, v_Q, a_Q, t_stop, t_mid)
+            Q_mid, a_mid = self._acceleration(q + dq, v_mid)
+            # A mode that the law brings to rest within one control period (Algorithm 3's
+            # dead-beat, −q̇/period) is at rest at the middle: its huge one-period deceleration
+            # must not be held over the step; it keeps the start's.
+            a_Qm, v_Qm = Q_mid.T @ a_mid, Q_mid.T @ v_mid
+            settling = np.abs(a_Qm) * self._period >= np.abs(v_Qm)
+            a_Qm[settling] = (Q_mid.T @ a)[settling]
+            a_Q = np.where(t_stop <= t_mid, a_Q, Q.T @ (Q_mid @ a_Qm))
+            t_stop = modal_stop_times(v_Q, a_Q)
+            last = float(np.max(t_stop))
+        if last <= dt:  # every mode reaches rest within the step
+            times = self._sample_times(last)
+            dq, V = uniform_modal_motion(Q, v_Q, a_Q, t_stop, times)
+            V[-1] = 0.0
+            return times, dq, V, True
+        times = self._sample_times(dt)
+        dq, V = uniform_modal_motion(Q, v_Q, a_Q, t_stop, times)
+        return times, dq, V, bool(np.max(np.abs(V[-1])) <= self.v_stop)
+
+    def _damping_step(self, q, v, dt):
+        """Joint damping over the step; "midpoint" redoes it with the middle's M and box."""
+        M, Cv, g = self._dynamics.terms(q, v)
+        box = self.law.box(Cv, g)
+        if self.scheme == "midpoint":
+            t_half, dq, V, _ = self._damping_motion(M, box, v, 0.5 * dt)
+            M, Cv, g = self._dynamics.terms(q + dq[-1], V[-1])
+            box = self.law.box(Cv, g)
+        return self._damping_motion(M, box, v, dt)
+
+    def _damping_motion(self, M, box, v, dt):
+        """Saturated part held per control period, then the closed form of M q̈ = −K_d q̇; cut
+        where every |q̇_i| ≤ v_stop. Rows (t, Δq, q̇) after the step's start, and whether at rest."""
+        u_min, u_max = box
+        t_sat, dq_sat, v_sat = damping_saturated_phase(self.law, M, u_min, u_max, v, dt)
+        t0, dq0, v0 = float(t_sat[-1]), dq_sat[-1], v_sat[-1]
+        if t0 >= dt:
+            return t_sat[1:], dq_sat[1:], v_sat[1:], bool(np.max(np.abs(v0)) <= self.v_stop)
+        motion = DampingMotion(M, self._damping, self._period, self._lock)
+        motion.solve(v0, dt - t0, self.v_stop)
+        times = self._sample_times(motion.t_final) if motion.t_final > 0 else np.zeros(1)
+        dq, V = motion.at(times)
+        return (
+            np.concatenate([t_sat[1:], t0 + times]),
+            np.concatenate([dq_sat[1:], dq0 + dq]),
+            np.concatenate([v_sat[1:], V]),
+            bool(np.isfinite(motion.stop_time)),
+        )

@@ -1,0 +1,95 @@
+"""Checking a Meshcat recording offline: a headless-Chromium screenshot of the HTML file, and a
+count of the pixels of a colour in it (the arm's orange shows the robot was drawn)."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from drake_brake.errors import DrakeBrakeError
+
+CHROMIUM_NAMES = ("chromium", "chromium-browser", "google-chrome", "chrome")
+# The LWR model's orange links (models/lwr4plus.urdf), rgb in [0, 1].
+ARM_ORANGE = (0.96, 0.47, 0.0)
+# No network, no GPU, no profile, no background services: the page renders from the file alone.
+CHROMIUM_FLAGS = (
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+)
+
+
+def find_chromium() -> str | None:
+    """Path of a Chromium-type browser on PATH, or None (Debian: `apt-get install -y chromium`)."""
+    for name in CHROMIUM_NAMES:
+        path = shutil.which(name)
+        if path:
+            return path
+    return None
+
+
+def screenshot(
+    html: str | Path,
+    png: str | Path,
+    *,
+    size: tuple[int, int] = (800, 600),
+    budget_ms: int = 10000,
+    timeout: float = 120.0,
+) -> Path:
+    """Renders the HTML file in headless Chromium and saves a PNG screenshot of it.
+
+    budget_ms is Chromium's virtual time budget: how long the page's scripts may run (the
+    recording loads and draws) before the shot.
+    """
+    html, png = Path(html).resolve(), Path(png).resolve()
+    if not html.is_file():
+        raise DrakeBrakeError(f"screenshot: no such HTML file '{html}'")
+    if not (size[0] > 0 and size[1] > 0):
+        raise DrakeBrakeError(f"screenshot: size must be positive pixels, got {size}")
+    if not budget_ms > 0:
+        raise DrakeBrakeError(f"screenshot: budget_ms must be > 0, got {budget_ms}")
+    browser = find_chromium()
+    if browser is None:
+        raise DrakeBrakeError(
+            "screenshot: no Chromium found on PATH (Debian: apt-get install -y chromium)"
+        )
+    with tempfile.TemporaryDirectory(prefix="drake_brake_chromium_") as profile:
+        command = [
+            browser,
+            *CHROMIUM_FLAGS,
+            f"--user-data-dir={profile}",
+            f"--screenshot={png}",
+            f"--window-size={size[0]},{size[1]}",
+            f"--virtual-time-budget={int(budget_ms)}",
+            html.as_uri(),
+        ]
+        done = subprocess.run(command, capture_output=True, text=True, timeout=timeout)
+    if done.returncode != 0 or not png.is_file():
+        raise RuntimeError(
+            f"chromium failed (exit {done.returncode}) on {html}: {done.stderr[-2000:]}"
+        )
+    return png
+
+
+def color_pixels(png: str | Path, rgb=ARM_ORANGE, *, tolerance: float = 0.2) -> int:
+    """How many pixels of the image have the hue of `rgb`, lit or shaded: each channel of the
+    pixel, scaled so its brightest channel matches rgb's, within `tolerance` of rgb."""
+    import matplotlib.image
+
+    image = np.asarray(matplotlib.image.imread(str(png)), dtype=float)[..., :3]
+    if image.max() > 1.0:  # 8-bit
+        image = image / 255.0
+    target = np.asarray(rgb, dtype=float)
+    peak = image.max(axis=-1, keepdims=True)
+    scaled = image * (target.max() / np.maximum(peak, 1e-6))
+    close = np.all(np.abs(scaled - target) <= tolerance, axis=-1) & (peak[..., 0] > 0.25)
+    return int(np.count_nonzero(close))

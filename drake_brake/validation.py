@@ -1,0 +1,391 @@
+"""The prediction validation campaign (thesis §4.4, figures 4.3–4.5): `drake-brake validate`.
+
+N braking states — positions along a nominal joint-space motion inside the joint limits, every
+joint at its maximum velocity with a random sign — are braked in the BrakingSimulator (the truth)
+and predicted by each predictor, for each braking controller. Per controller × predictor: the final
+end-effector error ‖p̂_final − p_final‖ (4.15), the largest end-effector deviation over the whole
+braking path (both paths compared at the simulation's control ticks, linearly interpolated, each
+held at its rest point once stopped), and the compute time per prediction, FK of the samples
+included (median, p99).
+
+The truth's final point is its rest tick (first tick with every |q̇_i| ≤ rest_velocity, as the
+predictors define rest). States whose simulation never comes to rest (within the simulator's time
+cap) have no final point: they are left out of the error figures and counted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from drake_brake.braking import BrakingLaw, BrakingParams
+from drake_brake.errors import DrakeBrakeError
+from drake_brake.prediction import PREDICTORS, make_predictor
+from drake_brake.prediction.varying_inertia import SCHEMES, VaryingInertiaPredictor
+from drake_brake.robot import JointLimits
+from drake_brake.simulation import BrakingSimulator
+
+# The braking laws the campaign validates (bang-bang ones with Algorithm 3's smoothing: without it
+# they chatter at rest, and neither the truth nor a prediction has a rest point).
+CAMPAIGN_CONTROLLERS = {
+    "joint_damping": BrakingParams(controller="joint_damping", smoothing="oscillation_check"),
+    "hypercube": BrakingParams(controller="hypercube", smoothing="oscillation_check"),
+    "simultaneous": BrakingParams(controller="simultaneous", smoothing="oscillation_check"),
+}
+CONTROLLER_NAMES = tuple(CAMPAIGN_CONTROLLERS)
+DEFAULT_STATES = 50
+DEFAULT_SEED = 0
+DEFAULT_STEP = 0.01
+DEFAULT_REPEATS = 3
+MAX_STATES = 10_000
+
+# The nominal motion: q(s) = centre + amplitude·sin(2π·cycles·s + phase), s ∈ [0, 1]; a smooth
+# sweep of every joint over most of its range (position limits ±2.97/±2.09 rad), kept ≥ 0.3 rad
+# inside the limits so that braking from full speed does not run past them.
+NOMINAL_CENTRE = np.array([0.0, 0.4, 0.0, -1.0, 0.0, 0.6, 0.0])
+NOMINAL_AMPLITUDE = np.array([2.0, 1.2, 2.0, 0.7, 2.0, 1.1, 2.0])
+NOMINAL_CYCLES = np.array([1.0, 1.5, 2.0, 1.0, 2.5, 1.5, 3.0])
+NOMINAL_PHASE = np.array([0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0])
+
+
+def campaign_states(
+    limits: JointLimits, count: int, seed: int = DEFAULT_SEED
+) -> tuple[np.ndarray, np.ndarray]:
+    """(Q, V), each (count, n): Q along the nominal motion, V = ±v_max per joint (seeded signs)."""
+    s = np.linspace(0.0, 1.0, count, endpoint=False)[:, None]
+    Q = NOMINAL_CENTRE + NOMINAL_AMPLITUDE * np.sin(2 * np.pi * NOMINAL_CYCLES * s + NOMINAL_PHASE)
+    assert np.all(Q > limits.position_lower + 0.3) and np.all(Q < limits.position_upper - 0.3)
+    rng = np.random.default_rng(seed)
+    V = limits.velocity * rng.choice([-1.0, 1.0], size=Q.shape)
+    return Q, V
+
+
+@dataclasses.dataclass
+class CampaignResult:
+    """One controller × predictor over the campaign's states (arrays indexed by state)."""
+
+    controller: str
+    predictor: str
+    final_error: np.ndarray  # (N, 3) m, p̂_final − p_final (predicted minus simulated)
+    path_error: np.ndarray  # (N,) m, max over the path of ‖p̂(t) − p(t)‖
+    compute_ms: np.ndarray  # (N·repeats,) ms per prediction, FK included (wall clock)
+    cpu_ms: np.ndarray  # (N·repeats,) ms of this thread's CPU time per prediction
+    samples: np.ndarray  # (N,) rows per prediction (each one FK)
+    stop_time: np.ndarray  # (N,) s, predicted (inf: no rest predicted)
+    true_stop_time: np.ndarray  # (N,) s, simulated (nan: no rest within the simulator's cap)
+    scheme: str | None = None  # varying_inertia's scheme (start, midpoint), None for the others
+
+    @property
+    def final_error_norm(self) -> np.ndarray:
+        return np.linalg.norm(self.final_error, axis=1)
+
+    def summary(self) -> dict:
+        """Error figures over the states whose simulation came to rest (a braking run that never
+        stops has no final point to predict; they are counted in n_truth_not_at_rest)."""
+        valid = np.isfinite(self.true_stop_time)
+        d = self.final_error_norm[valid]
+        path = self.path_error[valid]
+        stop_error = np.abs(self.stop_time - self.true_stop_time)[valid]
+
+        def stat(f, x):
+            return _num(f(x)) if len(x) else None
+
+        return {
+            "controller": self.controller,
+            "predictor": self.predictor,
+            "scheme": self.scheme,
+            "n_states": len(self.path_error),
+            "max_final_error_m": stat(np.max, d),
+            "median_final_error_m": stat(np.median, d),
+            "max_path_error_m": stat(np.max, path),
+            "median_path_error_m": stat(np.median, path),
+            "median_compute_ms": _num(np.median(self.compute_ms)),
+            "p99_compute_ms": _num(np.percentile(self.compute_ms, 99)),
+            "median_cpu_ms": _num(np.median(self.cpu_ms)),
+            "median_samples": _num(np.median(self.samples)),
+            "max_stop_time_error_s": stat(np.max, stop_error),
+            "n_truth_not_at_rest": int(np.sum(~valid)),
+            "n_prediction_not_at_rest": int(np.sum(~np.isfinite(self.stop_time))),
+        }
+
+
+def _num(x) -> float | None:
+    """A JSON-safe float: NaN/inf (a run that never came to rest) become null."""
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def path_error(t_true, ee_true, t_pred, ee_pred, dt: float) -> float:
+    """Largest ‖p̂(t) − p(t)‖ on a dt grid covering both paths, each held at its end."""
+    end = max(float(t_true[-1]), float(t_pred[-1]))
+    t = np.append(np.arange(0.0, end, dt), end)  # both ends reached: ≥ the final error
+    dev = np.zeros(len(t))
+    for axis in range(3):
+        a = np.interp(t, t_true, ee_true[:, axis])
+        b = np.interp(t, t_pred, ee_pred[:, axis])
+        dev += (a - b) ** 2
+    return float(np.sqrt(np.max(dev)))
+
+
+def _check_choice(
+    field: str, value: str, allowed: Sequence[str], *, all_allowed: bool = True
+) -> tuple[str, ...]:
+    if all_allowed and value == "all":
+        return tuple(allowed)
+    if value not in allowed:
+        also = " or all" if all_allowed else ""
+        raise DrakeBrakeError(f"{field}: unknown '{value}'; allowed: {', '.join(allowed)}{also}")
+    return (value,)
+
+
+def check_run_args(states: int, step: float, repeats: int) -> None:
+    if not (isinstance(states, int | np.integer) and 1 <= states <= MAX_STATES):
+        raise DrakeBrakeError(f"states must be an integer in [1, {MAX_STATES}], got {states}")
+    if not (isinstance(step, float | int) and math.isfinite(step) and step > 0):
+        raise DrakeBrakeError(f"step must be > 0 s, got {step}")
+    if not (isinstance(repeats, int | np.integer) and 1 <= repeats <= 1000):
+        raise DrakeBrakeError(f"repeats must be an integer in [1, 1000], got {repeats}")
+
+
+class ProgressBar:
+    """A plain text bar on stderr: [#####.....] 12/150 label."""
+
+    def __init__(self, total: int, *, enabled: bool = True, width: int = 30):
+        self.total, self.done, self.enabled, self.width = total, 0, enabled, width
+
+    def update(self, label: str = "") -> None:
+        self.done += 1
+        if not self.enabled:
+            return
+        filled = int(self.width * self.done / max(self.total, 1))
+        bar = "#" * filled + "." * (self.width - filled)
+        end = "\n" if self.done >= self.total else ""
+        sys.stderr.write(f"\r[{bar}] {self.done}/{self.total} {label:40s}{end}")
+        sys.stderr.flush()
+
+
+def run(
+    *,
+    states: int = DEFAULT_STATES,
+    seed: int = DEFAULT_SEED,
+    controllers: Sequence[str] = CONTROLLER_NAMES,
+    predictors: Sequence[str] = PREDICTORS,
+    step: float = DEFAULT_STEP,
+    repeats: int = DEFAULT_REPEATS,
+    progress: bool = False,
+    scheme: str | None = None,
+) -> list[CampaignResult]:
+    """The campaign: one CampaignResult per controller × predictor, in that order.
+
+    `scheme` is the varying-inertia predictor's (start or midpoint; None: its per-law default).
+    """
+    check_run_args(states, step, repeats)
+    if scheme is not None:
+        _check_choice("scheme", scheme, SCHEMES, all_allowed=False)
+    for c in controllers:
+        _check_choice("controller", c, CONTROLLER_NAMES)
+    for p in predictors:
+        _check_choice("predictor", p, PREDICTORS)
+    bar = ProgressBar(len(controllers) * states, enabled=progress)
+    results = []
+    for controller in controllers:
+        params = CAMPAIGN_CONTROLLERS[controller]
+        sim = BrakingSimulator(params)
+        robot = sim.robot
+        law = BrakingLaw(params, robot.limits.effort)
+        dt = params.control_period
+        built = {p: make_predictor(p, robot=robot, law=law, step=step) for p in predictors}
+        if "varying_inertia" in built:
+            built["varying_inertia"] = VaryingInertiaPredictor(
+                robot=robot, law=law, step=step, scheme=scheme
+            )
+        Q, V = campaign_states(robot.limits, states, seed)
+        acc = {
+            p: {k: [] for k in ("final", "path", "ms", "cpu", "n", "stop", "true_stop")}
+            for p in predictors
+        }
+        for q0, v0 in zip(Q, V, strict=True):
+            log = sim.run(q0, v0)
+            k = log.stop_index if log.stopped else len(log.t) - 1
+            t_true, ee_true = log.t[: k + 1], log.ee[: k + 1]
+            for name, predictor in built.items():
+                prediction = predictor.predict(q0, v0)  # also warms the caches
+                a = acc[name]
+                for _ in range(repeats):
+                    start, cpu = time.perf_counter(), time.thread_time()
+                    predictor.predict(q0, v0)
+                    a["ms"].append(1e3 * (time.perf_counter() - start))
+                    a["cpu"].append(1e3 * (time.thread_time() - cpu))
+                a["n"].append(len(prediction.t))
+                a["final"].append(prediction.final_ee - ee_true[-1])
+                a["path"].append(path_error(t_true, ee_true, prediction.t, prediction.ee, dt))
+                a["stop"].append(prediction.stop_time)
+                a["true_stop"].append(log.stop_time)
+            bar.update(controller)
+        for name in predictors:
+            a = acc[name]
+            results.append(
+                CampaignResult(
+                    controller=controller,
+                    predictor=name,
+                    final_error=np.array(a["final"]),
+                    path_error=np.array(a["path"]),
+                    compute_ms=np.array(a["ms"]),
+                    cpu_ms=np.array(a["cpu"]),
+                    samples=np.array(a["n"]),
+                    stop_time=np.array(a["stop"]),
+                    true_stop_time=np.array(a["true_stop"]),
+                    scheme=getattr(built[name], "scheme", None),
+                )
+            )
+    return results
+
+
+def format_table(results: Sequence[CampaignResult]) -> str:
+    head = (
+        f"{'controller':14s} {'predictor':17s} {'N':>4s} {'max final':>10s} {'med final':>10s} "
+        f"{'max path':>10s} {'med ms':>8s} {'p99 ms':>8s}"
+    )
+    lines = [head, "-" * len(head)]
+    for r in results:
+        s = r.summary()
+
+        def f(key, scale=1.0, fmt="10.5f", s=s):
+            return f"{s[key] * scale:{fmt}}" if s[key] is not None else f"{'n/a':>{fmt[:-2]}}"
+
+        lines.append(
+            f"{r.controller:14s} {r.predictor:17s} {s['n_states']:4d} "
+            f"{f('max_final_error_m')} {f('median_final_error_m')} {f('max_path_error_m')} "
+            f"{f('median_compute_ms', fmt='8.3f')} {f('p99_compute_ms', fmt='8.3f')}"
+        )
+    return "\n".join(lines)
+
+
+def plot(results: Sequence[CampaignResult], directory: Path) -> list[Path]:
+    """Per predictor: errors_<predictor>.png (final-error vectors, like figs 4.3/4.4) and
+    compute_<predictor>.png (compute time per state, like fig 4.5)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    directory.mkdir(parents=True, exist_ok=True)
+    written = []
+    for predictor in dict.fromkeys(r.predictor for r in results):
+        rows = [r for r in results if r.predictor == predictor]
+        fig = plt.figure(figsize=(7, 6))
+        ax = fig.add_subplot(projection="3d")
+        for r in rows:
+            d = 1e3 * r.final_error
+            worst = 1e3 * np.max(r.final_error_norm)
+            ax.scatter(d[:, 0], d[:, 1], d[:, 2], label=f"{r.controller} (max {worst:.2f} mm)")
+        ax.set_xlabel("x error [mm]")
+        ax.set_ylabel("y error [mm]")
+        ax.set_zlabel("z error [mm]")
+        ax.set_title(f"final end-effector error, {predictor} ({len(rows[0].path_error)} states)")
+        ax.legend(fontsize=8)
+        path = directory / f"errors_{predictor}.png"
+        fig.savefig(path, dpi=120, bbox_inches="tight")
+        plt.close(fig)
+        written.append(path)
+        fig, ax = plt.subplots(figsize=(7, 4))
+        for r in rows:
+            ms = r.compute_ms.reshape(len(r.path_error), -1).mean(axis=1)
+            ax.plot(np.arange(1, len(ms) + 1), ms, "o-", ms=3, label=r.controller)
+        ax.set_xlabel("state")
+        ax.set_ylabel("compute time per prediction [ms]")
+        ax.set_yscale("log")
+        ax.set_title(f"compute time, {predictor} (FK of the samples included)")
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=8)
+        path = directory / f"compute_{predictor}.png"
+        fig.savefig(path, dpi=120, bbox_inches="tight")
+        plt.close(fig)
+        written.append(path)
+    return written
+
+
+def write_json(results: Sequence[CampaignResult], path: Path, **meta) -> None:
+    doc = {**meta, "results": [r.summary() for r in results]}
+    path.write_text(json.dumps(doc, indent=2) + "\n")
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="drake-brake validate",
+        description="Prediction accuracy and compute time campaign (thesis §4.4).",
+    )
+    p.add_argument("--states", type=int, default=DEFAULT_STATES, help="number of states (50)")
+    p.add_argument("--seed", type=int, default=DEFAULT_SEED, help="seed of the velocity signs")
+    p.add_argument(
+        "--controller", default="all", help=f"one of {', '.join(CONTROLLER_NAMES)}, or all"
+    )
+    p.add_argument("--predictor", default="all", help=f"one of {', '.join(PREDICTORS)}, or all")
+    p.add_argument("--step", type=float, default=DEFAULT_STEP, help="varying-inertia Δ, s (0.01)")
+    p.add_argument(
+        "--scheme",
+        help=f"varying-inertia scheme: {', '.join(SCHEMES)} (default: midpoint for simultaneous, "
+        "start for the others)",
+    )
+    p.add_argument("--repeats", type=int, default=DEFAULT_REPEATS, help="timed calls per state")
+    p.add_argument("--json", type=Path, help="write the per controller × predictor summary here")
+    p.add_argument("--plots", type=Path, help="write the error and compute-time PNGs here")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    return p
+
+
+def check_output_paths(json_path: Path | None, plots: Path | None) -> None:
+    if json_path is not None:
+        if json_path.is_dir():
+            raise DrakeBrakeError(f"--json: '{json_path}' is a directory; give a file path")
+        if not json_path.parent.is_dir():
+            raise DrakeBrakeError(f"--json: directory '{json_path.parent}' does not exist")
+    if plots is not None and plots.exists() and not plots.is_dir():
+        raise DrakeBrakeError(f"--plots: '{plots}' exists and is not a directory")
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    controllers = _check_choice("--controller", args.controller, CONTROLLER_NAMES)
+    predictors = _check_choice("--predictor", args.predictor, PREDICTORS)
+    check_run_args(args.states, args.step, args.repeats)
+    if args.scheme is not None:
+        _check_choice("--scheme", args.scheme, SCHEMES, all_allowed=False)
+    check_output_paths(args.json, args.plots)
+    results = run(
+        states=args.states,
+        seed=args.seed,
+        controllers=controllers,
+        predictors=predictors,
+        step=args.step,
+        repeats=args.repeats,
+        progress=not args.no_progress,
+        scheme=args.scheme,
+    )
+    print(format_table(results))
+    if args.json is not None:
+        write_json(
+            results,
+            args.json,
+            seed=args.seed,
+            step_s=args.step,
+            scheme=args.scheme or "default (per controller)",
+            repeats=args.repeats,
+        )
+        print(f"wrote {args.json}")
+    if args.plots is not None:
+        for path in plot(results, args.plots):
+            print(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,173 @@
+"""make_diagram: the wiring, the scene geometry, and no contact forces robot–obstacle."""
+
+import numpy as np
+import pytest
+from pydrake.geometry import Meshcat, Role
+from pydrake.multibody.plant import MultibodyPlant
+
+from drake_brake.diagram import add_world, make_clearance, make_diagram
+from drake_brake.errors import DrakeBrakeError
+from drake_brake.scenario import load_scenario
+
+# Joint 1 turned so that the flange sits inside the sphere (its centre at joint 1 = 0).
+Q_IN_SPHERE = np.array([0.0, 0.0, 0.0, -1.401, 0.0, 1.539, 0.0])
+
+
+def _connections(diagram) -> dict[tuple[str, str], tuple[str, str]]:
+    """(system, input port) -> (system, output port), by names."""
+    out = {}
+    for (dst, i), (src, o) in diagram.connection_map().items():
+        out[(dst.get_name(), dst.get_input_port(i).get_name())] = (
+            src.get_name(),
+            src.get_output_port(o).get_name(),
+        )
+    return out
+
+
+@pytest.fixture(scope="module")
+def sphere():
+    return load_scenario("sphere")
+
+
+@pytest.fixture(scope="module")
+def built(sphere):
+    return make_diagram(sphere)
+
+
+def test_systems_and_wiring(built):
+    diagram, h = built
+    names = {s.get_name() for s in diagram.GetSystems()}
+    assert {
+        "nominal_controller",
+        "braking_controller",
+        "predictor",
+        "trigger",
+        "torque_switch",
+    } <= names
+    assert h.plant.time_step() == 0.0  # continuous: the runner integrates it (RK3)
+    assert h.visualizer is None
+    assert set(h.loggers) >= {"state", "actuation", "predicted_distance", "fired"}
+    # The switch drives the plant; the trigger feeds the switch.
+    connections = _connections(diagram)
+    plant_name = h.plant.get_name()
+    assert connections[(plant_name, "actuation")] == ("torque_switch", "actuation")
+    assert connections[("torque_switch", "fired")] == ("trigger", "fired")
+    assert connections[("torque_switch", "nominal_actuation")] == (
+        "nominal_controller",
+        "actuation",
+    )
+    assert connections[("torque_switch", "braking_actuation")] == (
+        "braking_controller",
+        "actuation",
+    )
+    assert connections[("trigger", "prediction")] == ("predictor", "prediction")
+    assert connections[("trigger", "query_object")][1] == "query"
+    for system in ("nominal_controller", "braking_controller", "predictor"):
+        assert connections[(system, "state")] == (plant_name, "state")
+
+
+def test_braking_disabled_leaves_the_nominal_controller_alone(sphere):
+    s = load_scenario("sphere", override="braking_enabled: false")
+    diagram, h = make_diagram(s)
+    assert h.trigger is None and h.predictor is None and h.braking is None and h.switch is None
+    connections = _connections(diagram)
+    assert connections[(h.plant.get_name(), "actuation")] == ("nominal_controller", "actuation")
+
+
+def test_the_arm_passes_through_obstacles_but_distances_see_them(built, sphere):
+    """No contact force robot–obstacle in the simulated plant; the Clearance (its own diagram)
+    and the trigger's pairs on the simulated SceneGraph measure the same penetration."""
+    diagram, h = built
+    context = diagram.CreateDefaultContext()
+    plant_context = h.plant.GetMyMutableContextFromRoot(context)
+    h.plant.SetPositions(plant_context, Q_IN_SPHERE)
+    query = h.scene_graph.get_query_output_port().Eval(h.scene_graph.GetMyContextFromRoot(context))
+    assert query.ComputePointPairPenetration() == []
+    contact = h.plant.get_contact_results_output_port().Eval(plant_context)
+    assert contact.num_point_pair_contacts() == 0
+    assert contact.num_hydroelastic_contacts() == 0
+    d = h.clearance.distance(Q_IN_SPHERE)
+    assert d < -0.05  # the flange is deep inside the 0.1 m sphere
+    pairs = h.clearance.pairs_for(h.scene_graph.model_inspector())
+    assert h.clearance.min_distance(query, pairs) == pytest.approx(d, abs=1e-12)
+
+
+def test_both_worlds_hold_the_same_geometry(sphere):
+    from pydrake.systems.framework import DiagramBuilder
+
+    worlds = [add_world(DiagramBuilder(), sphere, robot_pushed=p) for p in (False, True)]
+    names = []
+    for w in worlds:
+        inspector = w.scene_graph.model_inspector()
+        names.append(
+            sorted(inspector.GetName(g) for g in inspector.GetAllGeometryIds(Role.kProximity))
+        )
+    assert names[0] == names[1]
+    assert any("sphere" in n for n in names[0])
+    assert isinstance(worlds[0].plant, MultibodyPlant)
+
+
+def test_several_obstacles_at_once():
+    """The distance to a scene is the minimum over its obstacles."""
+    obstacles = {
+        "sphere": "!Sphere {center: [-0.4, 0, 0.7], radius: 0.1}",
+        "box": "!Box {center: [0.3, 0.5, 0.6], size: [0.2, 0.2, 0.2], rpy: [0, 0, 0.5]}",
+        "plane": "!Plane {point: [0, 0, 0.2], normal: [0, 0, -1]}",  # a ceiling at 0.2 m
+    }
+    override = "robot: {monitored_bodies: [lwr_link_4, lwr_link_5, lwr_link_6, lwr_link_7]}\n"
+    single = {}
+    q = np.array([0.4, 0.3, 0.0, -1.0, 0.0, 0.5, 0.0])
+    for name, text in obstacles.items():
+        s = load_scenario("sphere", override=override + f"scene: {{obstacles: [{text}]}}")
+        single[name] = make_clearance(s)[0].distance(q)
+    everything = ", ".join(obstacles.values())
+    s = load_scenario("sphere", override=override + f"scene: {{obstacles: [{everything}]}}")
+    clearance, _ = make_clearance(s)
+    assert clearance.distance(q) == pytest.approx(min(single.values()), abs=1e-12)
+    assert single["plane"] < 0  # the forearm is above the 0.2 m ceiling: inside it
+    assert single["sphere"] > 0 and single["box"] > 0
+
+
+def test_directives_scene_equals_the_scenario_sphere(sphere):
+    s = load_scenario(
+        "sphere",
+        override="scene: {obstacles: [], directives: "
+        "package://drake_brake_models/scenes/sphere_obstacle.dmd.yaml}",
+    )
+    from_directives, _ = make_clearance(s)
+    from_scenario, _ = make_clearance(sphere)
+    for a1 in (-0.6, -0.3, 0.0):
+        q = Q_IN_SPHERE.copy()
+        q[0] = a1
+        assert from_directives.distance(q) == pytest.approx(from_scenario.distance(q), abs=1e-12)
+
+
+def test_meshcat_adds_the_visualizer(sphere):
+    s = load_scenario("sphere", override="braking_enabled: false")
+    diagram, h = make_diagram(s, meshcat=Meshcat())
+    assert h.visualizer is not None
+    assert h.visualizer in list(diagram.GetSystems())
+
+
+def test_braking_without_obstacles_is_refused():
+    s = load_scenario("sphere", override="scene: {obstacles: []}")
+    with pytest.raises(DrakeBrakeError, match=r"scene: nothing to brake for"):
+        make_diagram(s)
+    # The motion alone runs.
+    s = load_scenario("sphere", override="{scene: {obstacles: []}, braking_enabled: false}")
+    _, h = make_diagram(s)
+    assert h.clearance.distance(Q_IN_SPHERE) == np.inf
+
+
+def test_directives_models_must_be_welded(tmp_path):
+    sdf = tmp_path / "ball.sdf"
+    sdf.write_text(
+        "<?xml version='1.0'?><sdf version='1.9'><model name='ball'><link name='ball'>"
+        "<collision name='c'><geometry><sphere><radius>0.1</radius></sphere></geometry>"
+        "</collision></link></model></sdf>"
+    )
+    dmd = tmp_path / "free.dmd.yaml"
+    dmd.write_text(f"directives:\n- add_model:\n    name: ball\n    file: file://{sdf}\n")
+    s = load_scenario("sphere", override=f"scene: {{obstacles: [], directives: '{dmd}'}}")
+    with pytest.raises(DrakeBrakeError, match=r"scene\.directives: every model must be welded"):
+        make_diagram(s)

@@ -1,0 +1,242 @@
+"""Braking-trajectory predictors: accuracy against the braking simulation, convergence, errors."""
+
+import numpy as np
+import pytest
+
+from drake_brake.braking import BrakingLaw, BrakingParams
+from drake_brake.dynamics import Dynamics
+from drake_brake.errors import DrakeBrakeError
+from drake_brake.prediction import PREDICTORS, Prediction, Predictor, make_predictor
+from drake_brake.prediction.constant_inertia import ConstantInertiaPredictor
+from drake_brake.prediction.exact import ExactPredictor
+from drake_brake.prediction.varying_inertia import VaryingInertiaPredictor
+from drake_brake.robot import Robot
+from drake_brake.simulation import BrakingSimulator
+
+NOMINAL_Q = np.array([0.0, 0.5, 0.0, -1.2, 0.0, 0.8, 0.0])
+
+# Two coaxial vertical revolute joints, link 2 carrying an off-axis mass and the end-effector
+# frame 0.5 m out: rotations about one fixed vertical axis, so M is constant (and coupled:
+# [[I1 + I2, I2], [I2, I2]]), C q̇ = 0 and g = 0 — the constant-inertia model is exact here.
+COAXIAL_URDF = """<?xml version="1.0"?>
+<robot name="coaxial">
+  <link name="base"/>
+  <link name="link1">
+    <inertial><origin xyz="0.1 0 0"/><mass value="3.0"/>
+      <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.02"/></inertial>
+  </link>
+  <link name="link2">
+    <inertial><origin xyz="0.3 0 0.05"/><mass value="2.0"/>
+      <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.03"/></inertial>
+  </link>
+  <link name="tool"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="link1"/>
+    <axis xyz="0 0 1"/><limit lower="-3" upper="3" velocity="2.0" effort="100"/></joint>
+  <joint name="j2" type="revolute"><parent link="link1"/><child link="link2"/>
+    <origin xyz="0 0 0.1"/><axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" velocity="3.0" effort="40"/></joint>
+  <joint name="tool_joint" type="fixed"><parent link="link2"/><child link="tool"/>
+    <origin xyz="0.5 0 0"/></joint>
+  <transmission name="t1"><type>transmission_interface/SimpleTransmission</type>
+    <joint name="j1"><hardwareInterface>hardware_interface/EffortJointInterface</hardwareInterface>
+    </joint><actuator name="m1"><mechanicalReduction>1</mechanicalReduction></actuator>
+  </transmission>
+  <transmission name="t2"><type>transmission_interface/SimpleTransmission</type>
+    <joint name="j2"><hardwareInterface>hardware_interface/EffortJointInterface</hardwareInterface>
+    </joint><actuator name="m2"><mechanicalReduction>1</mechanicalReduction></actuator>
+  </transmission>
+</robot>
+"""
+
+
+@pytest.fixture(scope="module")
+def coaxial_model(tmp_path_factory):
+    path = tmp_path_factory.mktemp("models") / "coaxial.urdf"
+    path.write_text(COAXIAL_URDF)
+    return str(path)
+
+
+def coaxial_params(controller: str) -> BrakingParams:
+    # Gains giving time constants near 0.03 s on this arm's modal inertias (~0.1–0.5 kg·m²).
+    return BrakingParams(controller=controller, damping=[12.0, 4.0])
+
+
+@pytest.mark.parametrize("controller", ["simultaneous", "hypercube", "joint_damping"])
+def test_constant_inertia_matches_simulation_where_inertia_is_constant(coaxial_model, controller):
+    params = coaxial_params(controller)
+    sim = BrakingSimulator(params, model=coaxial_model, base_frame="base", ee_frame="tool")
+    robot = sim.robot
+    dynamics = Dynamics(robot.plant)
+    q0, v0 = np.array([0.3, -0.5]), np.array([2.0, -3.0])
+    log = sim.run(q0, v0)
+    assert log.stopped
+    # The premise: M, C q̇ and g do not change along the braking motion.
+    M0, Cv0, g0 = dynamics.terms(log.q[0], log.v[0])
+    for k in (len(log.t) // 2, log.stop_index):
+        M, Cv, g = dynamics.terms(log.q[k], log.v[k])
+        np.testing.assert_allclose(M, M0, atol=1e-12)
+        np.testing.assert_allclose(Cv, 0.0, atol=1e-12)
+        np.testing.assert_allclose(g, 0.0, atol=1e-12)
+    assert abs(M0[0, 1]) > 0.1  # coupled: K_d diagonal does not decouple it
+    predictor = make_predictor(
+        "constant_inertia", robot=robot, law=BrakingLaw(params, robot.limits.effort)
+    )
+    p = predictor.predict(q0, v0)
+    truth = log.ee[log.stop_index]
+    # What is left is the 1 kHz zero-order hold of the simulated controller.
+    tolerance = 2e-3 if controller == "joint_damping" else 2e-4
+    np.testing.assert_allclose(p.final_ee, truth, atol=tolerance)
+    assert abs(p.stop_time - log.stop_time) <= 0.004
+    np.testing.assert_allclose(p.q[-1], log.q[log.stop_index], atol=tolerance)
+
+
+def test_constant_inertia_matches_simulation_when_only_joint_1_moves(robot):
+    """On the LWR, M does not depend on q1 (vertical first axis). Braking joint 1 alone with
+    simultaneous braking keeps the motion on joint 1 (q̈ = −r q̇; only Algorithm 3's last-period
+    dead-beat nudges the other joints, by ~1e-5 rad), so M stays constant."""
+    params = BrakingParams(controller="simultaneous")
+    sim = BrakingSimulator(params)
+    dynamics = Dynamics(sim.robot.plant)
+    q0 = NOMINAL_Q.copy()
+    v0 = np.zeros(7)
+    v0[0] = robot.limits.velocity[0]
+    log = sim.run(q0, v0)
+    assert log.stopped
+    q_end = log.q[log.stop_index]
+    assert abs(q_end[0] - q0[0]) > 0.01  # it did move
+    np.testing.assert_allclose(q_end[1:], q0[1:], atol=1e-4)
+    shifted = q0.copy()
+    shifted[0] += 1.0
+    np.testing.assert_allclose(dynamics.mass_matrix(shifted), dynamics.mass_matrix(q0), atol=1e-12)
+    np.testing.assert_allclose(dynamics.mass_matrix(q_end), dynamics.mass_matrix(q0), atol=1e-4)
+    law = BrakingLaw(params, sim.robot.limits.effort)
+    p = make_predictor("constant_inertia", robot=sim.robot, law=law).predict(q0, v0)
+    np.testing.assert_allclose(p.final_ee, log.ee[log.stop_index], atol=2e-4)
+
+
+@pytest.fixture(scope="module")
+def simultaneous_setup():
+    params = BrakingParams(controller="simultaneous")
+    sim = BrakingSimulator(params)
+    return sim, BrakingLaw(params, sim.robot.limits.effort)
+
+
+@pytest.mark.parametrize("scheme", ["start", "midpoint"])
+def test_varying_inertia_converges_to_exact(simultaneous_setup, scheme):
+    sim, law = simultaneous_setup
+    robot = sim.robot
+    states = [
+        (NOMINAL_Q, robot.limits.velocity),
+        (np.array([1.0, -0.6, 0.8, -1.5, -1.0, 1.2, 0.5]), -robot.limits.velocity),
+    ]
+    exact = make_predictor("exact", robot=robot, law=law)
+    errors = []
+    for step in (0.04, 0.02, 0.01, 0.005):
+        predictor = VaryingInertiaPredictor(robot=robot, law=law, step=step, scheme=scheme)
+        errors.append(
+            max(
+                np.linalg.norm(predictor.predict(q, v).final_ee - exact.predict(q, v).final_ee)
+                for q, v in states
+            )
+        )
+    assert all(b < a for a, b in zip(errors, errors[1:], strict=False)), errors
+    assert errors[-1] < 2e-3
+
+
+def test_exact_matches_braking_simulation(simultaneous_setup):
+    sim, law = simultaneous_setup
+    q0, v0 = NOMINAL_Q, sim.robot.limits.velocity
+    log = sim.run(q0, v0)
+    p = make_predictor("exact", robot=sim.robot, law=law).predict(q0, v0)
+    assert p.stop_time == pytest.approx(log.stop_time)
+    n = log.stop_index + 1
+    np.testing.assert_allclose(p.q, log.q[:n], atol=1e-6)
+    np.testing.assert_allclose(p.ee, log.ee[:n], atol=1e-5)
+
+
+@pytest.mark.parametrize("controller", ["simultaneous", "hypercube", "joint_damping"])
+@pytest.mark.parametrize("name", PREDICTORS)
+def test_prediction_is_well_formed(robot, controller, name):
+    law = BrakingLaw(BrakingParams(controller=controller), robot.limits.effort)
+    predictor = make_predictor(name, robot=robot, law=law)
+    assert isinstance(predictor, Predictor)
+    q0, v0 = NOMINAL_Q, robot.limits.velocity
+    p = predictor.predict(q0, v0)
+    assert isinstance(p, Prediction)
+    N = len(p.t)
+    assert p.q.shape == (N, 7) and p.v.shape == (N, 7) and p.ee.shape == (N, 3)
+    assert p.t[0] == 0.0 and np.all(np.diff(p.t) > 0)
+    np.testing.assert_array_equal(p.q[0], q0)
+    np.testing.assert_array_equal(p.v[0], v0)
+    assert p.t[-1] == pytest.approx(p.stop_time)
+    assert np.max(np.abs(p.v[-1])) <= 0.01 + 1e-12
+    np.testing.assert_allclose(p.ee, robot.ee_positions(p.q), atol=1e-12)
+
+
+@pytest.mark.parametrize("controller", ["simultaneous", "hypercube", "joint_damping"])
+def test_prediction_that_does_not_stop_reports_infinite_stop_time(robot, controller):
+    """Cut at max_time before rest: stop_time = inf, which the trigger treats as brake now."""
+    law = BrakingLaw(BrakingParams(controller=controller), robot.limits.effort)
+    for predictor in (
+        ConstantInertiaPredictor(robot=robot, law=law, max_time=0.01),
+        VaryingInertiaPredictor(robot=robot, law=law, step=0.004, max_time=0.01),
+        ExactPredictor(robot=robot, law=law, max_time=0.01),
+    ):
+        p = predictor.predict(NOMINAL_Q, robot.limits.velocity)
+        assert p.stop_time == np.inf, predictor.name
+        assert p.t[-1] == pytest.approx(0.01) and np.all(np.diff(p.t) > 0), predictor.name
+
+
+def test_make_predictor_rejects_bad_names_and_steps(robot):
+    law = BrakingLaw(BrakingParams(), robot.limits.effort)
+    with pytest.raises(
+        DrakeBrakeError,
+        match="predictor: unknown 'kalman'; allowed: constant_inertia, varying_inertia, exact",
+    ):
+        make_predictor("kalman", robot=robot, law=law)
+    for step in (0.0, -0.01, float("nan"), float("inf")):
+        with pytest.raises(DrakeBrakeError, match="predictor step must be > 0 s"):
+            make_predictor("varying_inertia", robot=robot, law=law, step=step)
+    with pytest.raises(DrakeBrakeError, match="scheme: unknown 'euler'; allowed: start, midpoint"):
+        VaryingInertiaPredictor(robot=robot, law=law, scheme="euler")
+
+
+@pytest.mark.parametrize("name", PREDICTORS)
+def test_predict_rejects_bad_states(robot, name):
+    law = BrakingLaw(BrakingParams(), robot.limits.effort)
+    predictor = make_predictor(name, robot=robot, law=law)
+    v = robot.limits.velocity
+    with pytest.raises(DrakeBrakeError, match=r"state: q must have shape \(7,\), got \(6,\)"):
+        predictor.predict(NOMINAL_Q[:6], v)
+    with pytest.raises(DrakeBrakeError, match=r"state: v must have shape \(7,\)"):
+        predictor.predict(NOMINAL_Q, np.zeros(8))
+    bad = NOMINAL_Q.copy()
+    bad[3] = np.nan
+    with pytest.raises(DrakeBrakeError, match="state: q must be finite"):
+        predictor.predict(bad, v)
+    with pytest.raises(DrakeBrakeError, match="state: v must be finite"):
+        predictor.predict(NOMINAL_Q, np.full(7, np.inf))
+
+
+def test_robot_fixture_is_the_default_lwr(robot):
+    assert isinstance(robot, Robot) and robot.n == 7
+
+
+@pytest.mark.parametrize("name", PREDICTORS)
+def test_prediction_at_rest_is_one_row(robot, name):
+    law = BrakingLaw(BrakingParams(), robot.limits.effort)
+    v = np.zeros(7)
+    v[6] = 0.005  # below the rest velocity, 0.01 rad/s
+    p = make_predictor(name, robot=robot, law=law).predict(NOMINAL_Q, v)
+    assert p.stop_time == 0.0 and len(p.t) == 1
+    np.testing.assert_array_equal(p.q[0], NOMINAL_Q)
+
+
+def test_varying_inertia_default_scheme_per_law(robot):
+    for controller, scheme in (
+        ("simultaneous", "midpoint"),
+        ("hypercube", "start"),
+        ("joint_damping", "start"),
+    ):
+        law = BrakingLaw(BrakingParams(controller=controller), robot.limits.effort)
+        assert make_predictor("varying_inertia", robot=robot, law=law).scheme == scheme

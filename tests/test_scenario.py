@@ -1,0 +1,196 @@
+"""Scenario loading: the shipped files, overrides, and errors that name the field."""
+
+import dataclasses
+
+import pytest
+
+from drake_brake.errors import DrakeBrakeError
+from drake_brake.scenario import (
+    DIAGRAMS_DIR,
+    Box,
+    Plane,
+    Scenario,
+    Sphere,
+    load_scenario,
+    scenario_to_yaml,
+)
+
+
+def test_default_is_the_sphere_scenario_of_table_6_1():
+    s = load_scenario()
+    assert s.name == "sphere"
+    (sphere,) = s.scene.obstacles
+    assert isinstance(sphere, Sphere)
+    assert sphere.center == [-0.4, 0.0, 0.7] and sphere.radius == 0.1
+    assert s.threshold == 0.05
+    assert (s.braking.controller, s.braking.smoothing) == ("simultaneous", "oscillation_check")
+    assert s.predictor.name == "varying_inertia"
+    assert s.braking_enabled
+    assert s.braking.control_period == s.control_period == 0.001
+
+
+def test_plane_scenario_of_table_6_2():
+    s = load_scenario("plane")
+    (plane,) = s.scene.obstacles
+    assert isinstance(plane, Plane)
+    assert plane.point == [0.0, -0.0013, 0.0] and plane.normal == [0.0, 1.0, 0.0]
+    assert s.braking.controller == "joint_damping"
+    assert s.predictor.name == "constant_inertia"
+    assert s.robot.monitored_bodies == ["lwr_link_5", "lwr_link_6", "lwr_link_7"]
+
+
+def test_every_shipped_scenario_loads():
+    files = sorted(DIAGRAMS_DIR.glob("*.yaml"))
+    assert {f.stem for f in files} >= {"sphere", "plane", "sphere_constant"}
+    for f in files:
+        assert load_scenario(f).name
+
+
+def test_sphere_constant_differs_from_sphere_only_in_the_predictor():
+    a, b = load_scenario("sphere"), load_scenario("sphere_constant")
+    assert b.predictor.name == "constant_inertia"
+    b.predictor = a.predictor
+    b.name = a.name
+    b.description = a.description
+    assert scenario_to_yaml(a) == scenario_to_yaml(b)
+
+
+def test_override_merges_on_top_of_the_file():
+    s = load_scenario("sphere", override="threshold: 0.1\npredictor: {name: constant_inertia}")
+    assert s.threshold == 0.1
+    assert s.predictor.name == "constant_inertia"
+    assert s.predictor.step == 0.01  # kept from the file
+    assert s.scene.obstacles[0].radius == 0.1
+    s = load_scenario("sphere", override="control_period: 0.002")
+    assert s.braking.control_period == 0.002  # follows control_period
+
+
+def test_several_obstacle_types():
+    s = load_scenario(
+        "sphere",
+        override="""
+scene:
+  obstacles:
+    - !Sphere {center: [0.5, 0, 0.5], radius: 0.05}
+    - !Box {center: [0, 0.6, 0.3], size: [0.2, 0.1, 0.6], rpy: [0, 0, 0.3]}
+    - !Plane {point: [0, 0, -0.1], normal: [0, 0, 2]}
+""",
+    )
+    assert [type(o) for o in s.scene.obstacles] == [Sphere, Box, Plane]
+    assert s.scene.obstacles[1].rpy == [0.0, 0.0, 0.3]
+
+
+def test_round_trip_through_yaml():
+    s = load_scenario("plane")
+    again = load_scenario(text=scenario_to_yaml(s))
+    assert dataclasses.asdict(again) == dataclasses.asdict(s)
+
+
+@pytest.mark.parametrize(
+    "override, match",
+    [
+        ("thresold: 0.1", r"thresold: unknown key; allowed: name, description, robot"),
+        (
+            "braking: {controler: hypercube}",
+            r"braking\.controler: unknown key; allowed: controller",
+        ),
+        (
+            "scene: {obstacles: [!Sphere {center: [0, 0, 0], radius: 0.1, colour: red}]}",
+            r"scene\.obstacles\[0\]\.colour: unknown key; allowed: name, center, radius",
+        ),
+        (
+            "scene: {obstacles: [!Cone {radius: 0.1}]}",
+            r"scene\.obstacles\[0\]: unknown type !Cone; allowed: !Sphere, !Box, !Plane",
+        ),
+        (
+            "scene: {obstacles: [{radius: 0.1, size: [1, 1, 1]}]}",  # untagged: a Sphere
+            r"scene\.obstacles\[0\]\.size: unknown key; allowed: name, center, radius",
+        ),
+        (
+            "scene: {obstacles: [!Sphere {radius: -0.1}]}",
+            r"scene\.obstacles\[0\]\.radius must be > 0 m, got -0\.1",
+        ),
+        (
+            "scene: {obstacles: [!Box {size: [0.1, 0, 0.1]}]}",
+            r"scene\.obstacles\[0\]\.size: every edge must be > 0 m",
+        ),
+        (
+            "scene: {obstacles: [!Plane {normal: [0, 0, 0]}]}",
+            r"scene\.obstacles\[0\]\.normal must be non-zero",
+        ),
+        (
+            "scene: {obstacles: [!Sphere {center: [0, 0]}]}",
+            r"scene\.obstacles\[0\]\.center must be 3 finite numbers",
+        ),
+        ("threshold: -0.01", r"threshold \(ε\) must be ≥ 0 m, got -0\.01"),
+        ("threshold: .nan", r"threshold \(ε\) must be ≥ 0 m"),
+        ("threshold: abc", r"--scenario-text: could not convert string to float: 'abc'"),
+        (
+            "motion: {waypoints: [[0, 0, 0, 2.5, 0, 0, 0]], durations: [3.0]}",
+            r"motion\.waypoints\[0\]: lwr_a4 = 2\.5 rad is outside the joint limits "
+            r"\[-2\.0944, 2\.0944\] rad",
+        ),
+        ("motion: {initial: [0, 0, 0]}", r"motion\.initial needs 7 joint angles"),
+        ("motion: {durations: [1.0, 0.2]}", r"motion\.durations\[1\] = 0\.2 s is too short"),
+        (
+            "braking: {controller: stop_now}",
+            r"braking\.controller: unknown 'stop_now'; allowed: joint_damping, hypercube, "
+            r"simultaneous",
+        ),
+        ("braking: {smoothing: magic}", r"braking\.smoothing: unknown 'magic'"),
+        ("braking: {damping: [1, 2]}", r"braking\.damping: needs 7 gains"),
+        (
+            "braking: {control_period: 0.002}",
+            r"braking\.control_period \(0\.002 s\) must equal control_period \(0\.001 s\)",
+        ),
+        (
+            "predictor: {name: crystal_ball}",
+            r"predictor\.name: unknown 'crystal_ball'; allowed: constant_inertia, varying_inertia, "
+            r"exact",
+        ),
+        ("predictor: {step: 0}", r"predictor\.step must be > 0 s"),
+        ("control_period: 0", r"control_period must be in \(0, 0\.1\] s"),
+        ("duration: -1", r"duration must be > 0 s"),
+        ("name: '../x'", r"name must be a non-empty word"),
+        ("robot: {model: nowhere.urdf}", r"robot model: no such file 'nowhere\.urdf'"),
+        ("robot: {ee_frame: hand}", r"robot model: no end-effector frame 'hand'"),
+        (
+            "robot: {monitored_bodies: [lwr_link_9]}",
+            r"robot\.monitored_bodies\[0\]: the robot has no body 'lwr_link_9'",
+        ),
+        ("scene: {directives: nowhere.dmd.yaml}", r"scene\.directives: no such file"),
+        ("visualization: {publish_period: 0}", r"visualization\.publish_period must be > 0 s"),
+        ("robot: [1, 2]", r"robot: must be a mapping of keys"),
+        ("threshold: [0.1", r"--scenario-text: not valid YAML"),
+    ],
+)
+def test_bad_input_names_the_field(override, match):
+    with pytest.raises(DrakeBrakeError, match=match):
+        load_scenario("sphere", override=override)
+
+
+def test_bad_file_names_the_file(tmp_path):
+    path = tmp_path / "bad.yaml"
+    path.write_text("name: bad\nscene: {obstacles: [!Sphere {radius: -1}]}\n")
+    with pytest.raises(DrakeBrakeError, match=r"scene\.obstacles\[0\]\.radius must be > 0 m"):
+        load_scenario(path)
+    path.write_text("nme: bad\n")
+    with pytest.raises(DrakeBrakeError, match=r"bad\.yaml: nme: unknown key"):
+        load_scenario(path)
+
+
+def test_unknown_scenario_lists_the_shipped_ones():
+    with pytest.raises(
+        DrakeBrakeError,
+        match=r"no such file 'moon'; give a path or one of: .*"
+        r"plane.*sphere",
+    ):
+        load_scenario("moon")
+
+
+def test_validate_catches_values_set_in_code():
+    s = load_scenario()
+    s.threshold = -1.0
+    with pytest.raises(DrakeBrakeError, match=r"threshold"):
+        s.validate()
+    assert isinstance(Scenario(), Scenario)  # defaults construct without loading anything

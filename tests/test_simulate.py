@@ -1,0 +1,167 @@
+"""The scenarios end to end: braking stops the arm short of the obstacle, without braking it
+collides; the CLI's outputs, and its refusal of bad input (exit 2, no files)."""
+
+import json
+
+import numpy as np
+import pytest
+
+from drake_brake import cli
+from drake_brake.scenario import load_scenario
+from drake_brake.simulate import run
+
+SUMMARY_KEYS = {
+    "scenario",
+    "controller",
+    "predictor",
+    "threshold_m",
+    "braked",
+    "trigger_time_s",
+    "stop_time_s",
+    "min_distance_m",
+    "final_distance_m",
+    "collided",
+    "recording",
+    "real_time_factor",
+    "prediction_compute_ms_median",
+    "prediction_compute_ms_p99",
+}
+
+
+@pytest.fixture(scope="module")
+def sphere():
+    """The default scenario: Table 6.1's sphere, varying-inertia prediction."""
+    return run(load_scenario())
+
+
+def test_sphere_varying_inertia_stops_about_epsilon_short(sphere):
+    s = sphere.summary
+    assert (s["scenario"], s["predictor"], s["controller"]) == (
+        "sphere",
+        "varying_inertia",
+        "simultaneous",
+    )
+    eps = s["threshold_m"]
+    assert s["braked"] and not s["collided"]
+    assert s["stop_time_s"] > s["trigger_time_s"] > 0
+    assert eps - 0.005 <= s["final_distance_m"] <= eps + 0.01
+    assert s["min_distance_m"] >= eps - 0.005
+    assert s["predicted_distance_at_trigger_m"] <= eps
+
+
+def test_logs_line_up_with_the_trigger(sphere):
+    """d̂ is timed by when it was computed: the first fired sample is at the trigger time, and
+    before it every d̂ was above ε."""
+    k = int(np.argmax(sphere.fired > 0.5))
+    assert sphere.predicted_t[k] == pytest.approx(sphere.trigger_time)
+    assert np.all(sphere.predicted_distance[:k] > sphere.scenario.threshold)
+    assert np.all(sphere.fired[k:] == 1.0)  # latched
+    # After the trigger the torque is the braking controller's: the arm is at rest by stop_time.
+    at_rest = sphere.t >= sphere.stop_time
+    assert np.all(np.abs(sphere.v[at_rest]) <= 0.05)
+
+
+def test_cli_writes_recording_plots_and_summary(tmp_path):
+    out, summary = tmp_path / "out", tmp_path / "summary.json"
+    rc = cli.main(
+        ["simulate", "--scenario-text", "duration: 0.3", "--out", str(out), "--json", str(summary)]
+    )
+    assert rc == 0
+    s = json.loads(summary.read_text())
+    assert SUMMARY_KEYS <= set(s)
+    assert s["scenario"] == "sphere" and s["simulated_time_s"] == pytest.approx(0.3)
+    for name in (
+        "recording.html",
+        "distance.png",
+        "ee_path.png",
+        "joints.png",
+        "summary.json",
+        "scenario.yaml",
+    ):
+        assert (out / name).stat().st_size > 0, name
+    assert s["recording"] == str(out / "recording.html")
+    assert json.loads((out / "summary.json").read_text()) == s
+    html = (out / "recording.html").read_text()
+    assert "<script" in html and "http://" not in html.split("<script", 1)[0]
+    assert load_scenario(out / "scenario.yaml").duration == 0.3
+
+
+def test_without_braking_the_same_motion_collides():
+    r = run(load_scenario("sphere", override="braking_enabled: false"))
+    s = r.summary
+    assert not s["braked"] and s["trigger_time_s"] is None
+    assert s["collided"] and s["min_distance_m"] < -0.05
+    # The nominal motion is followed: the arm ends at the last waypoint, at joint speeds within
+    # the limits, ticking at the control rate.
+    np.testing.assert_allclose(r.q[-1], r.scenario.motion.waypoints[-1], atol=2e-3)
+    assert s["peak_joint_velocity_ratio"] < 1.0
+    np.testing.assert_allclose(np.diff(r.t), r.scenario.control_period, atol=1e-9)
+    assert r.ee.shape == (len(r.t), 3) and r.distance.shape == r.t.shape
+
+
+def test_plane_sweep_final_distance_grows_with_epsilon(tmp_path, capsys):
+    out, summary = tmp_path / "out", tmp_path / "sweep.json"
+    rc = cli.main(
+        [
+            "simulate",
+            "plane",
+            "--sweep-threshold",
+            "0.05,0.10,0.15",
+            "--out",
+            str(out),
+            "--json",
+            str(summary),
+            "--no-plots",
+        ]
+    )
+    assert rc == 0
+    runs = json.loads(summary.read_text())["runs"]
+    assert [r["threshold_m"] for r in runs] == [0.05, 0.10, 0.15]
+    final = [r["final_distance_m"] for r in runs]
+    assert all(r["braked"] and not r["collided"] for r in runs)
+    assert all(d > 0 for d in final)
+    assert final[0] < final[1] < final[2]
+    assert "threshold ε [m]" in capsys.readouterr().out
+    for r in runs:
+        assert (out / f"eps_{r['threshold_m']:.3f}" / "recording.html").is_file()
+
+
+BAD_INPUT = [
+    (["--scenario-text", "thershold: 0.1"], "thershold: unknown key"),
+    (
+        ["--scenario-text", "scene: {obstacles: [!Sphere {radius: -0.2}]}"],
+        "scene.obstacles[0].radius must be > 0 m",
+    ),
+    (["--scenario-text", "threshold: -0.05"], "threshold (ε) must be ≥ 0 m"),
+    (
+        ["--scenario-text", "motion: {waypoints: [[0, 3.0, 0, 0, 0, 0, 0]], durations: [9]}"],
+        "motion.waypoints[0]: lwr_a2 = 3 rad is outside the joint limits",
+    ),
+    (
+        ["--scenario-text", "braking: {controller: emergency}"],
+        "braking.controller: unknown 'emergency'",
+    ),
+    (["no_such_scenario"], "scenario: no such file 'no_such_scenario'"),
+    (["plane", "--sweep-threshold", "0.05,-0.1"], "--sweep-threshold: every threshold ε must be"),
+]
+
+
+@pytest.mark.parametrize("args, message", BAD_INPUT)
+def test_bad_input_exits_2_and_writes_nothing(tmp_path, capsys, args, message):
+    out, summary = tmp_path / "out", tmp_path / "summary.json"
+    rc = cli.main(["simulate", *args, "--out", str(out), "--json", str(summary)])
+    assert rc == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and message in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_bad_scenario_file_exits_2(tmp_path, capsys):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(
+        "name: bad\nscene:\n  obstacles:\n    - !Sphere {radius: 0.1, centre: [0, 0, 1]}\n"
+    )
+    rc = cli.main(["simulate", str(bad), "--out", str(tmp_path / "out")])
+    assert rc == 2
+    assert "scene.obstacles[0].centre: unknown key" in capsys.readouterr().err
+    assert [p.name for p in tmp_path.iterdir()] == ["bad.yaml"]
