@@ -15,8 +15,10 @@ def simultaneous_ratio(tau_base: np.ndarray, u_min: np.ndarray, u_max: np.ndarra
     if not np.any(moving):
         return 0.0
     # Algorithm 2 prints min |τ_base/τ_limit|; the ratio fitting τ_base into the box is its inverse.
-    r = np.min(limit[moving] / tau_base[moving])
-    return float(max(r, 0.0))
+    with np.errstate(over="ignore"):
+        r = np.min(limit[moving] / tau_base[moving])
+    # A τ_base so small that r overflows is rest to within rounding: no torque (inf·0 would be NaN).
+    return float(max(r, 0.0)) if np.isfinite(r) else 0.0
 
 
 def simultaneous_braking(
