@@ -44,10 +44,18 @@ from pydrake.multibody.tree import ModelInstanceIndex
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
+from drake_brake.clearance import Clearance
 from drake_brake.errors import DrakeBrakeError
+from drake_brake.prediction import make_predictor
 from drake_brake.robot import Robot, add_robot, exclude_self_collisions, make_parser
 from drake_brake.scenario import Box, Plane, Scenario, Sphere, resolve_directives
-from drake_brake.systems import BrakingController, NominalController
+from drake_brake.systems import (
+    BrakingController,
+    BrakingTrajectoryPredictor,
+    BrakingTrigger,
+    NominalController,
+    TorqueSwitch,
+)
 
 OBSTACLE_COLOR = np.array([0.85, 0.1, 0.1, 0.6])  # rgba
 PLANE_VISUAL_THICKNESS = 0.004  # m, the drawn slab under a plane (illustration only)
@@ -71,11 +79,11 @@ class Handles:
     scene_graph: SceneGraph
     robot: Robot  # on `plant` (its own FK context)
     nominal: NominalController
-    braking: BrakingController | None  # None when braking is disabled
-    predictor: object | None  # BrakingTrajectoryPredictor
-    trigger: object | None  # BrakingTrigger
-    switch: object | None  # TorqueSwitch
-    clearance: object  # Clearance, on the private diagram
+    braking: BrakingController | None  # None (and the next three) when braking is disabled
+    predictor: BrakingTrajectoryPredictor | None
+    trigger: BrakingTrigger | None
+    switch: TorqueSwitch | None
+    clearance: Clearance  # on the private diagram
     clearance_diagram: Diagram
     loggers: dict[str, VectorLogSink]
     visualizer: MeshcatVisualizer | None
@@ -141,10 +149,8 @@ def add_world(builder: DiagramBuilder, scenario: Scenario, *, robot_pushed: bool
     return World(plant, scene_graph, instance, obstacles)
 
 
-def make_clearance(scenario: Scenario):
+def make_clearance(scenario: Scenario) -> tuple[Clearance, Diagram]:
     """(Clearance, its private diagram) for the scenario's robot and obstacles."""
-    from drake_brake.clearance import Clearance
-
     builder = DiagramBuilder()
     world = add_world(builder, scenario, robot_pushed=True)
     diagram = builder.Build()
@@ -192,11 +198,6 @@ def make_diagram(scenario: Scenario, *, meshcat: Meshcat | None = None) -> tuple
     loggers = {"state": LogVectorOutput(state, builder, publish_period=period)}
     braking = predictor = trigger = switch = None
     if scenario.braking_enabled:
-        from drake_brake.prediction import make_predictor
-        from drake_brake.systems.predictor import BrakingTrajectoryPredictor
-        from drake_brake.systems.torque_switch import TorqueSwitch
-        from drake_brake.systems.trigger import BrakingTrigger
-
         braking = builder.AddSystem(BrakingController(plant=plant, params=scenario.braking))
         braking.set_name("braking_controller")
         # The predictor gets a plant of its own: its contexts never touch the simulated one.
@@ -205,13 +206,15 @@ def make_diagram(scenario: Scenario, *, meshcat: Meshcat | None = None) -> tuple
             base_frame=scenario.robot.base_frame,
             ee_frame=scenario.robot.ee_frame,
         )
-        law = make_predictor(
+        prediction = make_predictor(
             scenario.predictor.name,
             robot=predictor_robot,
             law=braking.law,
             step=scenario.predictor.step,
         )
-        predictor = builder.AddSystem(BrakingTrajectoryPredictor(predictor=law, period=period))
+        predictor = builder.AddSystem(
+            BrakingTrajectoryPredictor(predictor=prediction, period=period)
+        )
         predictor.set_name("predictor")
         trigger = builder.AddSystem(
             BrakingTrigger(
