@@ -43,7 +43,7 @@ def screenshot(
     *,
     size: tuple[int, int] = (800, 600),
     budget_ms: int = 10000,
-    timeout: float = 120.0,
+    timeout: float = 60.0,
 ) -> Path:
     """Renders the HTML file in headless Chromium and saves a PNG screenshot of it.
 
@@ -72,7 +72,14 @@ def screenshot(
             f"--virtual-time-budget={int(budget_ms)}",
             html.as_uri(),
         ]
-        done = subprocess.run(command, capture_output=True, text=True, timeout=timeout)
+        # Headless Chromium now and then hangs on a loaded machine; a second try has passed.
+        for attempt in range(2):
+            try:
+                done = subprocess.run(command, capture_output=True, text=True, timeout=timeout)
+                break
+            except subprocess.TimeoutExpired:
+                if attempt:
+                    raise
     if done.returncode != 0 or not png.is_file():
         raise RuntimeError(
             f"chromium failed (exit {done.returncode}) on {html}: {done.stderr[-2000:]}"

@@ -156,14 +156,21 @@ def check_run_args(states: int, step: float, repeats: int) -> None:
 
 
 class ProgressBar:
-    """A plain text bar on stderr: [#####.....] 12/150 label."""
+    """A plain text bar on stderr: [#####.....] 12/150 label. Redrawn in place on a terminal;
+    written to a file or pipe, only every tenth of the way, one line each."""
 
     def __init__(self, total: int, *, enabled: bool = True, width: int = 30):
         self.total, self.done, self.enabled, self.width = total, 0, enabled, width
+        self._tty = sys.stderr.isatty()
 
     def update(self, label: str = "") -> None:
         self.done += 1
         if not self.enabled:
+            return
+        if not self._tty:
+            step = max(1, self.total // 10)
+            if self.done % step == 0 or self.done == self.total:
+                sys.stderr.write(f"{self.done}/{self.total} {label}\n")
             return
         filled = int(self.width * self.done / max(self.total, 1))
         bar = "#" * filled + "." * (self.width - filled)

@@ -96,7 +96,7 @@ def test_validate_cli_writes_json_and_plots(tmp_path, capsys):
         assert r["controller"] == "simultaneous" and r["n_states"] == 2
     names = sorted(p.name for p in plots.iterdir())
     assert names == sorted(f"{k}_{p}.png" for k in ("errors", "compute") for p in PREDICTORS)
-    assert "[" in capsys.readouterr().err  # the progress bar
+    assert "2/2 simultaneous" in capsys.readouterr().err  # the progress, one line a step here
 
 
 @pytest.mark.parametrize(

@@ -44,6 +44,7 @@ DEFAULT_STEP = 0.01  # s, the thesis' update interval
 # Where each step's torque and inertia are evaluated: at its start (the thesis, first order in Δ)
 # or, for the bang-bang laws, also at its predicted middle (second order, two evaluations a step).
 SCHEMES = ("start", "midpoint")
+MIN_SAMPLES_PER_STEP = 4
 
 
 def default_scheme(law: BrakingLaw) -> str:
@@ -114,8 +115,10 @@ class VaryingInertiaPredictor(Predictor):
         )
 
     def _sample_times(self, span: float) -> np.ndarray:
-        """Output samples within a step of length span: every Δ/2, the step's end included."""
-        k = max(1, int(round(2.0 * span / self.step)))
+        """Output samples within a step of length span: every Δ/2 and at least 4, the step's end
+        included. The trigger checks distances at the samples only; on a short stop (12 ms in the
+        sphere scenario) a step would otherwise give it just the start and the rest pose."""
+        k = max(MIN_SAMPLES_PER_STEP, int(round(2.0 * span / self.step)))
         return np.linspace(span / k, span, k)
 
     def _acceleration(self, q, v) -> tuple[np.ndarray, np.ndarray]:
