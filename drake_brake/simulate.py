@@ -343,6 +343,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             meshcat = Meshcat()  # localhost only; it also renders the recording's HTML
             if args.meshcat:
                 print(f"Meshcat: {meshcat.web_url()}  (open it to watch the run)", flush=True)
+                if sys.stdin.isatty():  # a person is there: let them open the page first
+                    _wait(f"Press Enter to start '{sc.name}' {sub}".rstrip())
             result = run(sc, meshcat=meshcat, realtime_rate=1.0 if args.meshcat else 0.0)
             files = _write_outputs(result, tmp / sub if sub else tmp, plots=not args.no_plots)
             summary = dict(result.summary)
@@ -386,15 +388,17 @@ def format_sweep(summaries: list[dict]) -> str:
     return "\n".join(lines)
 
 
-def _wait_for_viewer(meshcat: Meshcat) -> None:
-    print(
-        f"The run is replayable at {meshcat.web_url()} (press Enter or Ctrl-C to go on)",
-        flush=True,
-    )
+def _wait(prompt: str) -> None:
+    """Waits for Enter (or Ctrl-C); returns at once when stdin is closed or not interactive."""
+    print(prompt, flush=True)
     try:
         sys.stdin.readline()
     except KeyboardInterrupt:
         pass
+
+
+def _wait_for_viewer(meshcat: Meshcat) -> None:
+    _wait(f"The run is replayable at {meshcat.web_url()} (press Enter or Ctrl-C to go on)")
 
 
 if __name__ == "__main__":

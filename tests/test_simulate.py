@@ -165,3 +165,24 @@ def test_bad_scenario_file_exits_2(tmp_path, capsys):
     assert rc == 2
     assert "scene.obstacles[0].centre: unknown key" in capsys.readouterr().err
     assert [p.name for p in tmp_path.iterdir()] == ["bad.yaml"]
+
+
+def test_meshcat_mode_serves_prints_the_url_and_returns_when_nobody_is_there(tmp_path):
+    """--meshcat paces the run at wall-clock speed and waits for Enter; with stdin closed (no
+    person watching, as in CI) it must neither hang nor skip its outputs."""
+    import subprocess
+    import sys
+
+    out = tmp_path / "out"
+    done = subprocess.run(
+        [sys.executable, "-m", "drake_brake.cli", "simulate", "--meshcat", "--no-plots"]
+        + ["--scenario-text", "duration: 0.2", "--out", str(out)],
+        stdin=subprocess.DEVNULL,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert done.returncode == 0, done.stderr
+    assert "Meshcat: http://localhost:" in done.stdout
+    assert "replayable at http://localhost:" in done.stdout
+    assert (out / "recording.html").stat().st_size > 0
