@@ -31,25 +31,34 @@ def make_parser(plant: MultibodyPlant) -> Parser:
     return parser
 
 
-def resolve_model_path(model: str) -> Path:
-    """The file behind a model path or package:// URL; raises if there is none."""
-    if model.startswith("package://"):
-        package, _, rest = model[len("package://") :].partition("/")
+def resolve_path(path: str, *, field: str, suffixes: tuple[str, ...], kind: str) -> Path:
+    """The file behind a path or package://drake_brake_models/... URL, checked to exist and to
+    end in one of `suffixes`; errors name `field` and say what `kind` of file it must be."""
+    if path.startswith("package://"):
+        package, _, rest = path[len("package://") :].partition("/")
         if package != MODELS_PACKAGE:
             raise DrakeBrakeError(
-                f"robot model: unknown package '{package}' in '{model}'; "
+                f"{field}: unknown package '{package}' in '{path}'; "
                 f"allowed: package://{MODELS_PACKAGE}/... or a file path"
             )
-        path = MODELS_DIR / rest
+        file = MODELS_DIR / rest
     else:
-        path = Path(model).expanduser()
-    if not path.is_file():
-        raise DrakeBrakeError(f"robot model: no such file '{model}' (resolved to {path})")
-    if path.suffix.lower() not in (".urdf", ".sdf", ".xml"):
-        raise DrakeBrakeError(
-            f"robot model: '{model}' must be a URDF (.urdf) or SDFormat (.sdf) file"
-        )
-    return path
+        file = Path(path).expanduser()
+    if not file.is_file():
+        raise DrakeBrakeError(f"{field}: no such file '{path}' (resolved to {file})")
+    if not file.name.lower().endswith(suffixes):
+        raise DrakeBrakeError(f"{field}: '{path}' must be {kind}")
+    return file
+
+
+def resolve_model_path(model: str) -> Path:
+    """The robot model file behind a path or package:// URL; raises if there is none."""
+    return resolve_path(
+        model,
+        field="robot model",
+        suffixes=(".urdf", ".sdf", ".xml"),
+        kind="a URDF (.urdf) or SDFormat (.sdf) file",
+    )
 
 
 def add_robot(

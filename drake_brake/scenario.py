@@ -22,9 +22,8 @@ from drake_brake.robot import (
     DEFAULT_BASE_FRAME,
     DEFAULT_EE_FRAME,
     DEFAULT_MODEL,
-    MODELS_DIR,
-    MODELS_PACKAGE,
     Robot,
+    resolve_path,
 )
 
 DIAGRAMS_DIR = Path(__file__).resolve().parents[1] / "diagrams"
@@ -273,21 +272,9 @@ def _check_obstacle(field: str, obstacle: Obstacle) -> None:
 
 def resolve_directives(path: str) -> Path:
     """The file behind scene.directives (a path or package://drake_brake_models/...)."""
-    if path.startswith("package://"):
-        package, _, rest = path[len("package://") :].partition("/")
-        if package != MODELS_PACKAGE:
-            raise DrakeBrakeError(
-                f"scene.directives: unknown package '{package}'; allowed: "
-                f"package://{MODELS_PACKAGE}/... or a file path"
-            )
-        file = MODELS_DIR / rest
-    else:
-        file = Path(path).expanduser()
-    if not file.is_file():
-        raise DrakeBrakeError(f"scene.directives: no such file '{path}' (resolved to {file})")
-    if not file.name.endswith(".dmd.yaml"):
-        raise DrakeBrakeError(f"scene.directives: '{path}' must be a .dmd.yaml file")
-    return file
+    return resolve_path(
+        path, field="scene.directives", suffixes=(".dmd.yaml",), kind="a .dmd.yaml file"
+    )
 
 
 # --- loading -------------------------------------------------------------------------------------
