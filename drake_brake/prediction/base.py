@@ -8,6 +8,7 @@ import dataclasses
 import numpy as np
 
 from drake_brake.braking import BrakingLaw
+from drake_brake.errors import DrakeBrakeError
 from drake_brake.robot import Robot
 
 
@@ -36,6 +37,8 @@ class Predictor(abc.ABC):
     name: str = ""
 
     def __init__(self, *, robot: Robot, law: BrakingLaw):
+        if law.n != robot.n:
+            raise DrakeBrakeError(f"prediction: law has {law.n} joints, robot {robot.n}")
         self.robot = robot
         self.law = law
 

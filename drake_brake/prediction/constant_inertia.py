@@ -290,8 +290,6 @@ class ConstantInertiaPredictor(Predictor):
     ):
         super().__init__(robot=robot, law=law)
         check_predictor_options(samples, v_stop, max_time)
-        if law.n != robot.n:
-            raise DrakeBrakeError(f"prediction: law has {law.n} joints, robot {robot.n}")
         self.samples = int(samples)
         self.v_stop = float(v_stop)
         self.max_time = float(max_time)

@@ -45,8 +45,6 @@ class ExactPredictor(Predictor):
             raise DrakeBrakeError(
                 f"exact predictor substeps must be an integer ≥ 1, got {substeps}"
             )
-        if law.n != robot.n:
-            raise DrakeBrakeError(f"prediction: law has {law.n} joints, robot {robot.n}")
         self.substeps = int(substeps)
         self.v_stop = float(v_stop)
         self.max_time = float(max_time)

@@ -80,8 +80,6 @@ class VaryingInertiaPredictor(Predictor):
         self.scheme = scheme
         if not (np.isfinite(step) and step > 0.0):
             raise DrakeBrakeError(f"predictor step must be > 0 s (finite), got {step}")
-        if law.n != robot.n:
-            raise DrakeBrakeError(f"prediction: law has {law.n} joints, robot {robot.n}")
         self.step = float(step)
         self._window = self.step if scheme == "start" else 2.0 * self.step
         self.v_stop = float(v_stop)
