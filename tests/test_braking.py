@@ -249,6 +249,15 @@ def test_law_rejects_damping_of_wrong_length():
         BrakingLaw(params, TAU_MAX)
 
 
+@pytest.mark.parametrize("controller", ["hypercube", "simultaneous"])
+def test_modal_laws_need_no_damping_gains_for_another_arm(controller):
+    """The LWR's default damping gains must not stop a 3-joint arm from using the modal laws."""
+    law = BrakingLaw(BrakingParams(controller=controller), np.array([50.0, 30.0, 10.0]))
+    tau = law(np.diag([1.0, 0.5, 0.1]), np.zeros(3), np.zeros(3), np.array([1.0, -1.0, 0.5]))
+    assert tau.shape == (3,) and np.all(np.abs(tau) <= law.tau_limit)
+    assert np.all(tau * np.array([1.0, -1.0, 0.5]) < 0)  # every joint brakes
+
+
 @pytest.mark.parametrize("v", [np.zeros(6), np.full(7, np.nan), np.zeros((7, 1))])
 def test_law_rejects_bad_velocity(v):
     law = BrakingLaw(BrakingParams(), TAU_MAX)

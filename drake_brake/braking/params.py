@@ -58,7 +58,7 @@ class BrakingParams:
             raise DrakeBrakeError(
                 f"braking.damping: every gain must be finite and ≥ 0 N·m·s/rad, got {self.damping}"
             )
-        if n is not None and len(self.damping) != n:
+        if n is not None and self.controller == "joint_damping" and len(self.damping) != n:
             raise DrakeBrakeError(
                 f"braking.damping: needs {n} gains (one per joint), got {len(self.damping)}"
             )
