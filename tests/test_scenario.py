@@ -138,7 +138,10 @@ def test_round_trip_through_yaml():
             r"simultaneous",
         ),
         ("braking: {smoothing: magic}", r"braking\.smoothing: unknown 'magic'"),
-        ("braking: {damping: [1, 2]}", r"braking\.damping: needs 7 gains"),
+        (
+            "braking: {controller: joint_damping, damping: [1, 2]}",
+            r"braking\.damping: needs 7 gains",
+        ),
         (
             "braking: {control_period: 0.002}",
             r"braking\.control_period \(0\.002 s\) must equal control_period \(0\.001 s\)",

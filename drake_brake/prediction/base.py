@@ -37,7 +37,7 @@ class Predictor(abc.ABC):
     name: str = ""
 
     def __init__(self, *, robot: Robot, law: BrakingLaw):
-        if law.n != robot.n:
+        if law is not None and law.n != robot.n:
             raise DrakeBrakeError(f"prediction: law has {law.n} joints, robot {robot.n}")
         self.robot = robot
         self.law = law
