@@ -1,5 +1,7 @@
 """The Meshcat recording renders offline: headless Chromium shows the arm."""
 
+import os
+
 import matplotlib.image
 import numpy as np
 import pytest
@@ -10,9 +12,10 @@ from drake_brake.recording import ARM_ORANGE, color_pixels, find_chromium, scree
 from drake_brake.scenario import load_scenario
 from drake_brake.simulate import run
 
+# Skipped on a developer's machine without Chromium; in CI (.ci/run installs it) never.
 needs_chromium = pytest.mark.skipif(
-    find_chromium() is None,
-    reason="headless Chromium not installed (Debian/CI: apt-get install -y chromium)",
+    find_chromium() is None and not os.environ.get("CI"),
+    reason="headless Chromium not installed (Debian: apt-get install -y chromium)",
 )
 
 
