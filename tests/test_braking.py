@@ -149,8 +149,24 @@ def test_simultaneous_ratio_edge_cases():
     u_min, u_max = -np.ones(3), np.ones(3)
     assert simultaneous_ratio(np.zeros(3), u_min, u_max) == 0.0
     assert simultaneous_ratio(np.array([2.0, 0.0, -0.5]), u_min, u_max) == 0.5
-    # A box without the origin in a moving joint: no r ≥ 0 fits, so no braking torque.
-    assert simultaneous_ratio(np.array([1.0, 1.0, 1.0]), u_min, np.array([1, -0.1, 1])) == 0.0
+    # A box without the origin in one joint: that joint is left to the caller's clip, the others
+    # still get the ratio that fits them.
+    assert simultaneous_ratio(np.array([1.0, 1.0, 1.0]), u_min, np.array([1, -0.1, 1])) == 1.0
+    assert simultaneous_ratio(np.array([1.0, 1.0]), -np.ones(2), np.array([-0.3, -0.2])) == 0.0
+
+
+@pytest.mark.parametrize("controller", ["simultaneous", "hypercube"])
+def test_bang_bang_laws_still_brake_when_gravity_exceeds_the_scaled_limit(controller):
+    """Condition (3.10) fails for joint 2 (its box lies above zero): every other moving joint
+    must still brake, and ũ stays in the box."""
+    M = np.diag([1.0, 2.0, 0.5])
+    v = np.array([1.5, 0.0, -1.0])
+    u_min, u_max = np.array([-10.0, 3.0, -5.0]), np.array([10.0, 20.0, 5.0])
+    law = BrakingLaw(BrakingParams(controller=controller, smoothing="none"), np.full(3, 50.0))
+    u = law.compensated(M, v, u_min, u_max)
+    assert np.all(u >= u_min) and np.all(u <= u_max)
+    assert u[0] < -1.0 and u[2] > 1.0  # joints 1 and 3 brake hard
+    assert u[1] == pytest.approx(3.0)  # joint 2 gets the bound nearest to zero
 
 
 # --- Smoothings ---------------------------------------------------------------------------

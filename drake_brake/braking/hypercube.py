@@ -10,6 +10,8 @@ without the vertex loop.
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from drake_brake.braking.simultaneous import simultaneous_braking
+
 
 def hypercube_scale(Q: np.ndarray, u_min: np.ndarray, u_max: np.ndarray) -> float:
     """Largest k ≤ 1 with Q·c inside [u_min, u_max] for every c in k·[u_min, u_max] (Alg. 1).
@@ -44,10 +46,14 @@ def hypercube_braking(
     """ũ = Q τ_Q with τ_Q,i = k·ũ_min,i if q̇_Q,i > 0, k·ũ_max,i if q̇_Q,i < 0 (3.3), (3.4).
 
     A modal coordinate already at rest gets no torque (the thesis' ≥ would push it off zero).
-    Q must be aligned (align_modes); m_Q is unused, but keeps every modal law's signature alike.
+    Q must be aligned (align_modes). Where the box does not hold zero there is no hypercube; the
+    law then falls back to simultaneous braking's direction, clipped to the box.
     """
-    del m_Q
     k = hypercube_scale(Q, u_min, u_max)
+    if k == 0.0:
+        # No hypercube: the box does not hold zero ((3.10) fails). Brake along −M q̇ as far as
+        # the box allows rather than not at all.
+        return simultaneous_braking((Q * m_Q) @ Q.T, v, u_min, u_max)
     v_Q = Q.T @ v
     tau_Q = np.where(v_Q > 0.0, k * u_min, np.where(v_Q < 0.0, k * u_max, 0.0))
     return Q @ tau_Q

@@ -9,21 +9,30 @@ import numpy as np
 
 
 def simultaneous_ratio(tau_base: np.ndarray, u_min: np.ndarray, u_max: np.ndarray) -> float:
-    """Largest r ≥ 0 with r·τ_base inside [u_min, u_max]; 0 for τ_base = 0 or a box without 0."""
+    """Largest r ≥ 0 with r·τ_base inside [u_min, u_max], over the joints whose bound on τ_base's
+    side lies on that side of zero; 0 for τ_base = 0.
+
+    A joint whose box does not hold zero (C q̇ + g beyond the scaled limit: the thesis' condition
+    (3.10) fails) has no r ≥ 0 at all; it is left out here and clipped by the caller, so one such
+    joint does not take the braking torque of all the others away.
+    """
     limit = np.where(tau_base > 0.0, u_max, u_min)
     moving = tau_base != 0.0
-    if not np.any(moving):
-        return 0.0
     # Algorithm 2 prints min |τ_base/τ_limit|; the ratio fitting τ_base into the box is its inverse.
     with np.errstate(over="ignore"):
-        r = np.min(limit[moving] / tau_base[moving])
+        ratios = limit[moving] / tau_base[moving]
+    feasible = ratios > 0.0
+    if not np.any(feasible):
+        return 0.0
+    r = np.min(ratios[feasible])
     # A τ_base so small that r overflows is rest to within rounding: no torque (inf·0 would be NaN).
-    return float(max(r, 0.0)) if np.isfinite(r) else 0.0
+    return float(r) if np.isfinite(r) else 0.0
 
 
 def simultaneous_braking(
     M: np.ndarray, v: np.ndarray, u_min: np.ndarray, u_max: np.ndarray
 ) -> np.ndarray:
-    """ũ = r·τ_base with τ_base = −M q̇ (Algorithm 2)."""
+    """ũ = r·τ_base with τ_base = −M q̇ (Algorithm 2), clipped to the box: a no-op where the box
+    holds zero, the nearest bound for a joint where it does not."""
     tau_base = -(M @ v)
-    return simultaneous_ratio(tau_base, u_min, u_max) * tau_base
+    return np.clip(simultaneous_ratio(tau_base, u_min, u_max) * tau_base, u_min, u_max)
