@@ -19,7 +19,10 @@ motion:
   durations: [2.5]  # s
 braking:
   controller: joint_damping
-  smoothing: none  # joint damping is smooth
+  # Plain joint feedback, as on the thesis' robot. Held at 1 kHz it is stable on this motion but
+  # not where joint axes align (q2, q4, q6 near 0); there the predictor fails and the trigger
+  # brakes. oscillation_check makes it stable everywhere.
+  smoothing: none
   limit_scale: 0.5
 predictor:
   name: constant_inertia

@@ -240,3 +240,23 @@ def test_varying_inertia_default_scheme_per_law(robot):
     ):
         law = BrakingLaw(BrakingParams(controller=controller), robot.limits.effort)
         assert make_predictor("varying_inertia", robot=robot, law=law).scheme == scheme
+
+
+@pytest.mark.parametrize("name", ["constant_inertia", "varying_inertia"])
+def test_unstable_plain_damping_fails_instead_of_predicting_a_smooth_stop(name):
+    """Plain joint damping with the default gains diverges at 1 kHz where joints 1, 3 align
+    (q2 near 0); a closed-form decay there would be finite and wrong, so prediction must fail
+    (and the trigger brake)."""
+    robot = Robot.load()
+    params = BrakingParams(controller="joint_damping", smoothing="none")
+    law = BrakingLaw(params, robot.limits.effort)
+    predictor = make_predictor(name, robot=robot, law=law)
+    q = np.array([0.0, 0.05, 0.0, -1.2, 0.0, 0.8, 0.0])
+    if name == "constant_inertia":
+        with pytest.raises(DrakeBrakeError, match=r"diverges here .* oscillation_check"):
+            predictor.predict(q, robot.limits.velocity)
+    else:  # stepped at the control period while saturated, it never comes to rest
+        assert not np.isfinite(predictor.predict(q, robot.limits.velocity).stop_time)
+    # Away from the alignment the same law is stable and predicted.
+    q[1] = 0.8
+    assert np.isfinite(predictor.predict(q, robot.limits.velocity).stop_time)

@@ -164,6 +164,14 @@ class DampingMotion:
             sF = 1.0 / np.sqrt(m_Q[free])
             lam, U = np.linalg.eigh(sF[:, None] * self.K_Q[np.ix_(free, free)] * sF[None, :])
             lam = np.maximum(lam, 0.0)  # K_d ≥ 0: rounding only
+            if not self.lock and lam.size and lam[-1] * self.period >= 2.0:
+                # Held for a control period, −K_d q̇ overshoots and grows in this mode: the closed
+                # form's smooth decay would be a wrong, finite answer. Fail, so the trigger brakes.
+                raise DrakeBrakeError(
+                    f"prediction: joint damping held for {self.period:g} s diverges here "
+                    f"(dt·λ_max(M⁻¹K_d) = {lam[-1] * self.period:.3g} ≥ 2); "
+                    "use braking.smoothing: oscillation_check or lower braking.damping"
+                )
             QF = Q[:, free]
             phi = (QF * sF) @ U  # q̇ = Φ z
             z0 = U.T @ (v_Q[free] / sF)
