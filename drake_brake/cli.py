@@ -8,7 +8,9 @@ from __future__ import annotations
 
 import importlib
 import sys
+import tempfile
 from collections.abc import Callable, Sequence
+from pathlib import Path
 
 from drake_brake.errors import DrakeBrakeError
 
@@ -34,6 +36,24 @@ def guarded(main: Callable[[Sequence[str] | None], int]) -> Callable[[Sequence[s
     wrapper.__doc__ = main.__doc__
     wrapper.__wrapped__ = main
     return wrapper
+
+
+def check_writable(path: Path, flag: str, *, folder: bool) -> None:
+    """Raises DrakeBrakeError naming `flag` unless `path` (a file, or a folder) could be written:
+    checked before a run, so a bad path costs no run and leaves no half-written output."""
+    path = Path(path)
+    if folder and path.exists() and not path.is_dir():
+        raise DrakeBrakeError(f"{flag}: '{path}' exists and is not a folder")
+    if not folder and path.is_dir():
+        raise DrakeBrakeError(f"{flag}: '{path}' is a folder; give a file path")
+    existing = path if folder and path.is_dir() else path.parent
+    while not existing.exists():
+        existing = existing.parent
+    try:
+        with tempfile.TemporaryFile(dir=existing):
+            pass
+    except OSError as e:
+        raise DrakeBrakeError(f"{flag}: cannot write under '{existing}' ({e.strerror})") from e
 
 
 def _usage() -> str:

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from drake_brake.braking import BrakingParams
+from drake_brake.cli import check_writable
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.simulation import BrakingLog, BrakingSimulator
 
@@ -215,8 +216,7 @@ def draw(logs: dict[str, BrakingLog], out: Path, *, limit_scale: float) -> list[
 def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise DrakeBrakeError(f"--out: '{out}' exists and is not a directory")
+    check_writable(out, "--out", folder=True)
     # Validates the state and scale; nothing is written before this succeeds.
     logs = run(args.state, limit_scale=args.limit_scale)
     out.mkdir(parents=True, exist_ok=True)

@@ -26,6 +26,7 @@ from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 from pydrake.systems.framework import EventStatus
 
+from drake_brake.cli import check_writable
 from drake_brake.diagram import make_diagram
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.scenario import Scenario, load_scenario, scenario_to_yaml
@@ -323,10 +324,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     scenario = load_scenario(args.scenario, override=args.scenario_text)
     sweep = _parse_sweep(args.sweep_threshold)
     out = args.out if args.out is not None else Path("out") / scenario.name
-    if out.exists() and not out.is_dir():
-        raise _ArgumentError(f"--out: '{out}' exists and is not a folder")
-    if args.json is not None and args.json.is_dir():
-        raise _ArgumentError(f"--json: '{args.json}' is a folder; give a file path")
+    check_writable(out, "--out", folder=True)
+    if args.json is not None:
+        check_writable(args.json, "--json", folder=False)
     if sweep is not None:
         scenarios = [
             (f"eps_{eps:.3f}", dataclasses.replace(scenario, threshold=eps).validate())

@@ -350,13 +350,14 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def check_output_paths(json_path: Path | None, plots: Path | None) -> None:
+    from drake_brake.cli import check_writable
+
     if json_path is not None:
-        if json_path.is_dir():
-            raise DrakeBrakeError(f"--json: '{json_path}' is a directory; give a file path")
         if not json_path.parent.is_dir():
             raise DrakeBrakeError(f"--json: directory '{json_path.parent}' does not exist")
-    if plots is not None and plots.exists() and not plots.is_dir():
-        raise DrakeBrakeError(f"--plots: '{plots}' exists and is not a directory")
+        check_writable(json_path, "--json", folder=False)
+    if plots is not None:
+        check_writable(plots, "--plots", folder=True)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

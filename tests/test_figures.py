@@ -81,6 +81,6 @@ def test_bad_arguments_exit_2_and_write_nothing(tmp_path, capsys, args, message)
 def test_out_must_be_a_directory(tmp_path):
     path = tmp_path / "a_file"
     path.write_text("keep me")
-    with pytest.raises(DrakeBrakeError, match="exists and is not a directory"):
+    with pytest.raises(DrakeBrakeError, match="--out: .* exists and is not a folder"):
         figures.main(["--out", str(path)])
     assert path.read_text() == "keep me"
