@@ -299,14 +299,41 @@ def _field_types(cls) -> dict[str, typing.Any]:
     return {f.name: hints[f.name] for f in dataclasses.fields(cls)}
 
 
+def _is_number(data, cast) -> bool:
+    if isinstance(data, bool):
+        return False
+    if isinstance(data, int | float):
+        return cast is float or isinstance(data, int)
+    try:  # PyYAML reads 1e-3 as a string; Drake's YAML reads it as the number it is
+        cast(data)
+        return isinstance(data, str)
+    except (TypeError, ValueError):
+        return False
+
+
+_LEAVES = {
+    float: (lambda x: _is_number(x, float), "a number"),
+    int: (lambda x: _is_number(x, int), "an integer"),
+    bool: (lambda x: isinstance(x, bool), "true or false"),
+    str: (lambda x: isinstance(x, str), "a string"),
+}
+
+
 def _check_keys(where: str, data, schema) -> None:
-    """Raises DrakeBrakeError for the first key that `schema` does not have, with its path."""
+    """Raises DrakeBrakeError for the first key that `schema` does not have, or the first value
+    of the wrong type, naming its path."""
+    if schema in _LEAVES:
+        check, what = _LEAVES[schema]
+        if not check(data):
+            raise DrakeBrakeError(f"{where}: must be {what}, got {data!r}")
+        return
     origin = typing.get_origin(schema)
     if origin is list:
         (item,) = typing.get_args(schema)
-        if isinstance(data, list):
-            for i, x in enumerate(data):
-                _check_keys(f"{where}[{i}]", x, item)
+        if not isinstance(data, list):
+            raise DrakeBrakeError(f"{where}: must be a list, got {data!r}")
+        for i, x in enumerate(data):
+            _check_keys(f"{where}[{i}]", x, item)
         return
     if origin is typing.Union:
         options = {t.__name__: t for t in typing.get_args(schema) if dataclasses.is_dataclass(t)}

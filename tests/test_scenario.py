@@ -124,7 +124,10 @@ def test_round_trip_through_yaml():
         ),
         ("threshold: -0.01", r"threshold \(ε\) must be ≥ 0 m, got -0\.01"),
         ("threshold: .nan", r"threshold \(ε\) must be ≥ 0 m"),
-        ("threshold: abc", r"--scenario-text: could not convert string to float: 'abc'"),
+        ("threshold: abc", r"--scenario-text: threshold: must be a number, got 'abc'"),
+        ("motion: {initial: oops}", r"motion\.initial: must be a list, got 'oops'"),
+        ("braking: {damping: [1, x]}", r"braking\.damping\[1\]: must be a number, got 'x'"),
+        ("braking_enabled: 3", r"braking_enabled: must be true or false, got 3"),
         (
             "motion: {waypoints: [[0, 0, 0, 2.5, 0, 0, 0]], durations: [3.0]}",
             r"motion\.waypoints\[0\]: lwr_a4 = 2\.5 rad is outside the joint limits "
