@@ -114,7 +114,11 @@ class JointLimits:
             raise DrakeBrakeError(
                 "robot model: every joint needs a finite velocity limit (<limit velocity=...>)"
             )
-        np.testing.assert_array_equal(-effort_lower, effort_upper)
+        if not np.array_equal(-effort_lower, effort_upper):
+            raise DrakeBrakeError(
+                "robot model: effort limits must be symmetric (lower = −upper), got "
+                f"lower {effort_lower}, upper {effort_upper}"
+            )
         return cls(
             position_lower=plant.GetPositionLowerLimits(),
             position_upper=plant.GetPositionUpperLimits(),

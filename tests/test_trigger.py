@@ -1,5 +1,6 @@
 """BrakingTrigger: fires at d̂ ≤ ε, latches, fails safe; the same-instant timing in a diagram."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -74,7 +75,7 @@ def result(Q):
     Q = np.atleast_2d(np.asarray(Q, dtype=float))
     t = np.linspace(0.0, 0.01 * (len(Q) - 1), len(Q))
     prediction = Prediction(t=t, q=Q, v=np.zeros_like(Q), stop_time=t[-1], ee=np.zeros((len(Q), 3)))
-    return PredictionResult(prediction, "", 1e-4)
+    return PredictionResult(prediction, "", 1e-4, time=0.0)
 
 
 FAR = [UPRIGHT, tilted(-0.1), tilted(-0.2)]  # tilting away from the sphere
@@ -82,6 +83,9 @@ NEAR = [UPRIGHT, tilted(0.3 * TILT), tilted(TILT)]  # ends inside the sphere
 
 
 def make(world, threshold=THRESHOLD, live=UPRIGHT, prediction=None, **kwargs):
+    # These tests hold one prediction as the input for many ticks: accept it at any age (the
+    # default refuses a stale one, see test_stale_prediction_fires).
+    kwargs.setdefault("max_prediction_age", math.inf)
     dut = BrakingTrigger(clearance=world.clearance, threshold=threshold, period=PERIOD, **kwargs)
     context = dut.CreateDefaultContext()
     dut.GetInputPort("query_object").FixValue(context, world.query_object(live))
@@ -125,6 +129,27 @@ def test_near_prediction_fires(world):
     fired, time_fired, d = outputs(dut, context)
     assert fired == 1.0 and time_fired == 0.0
     assert d == pytest.approx(world.clearance.min_along(NEAR)[0], abs=1e-12) and d < 0
+
+
+def test_stale_prediction_fires(world):
+    """By default only a prediction of the same tick counts: a far path made 2 ticks ago fires."""
+    stamped = dataclasses.replace(result(FAR), time=0.0)
+    dut, context, simulator = make(world, prediction=stamped, max_prediction_age=None)
+    assert outputs(dut, context)[0] == 0.0  # fresh at t = 0
+    simulator.AdvanceTo(0.0025)
+    fired, time_fired, d = outputs(dut, context)
+    assert fired == 1.0 and time_fired == pytest.approx(0.001, abs=1e-12) and math.isnan(d)
+
+
+@pytest.mark.parametrize(
+    "change", [{"stop_time": math.inf}, {"q": np.zeros((0, 7)), "t": np.zeros(0)}]
+)
+def test_prediction_without_a_stop_fires(world, change):
+    far = result(FAR)
+    prediction = dataclasses.replace(far.prediction, **change)
+    dut, context, _ = make(world, prediction=dataclasses.replace(far, prediction=prediction))
+    fired, _, d = outputs(dut, context)
+    assert fired == 1.0 and math.isnan(d)
 
 
 def test_latches(world):

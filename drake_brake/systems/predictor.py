@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass
@@ -25,6 +26,7 @@ class PredictionResult:
     prediction: Prediction | None
     error: str = ""  # empty when prediction is not None
     compute_time: float = math.nan  # s, wall time of the predict call
+    time: float = -math.inf  # s, simulation time of the state it was predicted from
 
     def __copy__(self) -> PredictionResult:
         return self
@@ -125,7 +127,8 @@ class BrakingTrajectoryPredictor(LeafSystem):
 
     def _update(self, context, state) -> EventStatus:
         x = np.array(self._state.Eval(context), dtype=float)
-        state.get_mutable_abstract_state(self._result).set_value(self.predict(x))
+        result = dataclasses.replace(self.predict(x), time=context.get_time())
+        state.get_mutable_abstract_state(self._result).set_value(result)
         return EventStatus.Succeeded()
 
     def _calc_compute_time(self, context, output) -> None:

@@ -43,8 +43,10 @@ class BrakingTrigger(LeafSystem):
     being updated, for the plots.
 
     Fails safe: a missing prediction (None, no input, the predictor raised or returned non-finite
-    numbers), a NaN distance, or any exception while computing the distance fires it, with
-    predicted_distance NaN.
+    numbers), a stale one (made more than ``max_prediction_age`` before this update, by default
+    half a period: only the prediction of the same tick), one that does not
+    come to rest (stop_time not finite) or has no samples, a NaN distance, or any exception while
+    computing the distance fires it, with predicted_distance NaN.
 
     The live distances are computed on ``query_object`` for ``clearance``'s pairs; if the
     Clearance was built on a diagram other than the one feeding ``query_object``, pass that
@@ -70,6 +72,7 @@ class BrakingTrigger(LeafSystem):
         threshold: float,
         period: float,
         scene_graph: SceneGraph | None = None,
+        max_prediction_age: float | None = None,
     ):
         super().__init__()
         if not (isinstance(threshold, int | float) and math.isfinite(threshold) and threshold >= 0):
@@ -81,6 +84,15 @@ class BrakingTrigger(LeafSystem):
         self.clearance = clearance
         self.threshold = float(threshold)
         self.period = float(period)
+        # s; a prediction made longer ago than this is stale. Half a period by default: only the
+        # prediction of the same tick counts (inf: accept any, for a test holding one input).
+        self.max_prediction_age = (
+            0.5 * self.period if max_prediction_age is None else float(max_prediction_age)
+        )
+        if not self.max_prediction_age >= 0:
+            raise DrakeBrakeError(
+                f"trigger: max_prediction_age must be ≥ 0 s, got {max_prediction_age}"
+            )
         self._pairs = (
             clearance.pairs
             if scene_graph is None
@@ -118,7 +130,12 @@ class BrakingTrigger(LeafSystem):
             result = self._prediction.Eval(context)
             if not isinstance(result, PredictionResult) or result.prediction is None:
                 return math.nan
-            along, _ = self.clearance.min_along(result.prediction.q)
+            prediction = result.prediction
+            # Only a prediction of this very tick, that comes to rest, may keep the arm going.
+            stale = context.get_time() - result.time > self.max_prediction_age
+            if stale or not math.isfinite(prediction.stop_time) or len(prediction.q) == 0:
+                return math.nan
+            along, _ = self.clearance.min_along(prediction.q)
             return float(np.min([now, along]))  # NaN propagates
         except Exception:  # noqa: BLE001 — whatever went wrong, the answer is "brake"
             return math.nan
