@@ -1,6 +1,6 @@
 """Per-tick latency of the safety path on the shipped scenarios: predict + distance check.
 
-    python benchmarks/latency.py [--scenarios sphere,sphere_constant,plane] [--every 10]
+    python benchmarks/latency.py [--scenarios sphere,sphere_constant,sphere_fast,plane] [--every 10]
                                  [--repeats 3] [--json PATH]
 
 Each scenario is run once (drake_brake.simulate.run) to get the states the arm really passes
@@ -68,7 +68,7 @@ def measure(name: str, every: int, repeats: int) -> dict:
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--scenarios", default="sphere,sphere_constant,plane")
+    p.add_argument("--scenarios", default="sphere,sphere_constant,sphere_fast,plane")
     p.add_argument("--every", type=int, default=10, help="time every N-th tick (default 10)")
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--json", type=Path, default=DEFAULT_JSON)

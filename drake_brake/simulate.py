@@ -44,7 +44,7 @@ class RunResult:
     v: np.ndarray  # (N, n) rad/s
     tau: np.ndarray  # (N, n) N·m, the torque sent to the plant
     ee: np.ndarray  # (N, 3) m, end-effector path in world
-    distance: np.ndarray  # (N,) m, true robot–obstacle signed distance
+    distance: np.ndarray  # (N,) m, true signed distance obstacles – robot (monitored bodies)
     predicted_t: np.ndarray  # (M,) s, when each d̂ was computed
     predicted_distance: np.ndarray  # (M,) m, the trigger's d̂ (NaN where it failed)
     fired: np.ndarray  # (M,) 0/1
@@ -209,6 +209,10 @@ def summarize(r: RunResult) -> dict:
         "prediction_compute_ms_p99": (
             float(np.percentile(compute, 99) * 1e3) if compute.size else None
         ),
+        # Ticks whose prediction alone took longer than the control period (on a real-time
+        # controller these would have missed their deadline).
+        "prediction_overruns": int(np.count_nonzero(compute > s.control_period)),
+        "prediction_ticks": int(compute.size),
         "recording": None,
     }
     if r.trigger_time is not None and np.any(r.fired > 0.5):
@@ -234,7 +238,8 @@ def format_summary(summary: dict) -> str:
         f"  simulated {f('simulated_time_s', ' s', '{:.3f}')} in {f('wall_time_s', ' s', '{:.2f}')}"
         f" (real-time factor {f('real_time_factor', '', '{:.3f}')}); prediction "
         f"{f('prediction_compute_ms_median', ' ms', '{:.3f}')} median, "
-        f"{f('prediction_compute_ms_p99', ' ms', '{:.3f}')} p99",
+        f"{f('prediction_compute_ms_p99', ' ms', '{:.3f}')} p99, "
+        f"{summary['prediction_overruns']} of {summary['prediction_ticks']} ticks over the period",
     ]
     if summary.get("recording"):
         lines.append(f"  recording: {summary['recording']}")

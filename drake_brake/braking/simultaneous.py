@@ -7,6 +7,8 @@ r·τ_base inside the torque box, so one joint always brakes at its limit (bang-
 
 import numpy as np
 
+_AT_REST = 1e-290  # N·m
+
 
 def simultaneous_ratio(tau_base: np.ndarray, u_min: np.ndarray, u_max: np.ndarray) -> float:
     """Largest r ≥ 0 with r·τ_base inside [u_min, u_max], over the joints whose bound on τ_base's
@@ -17,16 +19,13 @@ def simultaneous_ratio(tau_base: np.ndarray, u_min: np.ndarray, u_max: np.ndarra
     joint does not take the braking torque of all the others away.
     """
     limit = np.where(tau_base > 0.0, u_max, u_min)
-    moving = tau_base != 0.0
     # Algorithm 2 prints min |τ_base/τ_limit|; the ratio fitting τ_base into the box is its inverse.
-    with np.errstate(over="ignore"):
-        ratios = limit[moving] / tau_base[moving]
-    feasible = ratios > 0.0
-    if not np.any(feasible):
-        return 0.0
-    r = np.min(ratios[feasible])
-    # A τ_base so small that r overflows is rest to within rounding: no torque (inf·0 would be NaN).
-    return float(r) if np.isfinite(r) else 0.0
+    # A |τ_base| below _AT_REST is rest to within rounding (and would overflow the ratio).
+    ratios = np.divide(
+        limit, tau_base, out=np.full(tau_base.shape, np.inf), where=np.abs(tau_base) > _AT_REST
+    )
+    r = ratios[ratios > 0.0].min(initial=np.inf)
+    return float(r) if r < np.inf else 0.0
 
 
 def simultaneous_braking(
