@@ -21,9 +21,12 @@ def oscillation_check(
     torque −m_Q,i q̇_Q,i / period, which brings it to rest exactly at the period's end."""
     u_Q = Q.T @ u
     p_Q = m_Q * (Q.T @ v)  # modal momentum
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t_check = np.abs(p_Q / u_Q)
-    # 0/0 (already at rest, no torque) counts as arriving now, giving the zero torque it has.
-    arrives = ~(t_check > period)
-    u_Q = np.where(arrives, -p_Q / period, u_Q)
+    u_Q = np.where(arrives_within(p_Q, u_Q, period), -p_Q / period, u_Q)
     return Q @ u_Q
+
+
+def arrives_within(p_Q: np.ndarray, u_Q: np.ndarray, period: float) -> np.ndarray:
+    """Algorithm 3's test, per modal coordinate: t_check = |m_Q,i q̇_Q,i / ũ_Q,i| ≤ period, for
+    momenta p_Q and modal torques u_Q of any matching shape. 0/0 (at rest, no torque) counts as
+    arriving now; a momentum with no torque never arrives."""
+    return np.abs(p_Q) <= period * np.abs(u_Q)

@@ -27,6 +27,8 @@ from __future__ import annotations
 import numpy as np
 
 from drake_brake.braking import BrakingLaw
+from drake_brake.braking.joint_damping import saturates
+from drake_brake.braking.smoothing import arrives_within
 from drake_brake.dynamics import Dynamics, decouple
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.prediction.base import Prediction, Predictor
@@ -148,7 +150,7 @@ class DampingMotion:
     def _locks(self, v_Q: np.ndarray, free: np.ndarray) -> np.ndarray:
         """Rows of v_Q (K, n): which free modes the oscillation check would bring to rest."""
         u_Q = -(v_Q @ self.K_Q)  # K_Q symmetric
-        return free & (np.abs(self.m_Q * v_Q) <= self.period * np.abs(u_Q))
+        return free & arrives_within(self.m_Q * v_Q, u_Q, self.period)
 
     def solve(self, v0: np.ndarray, t_end: float, v_stop: float, grid: int = 48) -> DampingMotion:
         """Follows the motion from q̇0 until every |q̇_i| ≤ v_stop (stop_time) or t_end."""
@@ -260,8 +262,7 @@ def damping_saturated_phase(
     n = len(v0)
     damping = np.asarray(law.params.damping, dtype=float)
     ts, dqs, vs = [0.0], [np.zeros(n)], [v0]
-    u = -damping * v0
-    if np.all((u >= u_min) & (u <= u_max)):
+    if not saturates(v0, damping, u_min, u_max):
         return np.array(ts), np.array(dqs), np.array(vs)
     h = law.params.control_period
     decomposition = decomposition if decomposition is not None else decouple(M)
@@ -275,8 +276,7 @@ def damping_saturated_phase(
         ts.append(t)
         dqs.append(dq)
         vs.append(v)
-        u = -damping * v
-        if np.all((u >= u_min) & (u <= u_max)):
+        if not saturates(v, damping, u_min, u_max):
             break
     return np.array(ts), np.array(dqs), np.array(vs)
 
