@@ -186,3 +186,19 @@ def test_meshcat_mode_serves_prints_the_url_and_returns_when_nobody_is_there(tmp
     assert "Meshcat: http://localhost:" in done.stdout
     assert "replayable at http://localhost:" in done.stdout
     assert (out / "recording.html").stat().st_size > 0
+
+
+@pytest.mark.parametrize("predictor", ["constant_inertia", "varying_inertia"])
+def test_fast_gravity_loaded_motion_is_stopped_short(predictor):
+    """sphere_fast: joints 2 and 4 near their velocity limits, braking against gravity for ~0.1 s.
+    Braked, the arm stops about ε short; unguarded, the same motion runs into the sphere."""
+    scenario = load_scenario("sphere_fast", override=f"predictor: {{name: {predictor}}}")
+    s = run(scenario).summary
+    eps = s["threshold_m"]
+    assert s["braked"] and not s["collided"]
+    assert s["peak_joint_velocity_ratio"] > 0.8
+    assert s["braking_duration_s"] > 0.05
+    assert eps - 0.005 <= s["final_distance_m"] <= eps + 0.01
+    if predictor == "varying_inertia":
+        unguarded = run(load_scenario("sphere_fast", override="braking_enabled: false")).summary
+        assert unguarded["collided"] and unguarded["min_distance_m"] < -0.05
