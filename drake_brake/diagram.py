@@ -139,6 +139,17 @@ def add_world(builder: DiagramBuilder, scenario: Scenario, *, robot_pushed: bool
     robot_bodies = [plant.get_body(b) for b in plant.GetBodyIndices(instance)]
     robot_ids = {g for b in robot_bodies for g in plant.GetCollisionGeometriesForBody(b)}
     obstacle_ids = [g for g in inspector.GetAllGeometryIds(Role.kProximity) if g not in robot_ids]
+    fixed = {b.index() for b in plant.GetBodiesWeldedTo(plant.world_body())}
+    for g in obstacle_ids:
+        body = plant.GetBodyFromFrameId(inspector.GetFrameId(g))
+        if body.index() not in fixed:
+            # Welded to a robot link (a tool, a gripper): it moves with the arm, so it is no
+            # obstacle, and the predictor's own plant would not know it.
+            raise DrakeBrakeError(
+                f"scene.directives: '{plant.GetModelInstanceName(body.model_instance())}' is "
+                f"attached to the robot (body '{body.name()}'); obstacles must be welded to the "
+                "world, and tools on the robot are not supported yet"
+            )
     obstacles = GeometrySet(obstacle_ids)
     if not robot_pushed and obstacle_ids:
         scene_graph.collision_filter_manager().Apply(

@@ -171,3 +171,23 @@ def test_directives_models_must_be_welded(tmp_path):
     s = load_scenario("sphere", override=f"scene: {{obstacles: [], directives: '{dmd}'}}")
     with pytest.raises(DrakeBrakeError, match=r"scene\.directives: every model must be welded"):
         make_diagram(s)
+
+
+def test_a_model_welded_to_the_robot_is_refused(tmp_path):
+    """A tool welded to the flange moves with the arm: counted as an obstacle it would fire the
+    trigger at once, and the predictor's plant would not carry it. Refused, with its name."""
+    sdf = tmp_path / "tool.sdf"
+    sdf.write_text(
+        "<?xml version='1.0'?><sdf version='1.9'><model name='tool'><link name='tip'>"
+        "<inertial><mass>0.1</mass></inertial>"
+        "<collision name='c'><geometry><sphere><radius>0.03</radius></sphere></geometry>"
+        "</collision></link></model></sdf>"
+    )
+    dmd = tmp_path / "tool.dmd.yaml"
+    dmd.write_text(
+        f"directives:\n- add_model:\n    name: tool\n    file: file://{sdf}\n"
+        "- add_weld:\n    parent: lwr4plus::lwr_flange\n    child: tool::tip\n"
+    )
+    s = load_scenario("sphere", override=f"scene: {{directives: '{dmd}'}}")
+    with pytest.raises(DrakeBrakeError, match=r"'tool' is attached to the robot \(body 'tip'\)"):
+        make_diagram(s)
