@@ -157,6 +157,8 @@ class Robot:
         self.limits = JointLimits.from_plant(plant)
         self.ee_frame = plant.GetFrameByName(ee_frame, instance)
         self._context = plant.CreateDefaultContext()
+        self._world = plant.world_frame()
+        self._origin = np.zeros(3)
 
     @classmethod
     def load(
@@ -202,9 +204,14 @@ class Robot:
 
     def ee_position(self, q: np.ndarray) -> np.ndarray:
         """p_WE: the end-effector frame's origin in world, shape (3,)."""
-        self.plant.SetPositions(self._context, q)
-        return self.ee_frame.CalcPoseInWorld(self._context).translation()
+        return self.ee_positions(np.asarray(q)[None, :])[0]
 
     def ee_positions(self, qs: np.ndarray) -> np.ndarray:
-        """p_WE for each row of qs, shape (N, 3)."""
-        return np.array([self.ee_position(q) for q in np.atleast_2d(qs)]).reshape(-1, 3)
+        """p_WE for each row of qs, shape (N, 3); the predictors call this every tick."""
+        plant, context, frame, world = self.plant, self._context, self.ee_frame, self._world
+        qs = np.atleast_2d(qs)
+        ee = np.empty((len(qs), 3))
+        for k, q in enumerate(qs):
+            plant.SetPositions(context, q)
+            ee[k] = plant.CalcPointsPositions(context, frame, self._origin, world)[:, 0]
+        return ee

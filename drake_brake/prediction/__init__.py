@@ -6,6 +6,8 @@ from drake_brake.braking import BrakingLaw
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.prediction.base import Prediction, Predictor
 from drake_brake.prediction.constant_inertia import ConstantInertiaPredictor
+from drake_brake.prediction.exact import ExactPredictor
+from drake_brake.prediction.varying_inertia import VaryingInertiaPredictor, check_step
 from drake_brake.robot import Robot
 
 PREDICTORS = ("constant_inertia", "varying_inertia", "exact")
@@ -18,20 +20,11 @@ def make_predictor(name: str, *, robot: Robot, law: BrakingLaw, step: float = 0.
     """
     if name not in PREDICTORS:
         raise DrakeBrakeError(f"predictor: unknown '{name}'; allowed: {', '.join(PREDICTORS)}")
-    try:
-        step = float(step)
-    except (TypeError, ValueError):
-        raise DrakeBrakeError(f"predictor step must be a number > 0 s, got {step!r}") from None
-    if not (step > 0 and step < float("inf")):
-        raise DrakeBrakeError(f"predictor step must be > 0 s (finite), got {step}")
+    step = check_step(step)
     if name == "constant_inertia":
         return ConstantInertiaPredictor(robot=robot, law=law)
     if name == "varying_inertia":
-        from drake_brake.prediction.varying_inertia import VaryingInertiaPredictor
-
         return VaryingInertiaPredictor(robot=robot, law=law, step=step)
-    from drake_brake.prediction.exact import ExactPredictor
-
     return ExactPredictor(robot=robot, law=law)
 
 

@@ -39,31 +39,6 @@ DEFAULT_STOP_VELOCITY = 0.01  # rad/s, the braking simulation's rest_velocity
 DEFAULT_MAX_TIME = 2.0  # s: a prediction that has not stopped by then reports stop_time = inf
 
 
-class EEPath:
-    """Forward kinematics of many configurations on one context (no per-call allocation)."""
-
-    def __init__(self, robot: Robot):
-        self._plant = robot.plant
-        self._context = robot.plant.CreateDefaultContext()
-        self._frame = robot.ee_frame
-        self._world = robot.plant.world_frame()
-        self._origin = np.zeros(3)
-
-    def __call__(self, qs: np.ndarray) -> np.ndarray:
-        plant, context, frame, world, origin = (
-            self._plant,
-            self._context,
-            self._frame,
-            self._world,
-            self._origin,
-        )
-        ee = np.empty((len(qs), 3))
-        for k, q in enumerate(qs):
-            plant.SetPositions(context, q)
-            ee[k] = plant.CalcPointsPositions(context, frame, origin, world)[:, 0]
-        return ee
-
-
 class StateCheck:
     """robot.check_state(q, v, check_velocity=False) with a fast path for the valid case (the
     hot path); any problem is reported by robot.check_state's own message."""
@@ -302,7 +277,6 @@ class ConstantInertiaPredictor(Predictor):
         self.v_stop = float(v_stop)
         self.max_time = float(max_time)
         self._dynamics = Dynamics(robot.plant)
-        self._ee = EEPath(robot)
         self._check = StateCheck(robot)
         self._unit = np.linspace(0.0, 1.0, self.samples)
         self._damping = np.asarray(law.params.damping, dtype=float)
@@ -314,7 +288,11 @@ class ConstantInertiaPredictor(Predictor):
         q, v = self._check(q, v)
         if np.max(np.abs(v)) <= self.v_stop:  # at rest already: one row, as the others
             return Prediction(
-                t=np.zeros(1), q=q[None, :], v=v[None, :], stop_time=0.0, ee=self._ee(q[None, :])
+                t=np.zeros(1),
+                q=q[None, :],
+                v=v[None, :],
+                stop_time=0.0,
+                ee=self.robot.ee_positions(q[None, :]),
             )
         M, Cv, g = self._dynamics.terms(q, v)
         u_min, u_max = self.law.box(Cv, g)
@@ -324,7 +302,7 @@ class ConstantInertiaPredictor(Predictor):
             t, dq, V, stop = self._bang_bang_path(M, u_min, u_max, v)
         dq[0], V[0] = 0.0, v  # row 0 is the state itself, not its modal round trip
         Qs = q + dq
-        return Prediction(t=t, q=Qs, v=V, stop_time=stop, ee=self._ee(Qs))
+        return Prediction(t=t, q=Qs, v=V, stop_time=stop, ee=self.robot.ee_positions(Qs))
 
     def _bang_bang_path(self, M, u_min, u_max, v):
         m_Q, Q = decouple(M)

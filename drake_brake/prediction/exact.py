@@ -18,7 +18,6 @@ from drake_brake.prediction.base import Prediction, Predictor
 from drake_brake.prediction.constant_inertia import (
     DEFAULT_MAX_TIME,
     DEFAULT_STOP_VELOCITY,
-    EEPath,
     StateCheck,
     check_predictor_options,
 )
@@ -54,7 +53,6 @@ class ExactPredictor(Predictor):
         self._context = plant.CreateDefaultContext()
         self._actuation = plant.get_actuation_input_port()
         self._actuation.FixValue(self._context, np.zeros(robot.n))
-        self._ee = EEPath(robot)
         self._check = StateCheck(robot)
 
     def _derivative(self, x: np.ndarray) -> np.ndarray:
@@ -93,5 +91,5 @@ class ExactPredictor(Predictor):
             q=Qs.copy(),
             v=X[: k + 1, n:].copy(),
             stop_time=float(period * stop_index) if stop_index is not None else np.inf,
-            ee=self._ee(Qs),
+            ee=self.robot.ee_positions(Qs),
         )

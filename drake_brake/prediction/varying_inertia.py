@@ -30,7 +30,6 @@ from drake_brake.prediction.constant_inertia import (
     DEFAULT_MAX_TIME,
     DEFAULT_STOP_VELOCITY,
     DampingMotion,
-    EEPath,
     StateCheck,
     check_predictor_options,
     damping_saturated_phase,
@@ -45,6 +44,17 @@ DEFAULT_STEP = 0.01  # s, the thesis' update interval
 # or, for the bang-bang laws, also at its predicted middle (second order, two evaluations a step).
 SCHEMES = ("start", "midpoint")
 MIN_SAMPLES_PER_STEP = 4
+
+
+def check_step(step) -> float:
+    """The update interval Δ as a float; DrakeBrakeError unless it is a finite number > 0 s."""
+    try:
+        step = float(step)
+    except (TypeError, ValueError):
+        raise DrakeBrakeError(f"predictor step must be a number > 0 s, got {step!r}") from None
+    if not (np.isfinite(step) and step > 0.0):
+        raise DrakeBrakeError(f"predictor step must be > 0 s (finite), got {step}")
+    return step
 
 
 def default_scheme(law: BrakingLaw) -> str:
@@ -78,14 +88,12 @@ class VaryingInertiaPredictor(Predictor):
                 f"varying_inertia scheme: unknown '{scheme}'; allowed: {', '.join(SCHEMES)}"
             )
         self.scheme = scheme
-        if not (np.isfinite(step) and step > 0.0):
-            raise DrakeBrakeError(f"predictor step must be > 0 s (finite), got {step}")
+        check_step(step)
         self.step = float(step)
         self._window = self.step if scheme == "start" else 2.0 * self.step
         self.v_stop = float(v_stop)
         self.max_time = float(max_time)
         self._dynamics = Dynamics(robot.plant)
-        self._ee = EEPath(robot)
         self._check = StateCheck(robot)
         self._damping = np.asarray(law.params.damping, dtype=float)
         self._is_damping = law.params.controller == "joint_damping"
@@ -109,7 +117,11 @@ class VaryingInertiaPredictor(Predictor):
                 stop = t
         Qs = q0 + np.concatenate(dqs)
         return Prediction(
-            t=np.concatenate(ts), q=Qs, v=np.concatenate(vs), stop_time=stop, ee=self._ee(Qs)
+            t=np.concatenate(ts),
+            q=Qs,
+            v=np.concatenate(vs),
+            stop_time=stop,
+            ee=self.robot.ee_positions(Qs),
         )
 
     def _sample_times(self, span: float) -> np.ndarray:
