@@ -3,7 +3,7 @@
     python benchmarks/latency.py [--scenarios sphere,sphere_constant,sphere_fast,plane] [--every 10]
                                  [--repeats 3] [--json PATH]
 
-Each scenario is run once (drake_brake.simulate.run) to get the states the arm really passes
+Each scenario is run once (drake_brake.runner.run) to get the states the arm really passes
 through before the trigger fires; at every --every-th tick of that stretch the scenario's own
 predictor and Clearance (as built by make_diagram) are timed: the prediction, the trigger's
 distance over the predicted path, and the two together (what the 1 kHz tick must fit in 1 ms).
@@ -24,7 +24,7 @@ import numpy as np
 from drake_brake.diagram import make_diagram
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.scenario import load_scenario
-from drake_brake.simulate import run
+from drake_brake.runner import run
 
 DEFAULT_JSON = Path(__file__).resolve().parent / "results" / "latency.json"
 

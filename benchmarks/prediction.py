@@ -3,7 +3,7 @@
     python benchmarks/prediction.py [--states 50] [--seed 0] [--step 0.01] [--repeats 5]
                                     [--json PATH]
 
-Every controller × predictor over the campaign's states (drake_brake.validation: positions along a
+Every controller × predictor over the campaign's states (drake_brake.accuracy: positions along a
 nominal joint-space motion, every joint at its maximum velocity), compared with the braking
 simulation. The varying-inertia predictor runs with both schemes: the thesis' (evaluated at each
 step's start) and the midpoint one (the default for simultaneous braking), both evaluating M, C q̇,
@@ -24,7 +24,8 @@ from pathlib import Path
 
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.prediction.varying_inertia import SCHEMES
-from drake_brake.validation import check_output_paths, check_run_args, run
+from drake_brake.accuracy import check_run_args, run
+from drake_brake.commands.validate import check_output_paths
 
 DEFAULT_JSON = Path(__file__).resolve().parent / "results" / "prediction.json"
 # Issue 3's figures, simultaneous braking: (max final EE error m, median compute ms or None).

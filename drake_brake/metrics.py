@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from drake_brake.braking_simulator import BrakingLog
 from drake_brake.dynamics import Dynamics
-from drake_brake.simulation import BrakingLog
 
 
 def braking_torque(log: BrakingLog, dynamics: Dynamics) -> np.ndarray:

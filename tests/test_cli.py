@@ -2,7 +2,7 @@
 
 import pytest
 
-from drake_brake import cli
+from drake_brake.commands import cli, common
 from drake_brake.errors import DrakeBrakeError
 
 # Nothing can create files in /proc, not even root (who passes every permission check).
@@ -38,11 +38,11 @@ def test_unwritable_output_exits_2_naming_the_flag(argv, flag, capsys, tmp_path,
 
 
 def test_check_writable(tmp_path):
-    cli.check_writable(tmp_path / "new" / "deeper", "--out", folder=True)  # creatable
-    cli.check_writable(tmp_path / "x.json", "--json", folder=False)
+    common.check_writable(tmp_path / "new" / "deeper", "--out", folder=True)  # creatable
+    common.check_writable(tmp_path / "x.json", "--json", folder=False)
     (tmp_path / "file").write_text("")
     with pytest.raises(DrakeBrakeError, match="--out: .* exists and is not a folder"):
-        cli.check_writable(tmp_path / "file", "--out", folder=True)
+        common.check_writable(tmp_path / "file", "--out", folder=True)
     with pytest.raises(DrakeBrakeError, match="--json: .* is a folder"):
-        cli.check_writable(tmp_path, "--json", folder=False)
+        common.check_writable(tmp_path, "--json", folder=False)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]  # nothing created

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from drake_brake import cli, figures
+from drake_brake.commands import cli, figures
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.metrics import chattering
 

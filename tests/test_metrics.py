@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from drake_brake.metrics import braking_torque, chattering
-from drake_brake.simulation import BrakingLog
+from drake_brake.braking_simulator import BrakingLog
 
 DT = 0.001
 TAU_LIMIT = 0.5 * np.array([176.0, 176, 100, 100, 100, 38, 38])

@@ -8,9 +8,9 @@ import pytest
 from pydrake.geometry import Meshcat
 
 from drake_brake.errors import DrakeBrakeError
-from drake_brake.recording import ARM_ORANGE, color_pixels, find_chromium, screenshot
+from recording import ARM_ORANGE, color_pixels, find_chromium, screenshot
 from drake_brake.scenario import load_scenario
-from drake_brake.simulate import run
+from drake_brake.runner import run
 
 # Skipped on a developer's machine without Chromium; in CI (.ci/run installs it) never.
 needs_chromium = pytest.mark.skipif(

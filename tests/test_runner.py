@@ -6,9 +6,9 @@ import json
 import numpy as np
 import pytest
 
-from drake_brake import cli
+from drake_brake.commands import cli
 from drake_brake.scenario import load_scenario
-from drake_brake.simulate import run
+from drake_brake.runner import run
 
 SUMMARY_KEYS = {
     "scenario",
@@ -175,7 +175,7 @@ def test_meshcat_mode_serves_prints_the_url_and_returns_when_nobody_is_there(tmp
 
     out = tmp_path / "out"
     done = subprocess.run(
-        [sys.executable, "-m", "drake_brake.cli", "simulate", "--meshcat", "--no-plots"]
+        [sys.executable, "-m", "drake_brake.commands.cli", "simulate", "--meshcat", "--no-plots"]
         + ["--scenario-text", "duration: 0.2", "--out", str(out)],
         stdin=subprocess.DEVNULL,
         capture_output=True,

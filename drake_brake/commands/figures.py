@@ -17,9 +17,9 @@ from pathlib import Path
 import numpy as np
 
 from drake_brake.braking import BrakingParams
-from drake_brake.cli import check_writable
+from drake_brake.braking_simulator import BrakingLog, BrakingSimulator
+from drake_brake.commands.common import check_writable
 from drake_brake.errors import DrakeBrakeError
-from drake_brake.simulation import BrakingLog, BrakingSimulator
 
 DEFAULT_OUT = "out/figures"
 DEFAULT_Q0 = (0.0, 0.5, 0.0, -1.2, 0.0, 0.8, 0.0)  # rad

@@ -1,37 +1,23 @@
-"""`drake-brake simulate`: run a scenario, print its summary, write plots and a Meshcat recording.
+"""Running a scenario's diagram: `run(scenario)` simulates it and returns the logs and summary.
 
-    drake-brake simulate [SCENARIO] [--scenario-text OVERRIDE] [--json PATH] [--out DIR]
-                         [--meshcat] [--sweep-threshold EPS,EPS,...]
-
-SCENARIO is a YAML file or the name of one in diagrams/ (default: sphere). Everything is validated
-before anything is written; outputs are written to a temporary folder and moved into --out at the
-end, so bad input leaves no files behind.
+The `drake-brake simulate` command (drake_brake.commands.simulate) and the diagram scripts in
+diagrams/ call it; tests reuse it.
 """
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
-import json
 import math
-import shutil
-import sys
-import tempfile
 import time
-from collections.abc import Sequence
-from pathlib import Path
 
 import numpy as np
 from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 from pydrake.systems.framework import EventStatus
 
-from drake_brake.cli import check_writable
 from drake_brake.diagram import make_diagram
 from drake_brake.errors import DrakeBrakeError
-from drake_brake.scenario import Scenario, load_scenario, scenario_to_yaml
-
-RECORDING_FILE = "recording.html"
+from drake_brake.scenario import Scenario
 
 
 @dataclasses.dataclass
@@ -244,169 +230,3 @@ def format_summary(summary: dict) -> str:
     if summary.get("recording"):
         lines.append(f"  recording: {summary['recording']}")
     return "\n".join(lines)
-
-
-# --- command line --------------------------------------------------------------------------------
-
-
-def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
-        prog="drake-brake simulate",
-        description="Run a scenario: summary, PNG plots and a Meshcat recording (HTML).",
-    )
-    p.add_argument(
-        "scenario",
-        nargs="?",
-        default=None,
-        help="scenario YAML file, or a name in diagrams/ (default: sphere)",
-    )
-    p.add_argument("--scenario-text", default="", help="YAML merged on top of the scenario")
-    p.add_argument("--json", type=Path, default=None, help="write the summary as JSON here")
-    p.add_argument("--out", type=Path, default=None, help="output folder (default out/<name>)")
-    p.add_argument(
-        "--meshcat",
-        action="store_true",
-        help="serve the run live in Meshcat, print the URL and wait for Enter",
-    )
-    p.add_argument(
-        "--sweep-threshold",
-        default=None,
-        metavar="EPS,...",
-        help="run once per threshold ε (m), e.g. 0.05,0.10,0.15 (Table 6.3)",
-    )
-    p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
-    return p
-
-
-class _ArgumentError(DrakeBrakeError):
-    pass
-
-
-def _parse_sweep(text: str | None) -> list[float] | None:
-    if text is None:
-        return None
-    try:
-        values = [float(x) for x in text.split(",") if x.strip()]
-    except ValueError:
-        raise _ArgumentError(
-            f"--sweep-threshold: expected comma-separated numbers ≥ 0 (m), got '{text}'"
-        ) from None
-    if not values or not all(math.isfinite(x) and x >= 0.0 for x in values):
-        raise _ArgumentError(f"--sweep-threshold: every threshold ε must be ≥ 0 m, got '{text}'")
-    return values
-
-
-def _write_outputs(result: RunResult, folder: Path, *, plots: bool) -> dict:
-    """Writes the recording, plots and summary of one run into folder (a fresh temp dir)."""
-    folder.mkdir(parents=True, exist_ok=True)
-    files = {}
-    if result.recording_html is not None:
-        (folder / RECORDING_FILE).write_text(result.recording_html)
-        files["recording"] = RECORDING_FILE
-    if plots:
-        from drake_brake.plots import plot_run
-
-        files["plots"] = [p.name for p in plot_run(result, folder)]
-    (folder / "scenario.yaml").write_text(scenario_to_yaml(result.scenario))
-    return files
-
-
-def _move_into(tmp: Path, out: Path) -> None:
-    """Moves every file of tmp into out (created if needed), replacing same-named files."""
-    out.mkdir(parents=True, exist_ok=True)
-    for src in sorted(tmp.rglob("*")):
-        if src.is_file():
-            dst = out / src.relative_to(tmp)
-            dst.parent.mkdir(parents=True, exist_ok=True)
-            shutil.move(src, dst)  # the temp folder may be on another file system
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of `drake-brake simulate`."""
-    parser = _parser()
-    args = parser.parse_args(argv)
-    # Validate everything before writing anything.
-    scenario = load_scenario(args.scenario, override=args.scenario_text)
-    sweep = _parse_sweep(args.sweep_threshold)
-    out = args.out if args.out is not None else Path("out") / scenario.name
-    check_writable(out, "--out", folder=True)
-    if args.json is not None:
-        check_writable(args.json, "--json", folder=False)
-    if sweep is not None:
-        scenarios = [
-            (f"eps_{eps:.3f}", dataclasses.replace(scenario, threshold=eps).validate())
-            for eps in sweep
-        ]
-    else:
-        scenarios = [("", scenario)]
-
-    # Outputs go to a temp folder first; nothing appears under --out unless the runs succeed.
-    tmp = Path(tempfile.mkdtemp(prefix=f"drake_brake_{scenario.name}_"))
-    summaries = []
-    try:
-        for sub, sc in scenarios:
-            meshcat = Meshcat()  # localhost only; it also renders the recording's HTML
-            if args.meshcat:
-                print(f"Meshcat: {meshcat.web_url()}  (open it to watch the run)", flush=True)
-                if sys.stdin.isatty():  # a person is there: let them open the page first
-                    _wait(f"Press Enter to start '{sc.name}' {sub}".rstrip())
-            result = run(sc, meshcat=meshcat, realtime_rate=1.0 if args.meshcat else 0.0)
-            files = _write_outputs(result, tmp / sub if sub else tmp, plots=not args.no_plots)
-            summary = dict(result.summary)
-            if "recording" in files:
-                summary["recording"] = (
-                    str(out / sub / files["recording"]) if sub else str(out / files["recording"])
-                )
-            summary["plots"] = [
-                str(out / sub / name) if sub else str(out / name) for name in files.get("plots", [])
-            ]
-            print(format_summary(summary), flush=True)
-            summaries.append(summary)
-            if args.meshcat:
-                _wait_for_viewer(meshcat)
-            del meshcat
-        document = summaries[0] if sweep is None else {"sweep": "threshold_m", "runs": summaries}
-        if sweep is not None:
-            print(format_sweep(summaries))
-            if not args.no_plots:
-                from drake_brake.plots import plot_sweep
-
-                plot_sweep(summaries, tmp)
-        (tmp / "summary.json").write_text(json.dumps(document, indent=2) + "\n")
-        _move_into(tmp, out)
-        if args.json is not None:
-            args.json.parent.mkdir(parents=True, exist_ok=True)
-            args.json.write_text(json.dumps(document, indent=2) + "\n")
-        print(f"outputs in {out}/")
-    finally:
-        shutil.rmtree(tmp, ignore_errors=True)
-    return 0
-
-
-def format_sweep(summaries: list[dict]) -> str:
-    lines = ["threshold ε [m]   final distance [m]   min distance [m]   braked   collided"]
-    for s in summaries:
-        lines.append(
-            f"{s['threshold_m']:15.3f}   {s['final_distance_m']:18.4f}   "
-            f"{s['min_distance_m']:16.4f}   {str(s['braked']):6s}   {s['collided']}"
-        )
-    return "\n".join(lines)
-
-
-def _wait(prompt: str) -> None:
-    """Waits for Enter (or Ctrl-C); returns at once when stdin is closed or not interactive."""
-    print(prompt, flush=True)
-    try:
-        sys.stdin.readline()
-    except KeyboardInterrupt:
-        pass
-
-
-def _wait_for_viewer(meshcat: Meshcat) -> None:
-    _wait(f"The run is replayable at {meshcat.web_url()} (press Enter or Ctrl-C to go on)")
-
-
-if __name__ == "__main__":
-    from drake_brake.cli import guarded
-
-    sys.exit(guarded(main)(None))

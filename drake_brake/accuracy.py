@@ -1,4 +1,4 @@
-"""The prediction validation campaign (thesis §4.4, figures 4.3–4.5): `drake-brake validate`.
+"""The prediction accuracy campaign (thesis §4.4, figures 4.3–4.5), run by `drake-brake validate`.
 
 N braking states — positions along a nominal joint-space motion inside the joint limits, every
 joint at its maximum velocity with a random sign — are braked in the BrakingSimulator (the truth)
@@ -15,7 +15,6 @@ cap) have no final point: they are left out of the error figures and counted.
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import json
 import math
@@ -27,11 +26,11 @@ from pathlib import Path
 import numpy as np
 
 from drake_brake.braking import BrakingLaw, BrakingParams
+from drake_brake.braking_simulator import BrakingSimulator
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.prediction import PREDICTORS, make_predictor
 from drake_brake.prediction.varying_inertia import SCHEMES, VaryingInertiaPredictor
 from drake_brake.robot import JointLimits
-from drake_brake.simulation import BrakingSimulator
 
 # The braking laws the campaign validates (bang-bang ones with Algorithm 3's smoothing: without it
 # they chatter at rest, and neither the truth nor a prediction has a rest point).
@@ -135,7 +134,7 @@ def path_error(t_true, ee_true, t_pred, ee_pred, dt: float) -> float:
     return float(np.sqrt(np.max(dev)))
 
 
-def _check_choice(
+def check_choice(
     field: str, value: str, allowed: Sequence[str], *, all_allowed: bool = True
 ) -> tuple[str, ...]:
     if all_allowed and value == "all":
@@ -196,11 +195,11 @@ def run(
     """
     check_run_args(states, step, repeats)
     if scheme is not None:
-        _check_choice("scheme", scheme, SCHEMES, all_allowed=False)
+        check_choice("scheme", scheme, SCHEMES, all_allowed=False)
     for c in controllers:
-        _check_choice("controller", c, CONTROLLER_NAMES)
+        check_choice("controller", c, CONTROLLER_NAMES)
     for p in predictors:
-        _check_choice("predictor", p, PREDICTORS)
+        check_choice("predictor", p, PREDICTORS)
     bar = ProgressBar(len(controllers) * states, enabled=progress)
     results = []
     for controller in controllers:
@@ -323,77 +322,3 @@ def plot(results: Sequence[CampaignResult], directory: Path) -> list[Path]:
 def write_json(results: Sequence[CampaignResult], path: Path, **meta) -> None:
     doc = {**meta, "results": [r.summary() for r in results]}
     path.write_text(json.dumps(doc, indent=2) + "\n")
-
-
-def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
-        prog="drake-brake validate",
-        description="Prediction accuracy and compute time campaign (thesis §4.4).",
-    )
-    p.add_argument("--states", type=int, default=DEFAULT_STATES, help="number of states (50)")
-    p.add_argument("--seed", type=int, default=DEFAULT_SEED, help="seed of the velocity signs")
-    p.add_argument(
-        "--controller", default="all", help=f"one of {', '.join(CONTROLLER_NAMES)}, or all"
-    )
-    p.add_argument("--predictor", default="all", help=f"one of {', '.join(PREDICTORS)}, or all")
-    p.add_argument("--step", type=float, default=DEFAULT_STEP, help="varying-inertia Δ, s (0.01)")
-    p.add_argument(
-        "--scheme",
-        help=f"varying-inertia scheme: {', '.join(SCHEMES)} (default: midpoint for simultaneous, "
-        "start for the others)",
-    )
-    p.add_argument("--repeats", type=int, default=DEFAULT_REPEATS, help="timed calls per state")
-    p.add_argument("--json", type=Path, help="write the per controller × predictor summary here")
-    p.add_argument("--plots", type=Path, help="write the error and compute-time PNGs here")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
-    return p
-
-
-def check_output_paths(json_path: Path | None, plots: Path | None) -> None:
-    from drake_brake.cli import check_writable
-
-    if json_path is not None:
-        if not json_path.parent.is_dir():
-            raise DrakeBrakeError(f"--json: directory '{json_path.parent}' does not exist")
-        check_writable(json_path, "--json", folder=False)
-    if plots is not None:
-        check_writable(plots, "--plots", folder=True)
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    args = _parser().parse_args(argv)
-    controllers = _check_choice("--controller", args.controller, CONTROLLER_NAMES)
-    predictors = _check_choice("--predictor", args.predictor, PREDICTORS)
-    check_run_args(args.states, args.step, args.repeats)
-    if args.scheme is not None:
-        _check_choice("--scheme", args.scheme, SCHEMES, all_allowed=False)
-    check_output_paths(args.json, args.plots)
-    results = run(
-        states=args.states,
-        seed=args.seed,
-        controllers=controllers,
-        predictors=predictors,
-        step=args.step,
-        repeats=args.repeats,
-        progress=not args.no_progress,
-        scheme=args.scheme,
-    )
-    print(format_table(results))
-    if args.json is not None:
-        write_json(
-            results,
-            args.json,
-            seed=args.seed,
-            step_s=args.step,
-            scheme=args.scheme or "default (per controller)",
-            repeats=args.repeats,
-        )
-        print(f"wrote {args.json}")
-    if args.plots is not None:
-        for path in plot(results, args.plots):
-            print(f"wrote {path}")
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

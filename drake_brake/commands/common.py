@@ -1,0 +1,50 @@
+"""What every command shares: bad input ends in one line and exit code 2; output paths are
+checked before a run."""
+
+from __future__ import annotations
+
+import sys
+import tempfile
+from collections.abc import Callable, Sequence
+from pathlib import Path
+
+from drake_brake.errors import DrakeBrakeError
+
+EXIT_BAD_INPUT = 2
+
+
+class ArgumentError(DrakeBrakeError):
+    """A bad command-line argument (the message names the flag)."""
+
+
+def guarded(main: Callable[[Sequence[str] | None], int]) -> Callable[[Sequence[str] | None], int]:
+    """Wraps a command's main so that bad input ends in one clear line and exit code 2."""
+
+    def wrapper(argv: Sequence[str] | None = None) -> int:
+        try:
+            return main(argv)
+        except DrakeBrakeError as e:
+            print(f"error: {e}", file=sys.stderr)
+            return EXIT_BAD_INPUT
+
+    wrapper.__doc__ = main.__doc__
+    wrapper.__wrapped__ = main
+    return wrapper
+
+
+def check_writable(path: Path, flag: str, *, folder: bool) -> None:
+    """Raises DrakeBrakeError naming `flag` unless `path` (a file, or a folder) could be written:
+    checked before a run, so a bad path costs no run and leaves no half-written output."""
+    path = Path(path)
+    if folder and path.exists() and not path.is_dir():
+        raise DrakeBrakeError(f"{flag}: '{path}' exists and is not a folder")
+    if not folder and path.is_dir():
+        raise DrakeBrakeError(f"{flag}: '{path}' is a folder; give a file path")
+    existing = path if folder and path.is_dir() else path.parent
+    while not existing.exists():
+        existing = existing.parent
+    try:
+        with tempfile.TemporaryFile(dir=existing):
+            pass
+    except OSError as e:
+        raise DrakeBrakeError(f"{flag}: cannot write under '{existing}' ({e.strerror})") from e
