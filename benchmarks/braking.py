@@ -21,11 +21,11 @@ from pathlib import Path
 import numpy as np
 
 from drake_brake.braking import BrakingParams
+from drake_brake.braking_simulator import BrakingSimulator
 from drake_brake.dynamics import Dynamics
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.metrics import chattering
 from drake_brake.robot import JointLimits
-from drake_brake.braking_simulator import BrakingSimulator
 
 CONFIGS = (
     ("joint_damping", "none"),

@@ -23,8 +23,8 @@ import numpy as np
 
 from drake_brake.diagram import make_diagram
 from drake_brake.errors import DrakeBrakeError
-from drake_brake.scenario import load_scenario
 from drake_brake.runner import run
+from drake_brake.scenario import load_scenario
 
 DEFAULT_JSON = Path(__file__).resolve().parent / "results" / "latency.json"
 

@@ -22,10 +22,10 @@ import platform
 import sys
 from pathlib import Path
 
-from drake_brake.errors import DrakeBrakeError
-from drake_brake.prediction.varying_inertia import SCHEMES
 from drake_brake.accuracy import check_run_args, run
 from drake_brake.commands.validate import check_output_paths
+from drake_brake.errors import DrakeBrakeError
+from drake_brake.prediction.varying_inertia import SCHEMES
 
 DEFAULT_JSON = Path(__file__).resolve().parent / "results" / "prediction.json"
 # Issue 3's figures, simultaneous braking: (max final EE error m, median compute ms or None).

@@ -5,11 +5,11 @@ import json
 import numpy as np
 import pytest
 
+from drake_brake.accuracy import CONTROLLER_NAMES, campaign_states, path_error, run
 from drake_brake.commands import cli
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.prediction import PREDICTORS
 from drake_brake.robot import Robot
-from drake_brake.accuracy import CONTROLLER_NAMES, campaign_states, path_error, run
 
 SUMMARY_KEYS = {
     "controller",

@@ -7,9 +7,9 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from drake_brake.braking import BrakingParams
+from drake_brake.braking_simulator import BrakingSimulator, simulate_braking
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.metrics import chattering
-from drake_brake.braking_simulator import BrakingSimulator, simulate_braking
 
 STATE_INDICES = range(4)  # conftest's braking_states: the nominal pose and 3 random ones
 

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from drake_brake.metrics import braking_torque, chattering
 from drake_brake.braking_simulator import BrakingLog
+from drake_brake.metrics import braking_torque, chattering
 
 DT = 0.001
 TAU_LIMIT = 0.5 * np.array([176.0, 176, 100, 100, 100, 38, 38])

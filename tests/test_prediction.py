@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from drake_brake.braking import BrakingLaw, BrakingParams
+from drake_brake.braking_simulator import BrakingSimulator
 from drake_brake.dynamics import Dynamics
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.prediction import PREDICTORS, Prediction, Predictor, make_predictor
@@ -11,7 +12,6 @@ from drake_brake.prediction.constant_inertia import ConstantInertiaPredictor
 from drake_brake.prediction.exact import ExactPredictor
 from drake_brake.prediction.varying_inertia import VaryingInertiaPredictor
 from drake_brake.robot import Robot
-from drake_brake.braking_simulator import BrakingSimulator
 
 NOMINAL_Q = np.array([0.0, 0.5, 0.0, -1.2, 0.0, 0.8, 0.0])
 

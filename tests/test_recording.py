@@ -6,11 +6,11 @@ import matplotlib.image
 import numpy as np
 import pytest
 from pydrake.geometry import Meshcat
+from recording import ARM_ORANGE, color_pixels, find_chromium, screenshot
 
 from drake_brake.errors import DrakeBrakeError
-from recording import ARM_ORANGE, color_pixels, find_chromium, screenshot
-from drake_brake.scenario import load_scenario
 from drake_brake.runner import run
+from drake_brake.scenario import load_scenario
 
 # Skipped on a developer's machine without Chromium; in CI (.ci/run installs it) never.
 needs_chromium = pytest.mark.skipif(

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from drake_brake.commands import cli
-from drake_brake.scenario import load_scenario
 from drake_brake.runner import run
+from drake_brake.scenario import load_scenario
 
 SUMMARY_KEYS = {
     "scenario",
