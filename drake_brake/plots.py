@@ -9,9 +9,6 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-from matplotlib.patches import Circle, Rectangle  # noqa: E402
-
-from drake_brake.scenario import Box, Plane, Sphere  # noqa: E402
 
 
 def _mark_events(ax, result) -> None:
@@ -46,51 +43,6 @@ def plot_distance(result, path: Path) -> Path:
     return path
 
 
-def _draw_obstacles(ax, obstacles, axes: tuple[int, int]) -> None:
-    """Projections of the obstacles on the plane of world axes `axes`."""
-    i, j = axes
-    for o in obstacles:
-        style = {"color": "tab:red", "alpha": 0.3}
-        if isinstance(o, Sphere):
-            ax.add_patch(Circle((o.center[i], o.center[j]), o.radius, **style))
-        elif isinstance(o, Box):
-            # Axis-aligned footprint (rpy ignored in the drawing).
-            w, h = o.size[i], o.size[j]
-            ax.add_patch(Rectangle((o.center[i] - w / 2, o.center[j] - h / 2), w, h, **style))
-
-
-def _draw_planes(ax, obstacles, axes: tuple[int, int], center: np.ndarray, reach: float) -> None:
-    """The planes' traces in the view, `reach` either side of the point nearest `center`, drawn
-    without rescaling the axes (a plane is unbounded)."""
-    i, j = axes
-    for o in obstacles:
-        if not isinstance(o, Plane):
-            continue
-        n = np.asarray(o.normal, float) / np.linalg.norm(o.normal)
-        n2 = np.array([n[i], n[j]])
-        if np.linalg.norm(n2) < 1e-9:
-            continue  # the plane is parallel to this view
-        p = np.asarray(o.point, float)
-        n2 = n2 / np.linalg.norm(n2)
-        # The trace: points x of the view with n2·x = n2·p (offset by the out-of-view part of n).
-        offset = (n @ p - sum(n[k] * center[k] for k in range(3) if k not in axes)) / np.hypot(
-            n[i], n[j]
-        )
-        c2 = np.array([center[i], center[j]])
-        foot = c2 + (offset - n2 @ c2) * n2
-        d = np.array([-n2[1], n2[0]])
-        ends = np.array([foot - reach * d, foot + reach * d])
-        ax.plot(ends[:, 0], ends[:, 1], color="tab:red", lw=2, scalex=False, scaley=False)
-        # Shade the obstacle side.
-        inner = ends - 0.05 * reach * n2
-        ax.fill(
-            [ends[0, 0], ends[1, 0], inner[1, 0], inner[0, 0]],
-            [ends[0, 1], ends[1, 1], inner[1, 1], inner[0, 1]],
-            color="tab:red",
-            alpha=0.2,
-        )
-
-
 def plot_ee_path(result, path: Path) -> Path:
     """The end-effector path against the obstacles (figs 6.8/6.10), top and side views."""
     names = "xyz"
@@ -101,7 +53,10 @@ def plot_ee_path(result, path: Path) -> Path:
         k_trigger = int(np.argmin(np.abs(result.t - result.trigger_time)))
     for ax, axes in zip(axs, ((0, 1), (0, 2)), strict=True):
         i, j = axes
-        _draw_obstacles(ax, result.scenario.scene.obstacles, axes)
+        center = ee.mean(axis=0)
+        reach = max(0.3, float(np.max(np.ptp(ee, axis=0))))
+        for obstacle in result.scenario.scene.obstacles:
+            obstacle.draw(ax, axes, center=center, reach=reach)
         ax.plot(ee[:, i], ee[:, j], color="tab:blue", lw=1.5, label="end-effector path")
         ax.plot(ee[0, i], ee[0, j], "o", color="tab:blue", ms=5, label="start")
         if k_trigger is not None:
@@ -114,9 +69,6 @@ def plot_ee_path(result, path: Path) -> Path:
                 label="trigger fired",
             )
         ax.plot(ee[-1, i], ee[-1, j], "s", color="k", ms=5, label="end")
-        center = ee.mean(axis=0)
-        reach = max(0.3, float(np.max(np.ptp(ee, axis=0))))
-        _draw_planes(ax, result.scenario.scene.obstacles, axes, center, reach)
         ax.set_xlabel(f"{names[i]} [m]")
         ax.set_ylabel(f"{names[j]} [m]")
         ax.set_aspect("equal", adjustable="datalim")

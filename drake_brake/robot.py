@@ -1,11 +1,19 @@
-"""The robot: loading its model into a MultibodyPlant, its joint limits and end-effector frame."""
+"""The robot: loading its model into a MultibodyPlant, its joint limits, end-effector frame and
+its own defaults.
 
-from __future__ import annotations
+A robot model may have a defaults file beside it, `<model name>.robot.yaml` (e.g.
+models/lwr4plus.robot.yaml next to lwr4plus.urdf): the frames to weld and to follow, the
+joint-damping gains, a typical pose. They belong to that arm, so they live with its model; another
+arm brings its own file or names them in its scenario.
+"""
 
+# No `from __future__ import annotations`: yaml_load_typed reads RobotDefaults' field types.
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from pydrake.common.yaml import yaml_load_typed
 from pydrake.geometry import CollisionFilterDeclaration, SceneGraph
 from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
@@ -16,8 +24,7 @@ from drake_brake.errors import DrakeBrakeError
 MODELS_DIR = Path(__file__).resolve().parents[1] / "models"
 MODELS_PACKAGE = "drake_brake_models"
 DEFAULT_MODEL = f"package://{MODELS_PACKAGE}/lwr4plus.urdf"
-DEFAULT_BASE_FRAME = "lwr_link_0"
-DEFAULT_EE_FRAME = "lwr_flange"
+DEFAULTS_SUFFIX = ".robot.yaml"
 
 # Slack on limit checks, so that a state read back from a file or a log at a limit still passes.
 _LIMIT_TOLERANCE = 1e-9
@@ -61,14 +68,56 @@ def resolve_model_path(model: str) -> Path:
     )
 
 
+@dataclass
+class RobotDefaults:
+    """A robot model's own defaults (its `<name>.robot.yaml`); empty means "none given"."""
+
+    base_frame: str = ""  # frame welded to the world at the origin
+    ee_frame: str = ""  # end-effector frame (its path is predicted, plotted and logged)
+    # Joint-damping braking gains K_d, N·m·s/rad, one per joint (braking.damping overrides).
+    damping: list[float] = dataclasses.field(default_factory=list)
+    # rad: a typical working pose, one angle per joint (`drake-brake figures` brakes from it).
+    pose: list[float] = dataclasses.field(default_factory=list)
+    # rad: the accuracy campaign's states lie on centre + amplitude·sin(...) (accuracy.py);
+    # empty: the middle of the joint range and 60 % of its half-width.
+    sweep_centre: list[float] = dataclasses.field(default_factory=list)
+    sweep_amplitude: list[float] = dataclasses.field(default_factory=list)
+
+
+def load_defaults(model: str) -> RobotDefaults:
+    """The defaults file beside the model (RobotDefaults() if there is none)."""
+    path = resolve_model_path(model)
+    file = path.with_name(path.name.rsplit(".", 1)[0] + DEFAULTS_SUFFIX)
+    if not file.is_file():
+        return RobotDefaults()
+    try:
+        return yaml_load_typed(schema=RobotDefaults, filename=str(file))
+    except (RuntimeError, ValueError, TypeError) as e:
+        raise DrakeBrakeError(f"robot defaults: cannot read '{file}': {e}") from e
+
+
+def _frame(given: str, default: str, *, field: str, model: str) -> str:
+    if given:
+        return given
+    if default:
+        return default
+    raise DrakeBrakeError(
+        f"{field}: not given, and '{model}' has no defaults file ({DEFAULTS_SUFFIX}) naming one"
+    )
+
+
 def add_robot(
     plant: MultibodyPlant,
     *,
     model: str = DEFAULT_MODEL,
-    base_frame: str = DEFAULT_BASE_FRAME,
+    base_frame: str = "",
 ) -> ModelInstanceIndex:
-    """Parses the robot into an unfinalized plant and welds its base frame to the world."""
+    """Parses the robot into an unfinalized plant and welds its base frame (default: the model's
+    defaults file's) to the world."""
     path = resolve_model_path(model)
+    base_frame = _frame(
+        base_frame, load_defaults(model).base_frame, field="robot.base_frame", model=model
+    )
     try:
         (instance,) = make_parser(plant).AddModels(str(path))
     except ValueError as e:
@@ -102,7 +151,7 @@ class JointLimits:
     effort: np.ndarray  # N·m, symmetric
 
     @classmethod
-    def from_plant(cls, plant: MultibodyPlant) -> JointLimits:
+    def from_plant(cls, plant: MultibodyPlant) -> "JointLimits":
         effort_lower, effort_upper = plant.GetEffortLowerLimits(), plant.GetEffortUpperLimits()
         velocity_upper = plant.GetVelocityUpperLimits()
         if not (np.all(np.isfinite(effort_upper)) and np.all(effort_upper > 0)):
@@ -132,6 +181,7 @@ class Robot:
 
     The arm's positions and velocities must be all of the plant's (nq = nv = number of actuators).
     Forward kinematics runs on one context owned by this object: build once, reuse.
+    `defaults` are the model's own (its defaults file); `ee_frame` empty means theirs.
     """
 
     def __init__(
@@ -139,8 +189,11 @@ class Robot:
         plant: MultibodyPlant,
         instance: ModelInstanceIndex,
         *,
-        ee_frame: str = DEFAULT_EE_FRAME,
+        ee_frame: str = "",
+        defaults: RobotDefaults | None = None,
     ):
+        defaults = defaults if defaults is not None else RobotDefaults()
+        ee_frame = _frame(ee_frame, defaults.ee_frame, field="robot.ee_frame", model="the model")
         if not plant.is_finalized():
             raise DrakeBrakeError("Robot needs a finalized MultibodyPlant")
         n = plant.num_positions()
@@ -151,9 +204,16 @@ class Robot:
             )
         if not plant.HasFrameNamed(ee_frame, instance):
             raise DrakeBrakeError(f"robot model: no end-effector frame '{ee_frame}'")
+        for field in ("damping", "pose", "sweep_centre", "sweep_amplitude"):
+            given = getattr(defaults, field)
+            if given and len(given) != n:
+                raise DrakeBrakeError(
+                    f"robot defaults: {field} needs {n} values (one per joint), got {len(given)}"
+                )
         self.plant = plant
         self.instance = instance
         self.n = n
+        self.defaults = defaults
         self.limits = JointLimits.from_plant(plant)
         self.ee_frame = plant.GetFrameByName(ee_frame, instance)
         self._context = plant.CreateDefaultContext()
@@ -165,16 +225,16 @@ class Robot:
         cls,
         *,
         model: str = DEFAULT_MODEL,
-        base_frame: str = DEFAULT_BASE_FRAME,
-        ee_frame: str = DEFAULT_EE_FRAME,
-    ) -> Robot:
+        base_frame: str = "",
+        ee_frame: str = "",
+    ) -> "Robot":
         """A robot on a plant of its own (continuous, no SceneGraph): for dynamics, prediction."""
         plant = MultibodyPlant(time_step=0.0)
         instance = add_robot(plant, model=model, base_frame=base_frame)
         plant.Finalize()
-        return cls(plant, instance, ee_frame=ee_frame)
+        return cls(plant, instance, ee_frame=ee_frame, defaults=load_defaults(model))
 
-    def check_state(self, q, v, *, check_velocity: bool = True) -> tuple[np.ndarray, np.ndarray]:
+    def check_state(self, q, v, *, check_velocity: bool = True):
         """Returns (q, v) as float arrays; raises DrakeBrakeError naming what is wrong."""
         q = np.asarray(q, dtype=float)
         v = np.asarray(v, dtype=float)

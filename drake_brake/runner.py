@@ -6,13 +6,14 @@ diagrams/ call it; tests reuse it.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 import time
 
 import numpy as np
 from pydrake.geometry import Meshcat
-from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import EventStatus
 
 from drake_brake.diagram import make_diagram
@@ -61,9 +62,9 @@ def run(
     diagram, h = make_diagram(scenario, meshcat=meshcat)
     plant, n = h.plant, h.plant.num_positions()
     simulator = Simulator(diagram)
-    simulator.set_target_realtime_rate(realtime_rate)
-    ResetIntegratorFromFlags(simulator, "runge_kutta3", scenario.control_period)
-    simulator.get_mutable_integrator().set_target_accuracy(scenario.accuracy)
+    config = copy.copy(scenario.simulator)
+    config.target_realtime_rate = realtime_rate
+    ApplySimulatorConfig(config, simulator)
     context = simulator.get_mutable_context()
     plant_context = plant.GetMyMutableContextFromRoot(context)
     plant.SetPositions(plant_context, np.asarray(scenario.motion.initial, dtype=float))

@@ -1,8 +1,14 @@
 """Scenarios: what `drake-brake simulate` runs, as typed YAML (diagrams/*.yaml).
 
-A scenario is loaded with Drake's yaml_load_typed against the `Scenario` dataclass; an override text
-(`--scenario-text`) is merged on top of the file. Every value is checked in one place,
-`Scenario.validate()`, which raises DrakeBrakeError naming the field and its allowed range.
+Configuration only: the dataclasses of a scenario and their field-local checks. A scenario is
+read along one path: Drake's YAML reader (`yaml_load_data`) parses the text, the parsed tree is
+checked against these dataclasses so that an unknown key or a value of the wrong type is named
+by its path (`scene.obstacles[0].centre: unknown key`), and Drake's `yaml_load_typed` builds the
+dataclasses (an override text, `--scenario-text`, is merged on top of the file the same way).
+`Scenario.validate()` checks each value's range, raising DrakeBrakeError naming the field.
+
+What needs the robot model (waypoints inside its joint limits, one damping gain per joint, the
+monitored bodies) is checked where the model is loaded, once, by the diagram factory.
 """
 
 # No `from __future__ import annotations`: yaml_load_typed reads the field types at runtime.
@@ -12,19 +18,14 @@ import typing
 from pathlib import Path
 
 import numpy as np
-import yaml
-from pydrake.common.yaml import yaml_load_typed
+from pydrake.common.yaml import yaml_dump_typed, yaml_load_data, yaml_load_typed
+from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
 
 from drake_brake.braking import BrakingParams
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.prediction import PREDICTORS
-from drake_brake.robot import (
-    DEFAULT_BASE_FRAME,
-    DEFAULT_EE_FRAME,
-    DEFAULT_MODEL,
-    Robot,
-    resolve_path,
-)
+from drake_brake.robot import DEFAULT_MODEL, resolve_model_path
+from drake_brake.scene import Scene, resolve_directives
 
 DIAGRAMS_DIR = Path(__file__).resolve().parents[1] / "diagrams"
 
@@ -37,55 +38,13 @@ def _vec(*values: float):
 class RobotConfig:
     # URDF/SDFormat file path, or package://drake_brake_models/... (the project's models/).
     model: str = DEFAULT_MODEL
-    # Frame welded to the world at the origin.
-    base_frame: str = DEFAULT_BASE_FRAME
-    # End-effector frame (its path is plotted and logged).
-    ee_frame: str = DEFAULT_EE_FRAME
+    # Frame welded to the world at the origin; empty: the model's defaults file's (robot.py).
+    base_frame: str = ""
+    # End-effector frame (its path is predicted, plotted and logged); empty: the model's default.
+    ee_frame: str = ""
     # Robot bodies whose collision geometry counts in the robot–obstacle distance; empty: all.
     # (The plane scenario watches the wrist and flange, links 5-7: the base stands on the plane.)
     monitored_bodies: list[str] = dataclasses.field(default_factory=list)
-
-
-@dataclasses.dataclass
-class Sphere:
-    name: str = "sphere"
-    center: list[float] = _vec(0.0, 0.0, 0.0)  # m, world frame
-    radius: float = 0.1  # m, > 0
-
-
-@dataclasses.dataclass
-class Box:
-    name: str = "box"
-    center: list[float] = _vec(0.0, 0.0, 0.0)  # m, world frame
-    size: list[float] = _vec(0.1, 0.1, 0.1)  # m, full edge lengths, each > 0
-    rpy: list[float] = _vec(0.0, 0.0, 0.0)  # rad, roll-pitch-yaw of the box in world
-
-
-@dataclasses.dataclass
-class Plane:
-    """A half-space: the obstacle is the side the normal points away from (e.g. the thesis'
-    y = −0.0013 with free side y > −0.0013: point [0, −0.0013, 0], normal [0, 1, 0]).
-
-    It is a Drake HalfSpace (the Clearance computes the cylinder–half-space distance Drake
-    lacks); Meshcat draws no half-space, so a thin square slab `extent` wide stands for it."""
-
-    name: str = "plane"
-    point: list[float] = _vec(0.0, 0.0, 0.0)  # m, a point of the plane
-    normal: list[float] = _vec(0.0, 0.0, 1.0)  # unitless, non-zero; towards the free side
-    extent: float = 4.0  # m, > 0, edge of the drawn square (drawing only)
-
-
-Obstacle = typing.Union[Sphere, Box, Plane]  # noqa: UP007  (yaml_load_typed needs Union)
-
-
-@dataclasses.dataclass
-class Scene:
-    # Obstacles, tagged: [!Sphere {center: [...], radius: ...}, !Box {...}, !Plane {...}]
-    # (untagged means !Sphere, as in Drake's YAML).
-    obstacles: list[Obstacle] = dataclasses.field(default_factory=list)
-    # Optional Drake model directives (.dmd.yaml; path or package://drake_brake_models/scenes/...)
-    # adding fixed models; every collision geometry they bring counts as an obstacle.
-    directives: str = ""
 
 
 @dataclasses.dataclass
@@ -115,6 +74,12 @@ class Visualization:
     target: list[float] = _vec(0.0, 0.0, 0.5)  # m, where it looks, world frame
 
 
+def _default_simulator() -> SimulatorConfig:
+    # Error-controlled RK3, steps of at most one control period: a discrete plant at 1 ms is only
+    # accurate to a millimetre or two, too coarse to judge a stop 5 cm short of an obstacle.
+    return SimulatorConfig(integration_scheme="runge_kutta3", max_step_size=0.001, accuracy=1e-6)
+
+
 @dataclasses.dataclass
 class Scenario:
     name: str = "sphere"
@@ -122,7 +87,7 @@ class Scenario:
     robot: RobotConfig = dataclasses.field(default_factory=RobotConfig)
     scene: Scene = dataclasses.field(default_factory=Scene)
     motion: Motion = dataclasses.field(default_factory=Motion)
-    # The braking law; its control_period is the scenario's control_period (set it there).
+    # The braking law (its control period is the scenario's control_period).
     braking: BrakingParams = dataclasses.field(default_factory=BrakingParams)
     # False: the nominal motion runs unguarded (no predictor, no trigger) — to show the collision.
     braking_enabled: bool = True
@@ -136,99 +101,80 @@ class Scenario:
     # s, ≥ 0: how long a braked run goes on after rest (every |q̇_i| ≤ rest_velocity).
     settle: float = 0.1
     rest_velocity: float = 0.01  # rad/s, > 0
-    # Integrator (RK3, error-controlled) target accuracy, in (0, 0.1).
-    accuracy: float = 1e-6
+    # Drake's SimulatorConfig: integration_scheme, max_step_size (s), accuracy, use_error_control.
+    # (target_realtime_rate is set by the command: 1 with --meshcat, else as fast as it goes.)
+    simulator: SimulatorConfig = dataclasses.field(default_factory=_default_simulator)
     visualization: Visualization = dataclasses.field(default_factory=Visualization)
 
     def validate(self) -> "Scenario":
         """Raises DrakeBrakeError naming the first bad field and its allowed range."""
         _check_name(self.name)
-        if not (_finite(self.threshold) and self.threshold >= 0.0):
-            raise DrakeBrakeError(f"threshold (ε) must be ≥ 0 m, got {self.threshold}")
-        if not (_finite(self.control_period) and 0.0 < self.control_period <= 0.1):
-            raise DrakeBrakeError(
-                f"control_period must be in (0, 0.1] s, got {self.control_period}"
-            )
-        if not (_finite(self.duration) and self.duration > 0.0):
-            raise DrakeBrakeError(f"duration must be > 0 s, got {self.duration}")
-        if not (_finite(self.settle) and self.settle >= 0.0):
-            raise DrakeBrakeError(f"settle must be ≥ 0 s, got {self.settle}")
-        if not (_finite(self.rest_velocity) and self.rest_velocity > 0.0):
-            raise DrakeBrakeError(f"rest_velocity must be > 0 rad/s, got {self.rest_velocity}")
-        if not (_finite(self.accuracy) and 0.0 < self.accuracy < 0.1):
-            raise DrakeBrakeError(f"accuracy must be in (0, 0.1), got {self.accuracy}")
-        if not (
-            _finite(self.visualization.publish_period) and self.visualization.publish_period > 0
-        ):
-            raise DrakeBrakeError(
-                "visualization.publish_period must be > 0 s, "
-                f"got {self.visualization.publish_period}"
-            )
-        _check_vector("visualization.camera", self.visualization.camera)
-        _check_vector("visualization.target", self.visualization.target)
-        if np.allclose(self.visualization.camera, self.visualization.target):
+        _check(self.threshold >= 0.0, "threshold (ε) must be ≥ 0 m", self.threshold)
+        _check(
+            0.0 < self.control_period <= 0.1,
+            "control_period must be in (0, 0.1] s",
+            self.control_period,
+        )
+        _check(self.duration > 0.0, "duration must be > 0 s", self.duration)
+        _check(self.settle >= 0.0, "settle must be ≥ 0 s", self.settle)
+        _check(self.rest_velocity > 0.0, "rest_velocity must be > 0 rad/s", self.rest_velocity)
+        self._validate_simulator()
+        view = self.visualization
+        _check(
+            view.publish_period > 0,
+            "visualization.publish_period must be > 0 s",
+            view.publish_period,
+        )
+        _check_vector("visualization.camera", view.camera)
+        _check_vector("visualization.target", view.target)
+        if np.allclose(view.camera, view.target):
             raise DrakeBrakeError("visualization.camera must differ from visualization.target")
         if self.predictor.name not in PREDICTORS:
             raise DrakeBrakeError(
                 f"predictor.name: unknown '{self.predictor.name}'; allowed: {', '.join(PREDICTORS)}"
             )
-        if not (_finite(self.predictor.step) and self.predictor.step > 0.0):
-            raise DrakeBrakeError(f"predictor.step must be > 0 s, got {self.predictor.step}")
-        if not math.isclose(self.braking.control_period, self.control_period):
-            raise DrakeBrakeError(
-                f"braking.control_period ({self.braking.control_period} s) must equal "
-                f"control_period ({self.control_period} s); set control_period only"
-            )
+        _check(self.predictor.step > 0.0, "predictor.step must be > 0 s", self.predictor.step)
+        self.braking.validate()
+        resolve_model_path(self.robot.model)
         for i, obstacle in enumerate(self.scene.obstacles):
-            _check_obstacle(f"scene.obstacles[{i}]", obstacle)
+            obstacle.check(f"scene.obstacles[{i}]")
         if self.scene.directives:
             resolve_directives(self.scene.directives)
-        robot = Robot.load(
-            model=self.robot.model, base_frame=self.robot.base_frame, ee_frame=self.robot.ee_frame
-        )
-        self.braking.validate(n=robot.n)
-        for i, body in enumerate(self.robot.monitored_bodies):
-            if not robot.plant.HasBodyNamed(body, robot.instance):
-                raise DrakeBrakeError(
-                    f"robot.monitored_bodies[{i}]: the robot has no body '{body}'; allowed: "
-                    + ", ".join(
-                        robot.plant.get_body(b).name()
-                        for b in robot.plant.GetBodyIndices(robot.instance)
-                    )
-                )
-        # Imported here: systems import the braking package, which imports nothing from here.
-        from drake_brake.systems.nominal_controller import JointMotion, joint_names
-
-        if len(self.motion.initial) != robot.n:
-            raise DrakeBrakeError(
-                f"motion.initial needs {robot.n} joint angles (rad), got {len(self.motion.initial)}"
-            )
-        if not self.motion.waypoints:
-            raise DrakeBrakeError("motion.waypoints: needs at least one waypoint")
-        JointMotion(
-            initial=self.motion.initial,
-            waypoints=self.motion.waypoints,
-            durations=self.motion.durations,
-            limits=robot.limits,
-            joint_names=joint_names(robot.plant),
-        )
-        if not (
-            _finite(self.motion.frequency)
-            and 0 < self.motion.frequency * self.control_period <= 0.5
-        ):
-            raise DrakeBrakeError(
-                f"motion.frequency must be in (0, {0.5 / self.control_period:.4g}] rad/s, "
-                f"got {self.motion.frequency}"
-            )
-        if not (_finite(self.motion.damping_ratio) and self.motion.damping_ratio > 0):
-            raise DrakeBrakeError(
-                f"motion.damping_ratio must be > 0, got {self.motion.damping_ratio}"
-            )
+        self._validate_motion()
         return self
+
+    def _validate_simulator(self) -> None:
+        sim = self.simulator
+        schemes = GetIntegrationSchemes()
+        if sim.integration_scheme not in schemes:
+            raise DrakeBrakeError(
+                f"simulator.integration_scheme: unknown '{sim.integration_scheme}'; "
+                f"allowed: {', '.join(schemes)}"
+            )
+        _check(sim.max_step_size > 0, "simulator.max_step_size must be > 0 s", sim.max_step_size)
+        _check(0.0 < sim.accuracy < 0.1, "simulator.accuracy must be in (0, 0.1)", sim.accuracy)
+
+    def _validate_motion(self) -> None:
+        motion = self.motion
+        if not motion.waypoints:
+            raise DrakeBrakeError("motion.waypoints: needs at least one waypoint")
+        limit = 0.5 / self.control_period
+        _check(
+            0 < motion.frequency <= limit,
+            f"motion.frequency must be in (0, {limit:.4g}] rad/s (≤ 0.5 / control_period)",
+            motion.frequency,
+        )
+        _check(motion.damping_ratio > 0, "motion.damping_ratio must be > 0", motion.damping_ratio)
 
 
 def _finite(x) -> bool:
-    return isinstance(x, (int, float)) and math.isfinite(x)
+    return isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x)
+
+
+def _check(ok, message: str, value) -> None:
+    """Raises DrakeBrakeError(message, got value) unless value is finite and ok holds."""
+    if not (_finite(value) and ok):
+        raise DrakeBrakeError(f"{message}, got {value}")
 
 
 def _check_name(name: str) -> None:
@@ -246,57 +192,13 @@ def _check_vector(field: str, v, size: int = 3) -> np.ndarray:
     return a
 
 
-def _check_obstacle(field: str, obstacle: Obstacle) -> None:
-    if isinstance(obstacle, Sphere):
-        _check_vector(f"{field}.center", obstacle.center)
-        if not (_finite(obstacle.radius) and obstacle.radius > 0.0):
-            raise DrakeBrakeError(f"{field}.radius must be > 0 m, got {obstacle.radius}")
-    elif isinstance(obstacle, Box):
-        _check_vector(f"{field}.center", obstacle.center)
-        _check_vector(f"{field}.rpy", obstacle.rpy)
-        size = _check_vector(f"{field}.size", obstacle.size)
-        if not np.all(size > 0.0):
-            raise DrakeBrakeError(f"{field}.size: every edge must be > 0 m, got {obstacle.size}")
-    elif isinstance(obstacle, Plane):
-        _check_vector(f"{field}.point", obstacle.point)
-        normal = _check_vector(f"{field}.normal", obstacle.normal)
-        if not np.linalg.norm(normal) > 1e-9:
-            raise DrakeBrakeError(f"{field}.normal must be non-zero, got {obstacle.normal}")
-        if not (_finite(obstacle.extent) and obstacle.extent > 0.0):
-            raise DrakeBrakeError(f"{field}.extent must be > 0 m, got {obstacle.extent}")
-    else:  # pragma: no cover - yaml_load_typed only builds the Union's types
-        raise DrakeBrakeError(f"{field}: unknown obstacle type {type(obstacle).__name__}")
-    if not obstacle.name:
-        raise DrakeBrakeError(f"{field}.name must be non-empty")
-
-
-def resolve_directives(path: str) -> Path:
-    """The file behind scene.directives (a path or package://drake_brake_models/...)."""
-    return resolve_path(
-        path, field="scene.directives", suffixes=(".dmd.yaml",), kind="a .dmd.yaml file"
-    )
-
-
 # --- loading -------------------------------------------------------------------------------------
 
 
-class _TaggedLoader(yaml.SafeLoader):
-    """Reads any !Tag on a mapping as {'!': 'Tag', ...}, to check keys before Drake loads."""
-
-
-def _construct_tagged(loader, tag_suffix, node):
-    if isinstance(node, yaml.MappingNode):
-        data = loader.construct_mapping(node, deep=True)
-        return {"!": tag_suffix, **data}
-    return loader.construct_object(node)
-
-
-_TaggedLoader.add_multi_constructor("!", _construct_tagged)
-
-
-def _field_types(cls) -> dict[str, typing.Any]:
-    hints = typing.get_type_hints(cls)
-    return {f.name: hints[f.name] for f in dataclasses.fields(cls)}
+def _field_types(schema) -> dict[str, typing.Any]:
+    if dataclasses.is_dataclass(schema):
+        return {f.name: f.type for f in dataclasses.fields(schema)}
+    return {f.name: f.type for f in schema.__fields__}  # Drake's bound configs (SimulatorConfig)
 
 
 def _is_number(data, cast) -> bool:
@@ -304,7 +206,7 @@ def _is_number(data, cast) -> bool:
         return False
     if isinstance(data, int | float):
         return cast is float or isinstance(data, int)
-    try:  # PyYAML reads 1e-3 as a string; Drake's YAML reads it as the number it is
+    try:  # YAML 1.1 (PyYAML, under Drake's reader) reads 1e-3 as a string; Drake converts it
         cast(data)
         return isinstance(data, str)
     except (TypeError, ValueError):
@@ -319,9 +221,9 @@ _LEAVES = {
 }
 
 
-def _check_keys(where: str, data, schema) -> None:
-    """Raises DrakeBrakeError for the first key that `schema` does not have, or the first value
-    of the wrong type, naming its path."""
+def _check_tree(where: str, data, schema) -> None:
+    """Raises DrakeBrakeError for the first key of the parsed YAML tree `data` that `schema`
+    does not have, or the first value of the wrong type, naming its path."""
     if schema in _LEAVES:
         check, what = _LEAVES[schema]
         if not check(data):
@@ -333,49 +235,51 @@ def _check_keys(where: str, data, schema) -> None:
         if not isinstance(data, list):
             raise DrakeBrakeError(f"{where}: must be a list, got {data!r}")
         for i, x in enumerate(data):
-            _check_keys(f"{where}[{i}]", x, item)
+            _check_tree(f"{where}[{i}]", x, item)
         return
     if origin is typing.Union:
-        options = {t.__name__: t for t in typing.get_args(schema) if dataclasses.is_dataclass(t)}
-        if isinstance(data, dict):
-            # As in Drake's YAML: an untagged value is of the first type (e.g. !Sphere).
-            tag = data.get("!", next(iter(options)))
-            if tag not in options:
-                raise DrakeBrakeError(
-                    f"{where}: unknown type !{tag}; allowed: {', '.join('!' + k for k in options)}"
-                )
-            _check_keys(where, {k: v for k, v in data.items() if k != "!"}, options[tag])
+        _check_union(where, data, schema)
         return
-    if dataclasses.is_dataclass(schema):
-        if not isinstance(data, dict):
-            raise DrakeBrakeError(f"{where or 'scenario'}: must be a mapping of keys, got {data!r}")
-        fields = _field_types(schema)
-        for key, value in data.items():
-            path = f"{where}.{key}" if where else str(key)
-            if key == "!":
-                raise DrakeBrakeError(f"{where or 'scenario'}: takes no type tag (!{value})")
-            if key not in fields:
-                raise DrakeBrakeError(f"{path}: unknown key; allowed: {', '.join(fields)}")
-            _check_keys(path, value, fields[key])
+    if not isinstance(data, dict):
+        raise DrakeBrakeError(f"{where or 'scenario'}: must be a mapping of keys, got {data!r}")
+    if "_tag" in data:
+        raise DrakeBrakeError(f"{where or 'scenario'}: takes no type tag ({data['_tag']})")
+    fields = _field_types(schema)
+    for key, value in data.items():
+        path = f"{where}.{key}" if where else str(key)
+        if key not in fields:
+            raise DrakeBrakeError(f"{path}: unknown key; allowed: {', '.join(fields)}")
+        _check_tree(path, value, fields[key])
 
 
-def _parse(text: str, source: str):
+def _check_union(where: str, data, schema) -> None:
+    options = {t.__name__: t for t in typing.get_args(schema)}
+    if not isinstance(data, dict):
+        raise DrakeBrakeError(f"{where}: must be a mapping of keys, got {data!r}")
+    # As in Drake's YAML: an untagged value is of the first type (e.g. !Sphere).
+    tag = data.get("_tag", "!" + next(iter(options)))[1:]
+    if tag not in options:
+        raise DrakeBrakeError(
+            f"{where}: unknown type !{tag}; allowed: {', '.join('!' + k for k in options)}"
+        )
+    _check_tree(where, {k: v for k, v in data.items() if k != "_tag"}, options[tag])
+
+
+def _load(text: str, source: str, defaults: Scenario | None) -> Scenario:
     try:
-        data = yaml.load(text, Loader=_TaggedLoader)
-    except yaml.YAMLError as e:
+        tree = yaml_load_data(text)
+    except Exception as e:  # noqa: BLE001 — PyYAML's errors have no common base worth naming
         raise DrakeBrakeError(f"{source}: not valid YAML: {e}") from e
-    data = {} if data is None else data
+    tree = {} if tree is None else tree
     try:
-        _check_keys("", data, Scenario)
+        _check_tree("", tree, Scenario)
     except DrakeBrakeError as e:
         raise DrakeBrakeError(f"{source}: {e}") from None
-    return data
-
-
-def _load_typed(text: str, source: str, defaults: Scenario | None) -> Scenario:
+    if not tree:
+        return defaults if defaults is not None else Scenario()
     try:
-        kwargs = {"defaults": defaults} if defaults is not None else {}
-        return yaml_load_typed(schema=Scenario, data=text, **kwargs)
+        kwargs = {"defaults": defaults} if defaults is not None else {"schema": Scenario}
+        return yaml_load_typed(data=text, **kwargs)
     except (RuntimeError, ValueError, TypeError, AssertionError) as e:
         raise DrakeBrakeError(f"{source}: {e}") from e
 
@@ -414,25 +318,12 @@ def load_scenario(
             raise DrakeBrakeError(f"scenario: cannot read '{file}': {e}") from e
     else:
         source = "scenario text"
-    raw = _parse(text, source)
-    scenario = _load_typed(text, source, None)
-    override_raw: dict = {}
+    scenario = _load(text, source, None)
     if override.strip():
-        override_raw = _parse(override, "--scenario-text")
-        scenario = _load_typed(override, "--scenario-text", scenario)
-    # One control period for every controller: braking.control_period follows control_period
-    # unless a file set it explicitly (then validate() insists they agree).
-    explicit = any(
-        isinstance(r.get("braking"), dict) and "control_period" in r["braking"]
-        for r in (raw, override_raw)
-    )
-    if not explicit:
-        scenario.braking.control_period = scenario.control_period
+        scenario = _load(override, "--scenario-text", scenario)
     return scenario.validate()
 
 
 def scenario_to_yaml(scenario: Scenario) -> str:
     """The scenario as YAML (what was run, written next to the outputs)."""
-    from pydrake.common.yaml import yaml_dump_typed
-
     return yaml_dump_typed(scenario)

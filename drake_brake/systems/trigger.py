@@ -6,11 +6,10 @@ import math
 
 import numpy as np
 from pydrake.common.value import AbstractValue
-from pydrake.geometry import QueryObject, SceneGraph
 from pydrake.systems.framework import EventStatus, LeafSystem
 
-from drake_brake.clearance import Clearance
 from drake_brake.errors import DrakeBrakeError
+from drake_brake.scene import Clearance
 from drake_brake.systems.predictor import NO_PREDICTION, PredictionResult
 
 # Discrete state layout.
@@ -24,18 +23,18 @@ class BrakingTrigger(LeafSystem):
 
         name: BrakingTrigger
         input_ports:
-        - query_object
         - prediction
         output_ports:
         - predicted_distance
         - fired
         - time_fired
 
-    ``query_object`` is SceneGraph's query output (the live configuration); ``prediction`` a
-    :class:`~drake_brake.systems.predictor.PredictionResult` from BrakingTrajectoryPredictor.
-    The predicted minimum distance d̂ is the minimum signed distance robot–obstacles (m) over the
-    current configuration and every configuration of the predicted braking trajectory; the
-    trigger fires when d̂ ≤ ``threshold`` (thesis eq. 5.1: y = step(ε − d̂)).
+    ``prediction`` is a :class:`~drake_brake.systems.predictor.PredictionResult` from
+    BrakingTrajectoryPredictor. The predicted minimum distance d̂ is the minimum signed distance
+    robot–obstacles (m) over every configuration of the predicted braking trajectory, its first
+    row being the measured one; ``clearance`` measures them with SceneGraph signed distances in
+    the safety layer's model of the scene. The trigger fires when d̂ ≤ ``threshold`` (thesis
+    eq. 5.1: y = step(ε − d̂)).
 
     Discrete state [fired (0/1), time_fired (s, NaN until fired), predicted_distance (m)],
     updated at initialization and every ``period`` s; the outputs are this state. Once fired it
@@ -44,14 +43,9 @@ class BrakingTrigger(LeafSystem):
 
     Fails safe: a missing prediction (None, no input, the predictor raised or returned non-finite
     numbers), a stale one (made more than ``max_prediction_age`` before this update, by default
-    half a period: only the prediction of the same tick), one that does not
-    come to rest (stop_time not finite) or has no samples, a NaN distance, or any exception while
-    computing the distance fires it, with predicted_distance NaN.
-
-    The live distances are computed on ``query_object`` for ``clearance``'s pairs; if the
-    Clearance was built on a diagram other than the one feeding ``query_object``, pass that
-    diagram's ``scene_graph`` so the pairs are mapped onto it (else every query fails and the
-    trigger fires at once).
+    half a period: only the prediction of the same tick), one that does not come to rest
+    (stop_time not finite) or has no samples, a NaN distance, or any exception while computing
+    the distance fires it, with predicted_distance NaN.
 
     Timing: at each update instant t_k Drake's Simulator applies all unrestricted updates, then
     all discrete updates, each group reading the context as the group before left it. The
@@ -61,8 +55,8 @@ class BrakingTrigger(LeafSystem):
     from t_k on; braking starts where the prediction assumed (tested in test_trigger.py). Were
     both discrete (or both unrestricted), the trigger at t_k would read the prediction from
     x(t_{k-1}): one period of latency, the arm travelling one period further than predicted
-    (at 2 m/s and 1 kHz, 2 mm; this variant is not tested here). The predicted path is checked
-    at its samples (rows of Prediction.q) only; ε must cover the motion between samples.
+    (at 2 m/s and 1 kHz, 2 mm). The predicted path is checked at its samples (rows of
+    Prediction.q) only; ε must cover the motion between samples.
     """
 
     def __init__(
@@ -71,7 +65,6 @@ class BrakingTrigger(LeafSystem):
         clearance: Clearance,
         threshold: float,
         period: float,
-        scene_graph: SceneGraph | None = None,
         max_prediction_age: float | None = None,
     ):
         super().__init__()
@@ -93,14 +86,6 @@ class BrakingTrigger(LeafSystem):
             raise DrakeBrakeError(
                 f"trigger: max_prediction_age must be ≥ 0 s, got {max_prediction_age}"
             )
-        self._pairs = (
-            clearance.pairs
-            if scene_graph is None
-            else clearance.pairs_for(scene_graph.model_inspector())
-        )
-        self._query = self.DeclareAbstractInputPort(
-            "query_object", AbstractValue.Make(QueryObject())
-        )
         self._prediction = self.DeclareAbstractInputPort(
             "prediction", AbstractValue.Make(NO_PREDICTION)
         )
@@ -124,9 +109,8 @@ class BrakingTrigger(LeafSystem):
         self.DeclareInitializationDiscreteUpdateEvent(update=self._update)
 
     def predicted_distance(self, context) -> float:
-        """d̂ for the inputs in ``context`` (m); NaN when it cannot be computed. Never raises."""
+        """d̂ for the input in ``context`` (m); NaN when it cannot be computed. Never raises."""
         try:
-            now = Clearance.min_distance(self._query.Eval(context), self._pairs)
             result = self._prediction.Eval(context)
             if not isinstance(result, PredictionResult) or result.prediction is None:
                 return math.nan
@@ -135,8 +119,7 @@ class BrakingTrigger(LeafSystem):
             stale = context.get_time() - result.time > self.max_prediction_age
             if stale or not math.isfinite(prediction.stop_time) or len(prediction.q) == 0:
                 return math.nan
-            along, _ = self.clearance.min_along(prediction.q)
-            return float(np.min([now, along]))  # NaN propagates
+            return float(self.clearance.min_along(prediction.q)[0])  # NaN propagates
         except Exception:  # noqa: BLE001 — whatever went wrong, the answer is "brake"
             return math.nan
 

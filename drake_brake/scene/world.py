@@ -1,0 +1,124 @@
+"""The world builder: the robot and the scene in a plant + SceneGraph, from a scenario's parts.
+
+Both the simulated world and the safety layer's own model of it are built here, so they cannot
+diverge: the simulated one filters robot–obstacle contact (the arm must pass through an obstacle
+when braking is off, to show how deep it would go), the model keeps those pairs to measure them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable, Sequence
+
+from pydrake.geometry import (
+    CollisionFilterDeclaration,
+    GeometrySet,
+    ProximityProperties,
+    Role,
+    SceneGraph,
+)
+from pydrake.multibody.parsing import LoadModelDirectives, ProcessModelDirectives
+from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, MultibodyPlant
+from pydrake.multibody.tree import ModelInstanceIndex
+from pydrake.systems.framework import DiagramBuilder
+
+from drake_brake.errors import DrakeBrakeError
+from drake_brake.robot import add_robot, exclude_self_collisions, make_parser, resolve_path
+from drake_brake.scene.obstacle import OBSTACLE_COLOR, Obstacle
+
+
+@dataclasses.dataclass
+class World:
+    """A plant + SceneGraph holding the robot and the scene."""
+
+    plant: MultibodyPlant
+    scene_graph: SceneGraph
+    robot_instance: ModelInstanceIndex
+    obstacle_geometries: GeometrySet  # every proximity geometry not on the robot
+
+
+def resolve_directives(path: str):
+    """The file behind scene.directives (a path or package://drake_brake_models/...)."""
+    return resolve_path(
+        path, field="scene.directives", suffixes=(".dmd.yaml",), kind="a .dmd.yaml file"
+    )
+
+
+def add_obstacle(plant: MultibodyPlant, obstacle: Obstacle, name: str) -> None:
+    """Registers the obstacle's collision and visual shapes on the world body, at X_WO(0)."""
+    X_WO = obstacle.X_WO(0.0)
+    shape, X_OG = obstacle.collision_shape()
+    plant.RegisterCollisionGeometry(
+        plant.world_body(), X_WO @ X_OG, shape, name, ProximityProperties()
+    )
+    shape, X_OG = obstacle.visual_shape()
+    plant.RegisterVisualGeometry(plant.world_body(), X_WO @ X_OG, shape, name, OBSTACLE_COLOR)
+
+
+def add_world(
+    builder: DiagramBuilder,
+    *,
+    model: str,
+    base_frame: str,
+    obstacles: Sequence[Obstacle],
+    directives: str = "",
+    robot_pushed: bool,
+    before_finalize: Callable[[MultibodyPlant, ModelInstanceIndex], None] | None = None,
+) -> World:
+    """Adds the robot and the obstacles (and the models of `directives`) to `builder`, on a
+    continuous plant. robot_pushed=False filters robot–obstacle contact (the simulated world);
+    True keeps the pairs (the safety layer's model, which measures them). `before_finalize`,
+    if given, may add to the plant (e.g. geometry of its own) before it is finalized."""
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=0.0)
+    instance = add_robot(plant, model=model, base_frame=base_frame)
+    if directives:
+        file = resolve_directives(directives)
+        try:
+            ProcessModelDirectives(LoadModelDirectives(str(file)), plant, make_parser(plant))
+        except RuntimeError as e:
+            raise DrakeBrakeError(f"scene.directives: cannot load '{file}': {e}") from e
+    for i, obstacle in enumerate(obstacles):
+        add_obstacle(plant, obstacle, f"obstacle_{i}_{obstacle.name}")
+    if before_finalize is not None:
+        before_finalize(plant, instance)
+    plant.Finalize()
+    _check_models_welded(plant, instance)
+    exclude_self_collisions(plant, scene_graph, instance)
+    robot_bodies = [plant.get_body(b) for b in plant.GetBodyIndices(instance)]
+    robot_ids = {g for b in robot_bodies for g in plant.GetCollisionGeometriesForBody(b)}
+    inspector = scene_graph.model_inspector()
+    obstacle_ids = [g for g in inspector.GetAllGeometryIds(Role.kProximity) if g not in robot_ids]
+    _check_obstacles_fixed(plant, inspector, obstacle_ids)
+    obstacles_set = GeometrySet(obstacle_ids)
+    if not robot_pushed and obstacle_ids:
+        scene_graph.collision_filter_manager().Apply(
+            CollisionFilterDeclaration().ExcludeBetween(
+                plant.CollectRegisteredGeometries(robot_bodies), obstacles_set
+            )
+        )
+    return World(plant, scene_graph, instance, obstacles_set)
+
+
+def _check_models_welded(plant: MultibodyPlant, instance: ModelInstanceIndex) -> None:
+    if plant.num_velocities() != plant.num_velocities(instance):
+        free = [
+            plant.GetModelInstanceName(plant.get_body(b).model_instance())
+            for b in plant.GetFloatingBaseBodies()
+        ]
+        raise DrakeBrakeError(
+            f"scene.directives: every model must be welded to the world (add_weld); free: {free}"
+        )
+
+
+def _check_obstacles_fixed(plant: MultibodyPlant, inspector, obstacle_ids) -> None:
+    fixed = {b.index() for b in plant.GetBodiesWeldedTo(plant.world_body())}
+    for g in obstacle_ids:
+        body = plant.GetBodyFromFrameId(inspector.GetFrameId(g))
+        if body.index() not in fixed:
+            # Welded to a robot link (a tool, a gripper): it moves with the arm, so it is no
+            # obstacle, and the predictor's own plant would not know it.
+            raise DrakeBrakeError(
+                f"scene.directives: '{plant.GetModelInstanceName(body.model_instance())}' is "
+                f"attached to the robot (body '{body.name()}'); obstacles must be welded to the "
+                "world, and tools on the robot are not supported yet"
+            )

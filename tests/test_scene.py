@@ -1,0 +1,329 @@
+"""The scene: obstacle types, the world builder and the Clearance's signed distances, against
+hand calculations and independent oracles (closed forms, coal)."""
+
+import dataclasses
+import math
+
+import coal
+import numpy as np
+import pytest
+from pydrake.geometry import Cylinder, HalfSpace, ProximityProperties, Role
+from pydrake.math import RigidTransform
+from pydrake.systems.framework import DiagramBuilder
+
+from drake_brake.errors import DrakeBrakeError
+from drake_brake.scene import (
+    OBSTACLE_TYPES,
+    Box,
+    Clearance,
+    Obstacle,
+    Plane,
+    Sphere,
+    add_world,
+    register_obstacle,
+    unregister_obstacle,
+)
+
+SPHERE = Sphere(center=[-0.4, 0.0, 0.7], radius=0.1)  # thesis Table 6.1
+PLANE_Y = -0.0013  # thesis Table 6.2; the obstacle is the side y < PLANE_Y
+PLANE = Plane(point=[0.0, PLANE_Y, 0.0], normal=[0.0, 1.0, 0.0])
+UPRIGHT = np.zeros(7)
+# Joint 1 +90° about z, joint 2 −90° about −y: the arm lies horizontal along +y from joint 2.
+HORIZONTAL_Y = np.array([np.pi / 2, -np.pi / 2, 0, 0, 0, 0, 0])
+JOINT2_Z = 0.3105  # m, height of joint 2
+TILT = math.atan2(0.4, 0.7 - JOINT2_Z)  # joint 2 tilts the arm's line through the sphere centre
+INTO_SPHERE = np.array([0, TILT, 0, 0, 0, 0, 0])
+# A plane is measured as a 10 m box (plane.py); Drake's cylinder–box distance is GJK's, within
+# 1.1e-5 m of the exact half-space distance over 7,712 cylinder–plane pairs measured within 0.3 m.
+PLANE_TOL = 2e-5
+
+
+def make_world(obstacles, *, bodies=None, extra=None):
+    """The LWR with `obstacles` in the safety layer's world (robot–obstacle pairs kept); `extra`
+    (plant, robot instance) may add geometry before the plant is finalized."""
+    builder = DiagramBuilder()
+    world = add_world(
+        builder,
+        model="package://drake_brake_models/lwr4plus.urdf",
+        base_frame="",
+        obstacles=obstacles,
+        robot_pushed=True,
+        before_finalize=extra,
+    )
+    diagram = builder.Build()
+    clearance = Clearance(
+        diagram=diagram,
+        plant=world.plant,
+        scene_graph=world.scene_graph,
+        robot_instance=world.robot_instance,
+        bodies=bodies,
+    )
+    return clearance
+
+
+@pytest.fixture(scope="module")
+def sphere_world():
+    return make_world([SPHERE])
+
+
+@pytest.fixture(scope="module")
+def plane_world():
+    return make_world([PLANE])
+
+
+def test_pairs_are_robot_against_obstacles_only():
+    clearance = make_world([SPHERE, PLANE])
+    inspector = clearance.scene_graph.model_inspector()
+    plant = clearance.plant
+    robot = {
+        g
+        for b in plant.GetBodyIndices(clearance.robot_instance)
+        for g in plant.GetCollisionGeometriesForBody(plant.get_body(b))
+    }
+    obstacles = set(inspector.GetAllGeometryIds(Role.kProximity)) - robot
+    assert len(obstacles) == 2
+    assert all(p.robot in robot and p.obstacle in obstacles for p in clearance.pairs)
+    # The base (welded to the world) is filtered against the anchored obstacles by the plant.
+    assert 0 < len(clearance.pairs) < len(robot) * len(obstacles)
+
+
+def test_upright_sphere_distance_by_hand(sphere_world):
+    # Closest: the elbow sphere of link 3 (r 0.066) at (0, 0, 0.7105).
+    expected = np.linalg.norm(np.subtract(SPHERE.center, [0.0, 0.0, 0.7105])) - 0.066 - 0.1
+    assert sphere_world.distance(UPRIGHT) == pytest.approx(expected, abs=1e-9)
+    assert expected == pytest.approx(0.234138, abs=1e-6)
+
+
+def test_upright_flange_link_to_sphere_by_hand():
+    clearance = make_world([SPHERE], bodies=["lwr_link_7"])
+    # Flange-link cylinder r 0.04, z in [1.1485, 1.1785] on the z axis: its nearest point to the
+    # sphere's centre is the lower rim's (-0.04, 0, 1.1485).
+    expected = np.linalg.norm(np.subtract(SPHERE.center, [-0.04, 0.0, 1.1485])) - 0.1
+    assert clearance.distance(UPRIGHT) == pytest.approx(expected, abs=1e-6)
+
+
+def test_penetrating_the_sphere_is_negative_by_hand(sphere_world):
+    # The sphere's centre lies on link 4's cylinder axis (r 0.062, upper cap 0.5915 m from joint
+    # 2), 0.5583 m from joint 2: the centre is 0.0332 m inside the cap, depth 0.1 + that.
+    along = np.linalg.norm(np.subtract(SPHERE.center, [0.0, 0.0, JOINT2_Z]))
+    expected = -(0.1 + (0.5915 - along))
+    assert sphere_world.distance(INTO_SPHERE) == pytest.approx(expected, abs=1e-6)
+    assert expected < -0.13
+
+
+def test_plane_upright_by_hand(plane_world):
+    # The arm stands in the plane: the spheres (r 0.066) on the z axis reach 0.066 - 0.0013 past it.
+    assert plane_world.distance(UPRIGHT) == pytest.approx(-(0.066 + PLANE_Y), abs=PLANE_TOL)
+
+
+def test_plane_flange_cylinder_by_hand():
+    clearance = make_world([PLANE], bodies=["lwr_link_7"])
+    # Upright: the cylinder's axis lies in the plane's direction, its side reaches r past y = 0.
+    assert clearance.distance(UPRIGHT) == pytest.approx(-(0.04 + PLANE_Y), abs=PLANE_TOL)
+    # Horizontal along +y: the axis is the normal; the near cap is 0.868 - 0.03 m from joint 2.
+    expected = (1.1785 - JOINT2_Z - 0.03) - PLANE_Y
+    assert clearance.distance(HORIZONTAL_Y) == pytest.approx(expected, abs=PLANE_TOL)
+
+
+def pair_distances(clearance, q):
+    """{(robot geometry, obstacle geometry): (Drake's distance, pose of the robot geometry,
+    its shape)} at q, from the Clearance's own pairwise query."""
+    clearance.distance(q)  # poses the Clearance's context at q
+    query = clearance._query_port.Eval(clearance._sg_context)
+    inspector = query.inspector()
+    out = {}
+    for r in query.ComputeSignedDistancePairwiseClosestPoints():
+        robot_ids = {p.robot for p in clearance.pairs}
+        g, o = (r.id_A, r.id_B) if r.id_A in robot_ids else (r.id_B, r.id_A)
+        out[(g, o)] = (r.distance, query.GetPoseInWorld(g), inspector.GetShape(g))
+    return out
+
+
+def halfspace_distance(shape, X_WG, n, p0) -> float:
+    """Closed form: a convex shape's signed distance to the half-space {x: n·(x − p0) ≤ 0} is
+    the height of its lowest point, n·(c − p0) − h(Rᵀn) with h the shape's support function."""
+    m = X_WG.rotation().matrix().T @ n
+    if isinstance(shape, Cylinder):
+        h = shape.radius() * math.hypot(m[0], m[1]) + shape.length() / 2 * abs(m[2])
+    else:  # Sphere
+        h = shape.radius()
+    return float(n @ (X_WG.translation() - p0)) - h
+
+
+def test_plane_distances_match_the_closed_form_half_space():
+    """Every robot geometry (cylinders and spheres) against the plane, over random
+    configurations, where they come within 0.3 m: the measured box is the half-space."""
+    plane = Plane(point=[0.0, -0.3, 0.0], normal=[0.2, 1.0, 0.1])
+    clearance = make_world([plane])
+    n, p0 = plane.unit_normal(), np.asarray(plane.point)
+    rng = np.random.default_rng(3)
+    lo, hi = clearance.plant.GetPositionLowerLimits(), clearance.plant.GetPositionUpperLimits()
+    errors = []
+    for q in rng.uniform(lo, hi, (300, 7)):
+        for d, X_WG, shape in pair_distances(clearance, q).values():
+            exact = halfspace_distance(shape, X_WG, n, p0)
+            if -0.05 < exact < 0.3:
+                errors.append(d - exact)
+    assert len(errors) > 300
+    assert np.max(np.abs(errors)) < PLANE_TOL
+
+
+def test_box_distances_match_coal():
+    """Drake's cylinder/sphere–box distances against coal's (an independent implementation),
+    robot geometry within 0.3 m of a box, random configurations: well under a millimetre."""
+    box = Box(center=[0.45, 0.3, 0.5], size=[0.2, 0.3, 0.4], rpy=[0.3, -0.2, 0.5])
+    clearance = make_world([box])
+    coal_box = coal.Box(*box.size)
+    X_WB = box.X_WO()
+    rng = np.random.default_rng(5)
+    errors = []
+    for q in rng.uniform(-2.0, 2.0, (300, 7)):
+        for d, X_WG, shape in pair_distances(clearance, q).values():
+            if isinstance(shape, Cylinder):
+                coal_shape = coal.Cylinder(shape.radius(), shape.length())
+            else:
+                coal_shape = coal.Sphere(shape.radius())
+            result = coal.DistanceResult()
+            exact = coal.distance(
+                coal_shape,
+                coal.Transform3s(X_WG.rotation().matrix(), X_WG.translation()),
+                coal_box,
+                coal.Transform3s(X_WB.rotation().matrix(), X_WB.translation()),
+                coal.DistanceRequest(),
+                result,
+            )
+            if 0.0 < exact < 0.3:
+                errors.append(d - exact)
+    assert len(errors) > 100
+    assert np.max(np.abs(errors)) < 5e-4  # m; ε is centimetres
+
+
+def test_along_and_min_along(sphere_world):
+    Q = np.array([UPRIGHT, INTO_SPHERE, UPRIGHT])
+    d = sphere_world.distances_along(Q)
+    np.testing.assert_allclose(d, [sphere_world.distance(q) for q in Q])
+    assert d[1] < 0 < d[0]
+    assert sphere_world.min_along(Q) == (pytest.approx(d[1]), 1)
+    rng = np.random.default_rng(4)
+    for _ in range(10):  # braking-like paths: rows close together
+        q0, v = rng.uniform(-1.5, 1.5, 7), rng.uniform(-2, 2, 7)
+        path = q0 + np.outer(np.linspace(0.0, 0.1, 12), v)
+        d = sphere_world.distances_along(path)
+        assert sphere_world.min_along(path) == (pytest.approx(d.min(), abs=1e-12), np.argmin(d))
+
+
+def test_non_finite_configuration_is_nan(sphere_world):
+    bad = UPRIGHT.copy()
+    bad[3] = np.nan
+    assert math.isnan(sphere_world.distance(bad))
+    d, i = sphere_world.min_along(np.array([UPRIGHT, bad, INTO_SPHERE]))
+    assert math.isnan(d) and i == 1
+
+
+def test_no_obstacles_is_infinite():
+    clearance = make_world([])
+    assert len(clearance.pairs) == 0
+    assert clearance.distance(UPRIGHT) == math.inf
+
+
+def test_bad_arguments(sphere_world):
+    with pytest.raises(DrakeBrakeError, match=r"q must have shape \(7,\)"):
+        sphere_world.distance(np.zeros(6))
+    with pytest.raises(DrakeBrakeError, match=r"Q must have shape \(N, 7\)"):
+        sphere_world.distances_along(np.zeros(7))
+    with pytest.raises(DrakeBrakeError, match="at least one row"):
+        sphere_world.min_along(np.zeros((0, 7)))
+    with pytest.raises(
+        DrakeBrakeError, match=r"robot.monitored_bodies: \['lwr_link_9'\] are not bodies"
+    ):
+        make_world([SPHERE], bodies=["lwr_link_9"])
+    with pytest.raises(DrakeBrakeError, match="bodies must name at least one robot body"):
+        make_world([SPHERE], bodies=[])
+
+
+def test_unsupported_pair_is_rejected_at_construction(tmp_path):
+    """A HalfSpace (e.g. an SDFormat <plane> brought by directives) against the robot's
+    cylinders: Drake 1.51 measures no such pair, and the Clearance says so when built."""
+
+    def halfspace(plant, instance):
+        X = RigidTransform(HalfSpace.MakePose([0.0, 1.0, 0.0], [0.0, -0.5, 0.0]))
+        plant.RegisterCollisionGeometry(
+            plant.world_body(), X, HalfSpace(), "floor", ProximityProperties()
+        )
+
+    with pytest.raises(
+        DrakeBrakeError,
+        match=r"no signed distance between robot geometry '.*' \(Cylinder\) and obstacle "
+        r"'.*floor' \(HalfSpace\)",
+    ):
+        make_world([], extra=halfspace)
+
+
+@pytest.mark.parametrize(
+    "obstacle, match",
+    [
+        (Sphere(radius=-0.1), r"obst\.radius must be > 0 m, got -0\.1"),
+        (Sphere(center=[0, 0]), r"obst\.center must be 3 finite numbers"),
+        (Box(size=[0.1, 0, 0.1]), r"obst\.size: every edge must be > 0 m"),
+        (Plane(normal=[0, 0, 0]), r"obst\.normal must be non-zero"),
+        (Plane(extent=0.0), r"obst\.extent must be > 0 m"),
+        (Sphere(name=""), r"obst\.name must be non-empty"),
+    ],
+)
+def test_obstacle_checks_name_the_field(obstacle, match):
+    with pytest.raises(DrakeBrakeError, match=match):
+        obstacle.check("obst")
+
+
+# --- a new obstacle type is one file: a toy one, defined here ---------------------------------
+
+
+@dataclasses.dataclass
+class Pillar(Obstacle):
+    """A vertical cylinder standing on the floor."""
+
+    name: str = "pillar"
+    base: list[float] = dataclasses.field(default_factory=lambda: [0.0, 0.0, 0.0])  # m
+    radius: float = 0.05  # m
+    height: float = 1.0  # m
+
+    def check(self, field: str) -> None:
+        if not self.radius > 0:
+            raise DrakeBrakeError(f"{field}.radius must be > 0 m, got {self.radius}")
+        super().check(field)
+
+    def X_WO(self, t: float = 0.0) -> RigidTransform:
+        return RigidTransform(np.asarray(self.base, dtype=float))
+
+    def collision_shape(self):
+        return Cylinder(self.radius, self.height), RigidTransform([0.0, 0.0, self.height / 2])
+
+
+@pytest.fixture
+def pillar():
+    register_obstacle(Pillar)
+    yield Pillar
+    unregister_obstacle(Pillar)
+    assert "Pillar" not in OBSTACLE_TYPES
+
+
+def test_a_toy_obstacle_type_runs_in_a_scenario(pillar):
+    from drake_brake.runner import run
+    from drake_brake.scenario import load_scenario
+
+    # A pillar where the sphere scenario's flange passes (joint 1 = 0 puts it at x = -0.4 m).
+    override = (
+        "scene: {obstacles: [!Pillar {base: [-0.4, 0.0, 0.3], radius: 0.05, height: 0.6}]}\n"
+        "duration: 2.6"
+    )
+    scenario = load_scenario("sphere", override=override)
+    assert isinstance(scenario.scene.obstacles[0], Pillar)
+    with pytest.raises(DrakeBrakeError, match=r"scene\.obstacles\[0\]\.radius must be > 0 m"):
+        load_scenario("sphere", override="scene: {obstacles: [!Pillar {radius: -1}]}")
+    result = run(scenario)
+    assert result.summary["braked"]
+    assert not result.summary["collided"]
+    # The trigger's d̂ came from the pillar: it fired at ε (one tick's approach below at most).
+    assert result.summary["predicted_distance_at_trigger_m"] == pytest.approx(0.05, abs=3e-3)
+    unguarded = run(load_scenario("sphere", override=override + "\nbraking_enabled: false"))
+    assert unguarded.summary["collided"]
