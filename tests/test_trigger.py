@@ -5,18 +5,15 @@ import math
 
 import numpy as np
 import pytest
-from pydrake.geometry import ProximityProperties, Sphere
-from pydrake.math import RigidTransform
-from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import TrajectorySource
 from pydrake.trajectories import PiecewisePolynomial
 
-from drake_brake.clearance import Clearance
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.prediction.base import Prediction, Predictor
-from drake_brake.robot import add_robot, exclude_self_collisions
+from drake_brake.robot import DEFAULT_MODEL
+from drake_brake.scene import Clearance, Sphere, add_world
 from drake_brake.systems.predictor import BrakingTrajectoryPredictor, PredictionResult
 from drake_brake.systems.trigger import BrakingTrigger
 
@@ -26,44 +23,23 @@ UPRIGHT = np.zeros(7)
 TILT = math.atan2(0.4, 0.7 - 0.3105)  # joint 2 tilts the arm's line through the sphere centre
 
 
-class World:
-    """The LWR and the thesis' sphere (Table 6.1) on a continuous plant; gravity off, so an
-    unactuated arm stays where it is put."""
-
-    def __init__(self):
-        builder = DiagramBuilder()
-        self.plant, self.scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=0.0)
-        self.instance = add_robot(self.plant)
-        self.plant.RegisterCollisionGeometry(
-            self.plant.world_body(),
-            RigidTransform([-0.4, 0.0, 0.7]),
-            Sphere(0.1),
-            "sphere",
-            ProximityProperties(),
-        )
-        self.plant.mutable_gravity_field().set_gravity_vector([0.0, 0.0, 0.0])
-        self.plant.Finalize()
-        exclude_self_collisions(self.plant, self.scene_graph, self.instance)
-        builder.ExportOutput(self.scene_graph.get_query_output_port(), "query_object")
-        self.diagram = builder.Build()
-        self.clearance = Clearance(
-            diagram=self.diagram,
-            plant=self.plant,
-            scene_graph=self.scene_graph,
-            robot_instance=self.instance,
-        )
-
-    def query_object(self, q):
-        context = self.diagram.CreateDefaultContext()
-        self.plant.SetPositions(self.plant.GetMyMutableContextFromRoot(context), q)
-        return self.scene_graph.get_query_output_port().Eval(
-            self.scene_graph.GetMyContextFromRoot(context)
-        )
-
-
 @pytest.fixture(scope="module")
-def world():
-    return World()
+def clearance():
+    """The LWR and the thesis' sphere (Table 6.1), in the safety layer's world."""
+    builder = DiagramBuilder()
+    world = add_world(
+        builder,
+        model=DEFAULT_MODEL,
+        base_frame="",
+        obstacles=[Sphere(center=[-0.4, 0.0, 0.7], radius=0.1)],
+        robot_pushed=True,
+    )
+    return Clearance(
+        diagram=builder.Build(),
+        plant=world.plant,
+        scene_graph=world.scene_graph,
+        robot_instance=world.robot_instance,
+    )
 
 
 def tilted(angle):
@@ -82,13 +58,12 @@ FAR = [UPRIGHT, tilted(-0.1), tilted(-0.2)]  # tilting away from the sphere
 NEAR = [UPRIGHT, tilted(0.3 * TILT), tilted(TILT)]  # ends inside the sphere
 
 
-def make(world, threshold=THRESHOLD, live=UPRIGHT, prediction=None, **kwargs):
+def make(clearance, threshold=THRESHOLD, prediction=None, **kwargs):
     # These tests hold one prediction as the input for many ticks: accept it at any age (the
     # default refuses a stale one, see test_stale_prediction_fires).
     kwargs.setdefault("max_prediction_age", math.inf)
-    dut = BrakingTrigger(clearance=world.clearance, threshold=threshold, period=PERIOD, **kwargs)
+    dut = BrakingTrigger(clearance=clearance, threshold=threshold, period=PERIOD, **kwargs)
     context = dut.CreateDefaultContext()
-    dut.GetInputPort("query_object").FixValue(context, world.query_object(live))
     if prediction is not None:
         dut.GetInputPort("prediction").FixValue(context, prediction)
     simulator = Simulator(dut, context)
@@ -103,9 +78,9 @@ def outputs(dut, context):
     )
 
 
-def test_ports(world):
-    dut = BrakingTrigger(clearance=world.clearance, threshold=THRESHOLD, period=PERIOD)
-    assert [dut.get_input_port(i).get_name() for i in range(2)] == ["query_object", "prediction"]
+def test_ports(clearance):
+    dut = BrakingTrigger(clearance=clearance, threshold=THRESHOLD, period=PERIOD)
+    assert dut.num_input_ports() == 1 and dut.get_input_port(0).get_name() == "prediction"
     names = [dut.get_output_port(i).get_name() for i in range(3)]
     assert names == ["predicted_distance", "fired", "time_fired"]
     assert all(dut.get_output_port(i).size() == 1 for i in range(3))
@@ -114,27 +89,26 @@ def test_ports(world):
     )
 
 
-def test_far_prediction_does_not_fire(world):
-    dut, context, simulator = make(world, prediction=result(FAR))
+def test_far_prediction_does_not_fire(clearance):
+    dut, context, simulator = make(clearance, prediction=result(FAR))
     simulator.AdvanceTo(0.0035)
     fired, time_fired, d = outputs(dut, context)
     assert fired == 0.0 and math.isnan(time_fired)
-    expected = min(world.clearance.distance(UPRIGHT), world.clearance.min_along(FAR)[0])
-    assert d == pytest.approx(expected, abs=1e-12)
-    assert d == pytest.approx(0.234138, abs=1e-6)  # the upright arm, see test_clearance
+    assert d == pytest.approx(clearance.min_along(FAR)[0], abs=1e-12)
+    assert d == pytest.approx(clearance.distance(UPRIGHT), abs=1e-12)  # tilting away: row 0
 
 
-def test_near_prediction_fires(world):
-    dut, context, _ = make(world, prediction=result(NEAR))
+def test_near_prediction_fires(clearance):
+    dut, context, _ = make(clearance, prediction=result(NEAR))
     fired, time_fired, d = outputs(dut, context)
     assert fired == 1.0 and time_fired == 0.0
-    assert d == pytest.approx(world.clearance.min_along(NEAR)[0], abs=1e-12) and d < 0
+    assert d == pytest.approx(clearance.min_along(NEAR)[0], abs=1e-12) and d < 0
 
 
-def test_stale_prediction_fires(world):
+def test_stale_prediction_fires(clearance):
     """By default only a prediction of the same tick counts: a far path made 2 ticks ago fires."""
     stamped = dataclasses.replace(result(FAR), time=0.0)
-    dut, context, simulator = make(world, prediction=stamped, max_prediction_age=None)
+    dut, context, simulator = make(clearance, prediction=stamped, max_prediction_age=None)
     assert outputs(dut, context)[0] == 0.0  # fresh at t = 0
     simulator.AdvanceTo(0.0025)
     fired, time_fired, d = outputs(dut, context)
@@ -144,16 +118,16 @@ def test_stale_prediction_fires(world):
 @pytest.mark.parametrize(
     "change", [{"stop_time": math.inf}, {"q": np.zeros((0, 7)), "t": np.zeros(0)}]
 )
-def test_prediction_without_a_stop_fires(world, change):
+def test_prediction_without_a_stop_fires(clearance, change):
     far = result(FAR)
     prediction = dataclasses.replace(far.prediction, **change)
-    dut, context, _ = make(world, prediction=dataclasses.replace(far, prediction=prediction))
+    dut, context, _ = make(clearance, prediction=dataclasses.replace(far, prediction=prediction))
     fired, _, d = outputs(dut, context)
     assert fired == 1.0 and math.isnan(d)
 
 
-def test_latches(world):
-    dut, context, simulator = make(world, prediction=result(FAR))
+def test_latches(clearance):
+    dut, context, simulator = make(clearance, prediction=result(FAR))
     simulator.AdvanceTo(0.0025)
     assert outputs(dut, context)[0] == 0.0
     dut.GetInputPort("prediction").FixValue(context, result(NEAR))
@@ -167,11 +141,12 @@ def test_latches(world):
     assert d > 0.2  # the distance grew again; the trigger stays fired
 
 
-def test_the_current_configuration_counts(world):
-    dut, context, _ = make(world, live=tilted(TILT), prediction=result(FAR))
+def test_the_first_row_counts(clearance):
+    """Row 0 is the measured configuration: inside the sphere now fires, whatever follows."""
+    dut, context, _ = make(clearance, prediction=result([tilted(TILT), *FAR[1:]]))
     fired, _, d = outputs(dut, context)
     assert fired == 1.0
-    assert d == pytest.approx(world.clearance.distance(tilted(TILT)), abs=1e-12)
+    assert d == pytest.approx(clearance.distance(tilted(TILT)), abs=1e-12) and d < 0
 
 
 @pytest.mark.parametrize(
@@ -185,54 +160,31 @@ def test_the_current_configuration_counts(world):
     ],
     ids=["none", "nan", "exception", "wrong-type", "unconnected"],
 )
-def test_fails_safe(world, prediction):
-    dut, context, _ = make(world, prediction=prediction)
+def test_fails_safe(clearance, prediction):
+    dut, context, _ = make(clearance, prediction=prediction)
     fired, time_fired, d = outputs(dut, context)
     assert fired == 1.0 and time_fired == 0.0 and math.isnan(d)
 
 
-def test_query_object_of_another_scene(world):
-    other = World()
-    # Without scene_graph, the Clearance's geometry ids are not in the other scene: fails safe.
-    dut = BrakingTrigger(clearance=world.clearance, threshold=THRESHOLD, period=PERIOD)
-    context = dut.CreateDefaultContext()
-    dut.GetInputPort("query_object").FixValue(context, other.query_object(UPRIGHT))
-    dut.GetInputPort("prediction").FixValue(context, result(FAR))
-    Simulator(dut, context).Initialize()
-    assert outputs(dut, context)[0] == 1.0
-    # With it, the pairs are mapped onto that scene.
-    dut = BrakingTrigger(
-        clearance=world.clearance,
-        threshold=THRESHOLD,
-        period=PERIOD,
-        scene_graph=other.scene_graph,
-    )
-    context = dut.CreateDefaultContext()
-    dut.GetInputPort("query_object").FixValue(context, other.query_object(UPRIGHT))
-    dut.GetInputPort("prediction").FixValue(context, result(FAR))
-    Simulator(dut, context).Initialize()
-    assert outputs(dut, context)[0] == 0.0
-
-
-def test_exactly_at_threshold_fires(world):
+def test_exactly_at_threshold_fires(clearance):
     Q = [UPRIGHT, tilted(0.5 * TILT)]
-    d = world.clearance.min_along(Q)[0]
-    assert 0 < d < world.clearance.distance(UPRIGHT)
-    fired, _, got = outputs(*make(world, threshold=d, prediction=result(Q))[:2])
+    d = clearance.min_along(Q)[0]
+    assert 0 < d < clearance.distance(UPRIGHT)
+    fired, _, got = outputs(*make(clearance, threshold=d, prediction=result(Q))[:2])
     assert fired == 1.0 and got == d
     just_below = float(np.nextafter(d, -np.inf))
-    assert outputs(*make(world, threshold=just_below, prediction=result(Q))[:2])[0] == 0.0
+    assert outputs(*make(clearance, threshold=just_below, prediction=result(Q))[:2])[0] == 0.0
 
 
 @pytest.mark.parametrize("threshold", [-0.01, math.nan, math.inf])
-def test_bad_threshold(world, threshold):
+def test_bad_threshold(clearance, threshold):
     with pytest.raises(DrakeBrakeError, match="threshold must be a finite number >= 0 m"):
-        BrakingTrigger(clearance=world.clearance, threshold=threshold, period=PERIOD)
+        BrakingTrigger(clearance=clearance, threshold=threshold, period=PERIOD)
 
 
-def test_bad_period(world):
+def test_bad_period(clearance):
     with pytest.raises(DrakeBrakeError, match="period must be a finite number > 0 s"):
-        BrakingTrigger(clearance=world.clearance, threshold=THRESHOLD, period=0.0)
+        BrakingTrigger(clearance=clearance, threshold=THRESHOLD, period=0.0)
 
 
 class StepPredictor(Predictor):
@@ -245,17 +197,16 @@ class StepPredictor(Predictor):
         )
 
 
-def test_decides_on_the_prediction_of_the_same_instant(world, robot):
+def test_decides_on_the_prediction_of_the_same_instant(clearance, robot):
     """In a diagram: the predictor (unrestricted update) and the trigger (discrete update) both
     update at t_k; the trigger's decision at t_k uses the prediction from the state at t_k."""
     switch_time = 0.0045  # the 'state' starts steering the prediction into the sphere here
     builder = DiagramBuilder()
-    scene = builder.AddSystem(world.diagram)  # the upright arm: the live distance stays large
     predictor = builder.AddSystem(
         BrakingTrajectoryPredictor(predictor=StepPredictor(robot=robot, law=None), period=PERIOD)
     )
     trigger = builder.AddSystem(
-        BrakingTrigger(clearance=world.clearance, threshold=THRESHOLD, period=PERIOD)
+        BrakingTrigger(clearance=clearance, threshold=THRESHOLD, period=PERIOD)
     )
     far = np.concatenate([UPRIGHT, tilted(-0.2)])
     near = np.concatenate([UPRIGHT, tilted(TILT)])
@@ -268,7 +219,6 @@ def test_decides_on_the_prediction_of_the_same_instant(world, robot):
     )
     builder.Connect(source.get_output_port(), predictor.GetInputPort("state"))
     builder.Connect(predictor.GetOutputPort("prediction"), trigger.GetInputPort("prediction"))
-    builder.Connect(scene.GetOutputPort("query_object"), trigger.GetInputPort("query_object"))
     diagram = builder.Build()
     simulator = Simulator(diagram)
     simulator.AdvanceTo(0.0085)
