@@ -68,6 +68,7 @@ def run(
     plant_context = plant.GetMyMutableContextFromRoot(context)
     plant.SetPositions(plant_context, np.asarray(scenario.motion.initial, dtype=float))
     plant.SetVelocities(plant_context, np.zeros(n))
+    h.nominal.latch(h.nominal.GetMyMutableContextFromRoot(context))  # the logs' τ at t = 0
 
     # A braked run ends `settle` s after the arm first comes to rest.
     rest_since = [None]

@@ -196,8 +196,7 @@ class Scenario:
                         for b in robot.plant.GetBodyIndices(robot.instance)
                     )
                 )
-        # Imported here: systems import the braking package, which imports nothing from here.
-        from drake_brake.systems.nominal_controller import JointMotion, joint_names
+        from drake_brake.motion import check_motion, joint_names, minimum_jerk_trajectory
 
         if len(self.motion.initial) != robot.n:
             raise DrakeBrakeError(
@@ -205,13 +204,12 @@ class Scenario:
             )
         if not self.motion.waypoints:
             raise DrakeBrakeError("motion.waypoints: needs at least one waypoint")
-        JointMotion(
+        trajectory = minimum_jerk_trajectory(
             initial=self.motion.initial,
             waypoints=self.motion.waypoints,
             durations=self.motion.durations,
-            limits=robot.limits,
-            joint_names=joint_names(robot.plant),
         )
+        check_motion(trajectory, robot.limits, joint_names(robot.plant))
         if not (
             _finite(self.motion.frequency)
             and 0 < self.motion.frequency * self.control_period <= 0.5
