@@ -18,6 +18,7 @@ here and handed to the systems.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 
 from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, SceneGraph
 from pydrake.multibody.plant import MultibodyPlant
@@ -26,7 +27,7 @@ from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
 from drake_brake.braking import BrakingLaw, make_law
 from drake_brake.errors import DrakeBrakeError
-from drake_brake.prediction import make_predictor
+from drake_brake.prediction import Predictor, make_predictor
 from drake_brake.robot import Robot, load_defaults
 from drake_brake.scenario import Scenario
 from drake_brake.scene import Clearance, add_world
@@ -37,6 +38,8 @@ from drake_brake.systems import (
     NominalController,
     TorqueSwitch,
 )
+
+PredictorFactory = Callable[[Robot, BrakingLaw], Predictor]
 
 
 @dataclasses.dataclass
@@ -130,6 +133,8 @@ def add_safety_layer(
     model: SafetyModel,
     state: OutputPort,
     nominal_actuation: OutputPort,
+    *,
+    predictor_factory: PredictorFactory | None = None,
 ) -> tuple[BrakingLaw, BrakingController, BrakingTrajectoryPredictor, BrakingTrigger, TorqueSwitch]:
     """The braking controller, predictor, trigger and switch, wired between `state` and the
     switch's `actuation` output (connect that to the plant). The law is built once and shared by
@@ -150,9 +155,12 @@ def add_safety_layer(
     braking = builder.AddNamedSystem(
         "braking_controller", BrakingController(plant=robot.plant, law=law)
     )
-    prediction = make_predictor(
-        scenario.predictor.name, robot=robot, law=law, step=scenario.predictor.step
-    )
+    if predictor_factory is not None:
+        prediction = predictor_factory(robot, law)
+    else:
+        prediction = make_predictor(
+            scenario.predictor.name, robot=robot, law=law, step=scenario.predictor.step
+        )
     predictor = builder.AddNamedSystem(
         "predictor", BrakingTrajectoryPredictor(predictor=prediction, period=period)
     )
@@ -170,12 +178,19 @@ def add_safety_layer(
     return law, braking, predictor, trigger, switch
 
 
-def make_diagram(scenario: Scenario, *, meshcat: Meshcat | None = None) -> tuple[Diagram, Handles]:
-    """Builds the whole closed loop for `scenario`; Meshcat only when given one."""
+def add_to_builder(
+    builder: DiagramBuilder,
+    scenario: Scenario,
+    *,
+    meshcat: Meshcat | None = None,
+    predictor_factory: PredictorFactory | None = None,
+) -> Handles:
+    """Adds the whole closed loop for `scenario` to `builder` (Meshcat only when given one), for
+    a caller who adds systems of their own before building. `predictor_factory(robot, law)`
+    replaces the scenario's predictor with one of the caller's."""
     scenario.validate()
     period = scenario.control_period
     model = make_model(scenario)
-    builder = DiagramBuilder()
     world = _add_world(builder, scenario, robot_pushed=False)
     plant = world.plant
     nominal = add_nominal_controller(builder, scenario, model.robot)
@@ -186,7 +201,7 @@ def make_diagram(scenario: Scenario, *, meshcat: Meshcat | None = None) -> tuple
     actuation = nominal.GetOutputPort("actuation")
     if scenario.braking_enabled:
         law, braking, predictor, trigger, switch = add_safety_layer(
-            builder, scenario, model, state, actuation
+            builder, scenario, model, state, actuation, predictor_factory=predictor_factory
         )
         actuation = switch.GetOutputPort("actuation")
         for name in ("predicted_distance", "fired"):
@@ -200,9 +215,7 @@ def make_diagram(scenario: Scenario, *, meshcat: Meshcat | None = None) -> tuple
     if meshcat is not None:
         params = MeshcatVisualizerParams(publish_period=scenario.visualization.publish_period)
         visualizer = MeshcatVisualizer.AddToBuilder(builder, world.scene_graph, meshcat, params)
-    diagram = builder.Build()
-    diagram.set_name(f"drake_brake_{scenario.name}")
-    handles = Handles(
+    return Handles(
         plant=plant,
         scene_graph=world.scene_graph,
         model=model,
@@ -215,4 +228,19 @@ def make_diagram(scenario: Scenario, *, meshcat: Meshcat | None = None) -> tuple
         loggers=loggers,
         visualizer=visualizer,
     )
+
+
+def make_diagram(
+    scenario: Scenario,
+    *,
+    meshcat: Meshcat | None = None,
+    predictor_factory: PredictorFactory | None = None,
+) -> tuple[Diagram, Handles]:
+    """Builds the whole closed loop for `scenario`; Meshcat only when given one."""
+    builder = DiagramBuilder()
+    handles = add_to_builder(
+        builder, scenario, meshcat=meshcat, predictor_factory=predictor_factory
+    )
+    diagram = builder.Build()
+    diagram.set_name(f"drake_brake_{scenario.name}")
     return diagram, handles

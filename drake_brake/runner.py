@@ -14,9 +14,9 @@ import time
 import numpy as np
 from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
-from pydrake.systems.framework import EventStatus
+from pydrake.systems.framework import Diagram, EventStatus
 
-from drake_brake.diagram import make_diagram
+from drake_brake.diagram import Handles, make_diagram
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.scenario import Scenario
 
@@ -50,6 +50,49 @@ def _log(logger, context) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(log.sample_times()).copy(), np.asarray(log.data()).T.copy()
 
 
+def make_simulator(
+    diagram: Diagram, h: Handles, scenario: Scenario, *, realtime_rate: float = 0.0
+) -> Simulator:
+    """A Simulator of the scenario's diagram: its SimulatorConfig applied, the arm at rest at
+    motion.initial, and (when braking) a monitor that ends the run `settle` s after rest."""
+    if not (math.isfinite(realtime_rate) and realtime_rate >= 0.0):
+        raise DrakeBrakeError(f"realtime_rate must be ≥ 0, got {realtime_rate}")
+    simulator = Simulator(diagram)
+    config = copy.copy(scenario.simulator)
+    config.target_realtime_rate = realtime_rate
+    ApplySimulatorConfig(config, simulator)
+    context = simulator.get_mutable_context()
+    plant_context = h.plant.GetMyMutableContextFromRoot(context)
+    h.plant.SetPositions(plant_context, np.asarray(scenario.motion.initial, dtype=float))
+    h.plant.SetVelocities(plant_context, np.zeros(h.plant.num_velocities()))
+    h.nominal.latch(h.nominal.GetMyMutableContextFromRoot(context))  # the logs' τ at t = 0
+    if h.trigger is not None:
+        simulator.set_monitor(_StopAfterRest(diagram, h, scenario, context))
+    return simulator
+
+
+class _StopAfterRest:
+    """Simulator monitor: terminates `settle` s after the arm first rests once braking began."""
+
+    def __init__(self, diagram: Diagram, h: Handles, scenario: Scenario, context):
+        self._diagram, self._plant, self._scenario = diagram, h.plant, scenario
+        self._fired = h.trigger.GetOutputPort("fired")
+        self._trigger_context = h.trigger.GetMyContextFromRoot(context)
+        self._plant_context = h.plant.GetMyContextFromRoot(context)
+        self._rest_since = None
+
+    def __call__(self, root_context) -> EventStatus:
+        if not self._fired.Eval(self._trigger_context)[0] > 0.5:
+            return EventStatus.DidNothing()
+        v = self._plant.GetVelocities(self._plant_context)
+        t = root_context.get_time()
+        if self._rest_since is None and np.all(np.abs(v) <= self._scenario.rest_velocity):
+            self._rest_since = t
+        if self._rest_since is not None and t - self._rest_since >= self._scenario.settle:
+            return EventStatus.ReachedTermination(self._diagram, "at rest after braking")
+        return EventStatus.DidNothing()
+
+
 def run(
     scenario: Scenario, *, meshcat: Meshcat | None = None, realtime_rate: float = 0.0
 ) -> RunResult:
@@ -57,39 +100,8 @@ def run(
 
     realtime_rate > 0 paces the simulation (1.0: wall clock) for a person watching live.
     """
-    if not (math.isfinite(realtime_rate) and realtime_rate >= 0.0):
-        raise DrakeBrakeError(f"realtime_rate must be ≥ 0, got {realtime_rate}")
     diagram, h = make_diagram(scenario, meshcat=meshcat)
-    plant, n = h.plant, h.plant.num_positions()
-    simulator = Simulator(diagram)
-    config = copy.copy(scenario.simulator)
-    config.target_realtime_rate = realtime_rate
-    ApplySimulatorConfig(config, simulator)
-    context = simulator.get_mutable_context()
-    plant_context = plant.GetMyMutableContextFromRoot(context)
-    plant.SetPositions(plant_context, np.asarray(scenario.motion.initial, dtype=float))
-    plant.SetVelocities(plant_context, np.zeros(n))
-    h.nominal.latch(h.nominal.GetMyMutableContextFromRoot(context))  # the logs' τ at t = 0
-
-    # A braked run ends `settle` s after the arm first comes to rest.
-    rest_since = [None]
-    if h.trigger is not None:
-        fired_port = h.trigger.GetOutputPort("fired")
-        trigger_context = h.trigger.GetMyContextFromRoot(context)
-
-        def monitor(root_context):
-            if not fired_port.Eval(trigger_context)[0] > 0.5:
-                return EventStatus.DidNothing()
-            resting = np.all(np.abs(plant.GetVelocities(plant_context)) <= scenario.rest_velocity)
-            t = root_context.get_time()
-            if rest_since[0] is None and resting:
-                rest_since[0] = t
-            if rest_since[0] is not None and t - rest_since[0] >= scenario.settle:
-                return EventStatus.ReachedTermination(diagram, "at rest after braking")
-            return EventStatus.DidNothing()
-
-        simulator.set_monitor(monitor)
-
+    simulator = make_simulator(diagram, h, scenario, realtime_rate=realtime_rate)
     if meshcat is not None:
         view = scenario.visualization
         meshcat.SetCameraPose(np.asarray(view.camera, float), np.asarray(view.target, float))
@@ -104,37 +116,36 @@ def run(
         h.visualizer.StopRecording()
         h.visualizer.PublishRecording()
         recording_html = meshcat.StaticHtml()
+    result = collect(scenario, h, simulator.get_context(), wall_time=wall_time)
+    result.recording_html = recording_html
+    return result
 
+
+def collect(scenario: Scenario, h: Handles, context, *, wall_time: float) -> RunResult:
+    """The run's logs at the control ticks, from the diagram's loggers in `context`."""
+    n = h.plant.num_positions()
     t, x = _log(h.loggers["state"], context)
     _, tau = _log(h.loggers["actuation"], context)
     m = min(len(t), len(tau))
     t, x, tau = t[:m], x[:m], tau[:m]
     q, v = x[:, :n], x[:, n:]
-    if "predicted_distance" in h.loggers:
+    predicted_t, d_hat, fired, compute_time = (np.zeros(0) for _ in range(4))
+    trigger_time = stop_time = None
+    if h.trigger is not None:
         logged_t, d_hat = _log(h.loggers["predicted_distance"], context)
-        _, fired = _log(h.loggers["fired"], context)
-        d_hat, fired = d_hat[:, 0], fired[:, 0]
+        fired = _log(h.loggers["fired"], context)[1][:, 0]
+        compute_time = _log(h.loggers["compute_time"], context)[1][:, 0]
+        d_hat = d_hat[:, 0]
         # A logger samples at t_k before the updates at t_k: its sample at t_k holds what the
         # trigger computed at t_k−1. Timed by when it was computed:
         predicted_t = np.maximum(logged_t - scenario.control_period, 0.0)
-    else:
-        predicted_t, d_hat, fired = np.zeros(0), np.zeros(0), np.zeros(0)
-    if "compute_time" in h.loggers:
-        _, compute_time = _log(h.loggers["compute_time"], context)
-        compute_time = compute_time[:, 0]
-    else:
-        compute_time = np.zeros(0)
-
-    trigger_time = None
-    if h.trigger is not None:
+        trigger_context = h.trigger.GetMyContextFromRoot(context)
         value = float(h.trigger.GetOutputPort("time_fired").Eval(trigger_context)[0])
         trigger_time = value if math.isfinite(value) else None
-    stop_time = None
     if trigger_time is not None:
         resting = np.all(np.abs(v) <= scenario.rest_velocity, axis=1) & (t >= trigger_time)
         if np.any(resting):
             stop_time = float(t[np.argmax(resting)])
-
     result = RunResult(
         scenario=scenario,
         t=t,
@@ -152,7 +163,6 @@ def run(
         wall_time=wall_time,
         velocity_limit=h.robot.limits.velocity,
         effort_limit=h.robot.limits.effort,
-        recording_html=recording_html,
     )
     result.summary = summarize(result)
     return result
