@@ -16,7 +16,7 @@ from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import Diagram, EventStatus
 
-from drake_brake.diagram import Handles, make_diagram
+from drake_brake.diagram import Handles, PredictorFactory, make_diagram
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.scenario import Scenario
 
@@ -94,13 +94,18 @@ class _StopAfterRest:
 
 
 def run(
-    scenario: Scenario, *, meshcat: Meshcat | None = None, realtime_rate: float = 0.0
+    scenario: Scenario,
+    *,
+    meshcat: Meshcat | None = None,
+    realtime_rate: float = 0.0,
+    predictor_factory: PredictorFactory | None = None,
 ) -> RunResult:
     """Simulates `scenario`; with `meshcat`, shows it there and keeps a recording of it.
 
-    realtime_rate > 0 paces the simulation (1.0: wall clock) for a person watching live.
+    realtime_rate > 0 paces the simulation (1.0: wall clock) for a person watching live;
+    predictor_factory(robot, law), if given, replaces the scenario's predictor.
     """
-    diagram, h = make_diagram(scenario, meshcat=meshcat)
+    diagram, h = make_diagram(scenario, meshcat=meshcat, predictor_factory=predictor_factory)
     simulator = make_simulator(diagram, h, scenario, realtime_rate=realtime_rate)
     if meshcat is not None:
         view = scenario.visualization
