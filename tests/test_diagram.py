@@ -5,9 +5,11 @@ import pytest
 from pydrake.geometry import Meshcat, Role
 from pydrake.multibody.plant import MultibodyPlant
 
-from drake_brake.diagram import add_world, make_clearance, make_diagram
+import drake_brake.robot
+from drake_brake.diagram import make_diagram, make_model
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.scenario import load_scenario
+from drake_brake.scene import add_world
 
 # Joint 1 turned so that the flange sits inside the sphere (its centre at joint 1 = 0).
 Q_IN_SPHERE = np.array([0.0, 0.0, 0.0, -1.401, 0.0, 1.539, 0.0])
@@ -61,7 +63,6 @@ def test_systems_and_wiring(built):
         "actuation",
     )
     assert connections[("trigger", "prediction")] == ("predictor", "prediction")
-    assert connections[("trigger", "query_object")][1] == "query"
     for system in ("nominal_controller", "braking_controller", "predictor"):
         assert connections[(system, "state")] == (plant_name, "state")
 
@@ -75,8 +76,8 @@ def test_braking_disabled_leaves_the_nominal_controller_alone(sphere):
 
 
 def test_the_arm_passes_through_obstacles_but_distances_see_them(built, sphere):
-    """No contact force robot–obstacle in the simulated plant; the Clearance (its own diagram)
-    and the trigger's pairs on the simulated SceneGraph measure the same penetration."""
+    """No contact force robot–obstacle in the simulated plant; the Clearance, on the safety
+    layer's model of the scene, measures the penetration."""
     diagram, h = built
     context = diagram.CreateDefaultContext()
     plant_context = h.plant.GetMyMutableContextFromRoot(context)
@@ -86,16 +87,46 @@ def test_the_arm_passes_through_obstacles_but_distances_see_them(built, sphere):
     contact = h.plant.get_contact_results_output_port().Eval(plant_context)
     assert contact.num_point_pair_contacts() == 0
     assert contact.num_hydroelastic_contacts() == 0
-    d = h.clearance.distance(Q_IN_SPHERE)
-    assert d < -0.05  # the flange is deep inside the 0.1 m sphere
-    pairs = h.clearance.pairs_for(h.scene_graph.model_inspector())
-    assert h.clearance.min_distance(query, pairs) == pytest.approx(d, abs=1e-12)
+    assert h.clearance.distance(Q_IN_SPHERE) < -0.05  # the flange is deep inside the sphere
+
+
+def test_one_robot_model_one_law_for_every_system(built):
+    """The controllers, the law and the predictor share the safety model's robot; the robot
+    model is parsed twice in all (the simulated world and the safety model)."""
+    _, h = built
+    assert h.braking.law is h.law
+    assert h.predictor.predictor.law is h.law
+    assert h.predictor.predictor.robot is h.robot
+    assert h.trigger.clearance is h.clearance
+    assert h.robot.plant is not h.plant  # the simulated arm is not the model
+
+
+def test_the_robot_model_is_parsed_twice(sphere, monkeypatch):
+    calls = []
+    make_parser = drake_brake.robot.make_parser
+
+    def counting(plant):
+        calls.append(plant)
+        return make_parser(plant)
+
+    monkeypatch.setattr(drake_brake.robot, "make_parser", counting)
+    make_diagram(sphere)
+    assert len(calls) == 2
 
 
 def test_both_worlds_hold_the_same_geometry(sphere):
     from pydrake.systems.framework import DiagramBuilder
 
-    worlds = [add_world(DiagramBuilder(), sphere, robot_pushed=p) for p in (False, True)]
+    worlds = [
+        add_world(
+            DiagramBuilder(),
+            model=sphere.robot.model,
+            base_frame="",
+            obstacles=sphere.scene.obstacles,
+            robot_pushed=p,
+        )
+        for p in (False, True)
+    ]
     names = []
     for w in worlds:
         inspector = w.scene_graph.model_inspector()
@@ -119,10 +150,10 @@ def test_several_obstacles_at_once():
     q = np.array([0.4, 0.3, 0.0, -1.0, 0.0, 0.5, 0.0])
     for name, text in obstacles.items():
         s = load_scenario("sphere", override=override + f"scene: {{obstacles: [{text}]}}")
-        single[name] = make_clearance(s)[0].distance(q)
+        single[name] = make_model(s).clearance.distance(q)
     everything = ", ".join(obstacles.values())
     s = load_scenario("sphere", override=override + f"scene: {{obstacles: [{everything}]}}")
-    clearance, _ = make_clearance(s)
+    clearance = make_model(s).clearance
     assert clearance.distance(q) == pytest.approx(min(single.values()), abs=1e-12)
     assert single["plane"] < 0  # the forearm is above the 0.2 m ceiling: inside it
     assert single["sphere"] > 0 and single["box"] > 0
@@ -134,8 +165,8 @@ def test_directives_scene_equals_the_scenario_sphere(sphere):
         override="scene: {obstacles: [], directives: "
         "package://drake_brake_models/scenes/sphere_obstacle.dmd.yaml}",
     )
-    from_directives, _ = make_clearance(s)
-    from_scenario, _ = make_clearance(sphere)
+    from_directives = make_model(s).clearance
+    from_scenario = make_model(sphere).clearance
     for a1 in (-0.6, -0.3, 0.0):
         q = Q_IN_SPHERE.copy()
         q[0] = a1

@@ -4,16 +4,10 @@ import dataclasses
 
 import pytest
 
+from drake_brake.diagram import make_diagram
 from drake_brake.errors import DrakeBrakeError
-from drake_brake.scenario import (
-    DIAGRAMS_DIR,
-    Box,
-    Plane,
-    Scenario,
-    Sphere,
-    load_scenario,
-    scenario_to_yaml,
-)
+from drake_brake.scenario import DIAGRAMS_DIR, Scenario, load_scenario, scenario_to_yaml
+from drake_brake.scene import Box, Plane, Sphere
 
 
 def test_default_is_the_sphere_scenario_of_table_6_1():
@@ -26,7 +20,7 @@ def test_default_is_the_sphere_scenario_of_table_6_1():
     assert (s.braking.controller, s.braking.smoothing) == ("simultaneous", "oscillation_check")
     assert s.predictor.name == "varying_inertia"
     assert s.braking_enabled
-    assert s.braking.control_period == s.control_period == 0.001
+    assert s.control_period == 0.001
 
 
 def test_plane_scenario_of_table_6_2():
@@ -61,8 +55,9 @@ def test_override_merges_on_top_of_the_file():
     assert s.predictor.name == "constant_inertia"
     assert s.predictor.step == 0.01  # kept from the file
     assert s.scene.obstacles[0].radius == 0.1
-    s = load_scenario("sphere", override="control_period: 0.002")
-    assert s.braking.control_period == 0.002  # follows control_period
+    assert (
+        load_scenario("sphere", override="simulator: {accuracy: 1e-7}").simulator.accuracy == 1e-7
+    )
 
 
 def test_several_obstacle_types():
@@ -129,26 +124,15 @@ def test_round_trip_through_yaml():
         ("braking: {damping: [1, x]}", r"braking\.damping\[1\]: must be a number, got 'x'"),
         ("braking_enabled: 3", r"braking_enabled: must be true or false, got 3"),
         (
-            "motion: {waypoints: [[0, 0, 0, 2.5, 0, 0, 0]], durations: [3.0]}",
-            r"motion\.waypoints\[0\]: lwr_a4 = 2\.5 rad is outside the joint limits "
-            r"\[-2\.0944, 2\.0944\] rad",
-        ),
-        ("motion: {initial: [0, 0, 0]}", r"motion\.initial needs 7 joint angles"),
-        ("motion: {durations: [1.0, 0.2]}", r"motion\.durations\[1\] = 0\.2 s is too short"),
-        (
             "braking: {controller: stop_now}",
             r"braking\.controller: unknown 'stop_now'; allowed: joint_damping, hypercube, "
             r"simultaneous",
         ),
         ("braking: {smoothing: magic}", r"braking\.smoothing: unknown 'magic'"),
-        (
-            "braking: {controller: joint_damping, damping: [1, 2]}",
-            r"braking\.damping: needs 7 gains",
-        ),
-        (
-            "braking: {control_period: 0.002}",
-            r"braking\.control_period \(0\.002 s\) must equal control_period \(0\.001 s\)",
-        ),
+        ("braking: {control_period: 0.002}", r"braking\.control_period: unknown key"),
+        ("simulator: {accuracy: 0.5}", r"simulator\.accuracy must be in \(0, 0\.1\)"),
+        ("simulator: {integration_scheme: euler2}", r"simulator\.integration_scheme: unknown"),
+        ("simulator: {max_step: 0.1}", r"simulator\.max_step: unknown key; allowed: "),
         (
             "predictor: {name: crystal_ball}",
             r"predictor\.name: unknown 'crystal_ball'; allowed: constant_inertia, varying_inertia, "
@@ -159,11 +143,6 @@ def test_round_trip_through_yaml():
         ("duration: -1", r"duration must be > 0 s"),
         ("name: '../x'", r"name must be a non-empty word"),
         ("robot: {model: nowhere.urdf}", r"robot model: no such file 'nowhere\.urdf'"),
-        ("robot: {ee_frame: hand}", r"robot model: no end-effector frame 'hand'"),
-        (
-            "robot: {monitored_bodies: [lwr_link_9]}",
-            r"robot\.monitored_bodies\[0\]: the robot has no body 'lwr_link_9'",
-        ),
         ("scene: {directives: nowhere.dmd.yaml}", r"scene\.directives: no such file"),
         ("visualization: {publish_period: 0}", r"visualization\.publish_period must be > 0 s"),
         ("robot: [1, 2]", r"robot: must be a mapping of keys"),
@@ -173,6 +152,35 @@ def test_round_trip_through_yaml():
 def test_bad_input_names_the_field(override, match):
     with pytest.raises(DrakeBrakeError, match=match):
         load_scenario("sphere", override=override)
+
+
+@pytest.mark.parametrize(
+    "override, match",
+    [
+        (
+            "motion: {waypoints: [[0, 0, 0, 2.5, 0, 0, 0]], durations: [3.0]}",
+            r"motion\.waypoints\[0\]: lwr_a4 = 2\.5 rad is outside the joint limits "
+            r"\[-2\.0944, 2\.0944\] rad",
+        ),
+        ("motion: {initial: [0, 0, 0]}", r"motion: needs 7 joint angles per point, got 3"),
+        ("motion: {durations: [1.0, 0.2]}", r"motion\.durations\[1\] = 0\.2 s is too short"),
+        (
+            "braking: {controller: joint_damping, damping: [1, 2]}",
+            r"braking\.damping: .*7",
+        ),
+        ("robot: {ee_frame: hand}", r"robot model: no end-effector frame 'hand'"),
+        (
+            "robot: {monitored_bodies: [lwr_link_9]}",
+            r"robot\.monitored_bodies: \['lwr_link_9'\] are not bodies of the robot",
+        ),
+    ],
+)
+def test_what_needs_the_robot_is_checked_when_the_diagram_is_built(override, match):
+    """Values checked against the robot model: the scenario loads (configuration only), the
+    diagram factory, which loads the model once, names the field."""
+    scenario = load_scenario("sphere", override=override)
+    with pytest.raises(DrakeBrakeError, match=match):
+        make_diagram(scenario)
 
 
 def test_bad_file_names_the_file(tmp_path):
@@ -199,4 +207,13 @@ def test_validate_catches_values_set_in_code():
     s.threshold = -1.0
     with pytest.raises(DrakeBrakeError, match=r"threshold"):
         s.validate()
-    assert isinstance(Scenario(), Scenario)  # defaults construct without loading anything
+    s = load_scenario()
+    s.simulator.accuracy = 1.0
+    with pytest.raises(DrakeBrakeError, match=r"simulator\.accuracy"):
+        s.validate()
+
+
+def test_the_default_simulator_is_error_controlled_rk3_at_the_control_period():
+    sim = Scenario().simulator
+    assert (sim.integration_scheme, sim.max_step_size, sim.accuracy) == ("runge_kutta3", 1e-3, 1e-6)
+    assert sim.use_error_control
