@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-from drake_brake.braking import BrakingLaw, BrakingParams
+from drake_brake.braking import BrakingParams
 from drake_brake.braking_simulator import BrakingSimulator
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.prediction import PREDICTORS, make_predictor
@@ -206,8 +206,8 @@ def run(
         params = CAMPAIGN_CONTROLLERS[controller]
         sim = BrakingSimulator(params)
         robot = sim.robot
-        law = BrakingLaw(params, robot.limits.effort)
-        dt = params.control_period
+        law = sim.law  # the very law the simulated controller runs
+        dt = law.control_period
         built = {p: make_predictor(p, robot=robot, law=law, step=step) for p in predictors}
         if "varying_inertia" in built:
             built["varying_inertia"] = VaryingInertiaPredictor(

@@ -13,7 +13,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_brake.braking import BrakingParams
+from drake_brake.braking import LWR_DAMPING, BrakingParams, make_law
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.robot import DEFAULT_BASE_FRAME, DEFAULT_EE_FRAME, DEFAULT_MODEL, Robot, add_robot
 from drake_brake.systems import BrakingController
@@ -53,13 +53,15 @@ class BrakingSimulator:
     """Builds the braking diagram once; `run` simulates braking from any state on it.
 
     Rest: every |q̇_i| ≤ rest_velocity. After rest the run goes on for `settle` seconds, so that
-    chattering at rest shows in the log.
+    chattering at rest shows in the log. The law (`law`, built once with make_law) is evaluated and
+    held every `control_period` seconds.
     """
 
     def __init__(
         self,
         params: BrakingParams,
         *,
+        control_period: float = 0.001,
         model: str = DEFAULT_MODEL,
         base_frame: str = DEFAULT_BASE_FRAME,
         ee_frame: str = DEFAULT_EE_FRAME,
@@ -85,7 +87,14 @@ class BrakingSimulator:
         instance = add_robot(plant, model=model, base_frame=base_frame)
         plant.Finalize()
         self.robot = Robot(plant, instance, ee_frame=ee_frame)
-        self.controller = builder.AddSystem(BrakingController(plant=plant, params=params))
+        self.law = make_law(
+            params,
+            effort_limit=self.robot.limits.effort,
+            control_period=control_period,
+            default_damping=LWR_DAMPING,
+        )
+        self.control_period = self.law.control_period
+        self.controller = builder.AddSystem(BrakingController(plant=plant, law=self.law))
         builder.Connect(plant.get_state_output_port(), self.controller.GetInputPort("state"))
         builder.Connect(
             self.controller.GetOutputPort("actuation"), plant.get_actuation_input_port()
@@ -93,7 +102,7 @@ class BrakingSimulator:
         self.diagram = builder.Build()
         self._plant = plant
         self._simulator = Simulator(self.diagram)
-        ResetIntegratorFromFlags(self._simulator, "runge_kutta3", params.control_period)
+        ResetIntegratorFromFlags(self._simulator, "runge_kutta3", self.control_period)
         integrator = self._simulator.get_mutable_integrator()
         integrator.set_target_accuracy(accuracy)
         self._context = self._simulator.get_mutable_context()
@@ -103,7 +112,7 @@ class BrakingSimulator:
     def run(self, q0, v0) -> BrakingLog:
         """Brakes from (q0, v0) until rest + settle, or max_time."""
         q0, v0 = self.robot.check_state(q0, v0)
-        dt = self.params.control_period
+        dt = self.control_period
         n = self.robot.n
         self._context.SetTime(0.0)
         self._plant.SetPositions(self._plant_context, q0)

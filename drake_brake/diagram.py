@@ -44,6 +44,7 @@ from pydrake.multibody.tree import ModelInstanceIndex
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
+from drake_brake.braking import LWR_DAMPING, make_law
 from drake_brake.clearance import Clearance
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.prediction import make_predictor
@@ -209,7 +210,14 @@ def make_diagram(scenario: Scenario, *, meshcat: Meshcat | None = None) -> tuple
     loggers = {"state": LogVectorOutput(state, builder, publish_period=period)}
     braking = predictor = trigger = switch = None
     if scenario.braking_enabled:
-        braking = builder.AddSystem(BrakingController(plant=plant, params=scenario.braking))
+        # One law object: the controller runs it and the predictor predicts it.
+        law = make_law(
+            scenario.braking,
+            effort_limit=robot.limits.effort,
+            control_period=period,
+            default_damping=LWR_DAMPING,
+        )
+        braking = builder.AddSystem(BrakingController(plant=plant, law=law))
         braking.set_name("braking_controller")
         # The predictor gets a plant of its own: its contexts never touch the simulated one.
         predictor_robot = Robot.load(
@@ -220,7 +228,7 @@ def make_diagram(scenario: Scenario, *, meshcat: Meshcat | None = None) -> tuple
         prediction = make_predictor(
             scenario.predictor.name,
             robot=predictor_robot,
-            law=braking.law,
+            law=law,
             step=scenario.predictor.step,
         )
         predictor = builder.AddSystem(

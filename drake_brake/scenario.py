@@ -15,7 +15,7 @@ import numpy as np
 import yaml
 from pydrake.common.yaml import yaml_load_typed
 
-from drake_brake.braking import BrakingParams
+from drake_brake.braking import LWR_DAMPING, BrakingParams, make_law
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.prediction import PREDICTORS
 from drake_brake.robot import (
@@ -122,7 +122,7 @@ class Scenario:
     robot: RobotConfig = dataclasses.field(default_factory=RobotConfig)
     scene: Scene = dataclasses.field(default_factory=Scene)
     motion: Motion = dataclasses.field(default_factory=Motion)
-    # The braking law; its control_period is the scenario's control_period (set it there).
+    # The braking law; it is evaluated every control_period (below), as everything else.
     braking: BrakingParams = dataclasses.field(default_factory=BrakingParams)
     # False: the nominal motion runs unguarded (no predictor, no trigger) — to show the collision.
     braking_enabled: bool = True
@@ -174,11 +174,6 @@ class Scenario:
             )
         if not (_finite(self.predictor.step) and self.predictor.step > 0.0):
             raise DrakeBrakeError(f"predictor.step must be > 0 s, got {self.predictor.step}")
-        if not math.isclose(self.braking.control_period, self.control_period):
-            raise DrakeBrakeError(
-                f"braking.control_period ({self.braking.control_period} s) must equal "
-                f"control_period ({self.control_period} s); set control_period only"
-            )
         for i, obstacle in enumerate(self.scene.obstacles):
             _check_obstacle(f"scene.obstacles[{i}]", obstacle)
         if self.scene.directives:
@@ -186,7 +181,12 @@ class Scenario:
         robot = Robot.load(
             model=self.robot.model, base_frame=self.robot.base_frame, ee_frame=self.robot.ee_frame
         )
-        self.braking.validate(n=robot.n)
+        make_law(  # the law's own checks (damping gains per joint, ...)
+            self.braking,
+            effort_limit=robot.limits.effort,
+            control_period=self.control_period,
+            default_damping=LWR_DAMPING,
+        )
         for i, body in enumerate(self.robot.monitored_bodies):
             if not robot.plant.HasBodyNamed(body, robot.instance):
                 raise DrakeBrakeError(
@@ -414,20 +414,11 @@ def load_scenario(
             raise DrakeBrakeError(f"scenario: cannot read '{file}': {e}") from e
     else:
         source = "scenario text"
-    raw = _parse(text, source)
+    _parse(text, source)  # YAML syntax and unknown keys, with their paths
     scenario = _load_typed(text, source, None)
-    override_raw: dict = {}
     if override.strip():
-        override_raw = _parse(override, "--scenario-text")
+        _parse(override, "--scenario-text")
         scenario = _load_typed(override, "--scenario-text", scenario)
-    # One control period for every controller: braking.control_period follows control_period
-    # unless a file set it explicitly (then validate() insists they agree).
-    explicit = any(
-        isinstance(r.get("braking"), dict) and "control_period" in r["braking"]
-        for r in (raw, override_raw)
-    )
-    if not explicit:
-        scenario.braking.control_period = scenario.control_period
     return scenario.validate()
 
 

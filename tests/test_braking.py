@@ -1,4 +1,4 @@
-"""The pure braking laws (thesis ch. 3), BrakingParams and BrakingLaw."""
+"""The pure braking laws (thesis ch. 3), BrakingParams, the law classes and their registry."""
 
 import itertools
 
@@ -7,15 +7,23 @@ import pytest
 from scipy.stats import ortho_group
 
 from drake_brake.braking import (
-    CONTROLLERS,
+    LAWS,
+    LWR_DAMPING,
     SMOOTHINGS,
     BrakingLaw,
     BrakingParams,
+    Hypercube,
+    JointDamping,
+    Propagation,
+    Simultaneous,
     align_modes,
     hypercube_braking,
     hypercube_scale,
     joint_damping,
+    law_names,
+    make_law,
     oscillation_check,
+    register_law,
     simultaneous_braking,
     simultaneous_ratio,
     small_region,
@@ -26,6 +34,15 @@ from drake_brake.errors import DrakeBrakeError
 TAU_MAX = np.array([176.0, 176, 100, 100, 100, 38, 38])
 V_MAX = np.deg2rad([110.0, 110, 128, 128, 204, 184, 184])
 DT = 0.001
+
+
+def _law(params: BrakingParams, effort_limit=TAU_MAX, control_period=DT) -> BrakingLaw:
+    return make_law(
+        params,
+        effort_limit=effort_limit,
+        control_period=control_period,
+        default_damping=LWR_DAMPING,
+    )
 
 
 def _spd(rng, eigenvalues) -> np.ndarray:
@@ -162,7 +179,7 @@ def test_bang_bang_laws_still_brake_when_gravity_exceeds_the_scaled_limit(contro
     M = np.diag([1.0, 2.0, 0.5])
     v = np.array([1.5, 0.0, -1.0])
     u_min, u_max = np.array([-10.0, 3.0, -5.0]), np.array([10.0, 20.0, 5.0])
-    law = BrakingLaw(BrakingParams(controller=controller, smoothing="none"), np.full(3, 50.0))
+    law = _law(BrakingParams(controller=controller, smoothing="none"), np.full(3, 50.0))
     u = law.compensated(M, v, u_min, u_max)
     assert np.all(u >= u_min) and np.all(u <= u_max)
     assert u[0] < -1.0 and u[2] > 1.0  # joints 1 and 3 brake hard
@@ -220,13 +237,13 @@ def test_joint_damping_saturates_to_the_box():
 
 def test_params_defaults():
     p = BrakingParams()
-    assert (p.controller, p.smoothing, p.limit_scale, p.control_period) == (
+    assert (p.controller, p.smoothing, p.limit_scale, p.damping) == (
         "simultaneous",
         "oscillation_check",
         0.5,
-        0.001,
+        [],
     )
-    assert p.validate(n=7) is p
+    assert p.validate() is p
 
 
 @pytest.mark.parametrize(
@@ -241,8 +258,6 @@ def test_params_defaults():
         ({"damping": [1.0, -2.0, 0, 0, 0, 0, 0]}, r"braking\.damping: every gain .* ≥ 0"),
         ({"damping": [1.0, float("nan")] + [0.0] * 5}, r"braking\.damping: every gain"),
         ({"small_region_velocity": 0.0}, r"braking\.small_region_velocity must be > 0"),
-        ({"control_period": 0.0}, r"braking\.control_period must be in \(0, 0\.1\] s"),
-        ({"control_period": 0.5}, r"braking\.control_period must be in \(0, 0\.1\] s"),
     ],
 )
 def test_params_reject(fields, match):
@@ -256,19 +271,88 @@ def test_params_revalidate_after_change():
     with pytest.raises(DrakeBrakeError, match="limit_scale"):
         p.validate()
     with pytest.raises(DrakeBrakeError, match="limit_scale"):
-        BrakingLaw(p, TAU_MAX)
+        _law(p, TAU_MAX)
 
 
 def test_law_rejects_damping_of_wrong_length():
     params = BrakingParams(controller="joint_damping", damping=[1.0, 2.0])
-    with pytest.raises(DrakeBrakeError, match=r"braking\.damping: needs 7 gains .* got 2"):
-        BrakingLaw(params, TAU_MAX)
+    with pytest.raises(DrakeBrakeError, match=r"braking\.damping: needs 7 gains .* got 2$"):
+        _law(params, TAU_MAX)
+    # The robot's default gains are checked too, and the message says they were the defaults.
+    with pytest.raises(
+        DrakeBrakeError,
+        match=r"braking\.damping: needs 3 gains \(one per joint\), got 7 \(the robot's default",
+    ):
+        _law(BrakingParams(controller="joint_damping"), np.full(3, 50.0))
+
+
+def test_joint_damping_gains_default_to_the_robots():
+    params = BrakingParams(controller="joint_damping")
+    assert params.damping == []
+    np.testing.assert_array_equal(_law(params).damping, LWR_DAMPING)
+    own = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0]
+    np.testing.assert_array_equal(
+        _law(BrakingParams(controller="joint_damping", damping=own)).damping, own
+    )
+    with pytest.raises(
+        DrakeBrakeError,
+        match=r"braking\.damping: joint_damping needs 7 gains .* no default gains; set braking",
+    ):
+        make_law(params, effort_limit=TAU_MAX, control_period=DT)
+    with pytest.raises(DrakeBrakeError, match=r"braking\.damping: every gain must be finite"):
+        make_law(params, effort_limit=TAU_MAX, control_period=DT, default_damping=[-1.0] * 7)
+
+
+@pytest.mark.parametrize("period", [0.0, -0.001, 0.5, float("nan"), float("inf"), "fast"])
+def test_law_rejects_bad_control_period(period):
+    with pytest.raises(DrakeBrakeError, match=r"control_period must be in \(0, 0\.1\] s, got"):
+        _law(BrakingParams(), control_period=period)
+
+
+def test_law_keeps_its_control_period():
+    law = _law(BrakingParams(), control_period=0.004)
+    assert law.control_period == 0.004
+    assert not hasattr(law.params, "control_period")
+
+
+def test_registry_holds_the_three_laws():
+    assert law_names() == ("joint_damping", "hypercube", "simultaneous")
+    assert LAWS == {
+        "joint_damping": JointDamping,
+        "hypercube": Hypercube,
+        "simultaneous": Simultaneous,
+    }
+    assert JointDamping.propagation is Propagation.DAMPING
+    assert Hypercube.propagation is Simultaneous.propagation is Propagation.MODAL_BANG_BANG
+    for name, cls in LAWS.items():
+        law = _law(BrakingParams(controller=name))
+        assert type(law) is cls and law.name == name
+
+
+def test_register_law_refuses_a_second_class_for_a_name_and_non_laws():
+    class Impostor(Simultaneous):
+        pass
+
+    with pytest.raises(
+        DrakeBrakeError, match="register_law: 'simultaneous' is already Simultaneous, not Impostor"
+    ):
+        register_law(Impostor)
+    assert LAWS["simultaneous"] is Simultaneous
+
+    class Nameless(Simultaneous):
+        name = ""
+
+    with pytest.raises(DrakeBrakeError, match="register_law: Nameless has no name"):
+        register_law(Nameless)
+    with pytest.raises(DrakeBrakeError, match="is not a BrakingLaw subclass"):
+        register_law(dict)
+    assert law_names() == ("joint_damping", "hypercube", "simultaneous")
 
 
 @pytest.mark.parametrize("controller", ["hypercube", "simultaneous"])
 def test_modal_laws_need_no_damping_gains_for_another_arm(controller):
     """The LWR's default damping gains must not stop a 3-joint arm from using the modal laws."""
-    law = BrakingLaw(BrakingParams(controller=controller), np.array([50.0, 30.0, 10.0]))
+    law = _law(BrakingParams(controller=controller), np.array([50.0, 30.0, 10.0]))
     tau = law(np.diag([1.0, 0.5, 0.1]), np.zeros(3), np.zeros(3), np.array([1.0, -1.0, 0.5]))
     assert tau.shape == (3,) and np.all(np.abs(tau) <= law.tau_limit)
     assert np.all(tau * np.array([1.0, -1.0, 0.5]) < 0)  # every joint brakes
@@ -276,20 +360,20 @@ def test_modal_laws_need_no_damping_gains_for_another_arm(controller):
 
 @pytest.mark.parametrize("v", [np.zeros(6), np.full(7, np.nan), np.zeros((7, 1))])
 def test_law_rejects_bad_velocity(v):
-    law = BrakingLaw(BrakingParams(), TAU_MAX)
+    law = _law(BrakingParams(), TAU_MAX)
     with pytest.raises(DrakeBrakeError, match="braking: velocity must be 7 finite numbers"):
         law(np.eye(7), np.zeros(7), np.zeros(7), v)
 
 
 # --- BrakingLaw ---------------------------------------------------------------------------
 
-ALL_LAWS = [(c, s) for c in CONTROLLERS for s in SMOOTHINGS]
+ALL_LAWS = [(c, s) for c in ("joint_damping", "hypercube", "simultaneous") for s in SMOOTHINGS]
 
 
 @pytest.mark.parametrize(("controller", "smoothing"), ALL_LAWS)
 def test_law_is_compensated_torque_plus_bias(controller, smoothing):
     params = BrakingParams(controller=controller, smoothing=smoothing)
-    law = BrakingLaw(params, TAU_MAX)
+    law = _law(params, TAU_MAX)
     rng = np.random.default_rng(8)
     for _ in range(10):
         M = _spd(rng, np.geomspace(7e-5, 2.0, 7))
@@ -309,7 +393,7 @@ def test_law_is_compensated_torque_plus_bias(controller, smoothing):
 
 @pytest.mark.parametrize(("controller", "smoothing"), ALL_LAWS)
 def test_law_at_rest_holds_gravity(controller, smoothing):
-    law = BrakingLaw(BrakingParams(controller=controller, smoothing=smoothing), TAU_MAX)
+    law = _law(BrakingParams(controller=controller, smoothing=smoothing), TAU_MAX)
     rng = np.random.default_rng(9)
     M = _spd(rng, np.geomspace(7e-5, 2.0, 7))
     g = rng.uniform(-0.3, 0.3, 7) * TAU_MAX
@@ -317,14 +401,14 @@ def test_law_at_rest_holds_gravity(controller, smoothing):
 
 
 def test_law_tau_limit_and_plain_joint_damping():
-    law = BrakingLaw(BrakingParams(limit_scale=0.25), TAU_MAX)
+    law = _law(BrakingParams(limit_scale=0.25), TAU_MAX)
     np.testing.assert_array_equal(law.tau_limit, 0.25 * TAU_MAX)
     rng = np.random.default_rng(10)
     M, v = _spd(rng, rng.uniform(0.1, 2.0, 7)), rng.uniform(-V_MAX, V_MAX)
     box = (-0.5 * TAU_MAX, 0.5 * TAU_MAX)
     params = BrakingParams(controller="joint_damping", smoothing="none")
-    u = BrakingLaw(params, TAU_MAX).compensated(M, v, *box)
-    np.testing.assert_array_equal(u, np.clip(-np.asarray(params.damping) * v, *box))
+    u = _law(params, TAU_MAX).compensated(M, v, *box)
+    np.testing.assert_array_equal(u, np.clip(-np.asarray(LWR_DAMPING) * v, *box))
 
 
 @pytest.mark.parametrize("smoothing", ["none", "small_region", "oscillation_check"])
@@ -355,7 +439,7 @@ def test_bang_bang_laws_stay_in_the_box_unclipped(controller, smoothing):
 
 def _zoh_brake(law: BrakingLaw, M, v0, u_min, u_max, ticks: int) -> np.ndarray:
     """M q̈ = ũ with ũ held over each period: the exact update v += dt M⁻¹ ũ. Returns v_k."""
-    dt = law.params.control_period
+    dt = law.control_period
     decomposition = decouple(M)
     vs = [v0]
     for _ in range(ticks):
@@ -386,8 +470,8 @@ def test_simultaneous_stops_all_modes_at_once(spectrum, seed):
     M = _spd(rng, MASS_SPECTRA[spectrum])
     u_min, u_max = _box(rng)
     v0 = rng.choice([-1.0, 1.0], 7) * V_MAX
-    law = BrakingLaw(BrakingParams(controller="simultaneous"), TAU_MAX)
-    dt = law.params.control_period
+    law = _law(BrakingParams(controller="simultaneous"), TAU_MAX)
+    dt = law.control_period
     # Analytic stop time: joint j cancels its momentum (M q̇₀)_j at its bound at best, and the
     # simultaneous law holds ũ = −r₀ M q̇₀ constant, so T = 1/r₀ = max_j |(M q̇₀)_j| / |bound_j|.
     p0 = M @ v0
@@ -413,8 +497,8 @@ def test_hypercube_modes_stop_one_by_one(spectrum, seed):
     M = _spd(rng, MASS_SPECTRA[spectrum])
     u_min, u_max = _box(rng)
     v0 = rng.choice([-1.0, 1.0], 7) * V_MAX
-    law = BrakingLaw(BrakingParams(controller="hypercube"), TAU_MAX)
-    dt = law.params.control_period
+    law = _law(BrakingParams(controller="hypercube"), TAU_MAX)
+    dt = law.control_period
     # Algorithm 1: mode i (aligned) brakes alone at k·bound_i, so it stops at m_i |q̇_Q,i| / k|b_i|.
     m_Q, Q = align_modes(*decouple(M))
     k = hypercube_scale(Q, u_min, u_max)

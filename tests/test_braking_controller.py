@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
-from drake_brake.braking import BrakingLaw, BrakingParams
+from drake_brake.braking import LWR_DAMPING, BrakingParams, make_law
+from drake_brake.errors import DrakeBrakeError
 from drake_brake.systems import BrakingController
 
 LAWS = [
@@ -20,10 +21,19 @@ LAWS = [
 def setup(request, robot):
     controller, smoothing = request.param
     params = BrakingParams(controller=controller, smoothing=smoothing)
-    dut = BrakingController(plant=robot.plant, params=params)
-    # The reference: the same law evaluated directly (its own BrakingLaw, the robot's dynamics).
-    law = BrakingLaw(params, robot.limits.effort)
+    dut = BrakingController(plant=robot.plant, law=_make(robot, params))
+    # The reference: the same law evaluated directly (its own law object, the robot's dynamics).
+    law = _make(robot, params)
     return dut, law
+
+
+def _make(robot, params, control_period=0.001):
+    return make_law(
+        params,
+        effort_limit=robot.limits.effort,
+        control_period=control_period,
+        default_damping=LWR_DAMPING,
+    )
 
 
 def _states(robot, count=3, seed=21):
@@ -53,7 +63,7 @@ def test_ports(setup):
 def test_periodic_update_at_control_rate(setup):
     dut, law = setup
     attribute = dut.GetUniquePeriodicDiscreteUpdateAttribute()
-    assert attribute.period_sec() == law.params.control_period
+    assert attribute.period_sec() == law.control_period == 0.001
     assert attribute.offset_sec() == 0.0
 
 
@@ -96,7 +106,7 @@ def test_zero_order_hold_in_a_simulator(setup, robot, dynamics):
     AdvanceTo(t_k) the output still holds tick k−1's torque.
     """
     dut, law = setup
-    dt = law.params.control_period
+    dt = law.control_period
     x1, x2, x3 = _states(robot, count=3, seed=23)
     tau1, tau2, tau3 = (_expected(law, dynamics, x) for x in (x1, x2, x3))
     assert min(np.linalg.norm(tau1 - tau2), np.linalg.norm(tau2 - tau3)) > 1e-3
@@ -125,6 +135,14 @@ def test_zero_order_hold_in_a_simulator(setup, robot, dynamics):
     check(tau3)
 
 
-def test_control_period_is_a_parameter(robot):
-    dut = BrakingController(plant=robot.plant, params=BrakingParams(control_period=0.004))
+def test_control_period_is_the_laws(robot):
+    law = _make(robot, BrakingParams(), control_period=0.004)
+    dut = BrakingController(plant=robot.plant, law=law)
     assert dut.GetUniquePeriodicDiscreteUpdateAttribute().period_sec() == 0.004
+    assert dut.law is law  # the object built outside, shared with the predictor
+
+
+def test_rejects_a_law_for_another_arm(robot):
+    law = make_law(BrakingParams(), effort_limit=[50.0, 30.0, 10.0], control_period=0.001)
+    with pytest.raises(DrakeBrakeError, match="braking: law has 3 joints, plant 7"):
+        BrakingController(plant=robot.plant, law=law)

@@ -119,7 +119,7 @@ def test_log_is_consistent(runs, robot):
     law = ("simultaneous", "oscillation_check")
     log, simulator = runs.log(law, 0), runs.simulator(law)
     q0, v0 = runs.states[0]
-    N, dt = len(log.t), simulator.params.control_period
+    N, dt = len(log.t), simulator.control_period
     assert log.q.shape == log.v.shape == log.tau.shape == (N, 7) and log.ee.shape == (N, 3)
     np.testing.assert_allclose(log.t, dt * np.arange(N), rtol=0, atol=1e-15)
     np.testing.assert_array_equal(log.q[0], q0)
@@ -139,7 +139,7 @@ def test_plant_matches_an_independent_integration(runs, dynamics):
     """The plant between ticks: M q̈ + C q̇ + g = τ_k, integrated here with scipy instead."""
     law = ("hypercube", "oscillation_check")
     log = runs.log(law, 1)
-    dt = runs.simulator(law).params.control_period
+    dt = runs.simulator(law).control_period
 
     def f(_, x, tau):
         M, Cv, g = dynamics.terms(x[:7], x[7:])

@@ -66,6 +66,15 @@ def test_systems_and_wiring(built):
         assert connections[(system, "state")] == (plant_name, "state")
 
 
+def test_controller_and_predictor_share_one_law_at_the_control_period():
+    s = load_scenario("sphere", override="control_period: 0.002")
+    _, h = make_diagram(s)
+    law = h.braking.law
+    assert h.predictor.predictor.law is law
+    assert law.control_period == 0.002
+    assert h.braking.GetUniquePeriodicDiscreteUpdateAttribute().period_sec() == 0.002
+
+
 def test_braking_disabled_leaves_the_nominal_controller_alone(sphere):
     s = load_scenario("sphere", override="braking_enabled: false")
     diagram, h = make_diagram(s)

@@ -3,17 +3,46 @@
 import numpy as np
 import pytest
 
-from drake_brake.braking import BrakingLaw, BrakingParams
+from drake_brake.braking import (
+    LAWS,
+    LWR_DAMPING,
+    BrakingLaw,
+    BrakingParams,
+    Propagation,
+    align_modes,
+    hypercube_scale,
+    make_law,
+    register_law,
+    simultaneous_braking,
+)
 from drake_brake.braking_simulator import BrakingSimulator
-from drake_brake.dynamics import Dynamics
+from drake_brake.dynamics import Dynamics, decouple
 from drake_brake.errors import DrakeBrakeError
-from drake_brake.prediction import PREDICTORS, Prediction, Predictor, make_predictor
+from drake_brake.prediction import (
+    PREDICTOR_CLASSES,
+    PREDICTORS,
+    Prediction,
+    Predictor,
+    make_predictor,
+    supporting,
+)
 from drake_brake.prediction.constant_inertia import ConstantInertiaPredictor
 from drake_brake.prediction.exact import ExactPredictor
 from drake_brake.prediction.varying_inertia import VaryingInertiaPredictor
 from drake_brake.robot import Robot
 
 NOMINAL_Q = np.array([0.0, 0.5, 0.0, -1.2, 0.0, 0.8, 0.0])
+
+
+def _law(params: BrakingParams, robot: Robot) -> BrakingLaw:
+    """The law as the braking simulator builds it (1 kHz, the LWR's default damping gains)."""
+    return make_law(
+        params,
+        effort_limit=robot.limits.effort,
+        control_period=0.001,
+        default_damping=LWR_DAMPING,
+    )
+
 
 # Two coaxial vertical revolute joints, link 2 carrying an off-axis mass and the end-effector
 # frame 0.5 m out: rotations about one fixed vertical axis, so M is constant (and coupled:
@@ -78,9 +107,7 @@ def test_constant_inertia_matches_simulation_where_inertia_is_constant(coaxial_m
         np.testing.assert_allclose(Cv, 0.0, atol=1e-12)
         np.testing.assert_allclose(g, 0.0, atol=1e-12)
     assert abs(M0[0, 1]) > 0.1  # coupled: K_d diagonal does not decouple it
-    predictor = make_predictor(
-        "constant_inertia", robot=robot, law=BrakingLaw(params, robot.limits.effort)
-    )
+    predictor = make_predictor("constant_inertia", robot=robot, law=_law(params, robot))
     p = predictor.predict(q0, v0)
     truth = log.ee[log.stop_index]
     # What is left is the 1 kHz zero-order hold of the simulated controller.
@@ -109,7 +136,7 @@ def test_constant_inertia_matches_simulation_when_only_joint_1_moves(robot):
     shifted[0] += 1.0
     np.testing.assert_allclose(dynamics.mass_matrix(shifted), dynamics.mass_matrix(q0), atol=1e-12)
     np.testing.assert_allclose(dynamics.mass_matrix(q_end), dynamics.mass_matrix(q0), atol=1e-4)
-    law = BrakingLaw(params, sim.robot.limits.effort)
+    law = _law(params, sim.robot)
     p = make_predictor("constant_inertia", robot=sim.robot, law=law).predict(q0, v0)
     np.testing.assert_allclose(p.final_ee, log.ee[log.stop_index], atol=2e-4)
 
@@ -118,7 +145,7 @@ def test_constant_inertia_matches_simulation_when_only_joint_1_moves(robot):
 def simultaneous_setup():
     params = BrakingParams(controller="simultaneous")
     sim = BrakingSimulator(params)
-    return sim, BrakingLaw(params, sim.robot.limits.effort)
+    return sim, _law(params, sim.robot)
 
 
 @pytest.mark.parametrize("scheme", ["start", "midpoint"])
@@ -157,7 +184,7 @@ def test_exact_matches_braking_simulation(simultaneous_setup):
 @pytest.mark.parametrize("controller", ["simultaneous", "hypercube", "joint_damping"])
 @pytest.mark.parametrize("name", PREDICTORS)
 def test_prediction_is_well_formed(robot, controller, name):
-    law = BrakingLaw(BrakingParams(controller=controller), robot.limits.effort)
+    law = _law(BrakingParams(controller=controller), robot)
     predictor = make_predictor(name, robot=robot, law=law)
     assert isinstance(predictor, Predictor)
     q0, v0 = NOMINAL_Q, robot.limits.velocity
@@ -176,7 +203,7 @@ def test_prediction_is_well_formed(robot, controller, name):
 @pytest.mark.parametrize("controller", ["simultaneous", "hypercube", "joint_damping"])
 def test_prediction_that_does_not_stop_reports_infinite_stop_time(robot, controller):
     """Cut at max_time before rest: stop_time = inf, which the trigger treats as brake now."""
-    law = BrakingLaw(BrakingParams(controller=controller), robot.limits.effort)
+    law = _law(BrakingParams(controller=controller), robot)
     for predictor in (
         ConstantInertiaPredictor(robot=robot, law=law, max_time=0.01),
         VaryingInertiaPredictor(robot=robot, law=law, step=0.004, max_time=0.01),
@@ -188,7 +215,7 @@ def test_prediction_that_does_not_stop_reports_infinite_stop_time(robot, control
 
 
 def test_make_predictor_rejects_bad_names_and_steps(robot):
-    law = BrakingLaw(BrakingParams(), robot.limits.effort)
+    law = _law(BrakingParams(), robot)
     with pytest.raises(
         DrakeBrakeError,
         match="predictor: unknown 'kalman'; allowed: constant_inertia, varying_inertia, exact",
@@ -203,7 +230,7 @@ def test_make_predictor_rejects_bad_names_and_steps(robot):
 
 @pytest.mark.parametrize("name", PREDICTORS)
 def test_predict_rejects_bad_states(robot, name):
-    law = BrakingLaw(BrakingParams(), robot.limits.effort)
+    law = _law(BrakingParams(), robot)
     predictor = make_predictor(name, robot=robot, law=law)
     v = robot.limits.velocity
     with pytest.raises(DrakeBrakeError, match=r"state: q must have shape \(7,\), got \(6,\)"):
@@ -218,13 +245,9 @@ def test_predict_rejects_bad_states(robot, name):
         predictor.predict(NOMINAL_Q, np.full(7, np.inf))
 
 
-def test_robot_fixture_is_the_default_lwr(robot):
-    assert isinstance(robot, Robot) and robot.n == 7
-
-
 @pytest.mark.parametrize("name", PREDICTORS)
 def test_prediction_at_rest_is_one_row(robot, name):
-    law = BrakingLaw(BrakingParams(), robot.limits.effort)
+    law = _law(BrakingParams(), robot)
     v = np.zeros(7)
     v[6] = 0.005  # below the rest velocity, 0.01 rad/s
     p = make_predictor(name, robot=robot, law=law).predict(NOMINAL_Q, v)
@@ -238,7 +261,7 @@ def test_varying_inertia_default_scheme_per_law(robot):
         ("hypercube", "start"),
         ("joint_damping", "start"),
     ):
-        law = BrakingLaw(BrakingParams(controller=controller), robot.limits.effort)
+        law = _law(BrakingParams(controller=controller), robot)
         assert make_predictor("varying_inertia", robot=robot, law=law).scheme == scheme
 
 
@@ -249,7 +272,7 @@ def test_unstable_plain_damping_fails_instead_of_predicting_a_smooth_stop(name):
     (and the trigger brake)."""
     robot = Robot.load()
     params = BrakingParams(controller="joint_damping", smoothing="none")
-    law = BrakingLaw(params, robot.limits.effort)
+    law = _law(params, robot)
     predictor = make_predictor(name, robot=robot, law=law)
     q = np.array([0.0, 0.05, 0.0, -1.2, 0.0, 0.8, 0.0])
     if name == "constant_inertia":
@@ -260,3 +283,112 @@ def test_unstable_plain_damping_fails_instead_of_predicting_a_smooth_stop(name):
     # Away from the alignment the same law is stable and predicted.
     q[1] = 0.8
     assert np.isfinite(predictor.predict(q, robot.limits.velocity).stop_time)
+
+
+# --- Laws the closed forms know nothing about -----------------------------------------------
+
+
+@pytest.fixture
+def toy_fraction():
+    """A law registered for one test: half the simultaneous torque, propagation NUMERICAL."""
+
+    @register_law
+    class ToyFraction(BrakingLaw):
+        name = "toy_fraction"
+        propagation = Propagation.NUMERICAL
+
+        def raw(self, M, v, u_min, u_max, modes):
+            return 0.5 * simultaneous_braking(M, v, u_min, u_max)
+
+    yield ToyFraction
+    del LAWS["toy_fraction"]
+
+
+def test_a_new_law_is_one_registered_class(toy_fraction, robot):
+    params = BrakingParams(controller="toy_fraction")
+    law = _law(params, robot)
+    assert type(law) is toy_fraction and law.propagation is Propagation.NUMERICAL
+    with pytest.raises(
+        DrakeBrakeError, match=r"allowed: joint_damping, hypercube, simultaneous, toy_fraction$"
+    ):
+        BrakingParams(controller="toy")
+
+
+def test_a_new_law_brakes_in_the_simulator_and_the_exact_predictor_follows(toy_fraction, dynamics):
+    params = BrakingParams(controller="toy_fraction")
+    sim = BrakingSimulator(params)
+    q0, v0 = NOMINAL_Q, sim.robot.limits.velocity
+    log = sim.run(q0, v0)
+    assert log.stopped
+    # The simulator held the toy's torque: half the simultaneous ũ, plus C q̇ + g.
+    M, Cv, g = dynamics.terms(q0, v0)
+    u_min, u_max = sim.law.box(Cv, g)
+    np.testing.assert_allclose(
+        log.tau[0], 0.5 * simultaneous_braking(M, v0, u_min, u_max) + Cv + g, rtol=1e-12
+    )
+    p = make_predictor("exact", robot=sim.robot, law=_law(params, sim.robot)).predict(q0, v0)
+    # As for simultaneous braking (test_exact_matches_braking_simulation).
+    assert p.stop_time == pytest.approx(log.stop_time)
+    n = log.stop_index + 1
+    np.testing.assert_allclose(p.ee, log.ee[:n], atol=1e-5)
+    np.testing.assert_allclose(p.final_ee, log.ee[log.stop_index], atol=1e-5)
+
+
+@pytest.mark.parametrize("name", ["constant_inertia", "varying_inertia"])
+def test_closed_form_predictors_refuse_a_numerical_law(toy_fraction, robot, name):
+    law = _law(BrakingParams(controller="toy_fraction"), robot)
+    message = (
+        f"prediction: predictor '{name}' cannot propagate braking law 'toy_fraction' "
+        r"\(numerical\); predictors that can: exact$"
+    )
+    with pytest.raises(DrakeBrakeError, match=message):
+        make_predictor(name, robot=robot, law=law)
+    with pytest.raises(DrakeBrakeError, match=message):
+        PREDICTOR_CLASSES[name](robot=robot, law=law)
+
+
+def test_predictors_declare_what_they_propagate():
+    assert PREDICTORS == ("constant_inertia", "varying_inertia", "exact")
+    assert supporting(Propagation.NUMERICAL) == ("exact",)
+    assert supporting(Propagation.DAMPING) == PREDICTORS
+    assert supporting(Propagation.MODAL_BANG_BANG) == PREDICTORS
+
+
+# --- The hypercube law without a hypercube (condition (3.10) fails) --------------------------
+
+
+@pytest.mark.parametrize("name", ["constant_inertia", "varying_inertia"])
+def test_hypercube_prediction_falls_back_to_simultaneous_braking_where_the_box_misses_zero(
+    dynamics, name
+):
+    """At a tenth of the torque limits the shoulder (joint 2) and elbow (joint 4) cannot even hold
+    gravity: their boxes exclude zero, there is no hypercube (k = 0), and the hypercube law brakes
+    along simultaneous braking's direction instead (hypercube_braking). The closed-form
+    predictions must then be the simultaneous law's (not k = 0, no torque: no stop at all), and
+    land where the simulated arm comes to rest."""
+    params = BrakingParams(controller="hypercube", limit_scale=0.1)
+    sim = BrakingSimulator(params)
+    robot = sim.robot
+    # Joint 2 moving down, against the torque its box demands: every mode is braked.
+    q0 = NOMINAL_Q
+    v0 = 0.3 * robot.limits.velocity * np.array([1.0, -1, -1, -1, -1, -1, -1])
+    hypercube = _law(params, robot)
+    simultaneous = _law(BrakingParams(controller="simultaneous", limit_scale=0.1), robot)
+    M, Cv, g = dynamics.terms(q0, v0)
+    u_min, u_max = hypercube.box(Cv, g)
+    assert u_min[1] > 0.0 and u_max[3] < 0.0  # the premise: (3.10) fails ...
+    assert hypercube_scale(align_modes(*decouple(M))[1], u_min, u_max) == 0.0  # ... so k = 0
+    kwargs = {"scheme": "start"} if name == "varying_inertia" else {}
+    cls = PREDICTOR_CLASSES[name]
+    p = cls(robot=robot, law=hypercube, **kwargs).predict(q0, v0)
+    reference = cls(robot=robot, law=simultaneous, **kwargs).predict(q0, v0)
+    assert np.isfinite(p.stop_time)
+    assert p.stop_time == pytest.approx(reference.stop_time, rel=1e-9)
+    np.testing.assert_allclose(p.t, reference.t, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(p.ee, reference.ee, atol=1e-9)
+    # The truth: the simulated hypercube controller, at rest on the first 1 kHz tick after it.
+    log = sim.run(q0, v0)
+    assert log.stopped
+    assert log.stop_time - 0.001 <= p.stop_time <= log.stop_time + 0.001
+    error = np.linalg.norm(p.final_ee - log.ee[log.stop_index])
+    assert error < 0.1 * log.stop_distance, (error, log.stop_distance)

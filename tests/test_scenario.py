@@ -26,7 +26,7 @@ def test_default_is_the_sphere_scenario_of_table_6_1():
     assert (s.braking.controller, s.braking.smoothing) == ("simultaneous", "oscillation_check")
     assert s.predictor.name == "varying_inertia"
     assert s.braking_enabled
-    assert s.braking.control_period == s.control_period == 0.001
+    assert s.control_period == 0.001
 
 
 def test_plane_scenario_of_table_6_2():
@@ -62,7 +62,7 @@ def test_override_merges_on_top_of_the_file():
     assert s.predictor.step == 0.01  # kept from the file
     assert s.scene.obstacles[0].radius == 0.1
     s = load_scenario("sphere", override="control_period: 0.002")
-    assert s.braking.control_period == 0.002  # follows control_period
+    assert s.control_period == 0.002
 
 
 def test_several_obstacle_types():
@@ -145,9 +145,9 @@ def test_round_trip_through_yaml():
             "braking: {controller: joint_damping, damping: [1, 2]}",
             r"braking\.damping: needs 7 gains",
         ),
-        (
+        (  # one control period, the scenario's: the braking law has none of its own
             "braking: {control_period: 0.002}",
-            r"braking\.control_period \(0\.002 s\) must equal control_period \(0\.001 s\)",
+            r"braking\.control_period: unknown key; allowed: controller, smoothing",
         ),
         (
             "predictor: {name: crystal_ball}",

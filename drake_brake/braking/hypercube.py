@@ -10,7 +10,8 @@ without the vertex loop.
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from drake_brake.braking.simultaneous import simultaneous_braking
+from drake_brake.braking.base import BrakingLaw, Propagation
+from drake_brake.braking.registry import register_law
 
 
 def hypercube_scale(Q: np.ndarray, u_min: np.ndarray, u_max: np.ndarray) -> float:
@@ -52,8 +53,31 @@ def hypercube_braking(
     k = hypercube_scale(Q, u_min, u_max)
     if k == 0.0:
         # No hypercube: the box does not hold zero ((3.10) fails). Brake along −M q̇ as far as
-        # the box allows rather than not at all.
+        # the box allows rather than not at all. (Imported here, not above: importing
+        # simultaneous.py registers its law, and drake_brake.braking's imports fix the order the
+        # registry lists the laws in.)
+        from drake_brake.braking.simultaneous import simultaneous_braking
+
         return simultaneous_braking((Q * m_Q) @ Q.T, v, u_min, u_max)
     v_Q = Q.T @ v
     tau_Q = np.where(v_Q > 0.0, k * u_min, np.where(v_Q < 0.0, k * u_max, 0.0))
     return Q @ tau_Q
+
+
+@register_law
+class Hypercube(BrakingLaw):
+    """Algorithm 1 with (3.3), (3.4): bang-bang in M's modal coordinates, aligned to the joints."""
+
+    name = "hypercube"
+    propagation = Propagation.MODAL_BANG_BANG
+    needs_modes = True
+    # start: its modes stop one by one, inside the midpoint scheme's longer steps too, and the
+    # midpoint rule measured no better (50-state campaign, Δ = 0.01 s).
+
+    def modes(self, M, decomposition):
+        """M's modes aligned to the joints (align_modes); the oscillation check uses them too."""
+        return align_modes(*super().modes(M, decomposition))
+
+    def raw(self, M, v, u_min, u_max, modes):
+        m_Q, Q = modes
+        return hypercube_braking(m_Q, Q, v, u_min, u_max)

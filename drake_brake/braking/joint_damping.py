@@ -2,6 +2,10 @@
 
 import numpy as np
 
+from drake_brake.braking.base import BrakingLaw, Propagation
+from drake_brake.braking.registry import register_law
+from drake_brake.errors import DrakeBrakeError
+
 
 def joint_damping(
     v: np.ndarray, damping: np.ndarray, u_min: np.ndarray, u_max: np.ndarray
@@ -14,3 +18,40 @@ def saturates(v: np.ndarray, damping: np.ndarray, u_min: np.ndarray, u_max: np.n
     """Whether −K_d v leaves the box, so that joint_damping clips it."""
     u = -damping * v
     return not bool(np.all((u >= u_min) & (u <= u_max)))
+
+
+@register_law
+class JointDamping(BrakingLaw):
+    """ũ = −K_d q̇ (§3.2), clipped to the torque box; K_d from braking.damping, or the robot's
+    default gains where that is empty."""
+
+    name = "joint_damping"
+    propagation = Propagation.DAMPING
+
+    def __init__(self, params, *, effort_limit, control_period, default_damping=None):
+        super().__init__(
+            params,
+            effort_limit=effort_limit,
+            control_period=control_period,
+            default_damping=default_damping,
+        )
+        gains = params.damping if len(params.damping) else default_damping
+        if gains is None or len(gains) == 0:
+            raise DrakeBrakeError(
+                f"braking.damping: joint_damping needs {self.n} gains (one per joint) and this "
+                "robot has no default gains; set braking.damping"
+            )
+        self.damping = np.asarray(gains, dtype=float)
+        if self.damping.shape != (self.n,):
+            source = "" if len(params.damping) else " (the robot's default gains)"
+            raise DrakeBrakeError(
+                f"braking.damping: needs {self.n} gains (one per joint), "
+                f"got {len(self.damping)}{source}"
+            )
+        if not np.all(np.isfinite(self.damping) & (self.damping >= 0.0)):
+            raise DrakeBrakeError(
+                f"braking.damping: every gain must be finite and ≥ 0 N·m·s/rad, got {gains}"
+            )
+
+    def raw(self, M, v, u_min, u_max, modes):
+        return joint_damping(v, self.damping, u_min, u_max)

@@ -3,9 +3,9 @@
 import dataclasses
 import math
 
+from drake_brake.braking.registry import law_names
 from drake_brake.errors import DrakeBrakeError
 
-CONTROLLERS = ("joint_damping", "hypercube", "simultaneous")
 SMOOTHINGS = ("none", "small_region", "oscillation_check")
 
 # About 40 /s times each joint's diagonal inertia at a typical LWR pose (time constants near
@@ -22,31 +22,32 @@ LWR_DAMPING = [46.0, 76.0, 14.0, 16.0, 0.3, 0.14, 0.0028]
 class BrakingParams:
     """Which braking law, and its gains. Loadable from YAML (all fields have defaults)."""
 
-    # joint_damping (§3.2), hypercube (Algorithm 1) or simultaneous (Algorithm 2).
+    # The braking law, one of the registered laws (drake_brake.braking.LAWS): joint_damping
+    # (§3.2), hypercube (Algorithm 1) or simultaneous (Algorithm 2).
     controller: str = "simultaneous"
     # none, small_region (3.11) or oscillation_check (Algorithm 3). Meant for the bang-bang laws
     # (hypercube, simultaneous); oscillation_check also keeps joint_damping stable at 1 kHz.
     smoothing: str = "oscillation_check"
     # Fraction of the effort limits τ_max the braking torque may use, in (0, 1] (thesis: 0.5).
     limit_scale: float = 0.5
-    # Joint damping gains K_d, N·m·s/rad, one per joint, ≥ 0 (joint_damping only).
-    damping: list[float] = dataclasses.field(default_factory=lambda: list(LWR_DAMPING))
+    # Joint damping gains K_d, N·m·s/rad, one per joint, ≥ 0 (joint_damping only); empty: the
+    # robot's own default gains (make_law's default_damping).
+    damping: list[float] = dataclasses.field(default_factory=list)
     # ε of the small-region smoothing (3.11), rad/s, > 0: once max |q̇_i| < ε the torque fades
     # as max |q̇_i|/ε. The fade acts as a damping of rate a/ε (a: deceleration), stable held for
     # dt only if a·dt/ε < 2; the LWR decelerates at up to ~80 rad/s² at half torque: 0.2 has margin.
     small_region_velocity: float = 0.2
-    # Control period: the law is evaluated and its torque held (zero-order hold) this long, s, > 0.
-    control_period: float = 0.001
 
     def __post_init__(self):
         self.validate()
 
-    def validate(self, n: int | None = None) -> "BrakingParams":
-        """Raises DrakeBrakeError naming the first bad field; n checks the damping's length."""
-        if self.controller not in CONTROLLERS:
+    def validate(self) -> "BrakingParams":
+        """Raises DrakeBrakeError naming the first bad field. The damping's length is the law's to
+        check (make_law), which knows the robot and its default gains."""
+        if self.controller not in law_names():
             raise DrakeBrakeError(
                 f"braking.controller: unknown '{self.controller}'; "
-                f"allowed: {', '.join(CONTROLLERS)}"
+                f"allowed: {', '.join(law_names())}"
             )
         if self.smoothing not in SMOOTHINGS:
             raise DrakeBrakeError(
@@ -58,16 +59,8 @@ class BrakingParams:
             raise DrakeBrakeError(
                 f"braking.damping: every gain must be finite and ≥ 0 N·m·s/rad, got {self.damping}"
             )
-        if n is not None and self.controller == "joint_damping" and len(self.damping) != n:
-            raise DrakeBrakeError(
-                f"braking.damping: needs {n} gains (one per joint), got {len(self.damping)}"
-            )
         if not (math.isfinite(self.small_region_velocity) and self.small_region_velocity > 0):
             raise DrakeBrakeError(
                 f"braking.small_region_velocity must be > 0 rad/s, got {self.small_region_velocity}"
-            )
-        if not (math.isfinite(self.control_period) and 0.0 < self.control_period <= 0.1):
-            raise DrakeBrakeError(
-                f"braking.control_period must be in (0, 0.1] s, got {self.control_period}"
             )
         return self

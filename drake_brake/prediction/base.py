@@ -7,9 +7,47 @@ import dataclasses
 
 import numpy as np
 
-from drake_brake.braking import BrakingLaw
+from drake_brake.braking import BrakingLaw, Propagation
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.robot import Robot
+
+DEFAULT_SAMPLES = 10  # rows of a constant-inertia prediction (each one FK)
+DEFAULT_STOP_VELOCITY = 0.01  # rad/s, the braking simulation's rest_velocity
+DEFAULT_MAX_TIME = 2.0  # s: a prediction that has not stopped by then reports stop_time = inf
+DEFAULT_STEP = 0.01  # s, the varying-inertia update interval Δ (the thesis')
+
+
+class StateCheck:
+    """robot.check_state(q, v, check_velocity=False) with a fast path for the valid case (the
+    hot path); any problem is reported by robot.check_state's own message."""
+
+    def __init__(self, robot: Robot):
+        self._robot = robot
+        self._shape = (robot.n,)
+        self._lo = robot.limits.position_lower - 1e-9
+        self._hi = robot.limits.position_upper + 1e-9
+
+    def __call__(self, q, v) -> tuple[np.ndarray, np.ndarray]:
+        q = np.asarray(q, dtype=float)
+        v = np.asarray(v, dtype=float)
+        if (
+            q.shape == self._shape
+            and v.shape == self._shape
+            and np.isfinite(v).all()
+            and (q >= self._lo).all()  # False for NaN
+            and (q <= self._hi).all()
+        ):
+            return q, v
+        return self._robot.check_state(q, v, check_velocity=False)
+
+
+def check_predictor_options(samples: int, v_stop: float, max_time: float) -> None:
+    if not (isinstance(samples, int | np.integer) and samples >= 2):
+        raise DrakeBrakeError(f"prediction samples must be an integer ≥ 2, got {samples}")
+    if not (np.isfinite(v_stop) and v_stop > 0):
+        raise DrakeBrakeError(f"prediction v_stop must be > 0 rad/s, got {v_stop}")
+    if not (np.isfinite(max_time) and max_time > 0):
+        raise DrakeBrakeError(f"prediction max_time must be > 0 s, got {max_time}")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -32,11 +70,25 @@ class Prediction:
 
 class Predictor(abc.ABC):
     """Predicts where the arm goes if it brakes now with `law`. Built once, called every tick:
-    implementations keep their plant contexts and buffers, and parse nothing in `predict`."""
+    implementations keep their plant contexts and buffers, and parse nothing in `predict`.
+
+    `supports`: the laws' propagations (BrakingLaw.propagation) the predictor can follow; it
+    refuses any other law at construction. (law None: a test stub that brakes with no law.)
+    """
 
     name: str = ""
+    supports: frozenset[Propagation] = frozenset()
+    takes_step: bool = False  # whether the constructor takes make_predictor's `step`
 
     def __init__(self, *, robot: Robot, law: BrakingLaw):
+        if law is not None and law.propagation not in self.supports:
+            from drake_brake.prediction import supporting  # the registry imports this module
+
+            raise DrakeBrakeError(
+                f"prediction: predictor '{self.name}' cannot propagate braking law "
+                f"'{law.name}' ({law.propagation.value}); predictors that can: "
+                f"{', '.join(supporting(law.propagation)) or 'none'}"
+            )
         if law is not None and law.n != robot.n:
             raise DrakeBrakeError(f"prediction: law has {law.n} joints, robot {robot.n}")
         self.robot = robot

@@ -11,13 +11,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from drake_brake.braking import BrakingLaw
+from drake_brake.braking import BrakingLaw, Propagation
 from drake_brake.dynamics import Dynamics
 from drake_brake.errors import DrakeBrakeError
-from drake_brake.prediction.base import Prediction, Predictor
-from drake_brake.prediction.constant_inertia import (
+from drake_brake.prediction.base import (
     DEFAULT_MAX_TIME,
     DEFAULT_STOP_VELOCITY,
+    Prediction,
+    Predictor,
     StateCheck,
     check_predictor_options,
 )
@@ -28,6 +29,7 @@ class ExactPredictor(Predictor):
     """Fixed-step RK4 of the plant under the held braking torque; rest as in BrakingSimulator."""
 
     name = "exact"
+    supports = frozenset(Propagation)  # it integrates the law itself: any law
 
     def __init__(
         self,
@@ -62,7 +64,7 @@ class ExactPredictor(Predictor):
     def predict(self, q, v) -> Prediction:
         q, v = self._check(q, v)
         n = self.robot.n
-        period = self.law.params.control_period
+        period = self.law.control_period
         h = period / self.substeps
         ticks = int(round(self.max_time / period))
         X = np.empty((ticks + 1, 2 * n))

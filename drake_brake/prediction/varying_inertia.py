@@ -15,23 +15,28 @@ schemes place the evaluations:
 
 For the bang-bang laws each modal coordinate stops at its own zero crossing inside a step instead
 of overshooting rest (modes already at rest at the middle keep the start's deceleration); for joint
-damping the step ends where every |q̇_i| reaches v_stop. Works for every controller.
+damping the step ends where every |q̇_i| reaches v_stop. Works for every law whose propagation
+is DAMPING or MODAL_BANG_BANG.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from drake_brake.braking import BrakingLaw
+from drake_brake.braking import BrakingLaw, Propagation
 from drake_brake.dynamics import Dynamics, decouple
 from drake_brake.errors import DrakeBrakeError
-from drake_brake.prediction.base import Prediction, Predictor
-from drake_brake.prediction.constant_inertia import (
+from drake_brake.prediction.base import (
     DEFAULT_MAX_TIME,
+    DEFAULT_STEP,
     DEFAULT_STOP_VELOCITY,
-    DampingMotion,
+    Prediction,
+    Predictor,
     StateCheck,
     check_predictor_options,
+)
+from drake_brake.prediction.closed_forms import (
+    DampingMotion,
     damping_saturated_phase,
     modal_stop_times,
     uniform_modal_motion,
@@ -39,7 +44,6 @@ from drake_brake.prediction.constant_inertia import (
 )
 from drake_brake.robot import Robot
 
-DEFAULT_STEP = 0.01  # s, the thesis' update interval
 # Where each step's torque and inertia are evaluated: at its start (the thesis, first order in Δ)
 # or, for the bang-bang laws, also at its predicted middle (second order, two evaluations a step).
 SCHEMES = ("start", "midpoint")
@@ -58,16 +62,19 @@ def check_step(step) -> float:
 
 
 def default_scheme(law: BrakingLaw) -> str:
-    """midpoint for simultaneous braking, start for the others (measured, 50-state campaign at
-    Δ = 0.01 s: simultaneous 0.9 mm midpoint vs 4.0 mm start; hypercube, whose modes stop one by
-    one inside the longer midpoint steps, and joint damping are no better with midpoint)."""
-    return "midpoint" if law.params.controller == "simultaneous" else "start"
+    """The law's BrakingLaw.varying_inertia_scheme: midpoint for simultaneous braking, start for
+    the others (measured, 50-state campaign at Δ = 0.01 s: simultaneous 0.9 mm midpoint vs 4.0 mm
+    start; hypercube, whose modes stop one by one inside the longer midpoint steps, and joint
+    damping are no better with midpoint)."""
+    return law.varying_inertia_scheme
 
 
 class VaryingInertiaPredictor(Predictor):
     """§4.3.4: M, C q̇, g and the braking torque updated every `step` seconds of predicted time."""
 
     name = "varying_inertia"
+    supports = frozenset({Propagation.DAMPING, Propagation.MODAL_BANG_BANG})
+    takes_step = True
 
     def __init__(
         self,
@@ -95,9 +102,9 @@ class VaryingInertiaPredictor(Predictor):
         self.max_time = float(max_time)
         self._dynamics = Dynamics(robot.plant)
         self._check = StateCheck(robot)
-        self._damping = np.asarray(law.params.damping, dtype=float)
-        self._is_damping = law.params.controller == "joint_damping"
-        self._period = law.params.control_period
+        self._is_damping = law.propagation is Propagation.DAMPING
+        self._damping = law.damping if self._is_damping else None
+        self._period = law.control_period
         self._lock = law.params.smoothing == "oscillation_check"
 
     def predict(self, q, v) -> Prediction:

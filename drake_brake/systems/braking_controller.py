@@ -6,9 +6,9 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import EventStatus, LeafSystem
 
-from drake_brake.braking import BrakingLaw, BrakingParams
+from drake_brake.braking import BrakingLaw
 from drake_brake.dynamics import Dynamics
-from drake_brake.robot import JointLimits
+from drake_brake.errors import DrakeBrakeError
 
 
 class BrakingController(LeafSystem):
@@ -24,19 +24,23 @@ class BrakingController(LeafSystem):
         - actuation
 
     ``state`` is the plant's [q; v]; ``actuation`` the joint torques, |τ| ≤ limit_scale·τ_max.
-    The held torque is discrete state, updated at initialization and every control period.
+    The held torque is discrete state, updated at initialization and every control period
+    (law.control_period). `law` is built outside (make_law), so that the predictors can be given
+    the very same object.
     """
 
-    def __init__(self, *, plant: MultibodyPlant, params: BrakingParams):
+    def __init__(self, *, plant: MultibodyPlant, law: BrakingLaw):
         super().__init__()
         self._n = plant.num_positions()
-        self.law = BrakingLaw(params, JointLimits.from_plant(plant).effort)
+        if law.n != self._n:
+            raise DrakeBrakeError(f"braking: law has {law.n} joints, plant {self._n}")
+        self.law = law
         self._dynamics = Dynamics(plant)
         self._state = self.DeclareVectorInputPort("state", 2 * self._n)
         torque = self.DeclareDiscreteState(self._n)
         self.DeclareStateOutputPort("actuation", torque)
         self.DeclarePeriodicDiscreteUpdateEvent(
-            period_sec=params.control_period, offset_sec=0.0, update=self._update
+            period_sec=law.control_period, offset_sec=0.0, update=self._update
         )
         self.DeclareInitializationDiscreteUpdateEvent(update=self._update)
 
