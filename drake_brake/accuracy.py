@@ -203,56 +203,74 @@ def run(
     bar = ProgressBar(len(controllers) * states, enabled=progress)
     results = []
     for controller in controllers:
-        params = CAMPAIGN_CONTROLLERS[controller]
-        sim = BrakingSimulator(params)
-        robot = sim.robot
-        law = sim.law  # the very law the simulated controller runs
-        dt = law.control_period
-        built = {p: make_predictor(p, robot=robot, law=law, step=step) for p in predictors}
-        if "varying_inertia" in built:
-            built["varying_inertia"] = VaryingInertiaPredictor(
-                robot=robot, law=law, step=step, scheme=scheme
-            )
-        Q, V = campaign_states(robot.limits, states, seed)
-        acc = {
-            p: {k: [] for k in ("final", "path", "ms", "cpu", "n", "stop", "true_stop")}
-            for p in predictors
-        }
-        for q0, v0 in zip(Q, V, strict=True):
-            log = sim.run(q0, v0)
-            k = log.stop_index if log.stopped else len(log.t) - 1
-            t_true, ee_true = log.t[: k + 1], log.ee[: k + 1]
-            for name, predictor in built.items():
-                prediction = predictor.predict(q0, v0)  # also warms the caches
-                a = acc[name]
-                for _ in range(repeats):
-                    start, cpu = time.perf_counter(), time.thread_time()
-                    predictor.predict(q0, v0)
-                    a["ms"].append(1e3 * (time.perf_counter() - start))
-                    a["cpu"].append(1e3 * (time.thread_time() - cpu))
-                a["n"].append(len(prediction.t))
-                a["final"].append(prediction.final_ee - ee_true[-1])
-                a["path"].append(path_error(t_true, ee_true, prediction.t, prediction.ee, dt))
-                a["stop"].append(prediction.stop_time)
-                a["true_stop"].append(log.stop_time)
-            bar.update(controller)
-        for name in predictors:
-            a = acc[name]
-            results.append(
-                CampaignResult(
-                    controller=controller,
-                    predictor=name,
-                    final_error=np.array(a["final"]),
-                    path_error=np.array(a["path"]),
-                    compute_ms=np.array(a["ms"]),
-                    cpu_ms=np.array(a["cpu"]),
-                    samples=np.array(a["n"]),
-                    stop_time=np.array(a["stop"]),
-                    true_stop_time=np.array(a["true_stop"]),
-                    scheme=getattr(built[name], "scheme", None),
-                )
-            )
+        results += _run_controller(controller, predictors, states, seed, step, repeats, scheme, bar)
     return results
+
+
+def _run_controller(
+    controller: str,
+    predictors: Sequence[str],
+    states: int,
+    seed: int,
+    step: float,
+    repeats: int,
+    scheme: str | None,
+    bar: ProgressBar,
+) -> list[CampaignResult]:
+    """One controller of the campaign: its simulator and predictors over every state."""
+    params = CAMPAIGN_CONTROLLERS[controller]
+    sim = BrakingSimulator(params)
+    robot = sim.robot
+    law = sim.law  # the very law the simulated controller runs
+    dt = law.control_period
+    built = {p: make_predictor(p, robot=robot, law=law, step=step) for p in predictors}
+    if "varying_inertia" in built:
+        built["varying_inertia"] = VaryingInertiaPredictor(
+            robot=robot, law=law, step=step, scheme=scheme
+        )
+    Q, V = campaign_states(robot.limits, states, seed)
+    acc = {
+        p: {k: [] for k in ("final", "path", "ms", "cpu", "n", "stop", "true_stop")}
+        for p in predictors
+    }
+    for q0, v0 in zip(Q, V, strict=True):
+        log = sim.run(q0, v0)
+        k = log.stop_index if log.stopped else len(log.t) - 1
+        t_true, ee_true = log.t[: k + 1], log.ee[: k + 1]
+        for name, predictor in built.items():
+            prediction = predictor.predict(q0, v0)  # also warms the caches
+            a = acc[name]
+            _time_predictions(predictor, q0, v0, repeats, a)
+            a["n"].append(len(prediction.t))
+            a["final"].append(prediction.final_ee - ee_true[-1])
+            a["path"].append(path_error(t_true, ee_true, prediction.t, prediction.ee, dt))
+            a["stop"].append(prediction.stop_time)
+            a["true_stop"].append(log.stop_time)
+        bar.update(controller)
+    return [
+        CampaignResult(
+            controller=controller,
+            predictor=name,
+            final_error=np.array(acc[name]["final"]),
+            path_error=np.array(acc[name]["path"]),
+            compute_ms=np.array(acc[name]["ms"]),
+            cpu_ms=np.array(acc[name]["cpu"]),
+            samples=np.array(acc[name]["n"]),
+            stop_time=np.array(acc[name]["stop"]),
+            true_stop_time=np.array(acc[name]["true_stop"]),
+            scheme=getattr(built[name], "scheme", None),
+        )
+        for name in predictors
+    ]
+
+
+def _time_predictions(predictor, q0, v0, repeats: int, a: dict) -> None:
+    """`repeats` timed predictions from (q0, v0): wall and thread-CPU ms into a["ms"], a["cpu"]."""
+    for _ in range(repeats):
+        start, cpu = time.perf_counter(), time.thread_time()
+        predictor.predict(q0, v0)
+        a["ms"].append(1e3 * (time.perf_counter() - start))
+        a["cpu"].append(1e3 * (time.thread_time() - cpu))
 
 
 def format_table(results: Sequence[CampaignResult]) -> str:
