@@ -58,6 +58,8 @@ def test_override_merges_on_top_of_the_file():
     assert (
         load_scenario("sphere", override="simulator: {accuracy: 1e-7}").simulator.accuracy == 1e-7
     )
+    s = load_scenario("sphere", override="control_period: 0.002")
+    assert s.control_period == 0.002
 
 
 def test_several_obstacle_types():
