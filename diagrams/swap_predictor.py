@@ -24,7 +24,10 @@ from drake_brake.scenario import Scenario, load_scenario
 class LatencyPredictor(Predictor):
     """Another predictor's braking path, started after `latency` s of motion at constant q̇."""
 
+    name = "latency"
+
     def __init__(self, *, robot: Robot, law: BrakingLaw, inner: Predictor, latency: float):
+        self.supports = inner.supports  # it propagates the law as the inner one does
         super().__init__(robot=robot, law=law)
         self.inner, self.latency = inner, latency
 

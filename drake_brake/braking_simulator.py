@@ -10,12 +10,12 @@ import dataclasses
 
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.systems.analysis import ResetIntegratorFromFlags, Simulator
+from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_brake.braking import LWR_DAMPING, BrakingParams, make_law
+from drake_brake.braking import BrakingParams, make_law
 from drake_brake.errors import DrakeBrakeError
-from drake_brake.robot import DEFAULT_BASE_FRAME, DEFAULT_EE_FRAME, DEFAULT_MODEL, Robot, add_robot
+from drake_brake.robot import DEFAULT_MODEL, Robot, add_robot, load_defaults
 from drake_brake.systems import BrakingController
 
 
@@ -63,8 +63,8 @@ class BrakingSimulator:
         *,
         control_period: float = 0.001,
         model: str = DEFAULT_MODEL,
-        base_frame: str = DEFAULT_BASE_FRAME,
-        ee_frame: str = DEFAULT_EE_FRAME,
+        base_frame: str = "",
+        ee_frame: str = "",
         accuracy: float = 1e-8,
         rest_velocity: float = 0.01,
         settle: float = 0.05,
@@ -86,12 +86,12 @@ class BrakingSimulator:
         plant = builder.AddSystem(MultibodyPlant(time_step=0.0))
         instance = add_robot(plant, model=model, base_frame=base_frame)
         plant.Finalize()
-        self.robot = Robot(plant, instance, ee_frame=ee_frame)
+        self.robot = Robot(plant, instance, ee_frame=ee_frame, defaults=load_defaults(model))
         self.law = make_law(
             params,
             effort_limit=self.robot.limits.effort,
             control_period=control_period,
-            default_damping=LWR_DAMPING,
+            default_damping=self.robot.defaults.damping or None,
         )
         self.control_period = self.law.control_period
         self.controller = builder.AddSystem(BrakingController(plant=plant, law=self.law))
@@ -102,9 +102,10 @@ class BrakingSimulator:
         self.diagram = builder.Build()
         self._plant = plant
         self._simulator = Simulator(self.diagram)
-        ResetIntegratorFromFlags(self._simulator, "runge_kutta3", self.control_period)
-        integrator = self._simulator.get_mutable_integrator()
-        integrator.set_target_accuracy(accuracy)
+        config = SimulatorConfig(
+            integration_scheme="runge_kutta3", max_step_size=self.control_period, accuracy=accuracy
+        )
+        ApplySimulatorConfig(config, self._simulator)
         self._context = self._simulator.get_mutable_context()
         self._plant_context = plant.GetMyMutableContextFromRoot(self._context)
         self._controller_context = self.controller.GetMyContextFromRoot(self._context)

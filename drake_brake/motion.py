@@ -57,7 +57,7 @@ def minimum_jerk_trajectory(
         w = np.asarray(w, dtype=float)
         if w.shape != (n,) or not np.all(np.isfinite(w)):
             raise DrakeBrakeError(
-                f"motion.waypoints[{i}] must be {n} finite angles (rad), got {list(np.ravel(w))}"
+                f"motion.waypoints[{i}] must be {n} finite angles (rad), got {np.ravel(w).tolist()}"
             )
         points.append(w)
     for i, T in enumerate(durations):

@@ -192,10 +192,10 @@ class Robot:
         ee_frame: str = "",
         defaults: RobotDefaults | None = None,
     ):
-        defaults = defaults if defaults is not None else RobotDefaults()
-        ee_frame = _frame(ee_frame, defaults.ee_frame, field="robot.ee_frame", model="the model")
         if not plant.is_finalized():
             raise DrakeBrakeError("Robot needs a finalized MultibodyPlant")
+        defaults = defaults if defaults is not None else RobotDefaults()
+        ee_frame = _frame(ee_frame, defaults.ee_frame, field="robot.ee_frame", model="the model")
         n = plant.num_positions()
         if plant.num_velocities() != n or plant.num_actuators() != n:
             raise DrakeBrakeError(

@@ -8,7 +8,6 @@ from scipy.stats import ortho_group
 
 from drake_brake.braking import (
     LAWS,
-    LWR_DAMPING,
     SMOOTHINGS,
     BrakingLaw,
     BrakingParams,
@@ -30,6 +29,9 @@ from drake_brake.braking import (
 )
 from drake_brake.dynamics import decouple
 from drake_brake.errors import DrakeBrakeError
+from drake_brake.robot import DEFAULT_MODEL, load_defaults  # noqa: E402
+
+LWR_DAMPING = load_defaults(DEFAULT_MODEL).damping  # the LWR's own gains
 
 TAU_MAX = np.array([176.0, 176, 100, 100, 100, 38, 38])
 V_MAX = np.deg2rad([110.0, 110, 128, 128, 204, 184, 184])

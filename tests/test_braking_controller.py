@@ -4,9 +4,12 @@ import numpy as np
 import pytest
 from pydrake.systems.analysis import Simulator
 
-from drake_brake.braking import LWR_DAMPING, BrakingParams, make_law
+from drake_brake.braking import BrakingParams, make_law
 from drake_brake.errors import DrakeBrakeError
+from drake_brake.robot import DEFAULT_MODEL, load_defaults  # noqa: E402
 from drake_brake.systems import BrakingController
+
+LWR_DAMPING = load_defaults(DEFAULT_MODEL).damping  # the LWR's own gains
 
 LAWS = [
     ("joint_damping", "none"),

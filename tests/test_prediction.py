@@ -5,7 +5,6 @@ import pytest
 
 from drake_brake.braking import (
     LAWS,
-    LWR_DAMPING,
     BrakingLaw,
     BrakingParams,
     Propagation,
@@ -29,7 +28,9 @@ from drake_brake.prediction import (
 from drake_brake.prediction.constant_inertia import ConstantInertiaPredictor
 from drake_brake.prediction.exact import ExactPredictor
 from drake_brake.prediction.varying_inertia import VaryingInertiaPredictor
-from drake_brake.robot import Robot
+from drake_brake.robot import DEFAULT_MODEL, Robot, load_defaults  # noqa: E402
+
+LWR_DAMPING = load_defaults(DEFAULT_MODEL).damping  # the LWR's own gains
 
 NOMINAL_Q = np.array([0.0, 0.5, 0.0, -1.2, 0.0, 0.8, 0.0])
 

@@ -80,7 +80,10 @@ scene:
 def test_round_trip_through_yaml():
     s = load_scenario("plane")
     again = load_scenario(text=scenario_to_yaml(s))
-    assert dataclasses.asdict(again) == dataclasses.asdict(s)
+    assert scenario_to_yaml(again) == scenario_to_yaml(s)
+    assert dataclasses.asdict(again) | {"simulator": None} == dataclasses.asdict(s) | {
+        "simulator": None
+    }
 
 
 @pytest.mark.parametrize(
@@ -164,7 +167,10 @@ def test_bad_input_names_the_field(override, match):
             r"motion\.waypoints\[0\]: lwr_a4 = 2\.5 rad is outside the joint limits "
             r"\[-2\.0944, 2\.0944\] rad",
         ),
-        ("motion: {initial: [0, 0, 0]}", r"motion: needs 7 joint angles per point, got 3"),
+        (
+            "motion: {initial: [0, 0, 0]}",
+            r"motion\.initial needs 7 joint angles \(rad\), one per joint, got 3",
+        ),
         ("motion: {durations: [1.0, 0.2]}", r"motion\.durations\[1\] = 0\.2 s is too short"),
         (
             "braking: {controller: joint_damping, damping: [1, 2]}",

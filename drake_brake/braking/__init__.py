@@ -17,12 +17,11 @@ from drake_brake.braking.simultaneous import (  # isort: skip
     simultaneous_braking,
     simultaneous_ratio,
 )
-from drake_brake.braking.params import LWR_DAMPING, SMOOTHINGS, BrakingParams  # isort: skip
+from drake_brake.braking.params import SMOOTHINGS, BrakingParams  # isort: skip
 from drake_brake.braking.smoothing import oscillation_check, small_region  # isort: skip
 
 __all__ = [
     "LAWS",
-    "LWR_DAMPING",
     "SMOOTHINGS",
     "BrakingLaw",
     "BrakingParams",

@@ -8,14 +8,6 @@ from drake_brake.errors import DrakeBrakeError
 
 SMOOTHINGS = ("none", "small_region", "oscillation_check")
 
-# About 40 /s times each joint's diagonal inertia at a typical LWR pose (time constants near
-# 0.025 s). Held for a control period dt, plain ũ = −K_d q̇ is stable only while dt·ρ(M⁻¹K_d) < 2;
-# where joint axes align (q2, q4, q6 near 0) the LWR's effective inertias drop to ~1e-2 kg·m² and
-# these gains reach 5.3 there. With smoothing oscillation_check (the default) every modal coordinate
-# that would overshoot zero is brought to rest dead-beat instead, which is stable at any gain; with
-# smoothing none, use gains like [12, 100, 1.5, 20, 1, 0.5, 0.01] (max 1.13, but ~1.2 s to stop).
-LWR_DAMPING = [46.0, 76.0, 14.0, 16.0, 0.3, 0.14, 0.0028]
-
 
 # No `from __future__ import annotations` here: yaml_load_typed reads the field types at runtime.
 @dataclasses.dataclass

@@ -79,6 +79,10 @@ class NominalController(Diagram):
             raise DrakeBrakeError(f"motion.effort_scale must be in (0, 1], got {effort_scale}")
         n = plant.num_positions()
         limits = JointLimits.from_plant(plant)
+        if len(initial) != n:
+            raise DrakeBrakeError(
+                f"motion.initial needs {n} joint angles (rad), one per joint, got {len(initial)}"
+            )
         self.trajectory = minimum_jerk_trajectory(
             initial=initial, waypoints=waypoints, durations=durations
         )
