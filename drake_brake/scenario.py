@@ -13,7 +13,6 @@ monitored bodies) is checked where the model is loaded, once, by the diagram fac
 
 # No `from __future__ import annotations`: yaml_load_typed reads the field types at runtime.
 import dataclasses
-import math
 import typing
 from pathlib import Path
 
@@ -22,6 +21,7 @@ from pydrake.common.yaml import yaml_dump_typed, yaml_load_data, yaml_load_typed
 from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
 
 from drake_brake.braking import BrakingParams
+from drake_brake.checks import check_control_period, check_vector, require
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.prediction import PREDICTORS
 from drake_brake.robot import DEFAULT_MODEL, resolve_model_path
@@ -109,31 +109,27 @@ class Scenario:
     def validate(self) -> "Scenario":
         """Raises DrakeBrakeError naming the first bad field and its allowed range."""
         _check_name(self.name)
-        _check(self.threshold >= 0.0, "threshold (ε) must be ≥ 0 m", self.threshold)
-        _check(
-            0.0 < self.control_period <= 0.1,
-            "control_period must be in (0, 0.1] s",
-            self.control_period,
-        )
-        _check(self.duration > 0.0, "duration must be > 0 s", self.duration)
-        _check(self.settle >= 0.0, "settle must be ≥ 0 s", self.settle)
-        _check(self.rest_velocity > 0.0, "rest_velocity must be > 0 rad/s", self.rest_velocity)
+        require(self.threshold >= 0.0, "threshold (ε) must be ≥ 0 m", self.threshold)
+        check_control_period(self.control_period)
+        require(self.duration > 0.0, "duration must be > 0 s", self.duration)
+        require(self.settle >= 0.0, "settle must be ≥ 0 s", self.settle)
+        require(self.rest_velocity > 0.0, "rest_velocity must be > 0 rad/s", self.rest_velocity)
         self._validate_simulator()
         view = self.visualization
-        _check(
+        require(
             view.publish_period > 0,
             "visualization.publish_period must be > 0 s",
             view.publish_period,
         )
-        _check_vector("visualization.camera", view.camera)
-        _check_vector("visualization.target", view.target)
+        check_vector("visualization.camera", view.camera)
+        check_vector("visualization.target", view.target)
         if np.allclose(view.camera, view.target):
             raise DrakeBrakeError("visualization.camera must differ from visualization.target")
         if self.predictor.name not in PREDICTORS:
             raise DrakeBrakeError(
                 f"predictor.name: unknown '{self.predictor.name}'; allowed: {', '.join(PREDICTORS)}"
             )
-        _check(self.predictor.step > 0.0, "predictor.step must be > 0 s", self.predictor.step)
+        require(self.predictor.step > 0.0, "predictor.step must be > 0 s", self.predictor.step)
         self.braking.validate()
         resolve_model_path(self.robot.model)
         for i, obstacle in enumerate(self.scene.obstacles):
@@ -151,30 +147,20 @@ class Scenario:
                 f"simulator.integration_scheme: unknown '{sim.integration_scheme}'; "
                 f"allowed: {', '.join(schemes)}"
             )
-        _check(sim.max_step_size > 0, "simulator.max_step_size must be > 0 s", sim.max_step_size)
-        _check(0.0 < sim.accuracy < 0.1, "simulator.accuracy must be in (0, 0.1)", sim.accuracy)
+        require(sim.max_step_size > 0, "simulator.max_step_size must be > 0 s", sim.max_step_size)
+        require(0.0 < sim.accuracy < 0.1, "simulator.accuracy must be in (0, 0.1)", sim.accuracy)
 
     def _validate_motion(self) -> None:
         motion = self.motion
         if not motion.waypoints:
             raise DrakeBrakeError("motion.waypoints: needs at least one waypoint")
         limit = 0.5 / self.control_period
-        _check(
+        require(
             0 < motion.frequency <= limit,
             f"motion.frequency must be in (0, {limit:.4g}] rad/s (≤ 0.5 / control_period)",
             motion.frequency,
         )
-        _check(motion.damping_ratio > 0, "motion.damping_ratio must be > 0", motion.damping_ratio)
-
-
-def _finite(x) -> bool:
-    return isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x)
-
-
-def _check(ok, message: str, value) -> None:
-    """Raises DrakeBrakeError(message, got value) unless value is finite and ok holds."""
-    if not (_finite(value) and ok):
-        raise DrakeBrakeError(f"{message}, got {value}")
+        require(motion.damping_ratio > 0, "motion.damping_ratio must be > 0", motion.damping_ratio)
 
 
 def _check_name(name: str) -> None:
@@ -183,13 +169,6 @@ def _check_name(name: str) -> None:
         raise DrakeBrakeError(
             f"name must be a non-empty word of letters, digits, '-', '_', '.', got '{name}'"
         )
-
-
-def _check_vector(field: str, v, size: int = 3) -> np.ndarray:
-    a = np.asarray(v, dtype=float)
-    if a.shape != (size,) or not np.all(np.isfinite(a)):
-        raise DrakeBrakeError(f"{field} must be {size} finite numbers, got {v}")
-    return a
 
 
 # --- loading -------------------------------------------------------------------------------------

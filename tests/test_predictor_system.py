@@ -99,7 +99,9 @@ def test_failure_is_none_with_the_reason(robot, mode, message):
 
 @pytest.mark.parametrize("period", [0.0, -0.001, math.nan, math.inf])
 def test_bad_period(robot, period):
-    with pytest.raises(DrakeBrakeError, match="period must be a finite number > 0 s"):
+    with pytest.raises(
+        DrakeBrakeError, match=rf"predictor: period must be in \(0, 0\.1\] s, got {period}"
+    ):
         BrakingTrajectoryPredictor(predictor=FakePredictor(robot), period=period)
 
 

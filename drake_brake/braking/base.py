@@ -4,12 +4,12 @@ from __future__ import annotations
 
 import abc
 import enum
-import math
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from drake_brake.braking.smoothing import oscillation_check, small_region
+from drake_brake.checks import check_control_period
 from drake_brake.dynamics import decouple, torque_box
 from drake_brake.errors import DrakeBrakeError
 
@@ -28,19 +28,6 @@ class Propagation(enum.Enum):
     MODAL_BANG_BANG = "modal_bang_bang"
     # Nothing known: only a numerical integration of the closed loop predicts it.
     NUMERICAL = "numerical"
-
-
-def check_control_period(control_period) -> float:
-    """The control period as a float; DrakeBrakeError unless finite and in (0, 0.1] s."""
-    try:
-        period = float(control_period)
-    except (TypeError, ValueError):
-        raise DrakeBrakeError(
-            f"control_period must be in (0, 0.1] s, got {control_period!r}"
-        ) from None
-    if not (math.isfinite(period) and 0.0 < period <= 0.1):
-        raise DrakeBrakeError(f"control_period must be in (0, 0.1] s, got {control_period}")
-    return period
 
 
 class BrakingLaw(abc.ABC):

@@ -8,8 +8,9 @@ from matplotlib.patches import Rectangle
 from pydrake.geometry import Box as BoxShape
 from pydrake.math import RigidTransform, RollPitchYaw
 
+from drake_brake.checks import check_vector
 from drake_brake.errors import DrakeBrakeError
-from drake_brake.scene.obstacle import PLOT_STYLE, Obstacle, check_vector, register_obstacle
+from drake_brake.scene.obstacle import PLOT_STYLE, Obstacle, register_obstacle
 
 
 def _vec(*values: float):

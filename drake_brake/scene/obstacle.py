@@ -12,7 +12,6 @@ obstacles shipped today are fixed (the world welds them at `X_WO(0)`).
 
 # No `from __future__ import annotations`: yaml_load_typed reads the field types at runtime.
 import dataclasses
-import math
 import typing
 
 import numpy as np
@@ -87,22 +86,3 @@ def _refresh_schema() -> None:
     types = tuple(OBSTACLE_TYPES.values())
     item = typing.Union[types] if len(types) > 1 else (types[0] if types else Obstacle)  # noqa: UP007
     Scene.__dataclass_fields__["obstacles"].type = list[item]
-
-
-# --- field checks shared by the obstacle types ---------------------------------------------------
-
-
-def finite(x) -> bool:
-    return isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x)
-
-
-def check_vector(field: str, v, size: int = 3) -> np.ndarray:
-    a = np.asarray(v, dtype=float)
-    if a.shape != (size,) or not np.all(np.isfinite(a)):
-        raise DrakeBrakeError(f"{field} must be {size} finite numbers, got {list(v)}")
-    return a
-
-
-def check_positive(field: str, x, unit: str = "m") -> None:
-    if not (finite(x) and x > 0.0):
-        raise DrakeBrakeError(f"{field} must be > 0 {unit}, got {x}")

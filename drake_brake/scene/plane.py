@@ -8,13 +8,9 @@ from pydrake.geometry import Box as BoxShape
 from pydrake.geometry import HalfSpace
 from pydrake.math import RigidTransform
 
+from drake_brake.checks import check_positive, check_vector
 from drake_brake.errors import DrakeBrakeError
-from drake_brake.scene.obstacle import (
-    Obstacle,
-    check_positive,
-    check_vector,
-    register_obstacle,
-)
+from drake_brake.scene.obstacle import Obstacle, register_obstacle
 
 # m: the half-space is measured as a cube of this side whose top face is the plane, centred on
 # the foot of the world origin (the robot's base): Drake 1.51's signed distance has a HalfSpace
@@ -45,7 +41,7 @@ class Plane(Obstacle):
         normal = check_vector(f"{field}.normal", self.normal)
         if not np.linalg.norm(normal) > 1e-9:
             raise DrakeBrakeError(f"{field}.normal must be non-zero, got {self.normal}")
-        check_positive(f"{field}.extent", self.extent)
+        check_positive(f"{field}.extent", self.extent, "m")
         super().check(field)
 
     def unit_normal(self) -> np.ndarray:

@@ -8,13 +8,8 @@ from matplotlib.patches import Circle
 from pydrake.geometry import Sphere as SphereShape
 from pydrake.math import RigidTransform
 
-from drake_brake.scene.obstacle import (
-    PLOT_STYLE,
-    Obstacle,
-    check_positive,
-    check_vector,
-    register_obstacle,
-)
+from drake_brake.checks import check_positive, check_vector
+from drake_brake.scene.obstacle import PLOT_STYLE, Obstacle, register_obstacle
 
 
 @register_obstacle
@@ -26,7 +21,7 @@ class Sphere(Obstacle):
 
     def check(self, field: str) -> None:
         check_vector(f"{field}.center", self.center)
-        check_positive(f"{field}.radius", self.radius)
+        check_positive(f"{field}.radius", self.radius, "m")
         super().check(field)
 
     def X_WO(self, t: float = 0.0) -> RigidTransform:

@@ -12,6 +12,7 @@ from pydrake.systems.controllers import InverseDynamicsController
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.primitives import Demultiplexer, Saturation, TrajectorySource, ZeroOrderHold
 
+from drake_brake.checks import check_control_period
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.motion import (
     check_motion,
@@ -65,8 +66,7 @@ class NominalController(Diagram):
         effort_scale: float = 1.0,
     ):
         super().__init__()
-        if not (np.isfinite(control_period) and 0.0 < control_period <= 0.1):
-            raise DrakeBrakeError(f"control_period must be in (0, 0.1] s, got {control_period}")
+        check_control_period(control_period)
         # The ZOH-sampled loop stays well damped while ω·dt is small; 0.5 leaves margin.
         if not (np.isfinite(frequency) and 0.0 < frequency * control_period <= 0.5):
             raise DrakeBrakeError(

@@ -11,7 +11,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import EventStatus, LeafSystem
 
-from drake_brake.errors import DrakeBrakeError
+from drake_brake.checks import check_control_period
 from drake_brake.prediction.base import Prediction, Predictor
 
 
@@ -91,8 +91,7 @@ class BrakingTrajectoryPredictor(LeafSystem):
 
     def __init__(self, *, predictor: Predictor, period: float):
         super().__init__()
-        if not (isinstance(period, int | float) and math.isfinite(period) and period > 0):
-            raise DrakeBrakeError(f"predictor: period must be a finite number > 0 s, got {period}")
+        check_control_period(period, "predictor: period")
         self.predictor = predictor
         self.period = float(period)
         self._n = predictor.robot.n

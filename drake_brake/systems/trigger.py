@@ -8,6 +8,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import EventStatus, LeafSystem
 
+from drake_brake.checks import check_control_period
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.scene import Clearance
 from drake_brake.systems.predictor import NO_PREDICTION, PredictionResult
@@ -72,8 +73,7 @@ class BrakingTrigger(LeafSystem):
             raise DrakeBrakeError(
                 f"trigger: threshold must be a finite number >= 0 m, got {threshold}"
             )
-        if not (isinstance(period, int | float) and math.isfinite(period) and period > 0):
-            raise DrakeBrakeError(f"trigger: period must be a finite number > 0 s, got {period}")
+        check_control_period(period, "trigger: period")
         self.clearance = clearance
         self.threshold = float(threshold)
         self.period = float(period)

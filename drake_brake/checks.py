@@ -1,0 +1,53 @@
+"""The value checks every room shares: each raises DrakeBrakeError naming the field, the rule
+and the value, so the same rule reads the same wherever a value enters."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from drake_brake.errors import DrakeBrakeError
+
+MAX_CONTROL_PERIOD = 0.1  # s
+
+
+def finite(x) -> bool:
+    """A real, finite number (not a bool, not a string)."""
+    return (
+        isinstance(x, int | float | np.floating | np.integer)
+        and not isinstance(x, bool)
+        and (math.isfinite(x))
+    )
+
+
+def require(ok: bool, message: str, value) -> None:
+    """Raises DrakeBrakeError(f"{message}, got {value}") unless value is finite and ok holds."""
+    if not (finite(value) and ok):
+        raise DrakeBrakeError(f"{message}, got {value}")
+
+
+def check_positive(field: str, x, unit: str) -> float:
+    require(finite(x) and x > 0.0, f"{field} must be > 0 {unit}", x)
+    return float(x)
+
+
+def check_control_period(value, field: str = "control_period") -> float:
+    """The one control period of the loop (controllers, predictor, trigger), in (0, 0.1] s."""
+    require(
+        finite(value) and 0.0 < value <= MAX_CONTROL_PERIOD,
+        f"{field} must be in (0, {MAX_CONTROL_PERIOD}] s",
+        value,
+    )
+    return float(value)
+
+
+def check_vector(field: str, v, size: int = 3) -> np.ndarray:
+    """v as a float array of `size` finite numbers."""
+    try:
+        a = np.asarray(v, dtype=float)
+    except (TypeError, ValueError):
+        a = np.zeros(0)
+    if a.shape != (size,) or not np.all(np.isfinite(a)):
+        raise DrakeBrakeError(f"{field} must be {size} finite numbers, got {v}")
+    return a
