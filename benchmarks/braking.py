@@ -25,7 +25,7 @@ from drake_brake.braking_simulator import BrakingSimulator
 from drake_brake.dynamics import Dynamics
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.metrics import chattering
-from drake_brake.robot import JointLimits
+from drake_brake.robot import DEFAULT_MODEL, JointLimits
 
 CONFIGS = (
     ("joint_damping", "none"),
@@ -50,10 +50,11 @@ def sample_states(limits: JointLimits, count: int, seed: int) -> tuple[np.ndarra
     return Q, V
 
 
-def bench(controller: str, smoothing: str, Q, V, limit_scale: float) -> dict:
+def bench(controller: str, smoothing: str, Q, V, limit_scale: float, model: str) -> dict:
     """Runs one controller from every state; per-state results and their summary."""
     sim = BrakingSimulator(
-        BrakingParams(controller=controller, smoothing=smoothing, limit_scale=limit_scale)
+        BrakingParams(controller=controller, smoothing=smoothing, limit_scale=limit_scale),
+        model=model,
     )
     dynamics = Dynamics(sim.robot.plant)
     effort = sim.robot.limits.effort
@@ -150,6 +151,7 @@ def main(argv=None) -> int:
         help="fraction of the effort limits braking may use, in (0, 1] (default 0.5)",
     )
     p.add_argument("--json", type=Path, default=DEFAULT_JSON, help=f"default {DEFAULT_JSON}")
+    p.add_argument("--robot", default=DEFAULT_MODEL, help="robot model (default: the LWR 4+)")
     args = p.parse_args(argv)
     try:
         if args.states < 1:
@@ -158,14 +160,14 @@ def main(argv=None) -> int:
             raise DrakeBrakeError(f"--limit-scale must be in (0, 1], got {args.limit_scale}")
         if args.json.exists() and args.json.is_dir():
             raise DrakeBrakeError(f"--json: '{args.json}' is a directory")
+        limits = BrakingSimulator(BrakingParams(), model=args.robot).robot.limits
     except DrakeBrakeError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
 
-    limits = BrakingSimulator(BrakingParams()).robot.limits
     Q, V = sample_states(limits, args.states, args.seed)
     start = time.perf_counter()
-    results = [bench(c, s, Q, V, args.limit_scale) for c, s in CONFIGS]
+    results = [bench(c, s, Q, V, args.limit_scale, args.robot) for c, s in CONFIGS]
     total = time.perf_counter() - start
     r0 = results[0]
     print(
@@ -182,6 +184,7 @@ def main(argv=None) -> int:
     report = {
         "command": "python benchmarks/braking.py "
         + " ".join(sys.argv[1:] if argv is None else argv),
+        "robot": args.robot,
         "states": args.states,
         "seed": args.seed,
         "limit_scale": args.limit_scale,

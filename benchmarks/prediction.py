@@ -26,6 +26,7 @@ from drake_brake.accuracy import check_run_args, run
 from drake_brake.commands.validate import check_output_paths
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.prediction.varying_inertia import SCHEMES
+from drake_brake.robot import DEFAULT_MODEL, resolve_model_path
 
 DEFAULT_JSON = Path(__file__).resolve().parent / "results" / "prediction.json"
 # Issue 3's figures, simultaneous braking: (max final EE error m, median compute ms or None).
@@ -43,14 +44,18 @@ def main(argv=None) -> int:
     p.add_argument("--step", type=float, default=0.01, help="varying-inertia Δ, s")
     p.add_argument("--repeats", type=int, default=5, help="timed calls per state")
     p.add_argument("--json", type=Path, default=DEFAULT_JSON)
+    p.add_argument("--robot", default=DEFAULT_MODEL, help="robot model (default: the LWR 4+)")
     args = p.parse_args(argv)
     try:
         check_run_args(args.states, args.step, args.repeats)
         check_output_paths(args.json, None)
+        resolve_model_path(args.robot)
     except DrakeBrakeError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    common = dict(states=args.states, seed=args.seed, step=args.step, repeats=args.repeats)
+    common = dict(
+        states=args.states, seed=args.seed, step=args.step, repeats=args.repeats, model=args.robot
+    )
     rows = []
     for r in run(**common, predictors=["constant_inertia", "exact"], progress=True):
         rows.append((r.predictor, r))
@@ -97,6 +102,7 @@ def main(argv=None) -> int:
         )
         out.append(s)
     doc = {
+        "robot": args.robot,
         "states": args.states,
         "seed": args.seed,
         "step_s": args.step,

@@ -30,7 +30,7 @@ from drake_brake.braking_simulator import BrakingSimulator
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.prediction import PREDICTORS, make_predictor
 from drake_brake.prediction.varying_inertia import SCHEMES, VaryingInertiaPredictor
-from drake_brake.robot import JointLimits
+from drake_brake.robot import DEFAULT_MODEL, Robot
 
 # The braking laws the campaign validates (bang-bang ones with Algorithm 3's smoothing: without it
 # they chatter at rest, and neither the truth nor a prediction has a rest point).
@@ -47,23 +47,46 @@ DEFAULT_REPEATS = 3
 MAX_STATES = 10_000
 
 # The nominal motion: q(s) = centre + amplitude·sin(2π·cycles·s + phase), s ∈ [0, 1]; a smooth
-# sweep of every joint over most of its range (position limits ±2.97/±2.09 rad), kept ≥ 0.3 rad
-# inside the limits so that braking from full speed does not run past them.
-NOMINAL_CENTRE = np.array([0.0, 0.4, 0.0, -1.0, 0.0, 0.6, 0.0])
-NOMINAL_AMPLITUDE = np.array([2.0, 1.2, 2.0, 0.7, 2.0, 1.1, 2.0])
-NOMINAL_CYCLES = np.array([1.0, 1.5, 2.0, 1.0, 2.5, 1.5, 3.0])
-NOMINAL_PHASE = np.array([0.0, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0])
+# sweep of every joint over most of its range. Centre and amplitude are the robot's own
+# (sweep_centre, sweep_amplitude in its defaults file), else the middle of each joint's range and
+# 60 % of its half-width; the sweep must keep SWEEP_MARGIN inside the limits so that braking from
+# full speed does not run past them.
+SWEEP_CYCLES = (1.0, 1.5, 2.0, 1.0, 2.5, 1.5, 3.0)  # repeated for arms with more joints
+SWEEP_PHASE_STEP = 0.5  # rad between joints
+SWEEP_MARGIN = 0.3  # rad
+
+
+def sweep(robot: Robot) -> tuple[np.ndarray, np.ndarray]:
+    """(centre, amplitude) of the campaign's nominal motion for `robot`, rad."""
+    lo, hi = robot.limits.position_lower, robot.limits.position_upper
+    d = robot.defaults
+    centre = np.asarray(d.sweep_centre, dtype=float) if d.sweep_centre else 0.5 * (lo + hi)
+    if d.sweep_amplitude:
+        amplitude = np.asarray(d.sweep_amplitude, dtype=float)
+    else:
+        amplitude = 0.6 * 0.5 * (hi - lo)
+    if np.any(centre - amplitude < lo + SWEEP_MARGIN) or np.any(
+        centre + amplitude > hi - SWEEP_MARGIN
+    ):
+        raise DrakeBrakeError(
+            f"robot defaults: the campaign sweep (centre {centre.tolist()} ± amplitude "
+            f"{amplitude.tolist()} rad) must stay {SWEEP_MARGIN} rad inside the joint limits"
+        )
+    return centre, amplitude
 
 
 def campaign_states(
-    limits: JointLimits, count: int, seed: int = DEFAULT_SEED
+    robot: Robot, count: int, seed: int = DEFAULT_SEED
 ) -> tuple[np.ndarray, np.ndarray]:
     """(Q, V), each (count, n): Q along the nominal motion, V = ±v_max per joint (seeded signs)."""
+    centre, amplitude = sweep(robot)
+    n = robot.n
+    cycles = np.resize(SWEEP_CYCLES, n)
+    phase = SWEEP_PHASE_STEP * np.arange(n)
     s = np.linspace(0.0, 1.0, count, endpoint=False)[:, None]
-    Q = NOMINAL_CENTRE + NOMINAL_AMPLITUDE * np.sin(2 * np.pi * NOMINAL_CYCLES * s + NOMINAL_PHASE)
-    assert np.all(Q > limits.position_lower + 0.3) and np.all(Q < limits.position_upper - 0.3)
+    Q = centre + amplitude * np.sin(2 * np.pi * cycles * s + phase)
     rng = np.random.default_rng(seed)
-    V = limits.velocity * rng.choice([-1.0, 1.0], size=Q.shape)
+    V = robot.limits.velocity * rng.choice([-1.0, 1.0], size=Q.shape)
     return Q, V
 
 
@@ -188,8 +211,10 @@ def run(
     repeats: int = DEFAULT_REPEATS,
     progress: bool = False,
     scheme: str | None = None,
+    model: str = DEFAULT_MODEL,
 ) -> list[CampaignResult]:
-    """The campaign: one CampaignResult per controller × predictor, in that order.
+    """The campaign: one CampaignResult per controller × predictor, in that order, on the robot
+    `model` (a URDF/SDFormat path or package:// URL; frames from its defaults file).
 
     `scheme` is the varying-inertia predictor's (start or midpoint; None: its per-law default).
     """
@@ -203,11 +228,15 @@ def run(
     bar = ProgressBar(len(controllers) * states, enabled=progress)
     results = []
     for controller in controllers:
-        results += _run_controller(controller, predictors, states, seed, step, repeats, scheme, bar)
+        sim = BrakingSimulator(CAMPAIGN_CONTROLLERS[controller], model=model)
+        results += _run_controller(
+            sim, controller, predictors, states, seed, step, repeats, scheme, bar
+        )
     return results
 
 
 def _run_controller(
+    sim: BrakingSimulator,
     controller: str,
     predictors: Sequence[str],
     states: int,
@@ -218,8 +247,6 @@ def _run_controller(
     bar: ProgressBar,
 ) -> list[CampaignResult]:
     """One controller of the campaign: its simulator and predictors over every state."""
-    params = CAMPAIGN_CONTROLLERS[controller]
-    sim = BrakingSimulator(params)
     robot = sim.robot
     law = sim.law  # the very law the simulated controller runs
     dt = law.control_period
@@ -228,7 +255,7 @@ def _run_controller(
         built["varying_inertia"] = VaryingInertiaPredictor(
             robot=robot, law=law, step=step, scheme=scheme
         )
-    Q, V = campaign_states(robot.limits, states, seed)
+    Q, V = campaign_states(robot, states, seed)
     acc = {
         p: {k: [] for k in ("final", "path", "ms", "cpu", "n", "stop", "true_stop")}
         for p in predictors

@@ -1,12 +1,13 @@
 """Shared fixtures and data-sheet figures for the drake_brake tests (reach them via fixtures)."""
 
+import re
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
 from drake_brake.dynamics import Dynamics
-from drake_brake.robot import Robot
+from drake_brake.robot import DEFAULT_MODEL, Robot, resolve_model_path
 
 JOINT_NAMES = [f"lwr_a{i}" for i in range(1, 8)]
 
@@ -59,3 +60,29 @@ def data_sheet() -> SimpleNamespace:
         velocity_limit_deg_s=VELOCITY_LIMIT_DEG_S,
         effort_limit_nm=EFFORT_LIMIT_NM,
     )
+
+
+def _six_joint_lwr(folder) -> str:
+    """The LWR with its last joint welded (6 joints), written with its own defaults file."""
+    text = resolve_model_path(DEFAULT_MODEL).read_text()
+    text = text.replace('<robot name="lwr4plus">', '<robot name="lwr6">')
+    text = text.replace(
+        '<joint name="lwr_a7" type="revolute">', '<joint name="lwr_a7" type="fixed">'
+    )
+    text = re.sub(
+        r'<transmission name="lwr_a7_transmission">.*?</transmission>', "", text, flags=re.S
+    )
+    model = folder / "lwr6.urdf"
+    model.write_text(text)
+    (folder / "lwr6.robot.yaml").write_text(
+        "base_frame: lwr_link_0\nee_frame: lwr_flange\n"
+        "damping: [46.0, 76.0, 14.0, 16.0, 0.3, 0.14]\npose: [0.0, 0.5, 0.0, -1.2, 0.0, 0.8]\n"
+    )
+    return str(model)
+
+
+@pytest.fixture
+def lwr6():
+    """A second robot for the tests: `lwr6(folder)` writes the LWR with its last joint welded
+    (6 joints) and its defaults file there, and returns the model's path."""
+    return _six_joint_lwr

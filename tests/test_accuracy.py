@@ -31,13 +31,14 @@ def campaign():
 
 
 def test_campaign_states_follow_the_nominal_motion_at_max_velocity():
-    limits = Robot.load().limits
-    Q, V = campaign_states(limits, 50, seed=1)
+    robot = Robot.load()
+    limits = robot.limits
+    Q, V = campaign_states(robot, 50, seed=1)
     assert Q.shape == V.shape == (50, 7)
     assert np.all(Q > limits.position_lower) and np.all(Q < limits.position_upper)
     np.testing.assert_allclose(np.abs(V), np.broadcast_to(limits.velocity, V.shape))
     assert np.max(np.abs(np.diff(Q, axis=0))) < 0.8  # neighbours along one smooth motion
-    Q2, V2 = campaign_states(limits, 50, seed=2)
+    Q2, V2 = campaign_states(robot, 50, seed=2)
     np.testing.assert_array_equal(Q2, Q)
     assert not np.array_equal(V2, V)
 
@@ -123,3 +124,20 @@ def test_validate_cli_rejects_a_json_path_in_a_missing_directory(tmp_path, capsy
     assert cli.main(["validate", "--states", "1", "--json", str(out)]) == 2
     assert "does not exist" in capsys.readouterr().err
     assert not out.parent.exists()
+
+
+def test_the_campaign_runs_on_another_robot(lwr6, tmp_path):
+    """A 6-joint arm without sweep defaults: the states sweep the middle of its joint ranges, and
+    the exact predictor matches its own braking simulation."""
+    model = lwr6(tmp_path)
+    robot = Robot.load(model=model)
+    Q, V = campaign_states(robot, 10)
+    lo, hi = robot.limits.position_lower, robot.limits.position_upper
+    assert Q.shape == (10, 6)
+    np.testing.assert_allclose(Q.mean(axis=0), 0.5 * (lo + hi), atol=0.6 * 0.5 * (hi - lo).max())
+    assert np.all(Q > lo + 0.3) and np.all(Q < hi - 0.3)
+    (result,) = run(
+        states=3, controllers=["simultaneous"], predictors=["exact"], repeats=1, model=model
+    )
+    assert result.final_error.shape == (3, 3)
+    assert result.summary()["max_final_error_m"] < 1e-5

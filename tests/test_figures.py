@@ -32,7 +32,7 @@ def test_figures_command_writes_the_four_pngs(tmp_path, capsys):
 def test_run_starts_every_controller_at_the_state_at_max_velocity(logs, robot):
     assert list(logs) == list(figures.RUNS)
     for log in logs.values():
-        np.testing.assert_allclose(log.q[0], figures.DEFAULT_Q0)
+        np.testing.assert_allclose(log.q[0], figures.typical_pose(figures.Robot.load()))
         np.testing.assert_allclose(log.v[0], robot.limits.velocity)
 
 
@@ -84,3 +84,11 @@ def test_out_must_be_a_directory(tmp_path):
     with pytest.raises(DrakeBrakeError, match="--out: .* exists and is not a folder"):
         figures.main(["--out", str(path)])
     assert path.read_text() == "keep me"
+
+
+def test_figures_brake_another_robot_from_its_own_pose(lwr6, tmp_path):
+    model = lwr6(tmp_path)
+    logs = figures.run(limit_scale=0.5, model=model)
+    for log in logs.values():
+        assert log.q.shape[1] == 6
+        np.testing.assert_allclose(log.q[0], [0.0, 0.5, 0.0, -1.2, 0.0, 0.8])  # lwr6.robot.yaml

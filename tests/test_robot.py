@@ -1,7 +1,6 @@
 """The LWR4+ model: clean parsing, actuators, data-sheet limits and kinematics, state checks."""
 
 import logging
-import re
 
 import numpy as np
 import pytest
@@ -205,27 +204,8 @@ def test_robot_needs_finalized_plant():
 # --- a second robot: a model file and its defaults file, nothing else -----------------------
 
 
-def six_joint_lwr(folder) -> str:
-    """The LWR with its last joint welded (6 joints), written with its own defaults file."""
-    text = resolve_model_path(DEFAULT_MODEL).read_text()
-    text = text.replace('<robot name="lwr4plus">', '<robot name="lwr6">')
-    text = text.replace(
-        '<joint name="lwr_a7" type="revolute">', '<joint name="lwr_a7" type="fixed">'
-    )
-    text = re.sub(
-        r'<transmission name="lwr_a7_transmission">.*?</transmission>', "", text, flags=re.S
-    )
-    model = folder / "lwr6.urdf"
-    model.write_text(text)
-    (folder / "lwr6.robot.yaml").write_text(
-        "base_frame: lwr_link_0\nee_frame: lwr_flange\n"
-        "damping: [46.0, 76.0, 14.0, 16.0, 0.3, 0.14]\npose: [0.0, 0.5, 0.0, -1.2, 0.0, 0.8]\n"
-    )
-    return str(model)
-
-
-def test_a_second_robot_brings_its_own_defaults(tmp_path):
-    robot = Robot.load(model=six_joint_lwr(tmp_path))
+def test_a_second_robot_brings_its_own_defaults(lwr6, tmp_path):
+    robot = Robot.load(model=lwr6(tmp_path))
     assert robot.n == 6
     assert robot.ee_frame.name() == "lwr_flange"
     assert robot.defaults.damping == [46.0, 76.0, 14.0, 16.0, 0.3, 0.14]
@@ -234,8 +214,8 @@ def test_a_second_robot_brings_its_own_defaults(tmp_path):
     np.testing.assert_allclose(robot.limits.effort, lwr.limits.effort[:6])
 
 
-def test_a_model_without_defaults_names_the_frames_it_needs(tmp_path):
-    model = six_joint_lwr(tmp_path)
+def test_a_model_without_defaults_names_the_frames_it_needs(lwr6, tmp_path):
+    model = lwr6(tmp_path)
     (tmp_path / "lwr6.robot.yaml").unlink()
     with pytest.raises(DrakeBrakeError, match=r"robot\.base_frame: not given, and '.*lwr6\.urdf'"):
         Robot.load(model=model)
@@ -244,14 +224,14 @@ def test_a_model_without_defaults_names_the_frames_it_needs(tmp_path):
 
 
 @pytest.mark.parametrize("controller", ["simultaneous", "joint_damping"])
-def test_a_second_robot_runs_a_scenario(tmp_path, controller):
+def test_a_second_robot_runs_a_scenario(lwr6, tmp_path, controller):
     """The sphere scenario on the 6-joint arm: the same sweep without joint 7; joint damping
     takes the gains from the robot's defaults file."""
     from drake_brake.runner import run
     from drake_brake.scenario import load_scenario
 
     override = f"""
-robot: {{model: '{six_joint_lwr(tmp_path)}'}}
+robot: {{model: '{lwr6(tmp_path)}'}}
 motion:
   initial: [-0.7, 0.2, 0.0, -1.2, 0.0, 1.3]
   waypoints: [[-1.1, 0.0, 0.0, -1.401, 0.0, 1.539], [1.1, 0.0, 0.0, -1.401, 0.0, 1.539]]

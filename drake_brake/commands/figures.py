@@ -20,9 +20,9 @@ from drake_brake.braking import BrakingParams
 from drake_brake.braking_simulator import BrakingLog, BrakingSimulator
 from drake_brake.commands.common import check_writable
 from drake_brake.errors import DrakeBrakeError
+from drake_brake.robot import DEFAULT_MODEL, Robot
 
 DEFAULT_OUT = "out/figures"
-DEFAULT_Q0 = (0.0, 0.5, 0.0, -1.2, 0.0, 0.8, 0.0)  # rad
 DEFAULT_LIMIT_SCALE = 0.5
 
 # name -> (controller, smoothing): the runs the figures draw.
@@ -58,8 +58,14 @@ def _parser() -> argparse.ArgumentParser:
         type=float,
         nargs="+",
         metavar="Q",
-        help=f"initial joint positions q1..q7, rad (default: {' '.join(map(str, DEFAULT_Q0))}); "
+        help="initial joint positions q1..qn, rad (default: the robot's typical pose, `pose` in "
+        "its .robot.yaml, else the middle of the joint ranges); "
         "every joint starts at its maximum velocity",
+    )
+    p.add_argument(
+        "--robot",
+        default=DEFAULT_MODEL,
+        help="robot model (URDF/SDFormat path or package:// URL); default: the LWR 4+",
     )
     p.add_argument(
         "--limit-scale",
@@ -75,16 +81,18 @@ def run(
     v0: Sequence[float] | None = None,
     *,
     limit_scale: float = DEFAULT_LIMIT_SCALE,
+    model: str = DEFAULT_MODEL,
 ) -> dict[str, BrakingLog]:
-    """One braking log per entry of RUNS, all from (q0, v0); v0 defaults to +max velocity."""
+    """One braking log per entry of RUNS on the robot `model`, all from (q0, v0); q0 defaults to
+    the robot's typical pose, v0 to +max velocity."""
     if not (math.isfinite(limit_scale) and 0.0 < limit_scale <= 1.0):
         raise DrakeBrakeError(f"--limit-scale must be in (0, 1], got {limit_scale}")
     logs = {}
     for name, (controller, smoothing) in RUNS.items():
         params = BrakingParams(controller=controller, smoothing=smoothing, limit_scale=limit_scale)
-        sim = BrakingSimulator(params)
+        sim = BrakingSimulator(params, model=model)
         robot = sim.robot
-        q = np.asarray(DEFAULT_Q0 if q0 is None else q0, dtype=float)
+        q = np.asarray(typical_pose(robot) if q0 is None else q0, dtype=float)
         v = robot.limits.velocity if v0 is None else np.asarray(v0, dtype=float)
         if q.shape != (robot.n,):
             raise DrakeBrakeError(
@@ -92,6 +100,13 @@ def run(
             )
         logs[name] = sim.run(*robot.check_state(q, v))
     return logs
+
+
+def typical_pose(robot: Robot) -> np.ndarray:
+    """The robot's own typical pose (its defaults file), else the middle of its joint ranges."""
+    if robot.defaults.pose:
+        return np.asarray(robot.defaults.pose, dtype=float)
+    return 0.5 * (robot.limits.position_lower + robot.limits.position_upper)
 
 
 def _stop_label(log: BrakingLog, t_end: float) -> str:
@@ -218,7 +233,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     out = Path(args.out)
     check_writable(out, "--out", folder=True)
     # Validates the state and scale; nothing is written before this succeeds.
-    logs = run(args.state, limit_scale=args.limit_scale)
+    logs = run(args.state, limit_scale=args.limit_scale, model=args.robot)
     out.mkdir(parents=True, exist_ok=True)
     # Draw into a scratch directory next to `out`, then move the finished files into place.
     with tempfile.TemporaryDirectory(dir=out, prefix=".figures-") as scratch:

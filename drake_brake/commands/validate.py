@@ -24,6 +24,7 @@ from drake_brake.commands.common import check_writable, guarded
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.prediction import PREDICTORS
 from drake_brake.prediction.varying_inertia import SCHEMES
+from drake_brake.robot import DEFAULT_MODEL, resolve_model_path
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -47,6 +48,12 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--json", type=Path, help="write the per controller × predictor summary here")
     p.add_argument("--plots", type=Path, help="write the error and compute-time PNGs here")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    p.add_argument(
+        "--robot",
+        default=DEFAULT_MODEL,
+        help="robot model (URDF/SDFormat path or package:// URL, frames from its .robot.yaml); "
+        "default: the LWR 4+",
+    )
     return p
 
 
@@ -67,7 +74,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.scheme is not None:
         check_choice("--scheme", args.scheme, SCHEMES, all_allowed=False)
     check_output_paths(args.json, args.plots)
+    resolve_model_path(args.robot)
     results = run(
+        model=args.robot,
         states=args.states,
         seed=args.seed,
         controllers=controllers,
