@@ -37,41 +37,12 @@ TARGETS = {
 }
 
 
-def main(argv=None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--states", type=int, default=50)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--step", type=float, default=0.01, help="varying-inertia Δ, s")
-    p.add_argument("--repeats", type=int, default=5, help="timed calls per state")
-    p.add_argument("--json", type=Path, default=DEFAULT_JSON)
-    p.add_argument("--robot", default=DEFAULT_MODEL, help="robot model (default: the LWR 4+)")
-    args = p.parse_args(argv)
-    try:
-        check_run_args(args.states, args.step, args.repeats)
-        check_output_paths(args.json, None)
-        resolve_model_path(args.robot)
-    except DrakeBrakeError as e:
-        print(f"error: {e}", file=sys.stderr)
-        return 2
-    common = dict(
-        states=args.states, seed=args.seed, step=args.step, repeats=args.repeats, model=args.robot
-    )
-    rows = []
-    for r in run(**common, predictors=["constant_inertia", "exact"], progress=True):
-        rows.append((r.predictor, r))
-    for scheme in SCHEMES:
-        for r in run(**common, predictors=["varying_inertia"], scheme=scheme, progress=True):
-            rows.append((f"varying_inertia ({scheme})", r))
-    order = {c: i for i, c in enumerate(("joint_damping", "hypercube", "simultaneous"))}
-    rows.sort(key=lambda lr: (order[lr[1].controller], lr[0]))
-
+def print_table(rows) -> list[dict]:
+    """Prints one row per controller × predictor (with the targets); returns the summaries."""
     head = (
         f"{'controller':14s} {'predictor':27s} {'max final m':>11s} {'med final m':>11s} "
         f"{'max path m':>10s} {'med ms':>7s} {'p99 ms':>7s} {'cpu ms':>7s} {'rows':>5s} "
         f"{'no rest':>8s}  target (max m / med ms)"
-    )
-    print(
-        f"\n{args.states} states, seed {args.seed}, Δ = {args.step} s, {args.repeats} timed calls"
     )
     print(head)
     print("-" * len(head))
@@ -101,6 +72,41 @@ def main(argv=None) -> int:
             f"{target}"
         )
         out.append(s)
+    return out
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--states", type=int, default=50)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--step", type=float, default=0.01, help="varying-inertia Δ, s")
+    p.add_argument("--repeats", type=int, default=5, help="timed calls per state")
+    p.add_argument("--json", type=Path, default=DEFAULT_JSON)
+    p.add_argument("--robot", default=DEFAULT_MODEL, help="robot model (default: the LWR 4+)")
+    args = p.parse_args(argv)
+    try:
+        check_run_args(args.states, args.step, args.repeats)
+        check_output_paths(args.json, None)
+        resolve_model_path(args.robot)
+    except DrakeBrakeError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    common = dict(
+        states=args.states, seed=args.seed, step=args.step, repeats=args.repeats, model=args.robot
+    )
+    rows = []
+    for r in run(**common, predictors=["constant_inertia", "exact"], progress=True):
+        rows.append((r.predictor, r))
+    for scheme in SCHEMES:
+        for r in run(**common, predictors=["varying_inertia"], scheme=scheme, progress=True):
+            rows.append((f"varying_inertia ({scheme})", r))
+    order = {c: i for i, c in enumerate(("joint_damping", "hypercube", "simultaneous"))}
+    rows.sort(key=lambda lr: (order[lr[1].controller], lr[0]))
+
+    print(
+        f"\n{args.states} states, seed {args.seed}, Δ = {args.step} s, {args.repeats} timed calls"
+    )
+    out = print_table(rows)
     doc = {
         "robot": args.robot,
         "states": args.states,

@@ -23,7 +23,7 @@ from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
 from drake_brake.braking import BrakingParams
 from drake_brake.checks import check_control_period, check_vector, require
 from drake_brake.errors import DrakeBrakeError
-from drake_brake.prediction import PREDICTORS
+from drake_brake.prediction import PREDICTOR_CLASSES
 from drake_brake.robot import DEFAULT_MODEL, resolve_model_path
 from drake_brake.scene import Scene, resolve_directives
 
@@ -125,9 +125,9 @@ class Scenario:
         check_vector("visualization.target", view.target)
         if np.allclose(view.camera, view.target):
             raise DrakeBrakeError("visualization.camera must differ from visualization.target")
-        if self.predictor.name not in PREDICTORS:
+        if self.predictor.name not in PREDICTOR_CLASSES:
             raise DrakeBrakeError(
-                f"predictor.name: unknown '{self.predictor.name}'; allowed: {', '.join(PREDICTORS)}"
+                f"predictor.name: unknown '{self.predictor.name}'; allowed: {', '.join(PREDICTOR_CLASSES)}"
             )
         require(self.predictor.step > 0.0, "predictor.step must be > 0 s", self.predictor.step)
         self.braking.validate()

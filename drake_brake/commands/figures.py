@@ -130,57 +130,35 @@ def _window(log: BrakingLog, t_end: float) -> slice:
     return slice(0, int(np.searchsorted(log.t, t_end, side="right")))
 
 
-def draw(logs: dict[str, BrakingLog], out: Path, *, limit_scale: float) -> list[Path]:
-    """Writes the four PNG files into the existing directory `out`; returns their paths."""
-    import matplotlib
+def _figure(plt, title: str, stop_text: str):
+    fig, ax = plt.subplots(figsize=(8.5, 4.5), layout="constrained")
+    fig.suptitle(title)
+    if stop_text:
+        ax.set_title(stop_text, fontsize=9)
+    return fig, ax
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
-    scale = f"torque limits × {limit_scale:g}"
-    paths = []
+def _save(plt, fig, ax, path: Path) -> Path:
+    ax.grid(alpha=0.3)
+    fig.legend(*ax.get_legend_handles_labels(), loc="outside lower center", ncol=7, fontsize=9)
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
 
-    def figure(key_title, stop_text, **kwargs):
-        fig, ax = plt.subplots(figsize=(8.5, 4.5), layout="constrained", **kwargs)
-        fig.suptitle(key_title)
-        if stop_text:
-            ax.set_title(stop_text, fontsize=9)
-        return fig, ax
 
-    def finish(fig, ax, key):
-        ax.grid(alpha=0.3)
-        fig.legend(*ax.get_legend_handles_labels(), loc="outside lower center", ncol=7, fontsize=9)
-        path = out / FILES[key]
-        fig.savefig(path, dpi=120)
-        plt.close(fig)
-        paths.append(path)
-
-    # Fig. 3.1: joint damping, the whole run.
-    log = logs["joint_damping"]
-    t_end = log.t[-1]
-    fig, ax = figure(
-        f"Fig. 3.1 — joint velocities, joint damping braking ({scale})", _stop_label(log, t_end)
-    )
-    _plot_joints(ax, log.t, log.v)
-    _mark_stop(ax, log, t_end)
-    ax.axhline(0, color="0.6", lw=0.6)
-    ax.set(xlabel="time (s)", ylabel="joint velocity q̇ (rad/s)", xlim=(0, t_end))
-    finish(fig, ax, "fig_3_1")
-
-    # The simultaneous figures share one window: until the smoothed runs have settled. The plain
-    # run chatters on past it; the stop label says how long.
-    t_end = max(logs[k].t[-1] for k in ("small_region", "oscillation_check"))
-
-    log = logs["simultaneous"]
+def _velocities(plt, log: BrakingLog, t_end: float, title: str):
+    """Joint velocities of one run up to t_end, with its stop marked."""
     w = _window(log, t_end)
-    fig, ax = figure(
-        f"Fig. 3.6 — joint velocities, simultaneous braking ({scale})", _stop_label(log, t_end)
-    )
+    fig, ax = _figure(plt, title, _stop_label(log, t_end))
     _plot_joints(ax, log.t[w], log.v[w])
     _mark_stop(ax, log, t_end)
     ax.axhline(0, color="0.6", lw=0.6)
     ax.set(xlabel="time (s)", ylabel="joint velocity q̇ (rad/s)", xlim=(0, t_end))
-    # Zoom on the end of braking, where bang-bang control leaves the velocities chattering.
+    return fig, ax
+
+
+def _zoom_on_rest(ax, log: BrakingLog) -> None:
+    """An inset at the end of braking, where bang-bang control leaves the velocities chattering."""
     zoom = ax.inset_axes([0.5, 0.4, 0.47, 0.55])
     t_zero = log.t[int(np.argmax(np.all(np.abs(log.v) < 0.1, axis=1)))]
     z = slice(0, int(np.searchsorted(log.t, t_zero + 0.01)))
@@ -190,18 +168,10 @@ def draw(logs: dict[str, BrakingLog], out: Path, *, limit_scale: float) -> list[
     zoom.set_title("zoom: velocities chattering about zero", fontsize=8)
     zoom.tick_params(labelsize=7)
     zoom.grid(alpha=0.3)
-    finish(fig, ax, "fig_3_6")
 
-    fig, ax = figure(
-        "Fig. 3.7 — torques, simultaneous braking without smoothing (1 kHz hold)",
-        _stop_label(log, t_end),
-    )
-    _plot_joints(ax, log.t[w], log.tau[w], steps=True)
-    _mark_stop(ax, log, t_end)
-    ax.set(xlabel="time (s)", ylabel="joint torque τ (N·m)", xlim=(0, t_end))
-    finish(fig, ax, "fig_3_7")
 
-    # Fig. 3.9: the same run and its two smoothings, stacked on one time axis.
+def _fig_3_9(plt, logs: dict[str, BrakingLog], t_end: float, scale: str, path: Path) -> Path:
+    """The simultaneous run and its two smoothings, stacked on one time axis."""
     panels = (
         ("simultaneous", "original (Algorithm 2)"),
         ("small_region", "small region (3.11)"),
@@ -221,10 +191,40 @@ def draw(logs: dict[str, BrakingLog], out: Path, *, limit_scale: float) -> list[
         f"Fig. 3.9 — torques of simultaneous braking, with and without smoothing ({scale})"
     )
     fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", ncol=7, fontsize=9)
-    path = out / FILES["fig_3_9"]
     fig.savefig(path, dpi=120)
     plt.close(fig)
-    paths.append(path)
+    return path
+
+
+def draw(logs: dict[str, BrakingLog], out: Path, *, limit_scale: float) -> list[Path]:
+    """Writes the four PNG files into the existing directory `out`; returns their paths."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    scale = f"torque limits × {limit_scale:g}"
+    paths = []
+    # Fig. 3.1: joint damping, the whole run.
+    log = logs["joint_damping"]
+    title = f"Fig. 3.1 — joint velocities, joint damping braking ({scale})"
+    paths.append(_save(plt, *_velocities(plt, log, log.t[-1], title), out / FILES["fig_3_1"]))
+    # The simultaneous figures share one window: until the smoothed runs have settled. The plain
+    # run chatters on past it; the stop label says how long.
+    t_end = max(logs[k].t[-1] for k in ("small_region", "oscillation_check"))
+    log = logs["simultaneous"]
+    title = f"Fig. 3.6 — joint velocities, simultaneous braking ({scale})"
+    fig, ax = _velocities(plt, log, t_end, title)
+    _zoom_on_rest(ax, log)
+    paths.append(_save(plt, fig, ax, out / FILES["fig_3_6"]))
+    title = "Fig. 3.7 — torques, simultaneous braking without smoothing (1 kHz hold)"
+    fig, ax = _figure(plt, title, _stop_label(log, t_end))
+    w = _window(log, t_end)
+    _plot_joints(ax, log.t[w], log.tau[w], steps=True)
+    _mark_stop(ax, log, t_end)
+    ax.set(xlabel="time (s)", ylabel="joint torque τ (N·m)", xlim=(0, t_end))
+    paths.append(_save(plt, fig, ax, out / FILES["fig_3_7"]))
+    paths.append(_fig_3_9(plt, logs, t_end, scale, out / FILES["fig_3_9"]))
     return paths
 
 

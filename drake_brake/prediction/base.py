@@ -68,6 +68,26 @@ class Prediction:
         return self.ee[-1]
 
 
+# name -> class, filled by register_predictor (prediction/__init__.py registers the shipped ones);
+# every class takes (robot=, law=), and those with takes_step also `step`.
+PREDICTOR_CLASSES: dict[str, type[Predictor]] = {}
+
+
+def register_predictor(cls: type[Predictor]) -> type[Predictor]:
+    """Makes a Predictor subclass buildable by name (make_predictor, predictor.name in YAML)."""
+    if not (isinstance(cls, type) and issubclass(cls, Predictor) and cls.name):
+        raise TypeError(f"{cls!r}: a predictor is a Predictor subclass with a name")
+    if PREDICTOR_CLASSES.get(cls.name, cls) is not cls:
+        raise ValueError(f"predictor name '{cls.name}' is taken")
+    PREDICTOR_CLASSES[cls.name] = cls
+    return cls
+
+
+def supporting(propagation: Propagation) -> tuple[str, ...]:
+    """The names of the registered predictors that can propagate laws of this kind."""
+    return tuple(name for name, cls in PREDICTOR_CLASSES.items() if propagation in cls.supports)
+
+
 class Predictor(abc.ABC):
     """Predicts where the arm goes if it brakes now with `law`. Built once, called every tick:
     implementations keep their plant contexts and buffers, and parse nothing in `predict`.
@@ -82,8 +102,6 @@ class Predictor(abc.ABC):
 
     def __init__(self, *, robot: Robot, law: BrakingLaw):
         if law is not None and law.propagation not in self.supports:
-            from drake_brake.prediction import supporting  # the registry imports this module
-
             raise DrakeBrakeError(
                 f"prediction: predictor '{self.name}' cannot propagate braking law "
                 f"'{law.name}' ({law.propagation.value}); predictors that can: "

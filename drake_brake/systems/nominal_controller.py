@@ -24,6 +24,34 @@ from drake_brake.motion import (
 from drake_brake.robot import JointLimits
 
 
+def _check_gains(control_period, frequency, damping_ratio, effort_scale) -> None:
+    check_control_period(control_period)
+    # The ZOH-sampled loop stays well damped while ω·dt is small; 0.5 leaves margin.
+    if not (np.isfinite(frequency) and 0.0 < frequency * control_period <= 0.5):
+        raise DrakeBrakeError(
+            f"motion.frequency must be in (0, {0.5 / control_period:.4g}] rad/s "
+            f"(≤ 0.5 / control_period), got {frequency}"
+        )
+    if not (np.isfinite(damping_ratio) and damping_ratio > 0.0):
+        raise DrakeBrakeError(f"motion.damping_ratio must be > 0, got {damping_ratio}")
+    if not (np.isfinite(effort_scale) and 0.0 < effort_scale <= 1.0):
+        raise DrakeBrakeError(f"motion.effort_scale must be in (0, 1], got {effort_scale}")
+
+
+def _checked_trajectory(plant, limits, initial, waypoints, durations):
+    """The motion as a trajectory, checked against the arm's joint count and limits."""
+    n = plant.num_positions()
+    if len(initial) != n:
+        raise DrakeBrakeError(
+            f"motion.initial needs {n} joint angles (rad), one per joint, got {len(initial)}"
+        )
+    trajectory = minimum_jerk_trajectory(initial=initial, waypoints=waypoints, durations=durations)
+    if trajectory.rows() != n:
+        raise DrakeBrakeError(f"motion: needs {n} joint angles per point, got {trajectory.rows()}")
+    check_motion(trajectory, limits, joint_names(plant))
+    return trajectory
+
+
 class NominalController(Diagram):
     """Computed-torque tracking of a minimum-jerk motion, sampled and held at the control rate:
     τ = M(q)(q̈_d + K_p e + K_d ė) + C q̇ + g, clipped to ±effort_scale·τ_max, with e = q_d − q.
@@ -66,37 +94,18 @@ class NominalController(Diagram):
         effort_scale: float = 1.0,
     ):
         super().__init__()
-        check_control_period(control_period)
-        # The ZOH-sampled loop stays well damped while ω·dt is small; 0.5 leaves margin.
-        if not (np.isfinite(frequency) and 0.0 < frequency * control_period <= 0.5):
-            raise DrakeBrakeError(
-                f"motion.frequency must be in (0, {0.5 / control_period:.4g}] rad/s "
-                f"(≤ 0.5 / control_period), got {frequency}"
-            )
-        if not (np.isfinite(damping_ratio) and damping_ratio > 0.0):
-            raise DrakeBrakeError(f"motion.damping_ratio must be > 0, got {damping_ratio}")
-        if not (np.isfinite(effort_scale) and 0.0 < effort_scale <= 1.0):
-            raise DrakeBrakeError(f"motion.effort_scale must be in (0, 1], got {effort_scale}")
+        _check_gains(control_period, frequency, damping_ratio, effort_scale)
         n = plant.num_positions()
         limits = JointLimits.from_plant(plant)
-        if len(initial) != n:
-            raise DrakeBrakeError(
-                f"motion.initial needs {n} joint angles (rad), one per joint, got {len(initial)}"
-            )
-        self.trajectory = minimum_jerk_trajectory(
-            initial=initial, waypoints=waypoints, durations=durations
-        )
-        if self.trajectory.rows() != n:
-            raise DrakeBrakeError(
-                f"motion: needs {n} joint angles per point, got {self.trajectory.rows()}"
-            )
-        check_motion(self.trajectory, limits, joint_names(plant))
+        self.trajectory = _checked_trajectory(plant, limits, initial, waypoints, durations)
         self.end_time = motion_end_time(self.trajectory)
         self.kp = frequency**2
         self.kd = 2.0 * damping_ratio * frequency
         self.tau_limit = effort_scale * limits.effort
         self._plant = plant  # the InverseDynamicsController only references it
+        self._build(n, control_period)
 
+    def _build(self, n: int, control_period: float) -> None:
         builder = DiagramBuilder()
         # Past the trajectory's end: the value is clamped (the hold), the derivatives are zero.
         source = builder.AddNamedSystem(
@@ -106,7 +115,7 @@ class NominalController(Diagram):
         inverse_dynamics = builder.AddNamedSystem(
             "inverse_dynamics",
             InverseDynamicsController(
-                plant,
+                self._plant,
                 kp=np.full(n, self.kp),
                 ki=np.zeros(n),
                 kd=np.full(n, self.kd),
