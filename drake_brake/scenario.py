@@ -127,7 +127,8 @@ class Scenario:
             raise DrakeBrakeError("visualization.camera must differ from visualization.target")
         if self.predictor.name not in PREDICTOR_CLASSES:
             raise DrakeBrakeError(
-                f"predictor.name: unknown '{self.predictor.name}'; allowed: {', '.join(PREDICTOR_CLASSES)}"
+                f"predictor.name: unknown '{self.predictor.name}'; "
+                f"allowed: {', '.join(PREDICTOR_CLASSES)}"
             )
         require(self.predictor.step > 0.0, "predictor.step must be > 0 s", self.predictor.step)
         self.braking.validate()
