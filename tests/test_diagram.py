@@ -231,3 +231,16 @@ def test_a_model_welded_to_the_robot_is_refused(tmp_path):
     s = load_scenario("sphere", override=f"scene: {{directives: '{dmd}'}}")
     with pytest.raises(DrakeBrakeError, match=r"'tool' is attached to the robot \(body 'tip'\)"):
         make_diagram(s)
+
+
+@pytest.mark.parametrize("name", ["constant_inertia", "varying_inertia", "exact"])
+def test_every_predictor_predicts_on_the_safety_model(sphere, name):
+    """Each predictor, built by the factory on the safety model's robot (whose plant is
+    registered with a SceneGraph), predicts from a moving state without error."""
+    s = load_scenario("sphere", override=f"predictor: {{name: {name}}}")
+    _, h = make_diagram(s)
+    v = np.zeros(7)
+    v[0] = 1.0
+    result = h.predictor.predict(np.concatenate([Q_IN_SPHERE, v]))
+    assert result.error == ""
+    assert result.prediction.stop_time > 0

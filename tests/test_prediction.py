@@ -393,3 +393,29 @@ def test_hypercube_prediction_falls_back_to_simultaneous_braking_where_the_box_m
     assert log.stop_time - 0.001 <= p.stop_time <= log.stop_time + 0.001
     error = np.linalg.norm(p.final_ee - log.ee[log.stop_index])
     assert error < 0.1 * log.stop_distance, (error, log.stop_distance)
+
+
+def test_a_new_law_runs_in_a_scenario(toy_fraction):
+    """The toy law guards a short, fast pass through the sphere (joint 1 at 1.88 rad/s): the
+    closed-form predictors refuse it when the diagram is built, the exact one keeps the arm out."""
+    from drake_brake.diagram import make_diagram
+    from drake_brake.runner import run
+    from drake_brake.scenario import load_scenario
+
+    override = """
+motion:
+  initial: [-0.8, 0.0, 0.0, -1.401, 0.0, 1.539, 0.0]
+  waypoints: [[0.6, 0.0, 0.0, -1.401, 0.0, 1.539, 0.0]]
+  durations: [1.4]
+braking: {controller: toy_fraction}
+duration: 1.4
+"""
+    with pytest.raises(DrakeBrakeError, match=r"predictor 'varying_inertia' cannot propagate"):
+        make_diagram(load_scenario("sphere", override=override))
+    result = run(load_scenario("sphere", override=override + "predictor: {name: exact}"))
+    s = result.summary
+    assert s["braked"] and not s["collided"]
+    assert s["controller"] == "toy_fraction"
+    assert s["final_distance_m"] == pytest.approx(0.05, abs=3e-3)  # ε, one tick's approach
+    unguarded = run(load_scenario("sphere", override=override + "braking_enabled: false"))
+    assert unguarded.summary["collided"]

@@ -1,10 +1,13 @@
 """The exact braking prediction: the full nonlinear closed loop, integrated.
 
 Every control period the braking torque is computed by the same BrakingLaw the controller runs, on
-the predicted state, and held (zero-order hold); in between the plant's forward dynamics (Drake's
-articulated-body algorithm via EvalTimeDerivatives) are integrated with classical Runge–Kutta 4 at
-a fixed sub-step. It is the reference the closed-form predictors trade accuracy for speed against,
-and it tracks the BrakingSimulator (error-controlled RK3) to well under a millimetre.
+the predicted state, and held (zero-order hold); in between the arm's forward dynamics,
+q̈ = M⁻¹(τ − C q̇ − g) from the plant's own M, C q̇ and g, are integrated with classical
+Runge–Kutta 4 at a fixed sub-step. (Not the plant's EvalTimeDerivatives: the safety model's
+plant is registered with a SceneGraph for the distances, and its forward dynamics would then
+want geometry, and contact, that a prediction must not have.) It is the reference the
+closed-form predictors trade accuracy for speed against, and it tracks the BrakingSimulator
+(error-controlled RK3) to well under a millimetre.
 """
 
 from __future__ import annotations
@@ -49,17 +52,14 @@ class ExactPredictor(Predictor):
         self.substeps = int(substeps)
         self.v_stop = float(v_stop)
         self.max_time = float(max_time)
-        plant = robot.plant
-        self._plant = plant
-        self._dynamics = Dynamics(plant)
-        self._context = plant.CreateDefaultContext()
-        self._actuation = plant.get_actuation_input_port()
-        self._actuation.FixValue(self._context, np.zeros(robot.n))
+        self._dynamics = Dynamics(robot.plant)
         self._check = StateCheck(robot)
 
-    def _derivative(self, x: np.ndarray) -> np.ndarray:
-        self._plant.SetPositionsAndVelocities(self._context, x)
-        return self._plant.EvalTimeDerivatives(self._context).CopyToVector()
+    def _derivative(self, x: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """[q̇; q̈] under the joint torque tau (1-dof joints: q̇ = v)."""
+        n = self.robot.n
+        M, Cv, g = self._dynamics.terms(x[:n], x[n:])
+        return np.concatenate([x[n:], np.linalg.solve(M, tau - Cv - g)])
 
     def predict(self, q, v) -> Prediction:
         q, v = self._check(q, v)
@@ -76,12 +76,11 @@ class ExactPredictor(Predictor):
             x = X[k]
             M, Cv, g = self._dynamics.terms(x[:n], x[n:])
             tau = self.law(M, Cv, g, x[n:])
-            self._actuation.FixValue(self._context, tau)
             for _ in range(self.substeps):
-                k1 = f(x)
-                k2 = f(x + 0.5 * h * k1)
-                k3 = f(x + 0.5 * h * k2)
-                k4 = f(x + h * k3)
+                k1 = f(x, tau)
+                k2 = f(x + 0.5 * h * k1, tau)
+                k3 = f(x + 0.5 * h * k2, tau)
+                k4 = f(x + h * k3, tau)
                 x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
             k += 1
             X[k] = x
