@@ -23,6 +23,7 @@ from pathlib import Path
 from pydrake.geometry import Meshcat
 
 from drake_brake.commands.common import ArgumentError, check_writable, guarded
+from drake_brake.diagram import make_diagram
 from drake_brake.runner import RunResult, format_summary, run
 from drake_brake.scenario import load_scenario, scenario_to_yaml
 
@@ -97,6 +98,27 @@ def _move_into(tmp: Path, out: Path) -> None:
             shutil.move(src, dst)  # the temp folder may be on another file system
 
 
+def _run_one(scenario, sub: str, args, tmp: Path, out: Path) -> dict:
+    """One run of the command: simulated (live in Meshcat with --meshcat), its files written
+    under tmp/sub, its summary printed and returned with the paths they will have under out."""
+    meshcat = Meshcat()  # localhost only; it also renders the recording's HTML
+    if args.meshcat:
+        print(f"Meshcat: {meshcat.web_url()}  (open it to watch the run)", flush=True)
+        if sys.stdin.isatty():  # a person is there: let them open the page first
+            _wait(f"Press Enter to start '{scenario.name}' {sub}".rstrip())
+    result = run(scenario, meshcat=meshcat, realtime_rate=1.0 if args.meshcat else 0.0)
+    files = _write_outputs(result, tmp / sub if sub else tmp, plots=not args.no_plots)
+    where = out / sub if sub else out
+    summary = dict(result.summary)
+    if "recording" in files:
+        summary["recording"] = str(where / files["recording"])
+    summary["plots"] = [str(where / name) for name in files.get("plots", [])]
+    print(format_summary(summary), flush=True)
+    if args.meshcat:
+        _wait_for_viewer(meshcat)
+    return summary
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of `drake-brake simulate`."""
     parser = _parser()
@@ -115,32 +137,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         ]
     else:
         scenarios = [("", scenario)]
+    # What needs the robot model (its joint limits, its bodies, one gain per joint) is checked
+    # when a diagram is built: build one before Meshcat starts or anything is written.
+    make_diagram(scenario)
 
     # Outputs go to a temp folder first; nothing appears under --out unless the runs succeed.
     tmp = Path(tempfile.mkdtemp(prefix=f"drake_brake_{scenario.name}_"))
-    summaries = []
+    summaries: list[dict] = []
     try:
         for sub, sc in scenarios:
-            meshcat = Meshcat()  # localhost only; it also renders the recording's HTML
-            if args.meshcat:
-                print(f"Meshcat: {meshcat.web_url()}  (open it to watch the run)", flush=True)
-                if sys.stdin.isatty():  # a person is there: let them open the page first
-                    _wait(f"Press Enter to start '{sc.name}' {sub}".rstrip())
-            result = run(sc, meshcat=meshcat, realtime_rate=1.0 if args.meshcat else 0.0)
-            files = _write_outputs(result, tmp / sub if sub else tmp, plots=not args.no_plots)
-            summary = dict(result.summary)
-            if "recording" in files:
-                summary["recording"] = (
-                    str(out / sub / files["recording"]) if sub else str(out / files["recording"])
-                )
-            summary["plots"] = [
-                str(out / sub / name) if sub else str(out / name) for name in files.get("plots", [])
-            ]
-            print(format_summary(summary), flush=True)
-            summaries.append(summary)
-            if args.meshcat:
-                _wait_for_viewer(meshcat)
-            del meshcat
+            summaries.append(_run_one(sc, sub, args, tmp, out))
         document = summaries[0] if sweep is None else {"sweep": "threshold_m", "runs": summaries}
         if sweep is not None:
             print(format_sweep(summaries))
