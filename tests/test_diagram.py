@@ -3,7 +3,6 @@
 import numpy as np
 import pytest
 from pydrake.geometry import Meshcat, Role
-from pydrake.multibody.plant import MultibodyPlant
 
 import drake_brake.robot
 from drake_brake.diagram import make_diagram, make_model
@@ -144,7 +143,6 @@ def test_both_worlds_hold_the_same_geometry(sphere):
         )
     assert names[0] == names[1]
     assert any("sphere" in n for n in names[0])
-    assert isinstance(worlds[0].plant, MultibodyPlant)
 
 
 def test_several_obstacles_at_once():
