@@ -13,6 +13,7 @@ monitored bodies) is checked where the model is loaded, once, by the diagram fac
 
 # No `from __future__ import annotations`: yaml_load_typed reads the field types at runtime.
 import dataclasses
+import math
 import typing
 from pathlib import Path
 
@@ -21,13 +22,14 @@ from pydrake.common.yaml import yaml_dump_typed, yaml_load_data, yaml_load_typed
 from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
 
 from drake_brake.braking import BrakingParams
-from drake_brake.checks import check_control_period, check_vector, require
+from drake_brake.checks import check_control_period, check_positive, check_vector, require
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.prediction import PREDICTOR_CLASSES
 from drake_brake.robot import DEFAULT_MODEL, resolve_model_path
 from drake_brake.scene import Scene, resolve_directives
 
 DIAGRAMS_DIR = Path(__file__).resolve().parents[1] / "diagrams"
+MAX_LATENCY_TICKS = 100
 
 
 def _vec(*values: float):
@@ -74,6 +76,62 @@ class Visualization:
     target: list[float] = _vec(0.0, 0.0, 0.5)  # m, where it looks, world frame
 
 
+@dataclasses.dataclass
+class Payload:
+    """A rigid load fixed to the end-effector frame (a tool, a part)."""
+
+    mass: float = 0.0  # kg, ≥ 0 (0: none)
+    com: list[float] = _vec(0.0, 0.0, 0.0)  # m, its centre of mass in the end-effector frame
+    # kg·m², principal moments about the centre of mass, along the end-effector frame's axes, ≥ 0
+    inertia: list[float] = _vec(0.0, 0.0, 0.0)
+
+
+@dataclasses.dataclass
+class Friction:
+    """Joint friction of the simulated arm: τ_f = −viscous·q̇ − coulomb·tanh(q̇/smoothing)."""
+
+    coulomb: list[float] = dataclasses.field(default_factory=list)  # N·m, ≥ 0, per joint (or [])
+    viscous: list[float] = dataclasses.field(default_factory=list)  # N·m·s/rad, ≥ 0 (or [])
+    smoothing: float = 0.01  # rad/s, > 0: below this speed Coulomb friction fades to zero
+
+
+@dataclasses.dataclass
+class Truth:
+    """How the simulated arm (the truth) differs from the robot model the controllers, the law
+    and the predictor compute with. The defaults: not at all."""
+
+    payload: Payload = dataclasses.field(default_factory=Payload)
+    friction: Friction = dataclasses.field(default_factory=Friction)
+    mass_scale: float = 1.0  # every link's mass and inertia × this, > 0 (a model error)
+
+
+@dataclasses.dataclass
+class Sensing:
+    """Between the plant and the controllers: what they measure of the arm's state."""
+
+    latency_ticks: int = 0  # control periods between a state and its measurement, ≥ 0
+    position_resolution: float = 0.0  # rad, encoder quantisation step, ≥ 0 (0: exact)
+    position_noise: float = 0.0  # rad, σ of Gaussian noise on q, ≥ 0
+    velocity_noise: float = 0.0  # rad/s, σ of Gaussian noise on q̇, ≥ 0
+    seed: int = 0  # of the noise
+
+
+@dataclasses.dataclass
+class Actuation:
+    """Between the controllers and the plant."""
+
+    latency_ticks: int = 0  # control periods between a torque command and the motors, ≥ 0
+
+
+@dataclasses.dataclass
+class Known:
+    """What the safety layer is told about the truth (its margins come from these bounds)."""
+
+    # kg, [lowest, highest] payload mass the arm may carry (at Truth.payload's centre of mass);
+    # the controllers and the predictor model the arm with the payload they are told of.
+    payload_mass: list[float] = _vec(0.0, 0.0)
+
+
 def _default_simulator() -> SimulatorConfig:
     # Error-controlled RK3, steps of at most one control period: a discrete plant at 1 ms is only
     # accurate to a millimetre or two, too coarse to judge a stop 5 cm short of an obstacle.
@@ -105,6 +163,12 @@ class Scenario:
     # (target_realtime_rate is set by the command: 1 with --meshcat, else as fast as it goes.)
     simulator: SimulatorConfig = dataclasses.field(default_factory=_default_simulator)
     visualization: Visualization = dataclasses.field(default_factory=Visualization)
+    # The imperfect world (issue 8): the truth's departures from the model, the sensing and
+    # actuation between them, and what the safety layer is told. Defaults: the perfect world.
+    truth: Truth = dataclasses.field(default_factory=Truth)
+    sensing: Sensing = dataclasses.field(default_factory=Sensing)
+    actuation: Actuation = dataclasses.field(default_factory=Actuation)
+    known: Known = dataclasses.field(default_factory=Known)
 
     def validate(self) -> "Scenario":
         """Raises DrakeBrakeError naming the first bad field and its allowed range."""
@@ -138,7 +202,49 @@ class Scenario:
         if self.scene.directives:
             resolve_directives(self.scene.directives)
         self._validate_motion()
+        self._validate_imperfections()
         return self
+
+    def _validate_imperfections(self) -> None:
+        payload = self.truth.payload
+        require(payload.mass >= 0, "truth.payload.mass must be ≥ 0 kg", payload.mass)
+        check_vector("truth.payload.com", payload.com)
+        if not np.all(check_vector("truth.payload.inertia", payload.inertia) >= 0):
+            raise DrakeBrakeError(
+                f"truth.payload.inertia: every moment must be ≥ 0 kg·m², got {payload.inertia}"
+            )
+        friction = self.truth.friction
+        for name in ("coulomb", "viscous"):
+            values = getattr(friction, name)
+            if not all(math.isfinite(x) and x >= 0 for x in values):
+                raise DrakeBrakeError(
+                    f"truth.friction.{name}: every value must be ≥ 0, got {values}"
+                )
+        check_positive("truth.friction.smoothing", friction.smoothing, "rad/s")
+        check_positive("truth.mass_scale", self.truth.mass_scale, "(a factor)")
+        s = self.sensing
+        for field, value in (
+            ("sensing.latency_ticks", s.latency_ticks),
+            ("actuation.latency_ticks", self.actuation.latency_ticks),
+        ):
+            if not (isinstance(value, int) and 0 <= value <= MAX_LATENCY_TICKS):
+                raise DrakeBrakeError(
+                    f"{field} must be an integer in [0, {MAX_LATENCY_TICKS}], got {value}"
+                )
+        for field, value, unit in (
+            ("sensing.position_resolution", s.position_resolution, "rad"),
+            ("sensing.position_noise", s.position_noise, "rad"),
+            ("sensing.velocity_noise", s.velocity_noise, "rad/s"),
+        ):
+            require(value >= 0, f"{field} must be ≥ 0 {unit}", value)
+        lo_hi = self.known.payload_mass
+        if not (
+            len(lo_hi) == 2 and all(math.isfinite(x) for x in lo_hi) and 0 <= lo_hi[0] <= lo_hi[1]
+        ):
+            raise DrakeBrakeError(
+                "known.payload_mass must be [lowest, highest] with 0 ≤ lowest ≤ highest kg, "
+                f"got {lo_hi}"
+            )
 
     def _validate_simulator(self) -> None:
         sim = self.simulator
