@@ -4,12 +4,12 @@ hand calculations and independent oracles (closed forms, coal)."""
 import dataclasses
 import math
 
-import coal
 import numpy as np
 import pytest
-from pydrake.geometry import Cylinder, HalfSpace, ProximityProperties, Role
+from pydrake.geometry import Convex, Cylinder, ProximityProperties, Role
 from pydrake.math import RigidTransform
 from pydrake.systems.framework import DiagramBuilder
+from scipy.optimize import minimize
 
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.scene import (
@@ -33,9 +33,8 @@ HORIZONTAL_Y = np.array([np.pi / 2, -np.pi / 2, 0, 0, 0, 0, 0])
 JOINT2_Z = 0.3105  # m, height of joint 2
 TILT = math.atan2(0.4, 0.7 - JOINT2_Z)  # joint 2 tilts the arm's line through the sphere centre
 INTO_SPHERE = np.array([0, TILT, 0, 0, 0, 0, 0])
-# A plane is measured as a 10 m box (plane.py); Drake's cylinder–box distance is GJK's, within
-# 1.1e-5 m of the exact half-space distance over 7,712 cylinder–plane pairs measured within 0.3 m.
-PLANE_TOL = 2e-5
+# A plane is a HalfSpace: coal measures the cylinders against it, Drake (analytic) the spheres.
+PLANE_TOL = 1e-9
 
 
 def make_world(obstacles, *, bodies=None, extra=None):
@@ -126,17 +125,14 @@ def test_plane_flange_cylinder_by_hand():
 
 
 def pair_distances(clearance, q):
-    """{(robot geometry, obstacle geometry): (Drake's distance, pose of the robot geometry,
-    its shape)} at q, from the Clearance's own pairwise query."""
-    clearance.distance(q)  # poses the Clearance's context at q
-    query = clearance._query_port.Eval(clearance._sg_context)
+    """[(Clearance's distance, pose of the robot geometry, its shape)] for every pair at q."""
+    distances = clearance.pair_distances(q)
+    query = clearance._query_port.Eval(clearance._sg_context)  # posed at q by pair_distances
     inspector = query.inspector()
-    out = {}
-    for r in query.ComputeSignedDistancePairwiseClosestPoints():
-        robot_ids = {p.robot for p in clearance.pairs}
-        g, o = (r.id_A, r.id_B) if r.id_A in robot_ids else (r.id_B, r.id_A)
-        out[(g, o)] = (r.distance, query.GetPoseInWorld(g), inspector.GetShape(g))
-    return out
+    return [
+        (d, query.GetPoseInWorld(p.robot), inspector.GetShape(p.robot))
+        for p, d in distances.items()
+    ]
 
 
 def halfspace_distance(shape, X_WG, n, p0) -> float:
@@ -152,7 +148,7 @@ def halfspace_distance(shape, X_WG, n, p0) -> float:
 
 def test_plane_distances_match_the_closed_form_half_space():
     """Every robot geometry (cylinders and spheres) against the plane, over random
-    configurations, where they come within 0.3 m: the measured box is the half-space."""
+    configurations, where they come within 0.3 m, against the closed form."""
     plane = Plane(point=[0.0, -0.3, 0.0], normal=[0.2, 1.0, 0.1])
     clearance = make_world([plane])
     n, p0 = plane.unit_normal(), np.asarray(plane.point)
@@ -160,7 +156,7 @@ def test_plane_distances_match_the_closed_form_half_space():
     lo, hi = clearance.plant.GetPositionLowerLimits(), clearance.plant.GetPositionUpperLimits()
     errors = []
     for q in rng.uniform(lo, hi, (300, 7)):
-        for d, X_WG, shape in pair_distances(clearance, q).values():
+        for d, X_WG, shape in pair_distances(clearance, q):
             exact = halfspace_distance(shape, X_WG, n, p0)
             if -0.05 < exact < 0.3:
                 errors.append(d - exact)
@@ -168,34 +164,47 @@ def test_plane_distances_match_the_closed_form_half_space():
     assert np.max(np.abs(errors)) < PLANE_TOL
 
 
-def test_box_distances_match_coal():
-    """Drake's cylinder/sphere–box distances against coal's (an independent implementation),
-    robot geometry within 0.3 m of a box, random configurations: well under a millimetre."""
+def convex_distance(shape, X_WG, box: Box) -> float:
+    """Oracle: the distance between a convex robot shape and the box, a convex program solved by
+    SLSQP over points x of the shape (in its frame) of the point-to-box distance."""
+    X_BG = box.X_WO().inverse() @ X_WG
+    R, p = X_BG.rotation().matrix(), X_BG.translation()
+    h = 0.5 * np.asarray(box.size)
+
+    def squared(x):
+        return float(np.sum(np.maximum(np.abs(R @ x + p) - h, 0.0) ** 2))
+
+    if isinstance(shape, Cylinder):
+        r, half = shape.radius(), shape.length() / 2
+        inside = [
+            {"type": "ineq", "fun": lambda x: r * r - x[0] ** 2 - x[1] ** 2},
+            {"type": "ineq", "fun": lambda x: half - abs(x[2])},
+        ]
+    else:  # Sphere
+        r = shape.radius()
+        inside = [{"type": "ineq", "fun": lambda x: r * r - x @ x}]
+    # Convex: any start reaches the minimum; a few starts guard against a stalled step.
+    starts = [np.zeros(3), np.linalg.solve(R, -p) * 0.1]
+    best = min(
+        minimize(squared, x0, constraints=inside, method="SLSQP", tol=1e-14).fun for x0 in starts
+    )
+    return math.sqrt(max(best, 0.0))
+
+
+def test_box_distances_match_a_convex_program():
+    """The Clearance's cylinder/sphere–box distances (coal for the cylinders: Drake 1.51's GJK
+    over-estimates some by millimetres) against an independent convex program, where the robot
+    geometry is within 0.3 m of a box, over random configurations."""
     box = Box(center=[0.45, 0.3, 0.5], size=[0.2, 0.3, 0.4], rpy=[0.3, -0.2, 0.5])
     clearance = make_world([box])
-    coal_box = coal.Box(*box.size)
-    X_WB = box.X_WO()
     rng = np.random.default_rng(5)
     errors = []
-    for q in rng.uniform(-2.0, 2.0, (300, 7)):
-        for d, X_WG, shape in pair_distances(clearance, q).values():
-            if isinstance(shape, Cylinder):
-                coal_shape = coal.Cylinder(shape.radius(), shape.length())
-            else:
-                coal_shape = coal.Sphere(shape.radius())
-            result = coal.DistanceResult()
-            exact = coal.distance(
-                coal_shape,
-                coal.Transform3s(X_WG.rotation().matrix(), X_WG.translation()),
-                coal_box,
-                coal.Transform3s(X_WB.rotation().matrix(), X_WB.translation()),
-                coal.DistanceRequest(),
-                result,
-            )
-            if 0.0 < exact < 0.3:
-                errors.append(d - exact)
+    for q in rng.uniform(-2.0, 2.0, (120, 7)):
+        for d, X_WG, shape in pair_distances(clearance, q):
+            if 0.0 < d < 0.3:
+                errors.append(d - convex_distance(shape, X_WG, box))
     assert len(errors) > 100
-    assert np.max(np.abs(errors)) < 5e-4  # m; ε is centimetres
+    np.testing.assert_allclose(errors, 0.0, atol=1e-6)
 
 
 def test_along_and_min_along(sphere_world):
@@ -242,21 +251,24 @@ def test_bad_arguments(sphere_world):
 
 
 def test_unsupported_pair_is_rejected_at_construction(tmp_path):
-    """A HalfSpace (e.g. an SDFormat <plane> brought by directives) against the robot's
-    cylinders: Drake 1.51 measures no such pair, and the Clearance says so when built."""
+    """A convex mesh on the robot against a plane: neither Drake 1.51 nor coal (as wired here)
+    measures it, and the Clearance says so when it is built, naming both geometries."""
+    mesh = tmp_path / "tetrahedron.obj"
+    mesh.write_text(
+        "v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nv 0 0 0.1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n"
+    )
 
-    def halfspace(plant, instance):
-        X = RigidTransform(HalfSpace.MakePose([0.0, 1.0, 0.0], [0.0, -0.5, 0.0]))
-        plant.RegisterCollisionGeometry(
-            plant.world_body(), X, HalfSpace(), "floor", ProximityProperties()
-        )
+    def tool(plant, instance):
+        link7 = plant.GetBodyByName("lwr_link_7", instance)
+        X = RigidTransform([0.0, 0.0, 0.1])
+        plant.RegisterCollisionGeometry(link7, X, Convex(str(mesh)), "tool", ProximityProperties())
 
     with pytest.raises(
         DrakeBrakeError,
-        match=r"no signed distance between robot geometry '.*' \(Cylinder\) and obstacle "
-        r"'.*floor' \(HalfSpace\)",
+        match=r"no signed distance between robot geometry '.*tool' \(Convex\) and obstacle "
+        r"'.*plane' \(HalfSpace\)",
     ):
-        make_world([], extra=halfspace)
+        make_world([PLANE], extra=tool)
 
 
 @pytest.mark.parametrize(

@@ -2,10 +2,17 @@
 
 The obstacles are every proximity geometry in the SceneGraph that is not on the robot. Only
 (robot geometry, obstacle) pairs are measured, never robot self-pairs (Drake 1.51 can loop
-forever on some capsule–capsule pairs), in one way: SceneGraph's
-ComputeSignedDistancePairwiseClosestPoints, once per configuration, in a context of the
-Clearance's own whose collision filters leave exactly those pairs. Its broad phase then skips
-what is far: `min_along` passes the best distance so far as max_distance.
+forever on some capsule–capsule pairs). The poses come from SceneGraph, in a context of the
+Clearance's own; the distances from whichever of two implementations is exact for the pair:
+
+- a pair with a sphere on either side: SceneGraph's ComputeSignedDistancePairwiseClosestPoints
+  (analytic in Drake), once per configuration, its collision filters leaving exactly those pairs;
+  its broad phase skips what is far (`min_along` passes the best distance so far as max_distance);
+- every other pair (cylinder, capsule, box, ellipsoid against box, cylinder, half-space, ...):
+  coal. Drake 1.51 measures those with GJK, and its cylinder–box and capsule–box distances
+  over-estimate by up to 7 mm, the unsafe direction (benchmarks/distances.py), and it has no
+  distance at all between a HalfSpace and anything but a sphere; coal agrees with the closed
+  forms to 1e-9 m there. Such pairs are culled by their bounding spheres before coal is asked.
 
 Every pair is queried once when the Clearance is built, so a shape pair Drake cannot measure is
 rejected then, naming both geometries, not while the trigger runs.
@@ -17,20 +24,80 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
+import coal
 import numpy as np
 from pydrake.geometry import (
+    Box,
+    Capsule,
     CollisionFilterDeclaration,
+    Cylinder,
+    Ellipsoid,
     GeometryId,
     GeometrySet,
+    HalfSpace,
     Role,
     SceneGraph,
     SceneGraphInspector,
+    Sphere,
 )
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex
 from pydrake.systems.framework import Diagram
 
 from drake_brake.errors import DrakeBrakeError
+
+# Drake shapes coal measures, as coal geometry (full lengths, like Drake's).
+_COAL_SHAPES = {
+    Box: lambda s: coal.Box(s.width(), s.depth(), s.height()),
+    Cylinder: lambda s: coal.Cylinder(s.radius(), s.length()),
+    Capsule: lambda s: coal.Capsule(s.radius(), s.length()),
+    Ellipsoid: lambda s: coal.Ellipsoid(s.a(), s.b(), s.c()),
+    HalfSpace: lambda s: coal.Halfspace(np.array([0.0, 0.0, 1.0]), 0.0),  # z ≤ 0 in its frame
+    Sphere: lambda s: coal.Sphere(s.radius()),
+}
+
+
+def distance_request() -> coal.DistanceRequest:
+    """coal's request with GJK/EPA converged to 1e-9 m (its default 1e-6 over-estimates by as
+    much, benchmarks/distances.py)."""
+    request = coal.DistanceRequest()
+    request.gjk_tolerance = 1e-9
+    request.epa_tolerance = 1e-9
+    return request
+
+
+def bounding_radius(shape) -> float:
+    """Radius of a sphere about the shape's origin that holds it, m."""
+    if isinstance(shape, Sphere):
+        return shape.radius()
+    if isinstance(shape, Box):
+        return 0.5 * math.sqrt(shape.width() ** 2 + shape.depth() ** 2 + shape.height() ** 2)
+    if isinstance(shape, Cylinder):
+        return math.hypot(shape.radius(), 0.5 * shape.length())
+    if isinstance(shape, Capsule):
+        return shape.radius() + 0.5 * shape.length()
+    if isinstance(shape, Ellipsoid):
+        return max(shape.a(), shape.b(), shape.c())
+    return math.inf  # HalfSpace: unbounded, never culled
+
+
+def measured_by_coal(robot_shape, obstacle_shape) -> bool:
+    """Whether a pair is measured with coal: both shapes coal knows, neither a sphere."""
+    return (
+        type(robot_shape) in _COAL_SHAPES
+        and type(obstacle_shape) in _COAL_SHAPES
+        and not isinstance(robot_shape, Sphere)
+        and not isinstance(obstacle_shape, Sphere)
+    )
+
+
+@dataclass(frozen=True)
+class _CoalPair:
+    robot: GeometryId
+    obstacle: GeometryId
+    robot_shape: object  # coal geometry
+    obstacle_shape: object
+    reach: float  # m, sum of the two bounding radii
 
 
 @dataclass(frozen=True)
@@ -81,6 +148,10 @@ class Clearance:
         self._query_port = scene_graph.get_query_output_port()
         inspector = scene_graph.model_inspector()
         self.pairs = self._find_pairs(inspector, self._robot_bodies(bodies))
+        self._coal_pairs = self._make_coal_pairs(inspector)
+        coal_ids = {(c.robot, c.obstacle) for c in self._coal_pairs}
+        self._drake_pairs = [p for p in self.pairs if (p.robot, p.obstacle) not in coal_ids]
+        self._coal_request = distance_request()
         self._keep_only_pairs()
         self._check_supported(inspector)
 
@@ -116,20 +187,30 @@ class Clearance:
             if not inspector.CollisionFiltered(r, o)
         ]
 
+    def _make_coal_pairs(self, inspector: SceneGraphInspector) -> list[_CoalPair]:
+        coal_pairs = []
+        for p in self.pairs:
+            a, b = inspector.GetShape(p.robot), inspector.GetShape(p.obstacle)
+            if measured_by_coal(a, b):
+                reach = bounding_radius(a) + bounding_radius(b)
+                shapes = (_COAL_SHAPES[type(a)](a), _COAL_SHAPES[type(b)](b))
+                coal_pairs.append(_CoalPair(p.robot, p.obstacle, *shapes, reach))
+        return coal_pairs
+
     def _keep_only_pairs(self) -> None:
         """Filters, in this Clearance's own context only, every pair but self.pairs."""
         inspector = self._query_port.Eval(self._sg_context).inspector()
         declaration = CollisionFilterDeclaration().ExcludeWithin(
             GeometrySet(inspector.GetAllGeometryIds(Role.kProximity))
         )
-        for p in self.pairs:
+        for p in self._drake_pairs:
             declaration.AllowBetween(GeometrySet([p.robot]), GeometrySet([p.obstacle]))
         self.scene_graph.collision_filter_manager(self._sg_context).Apply(declaration)
 
     def _check_supported(self, inspector: SceneGraphInspector) -> None:
         """Queries every pair once, so an unsupported shape pair fails here, not in a run."""
         query_object = self._query_port.Eval(self._sg_context)
-        for p in self.pairs:
+        for p in self._drake_pairs:
             try:
                 query_object.ComputeSignedDistancePairClosestPoints(p.robot, p.obstacle)
             except RuntimeError as e:
@@ -152,10 +233,49 @@ class Clearance:
         self.plant.SetPositions(self._plant_context, self.robot_instance, q)
         query_object = self._query_port.Eval(self._sg_context)
         best = math.inf
-        for r in query_object.ComputeSignedDistancePairwiseClosestPoints(max_distance=bound):
-            if not r.distance >= best:  # smaller, or NaN (kept: the trigger brakes on NaN)
-                best = r.distance
+        if self._drake_pairs:
+            for r in query_object.ComputeSignedDistancePairwiseClosestPoints(max_distance=bound):
+                if not r.distance >= best:  # smaller, or NaN (kept: the trigger brakes on NaN)
+                    best = r.distance
+        if self._coal_pairs:
+            limit = min(best, bound)
+            for pair in self._coal_pairs:
+                d = self._coal_distance(query_object, pair, limit)
+                if not d >= best:
+                    best = d
+                    limit = min(best, bound)
         return best
+
+    def _coal_distance(self, query_object, pair: _CoalPair, limit: float = math.inf) -> float:
+        """coal's signed distance of one pair (inf when its bounding spheres are ≥ limit apart)."""
+        X_WR = query_object.GetPoseInWorld(pair.robot)
+        X_WO = query_object.GetPoseInWorld(pair.obstacle)
+        if np.linalg.norm(X_WR.translation() - X_WO.translation()) - pair.reach >= limit:
+            return math.inf
+        return coal.distance(
+            pair.robot_shape,
+            coal.Transform3s(X_WR.rotation().matrix(), X_WR.translation()),
+            pair.obstacle_shape,
+            coal.Transform3s(X_WO.rotation().matrix(), X_WO.translation()),
+            self._coal_request,
+            coal.DistanceResult(),
+        )
+
+    def pair_distances(self, q) -> dict[GeometryPair, float]:
+        """Every pair's signed distance at robot positions q (n,), m (for tests and reports)."""
+        q = np.asarray(q, dtype=float)
+        if q.shape != (self.n,):
+            raise DrakeBrakeError(f"Clearance: q must have shape ({self.n},), got {q.shape}")
+        self.plant.SetPositions(self._plant_context, self.robot_instance, q)
+        query_object = self._query_port.Eval(self._sg_context)
+        out = {}
+        for p in self._drake_pairs:
+            out[p] = query_object.ComputeSignedDistancePairClosestPoints(
+                p.robot, p.obstacle
+            ).distance
+        for c in self._coal_pairs:
+            out[GeometryPair(c.robot, c.obstacle)] = self._coal_distance(query_object, c)
+        return out
 
     def distance(self, q) -> float:
         """Minimum signed distance robot–obstacles at robot positions q (n,), m."""

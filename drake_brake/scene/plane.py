@@ -12,11 +12,6 @@ from drake_brake.checks import check_positive, check_vector
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.scene.obstacle import Obstacle, register_obstacle
 
-# m: the half-space is measured as a cube of this side whose top face is the plane, centred on
-# the foot of the world origin (the robot's base): Drake 1.51's signed distance has a HalfSpace
-# only against a Sphere, a Box against every shape. For robot geometry within a few metres of the
-# base it is the half-space's distance; tests/test_scene.py checks it against the closed form.
-MEASURED_SIZE = 10.0
 VISUAL_THICKNESS = 0.004  # m, the drawn slab under the plane (illustration only)
 
 
@@ -53,10 +48,9 @@ class Plane(Obstacle):
         return RigidTransform(HalfSpace.MakePose(self.unit_normal(), self.point))
 
     def collision_shape(self):
-        foot = self.X_WO().inverse() @ np.zeros(3)  # the world origin's foot, in O
-        return BoxShape(*[MEASURED_SIZE] * 3), RigidTransform(
-            [foot[0], foot[1], -MEASURED_SIZE / 2]
-        )
+        # Drake 1.51 measures a HalfSpace against a sphere only; the Clearance measures the other
+        # shapes against it with coal (clearance.py).
+        return HalfSpace(), RigidTransform()
 
     def visual_shape(self):
         slab = BoxShape(self.extent, self.extent, VISUAL_THICKNESS)
