@@ -1,12 +1,17 @@
 """Braking benchmark: every braking controller from N random states at maximum joint velocity.
 
     python benchmarks/braking.py [--states 50] [--seed 20240] [--limit-scale 0.5] [--json PATH]
+                                 [--robots MODEL,MODEL,...]
 
 States: positions uniform within the joint limits shrunk by 10 % of each half-range, every joint
 at its maximum velocity with a random sign. Each controller brakes from every state in the
 continuous-plant simulation (BrakingSimulator); one table row per controller. Runs that never come
 to rest within the simulator's time cap count as infinitely long in the stop-time statistics and
 are listed in the `not at rest` column.
+
+One table per robot, in the order given (default: the data-sheet LWR 4+, then the same arm with
+its drive train, lwr4plus_drive.urdf); every robot brakes from the same states when their limits
+agree (the states are drawn from each robot's limits with the same seed).
 """
 
 from __future__ import annotations
@@ -35,6 +40,8 @@ CONFIGS = (
     ("simultaneous", "small_region"),
     ("simultaneous", "oscillation_check"),
 )
+DRIVE_MODEL = "package://drake_brake_models/lwr4plus_drive.urdf"
+DEFAULT_ROBOTS = (DEFAULT_MODEL, DRIVE_MODEL)
 DEFAULT_JSON = Path(__file__).resolve().parent / "results" / "braking.json"
 MARGIN = 0.1  # fraction of each joint's half-range kept clear of its position limits
 CHATTER_WINDOW = 0.02  # s
@@ -151,8 +158,16 @@ def main(argv=None) -> int:
         help="fraction of the effort limits braking may use, in (0, 1] (default 0.5)",
     )
     p.add_argument("--json", type=Path, default=DEFAULT_JSON, help=f"default {DEFAULT_JSON}")
-    p.add_argument("--robot", default=DEFAULT_MODEL, help="robot model (default: the LWR 4+)")
+    robots = p.add_mutually_exclusive_group()
+    robots.add_argument(
+        "--robots",
+        default=",".join(DEFAULT_ROBOTS),
+        help="comma-separated robot models, one table each (default: the LWR 4+, then "
+        "lwr4plus_drive.urdf)",
+    )
+    robots.add_argument("--robot", help="one robot model only (same as --robots MODEL)")
     args = p.parse_args(argv)
+    models = [args.robot] if args.robot else [m for m in args.robots.split(",") if m]
     try:
         if args.states < 1:
             raise DrakeBrakeError(f"--states must be ≥ 1, got {args.states}")
@@ -160,39 +175,50 @@ def main(argv=None) -> int:
             raise DrakeBrakeError(f"--limit-scale must be in (0, 1], got {args.limit_scale}")
         if args.json.exists() and args.json.is_dir():
             raise DrakeBrakeError(f"--json: '{args.json}' is a directory")
-        limits = BrakingSimulator(BrakingParams(), model=args.robot).robot.limits
+        if not models:
+            raise DrakeBrakeError("--robots: no robot model given")
+        limits = [BrakingSimulator(BrakingParams(), model=m).robot.limits for m in models]
     except DrakeBrakeError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
 
-    Q, V = sample_states(limits, args.states, args.seed)
-    start = time.perf_counter()
-    results = [bench(c, s, Q, V, args.limit_scale, args.robot) for c, s in CONFIGS]
-    total = time.perf_counter() - start
-    r0 = results[0]
-    print(
-        f"Braking from {args.states} states (seed {args.seed}), every joint at ±max velocity, "
-        f"braking torque ≤ {args.limit_scale:g}·τ_max; rest: all |q̇| ≤ {r0['rest_velocity']:g} "
-        f"rad/s, time cap {r0['max_time']:g} s; chattering: sign changes of τ − Cq̇ − g, all "
-        f"joints, last {1e3 * CHATTER_WINDOW:g} ms of the log ({1e3 * r0['settle']:g} ms after "
-        f"rest)."
-    )
-    print(table(results))
-    print(f"total wall time {total:.1f} s")
+    arms = []
+    for model, arm_limits in zip(models, limits, strict=True):
+        Q, V = sample_states(arm_limits, args.states, args.seed)
+        start = time.perf_counter()
+        results = [bench(c, s, Q, V, args.limit_scale, model) for c, s in CONFIGS]
+        total = time.perf_counter() - start
+        r0 = results[0]
+        print(
+            f"{model}: braking from {args.states} states (seed {args.seed}), every joint at ±max "
+            f"velocity, braking torque ≤ {args.limit_scale:g}·τ_max; rest: all |q̇| ≤ "
+            f"{r0['rest_velocity']:g} rad/s, time cap {r0['max_time']:g} s; chattering: sign "
+            f"changes of τ − Cq̇ − g, all joints, last {1e3 * CHATTER_WINDOW:g} ms of the log "
+            f"({1e3 * r0['settle']:g} ms after rest)."
+        )
+        print(table(results))
+        print(f"total wall time {total:.1f} s\n")
+        arms.append(
+            {
+                "robot": model,
+                "initial_states": {"q": Q.tolist(), "v": V.tolist()},
+                "controllers": results,
+                "total_wall_time": total,
+            }
+        )
 
     args.json.parent.mkdir(parents=True, exist_ok=True)
     report = {
         "command": "python benchmarks/braking.py "
         + " ".join(sys.argv[1:] if argv is None else argv),
-        "robot": args.robot,
         "states": args.states,
         "seed": args.seed,
         "limit_scale": args.limit_scale,
         "position_margin": MARGIN,
         "chattering_window": CHATTER_WINDOW,
-        "initial_states": {"q": Q.tolist(), "v": V.tolist()},
-        "controllers": results,
-        "total_wall_time": total,
+        # The first robot's results at the top level, as before there were several.
+        **arms[0],
+        "robots": arms,
     }
     args.json.write_text(json.dumps(_json_safe(report), indent=1) + "\n")
     print(f"wrote {args.json}")

@@ -1,6 +1,15 @@
 """The rigid-body terms the thesis uses (ch. 2): M(q), C(q, q̇)q̇, g(q), decoupling, torque box.
 
 With these, M q̈ + C q̇ + g = τ, and with τ̃ = τ − C q̇ − g the arm is M q̈ = τ̃ (2.2).
+
+A model with a drive train (e.g. models/lwr4plus_drive.urdf) brings two more terms, and both are
+in here so that the braking laws and the predictors see the arm the plant simulates:
+- reflected rotor inertia ρ²·I_r: Drake's CalcMassMatrix already adds it to M's diagonal;
+- viscous joint damping D (URDF `<dynamics damping>`): Drake's continuous plant applies −D q̇ in
+  its forward dynamics, but CalcBiasTerm leaves it out. `terms` adds D q̇ to C q̇, so the plant is
+  M q̈ + (C q̇ + D q̇) + g = τ. The laws then "compensate" it like C q̇: the torque box
+  ∓τ_max − C q̇ − D q̇ − g counts the damping's help as braking torque, the motor adds only what
+  the law's ũ needs beyond it, and a prediction (M q̈ = ũ) holds as it does without damping.
 """
 
 from __future__ import annotations
@@ -18,14 +27,26 @@ class Dynamics:
         self._plant = plant
         self._context = plant.CreateDefaultContext()
         self.n = plant.num_positions()
+        # N·m·s/rad per velocity: the joints' viscous damping (their force is −d·v per velocity).
+        self.damping = np.zeros(plant.num_velocities())
+        for index in plant.GetJointIndices():
+            joint = plant.get_joint(index)
+            start, count = joint.velocity_start(), joint.num_velocities()
+            if count:
+                self.damping[start : start + count] = joint.GetDampingVector(self._context)
+        self.damping.flags.writeable = False
+        self._has_damping = bool(np.any(self.damping))
 
     def terms(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(M(q), C(q, v) v, g(q)); Drake's gravity force is −g in the thesis' sign convention."""
+        """(M(q), C(q, v) v + D v, g(q)); Drake's gravity force is −g in the thesis' sign
+        convention, and D v is the joints' viscous damping (zero unless the model has any)."""
         plant, context = self._plant, self._context
         plant.SetPositions(context, q)
         plant.SetVelocities(context, v)
         M = plant.CalcMassMatrix(context)
         Cv = plant.CalcBiasTerm(context)
+        if self._has_damping:
+            Cv = Cv + self.damping * v
         g = -plant.CalcGravityGeneralizedForces(context)
         return M, Cv, g
 

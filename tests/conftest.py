@@ -16,6 +16,13 @@ POSITION_LIMIT_DEG = np.array([170.0, 120.0, 170.0, 120.0, 170.0, 120.0, 170.0])
 VELOCITY_LIMIT_DEG_S = np.array([110.0, 110.0, 128.0, 128.0, 204.0, 184.0, 184.0])
 EFFORT_LIMIT_NM = np.array([176.0, 176.0, 100.0, 100.0, 100.0, 38.0, 38.0])
 
+# The drive-train model's added figures (models/lwr4plus_drive.urdf; the brief's sources, written
+# here by hand): iiwa14 estimates "based on the DLR LWR III", rtt_lwr's Gazebo damping.
+DRIVE_MODEL = "package://drake_brake_models/lwr4plus_drive.urdf"
+GEAR_RATIO = np.array([160.0, 160.0, 160.0, 160.0, 100.0, 160.0, 160.0])
+ROTOR_INERTIA = np.array([1.321e-4] * 5 + [4.54e-5] * 2)  # kg·m²
+JOINT_DAMPING = np.array([0.2, 0.18, 0.1, 0.15, 0.12, 0.1, 0.1])  # N·m·s/rad
+
 # Where braking starts: the brief's reference pose, then poses drawn once (fixed seed) over the
 # whole joint range; every joint at its maximum velocity, with a sign pattern per state.
 NOMINAL_Q = np.array([0.0, 0.5, 0.0, -1.2, 0.0, 0.8, 0.0])
@@ -50,6 +57,21 @@ N_BRAKING_STATES = 4
 @pytest.fixture(scope="session")
 def braking_states() -> list[tuple[np.ndarray, np.ndarray]]:
     return _braking_states(N_BRAKING_STATES)
+
+
+@pytest.fixture(scope="module")
+def drive_robot() -> Robot:
+    return Robot.load(model=DRIVE_MODEL)
+
+
+@pytest.fixture(scope="session")
+def drive_train() -> SimpleNamespace:
+    return SimpleNamespace(
+        model=DRIVE_MODEL,
+        gear_ratio=GEAR_RATIO,
+        rotor_inertia=ROTOR_INERTIA,
+        damping=JOINT_DAMPING,
+    )
 
 
 @pytest.fixture(scope="session")

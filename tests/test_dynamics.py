@@ -4,7 +4,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from drake_brake.dynamics import decouple, torque_box
+from drake_brake.dynamics import Dynamics, decouple, torque_box
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.robot import DEFAULT_MODEL, resolve_model_path
 
@@ -64,13 +64,89 @@ def test_coriolis_matches_pinocchio(dynamics, pinocchio_model, samples):
         assert _relative(Cv, Cv_pin) <= 1e-9, (q, v)
 
 
+# --- the drive-train model: reflected rotor inertia and joint damping --------------------------
+
+
+@pytest.fixture(scope="module")
+def drive_pinocchio(drive_train):
+    """Pinocchio's model of the drive URDF, its armature set by hand to ρ²·I_r (Pinocchio reads
+    no drake:rotor_inertia from URDF, so the armature comes from the test's own figures)."""
+    model = pin.buildModelFromUrdf(str(resolve_model_path(drive_train.model)))
+    assert np.all(model.armature == 0)  # the URDF gave Pinocchio nothing: the figures are ours
+    model.armature = drive_train.gear_ratio**2 * drive_train.rotor_inertia
+    return model, model.createData()
+
+
+@pytest.fixture(scope="module")
+def drive_dynamics(drive_robot) -> Dynamics:
+    return Dynamics(drive_robot.plant)
+
+
+def test_drive_mass_matrix_matches_pinocchio_with_armature(
+    drive_dynamics, drive_pinocchio, samples
+):
+    model, data = drive_pinocchio
+    for q, v in samples:
+        M, _, g = drive_dynamics.terms(q, v)
+        M_pin = pin.crba(model, data, q)
+        M_pin = np.triu(M_pin) + np.triu(M_pin, 1).T
+        assert _relative(M, M_pin) <= 1e-9, q
+        assert _relative(g, pin.computeGeneralizedGravity(model, data, q)) <= 1e-9, q
+
+
+def test_drive_reflected_inertia_is_rho_squared_rotor_inertia(
+    dynamics, drive_dynamics, drive_robot, samples
+):
+    """M_drive − M_lwr = diag(ρ²·I_r), by hand: 3.38176 (j1–4), 1.321 (j5), 1.16224 (j6–7)."""
+    by_hand = np.array([3.38176] * 4 + [1.321] + [1.16224] * 2)
+    for q, _ in samples:
+        np.testing.assert_allclose(
+            drive_dynamics.mass_matrix(q) - dynamics.mass_matrix(q),
+            np.diag(by_hand),
+            rtol=0,
+            atol=1e-12,
+        )
+    plant = drive_robot.plant
+    reflected = [
+        plant.get_joint_actuator(i).default_reflected_inertia()
+        for i in plant.GetJointActuatorIndices()
+    ]
+    np.testing.assert_allclose(reflected, by_hand, rtol=1e-12)
+
+
+def test_drive_bias_term_adds_joint_damping(drive_dynamics, drive_pinocchio, drive_train, samples):
+    """C q̇ of the drive model is Pinocchio's Coriolis term plus D q̇ (D: the test's figures)."""
+    model, data = drive_pinocchio
+    np.testing.assert_array_equal(drive_dynamics.damping, drive_train.damping)
+    for q, v in samples:
+        _, Cv, g = drive_dynamics.terms(q, v)
+        coriolis = pin.rnea(model, data, q, v, np.zeros(7)) - g
+        assert _relative(Cv, coriolis + drive_train.damping * v) <= 1e-9, (q, v)
+        # and it is not Coriolis alone: the damping is a visible part of it
+        assert _relative(Cv, coriolis) > 1e-6, (q, v)
+
+
+def test_lwr_has_no_damping(robot, dynamics, samples):
+    """The data-sheet arm's C q̇ is Drake's bias term exactly, as before the drive model."""
+    np.testing.assert_array_equal(dynamics.damping, np.zeros(7))
+    context = robot.plant.CreateDefaultContext()
+    for q, v in samples[:5]:
+        robot.plant.SetPositions(context, q)
+        robot.plant.SetVelocities(context, v)
+        np.testing.assert_array_equal(dynamics.terms(q, v)[1], robot.plant.CalcBiasTerm(context))
+
+
 def test_mass_matrix_positive_definite(dynamics, samples):
     for q, _ in samples:
         assert np.linalg.eigvalsh(dynamics.mass_matrix(q)).min() > 0.0
 
 
-def test_terms_obey_plant_dynamics(robot, dynamics, samples):
-    """M v̇ + C v + g = τ with the plant's own forward dynamics (the thesis' sign of g)."""
+@pytest.mark.parametrize("which", ["lwr", "drive"])
+def test_terms_obey_plant_dynamics(which, request, samples):
+    """M v̇ + C v + g = τ with the plant's own forward dynamics (the thesis' sign of g); on the
+    drive model the plant applies −D q̇ itself, so this holds only with D q̇ inside C v."""
+    robot = request.getfixturevalue("robot" if which == "lwr" else "drive_robot")
+    dynamics = Dynamics(robot.plant)
     plant = robot.plant
     context = plant.CreateDefaultContext()
     rng = np.random.default_rng(5)

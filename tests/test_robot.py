@@ -1,6 +1,7 @@
 """The LWR4+ model: clean parsing, actuators, data-sheet limits and kinematics, state checks."""
 
 import logging
+import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
@@ -241,3 +242,115 @@ braking: {{controller: {controller}, smoothing: oscillation_check}}
     assert result.q.shape[1] == 6
     assert result.summary["braked"] and not result.summary["collided"]
     assert result.summary["final_distance_m"] > 0.02
+
+
+# --- the drive-train model: the same arm plus gear ratios, rotor inertias, joint damping ------
+
+_DRAKE_NS = "{http://drake.mit.edu}"
+
+
+def _arm_without_drive_train(text: str) -> ET.Element:
+    """The URDF's XML with the drive-train elements taken out: drake:gear_ratio,
+    drake:rotor_inertia, <dynamics damping>, and the robot's name (ElementTree already drops the
+    header comment and the xmlns:drake declaration)."""
+    root = ET.fromstring(text)
+    root.attrib.pop("name")
+    for parent in root.iter():
+        for child in list(parent):
+            if child.tag in (_DRAKE_NS + "gear_ratio", _DRAKE_NS + "rotor_inertia"):
+                parent.remove(child)
+            elif child.tag == "dynamics":
+                child.attrib.pop("damping", None)
+                if not child.attrib and not len(child):
+                    parent.remove(child)
+    return root
+
+
+def _xml_diff(a: ET.Element, b: ET.Element, path: str = "") -> str | None:
+    """Where two element trees differ (tag, attributes, text, children), None if nowhere."""
+    here = f"{path}/{a.tag}[{a.attrib.get('name', '')}]"
+    if a.tag != b.tag or a.attrib != b.attrib:
+        return f"{here}: {a.tag} {a.attrib} != {b.tag} {b.attrib}"
+    if (a.text or "").strip() != (b.text or "").strip():
+        return f"{here}: text {a.text!r} != {b.text!r}"
+    if len(a) != len(b):
+        return f"{here}: {len(a)} children != {len(b)}: {[c.tag for c in a]} / {[c.tag for c in b]}"
+    for x, y in zip(a, b, strict=True):
+        if (diff := _xml_diff(x, y, here)) is not None:
+            return diff
+    return None
+
+
+def _urdf_texts(drive_train) -> tuple[str, str]:
+    return (
+        resolve_model_path(DEFAULT_MODEL).read_text(),
+        resolve_model_path(drive_train.model).read_text(),
+    )
+
+
+def test_drive_model_is_the_lwr_plus_its_drive_train(drive_train):
+    lwr, drive = _urdf_texts(drive_train)
+    assert ET.fromstring(drive).get("name") == "lwr4plus_drive"
+    assert _xml_diff(_arm_without_drive_train(lwr), _arm_without_drive_train(drive)) is None
+    # What was stripped is there: 7 gear ratios, 7 rotor inertias, 7 damped joints.
+    root = ET.fromstring(drive)
+    assert len(root.findall(f".//{_DRAKE_NS}gear_ratio")) == 7
+    assert len(root.findall(f".//{_DRAKE_NS}rotor_inertia")) == 7
+    assert len(root.findall("./joint/dynamics")) == 7
+
+
+@pytest.mark.parametrize(
+    ("old", "new"),
+    [
+        ('velocity="3.5604716741" effort="100"', 'velocity="3.5604716741" effort="90"'),
+        ('<mass value="1.6006"/>', '<mass value="1.6"/>'),  # an inertial value
+        ('<dynamics damping="0.12"/>', '<dynamics damping="0.12" friction="0.4"/>'),  # friction
+        ('<link name="lwr_flange"/>', '<link name="lwr_tool"/>'),  # a frame's name
+    ],
+)
+def test_drive_model_divergence_is_caught(drive_train, old, new):
+    """The comparison above can fail: a change to the drive file outside its drive train shows."""
+    lwr, drive = _urdf_texts(drive_train)
+    assert drive.count(old) == 1
+    changed = drive.replace(old, new)
+    assert _xml_diff(_arm_without_drive_train(lwr), _arm_without_drive_train(changed)) is not None
+
+
+def test_drive_model_parses_strictly_and_keeps_the_limits(drive_train, drive_robot, data_sheet):
+    plant = _strict_parse(str(resolve_model_path(drive_train.model)))
+    assert plant.num_actuators() == 7
+    lwr, limits = Robot.load().limits, drive_robot.limits
+    for field in ("position_lower", "position_upper", "velocity", "effort"):
+        np.testing.assert_array_equal(getattr(limits, field), getattr(lwr, field))
+    np.testing.assert_allclose(limits.effort, data_sheet.effort_limit_nm, rtol=1e-12)
+    np.testing.assert_allclose(
+        limits.velocity, np.deg2rad(data_sheet.velocity_limit_deg_s), rtol=1e-9
+    )
+    # Gear ratio and rotor inertia as written, per actuator (rotor side: τ_max is the joint's).
+    actuators = [plant.get_joint_actuator(i) for i in plant.GetJointActuatorIndices()]
+    assert [a.joint().name() for a in actuators] == data_sheet.joint_names
+    ratios = [a.default_gear_ratio() for a in actuators]
+    np.testing.assert_array_equal(ratios, drive_train.gear_ratio)
+    np.testing.assert_array_equal(
+        [a.default_rotor_inertia() for a in actuators], drive_train.rotor_inertia
+    )
+    np.testing.assert_array_equal(
+        [a.joint().default_damping() for a in actuators], drive_train.damping
+    )
+
+
+def test_drive_model_defaults(drive_robot):
+    """The LWR's frames, pose and sweep; damping gains by the rule its file states, 40 /s times
+    the diagonal of M (rotor inertia included) at the pose, rounded to 1 N·m·s/rad."""
+    from drake_brake.dynamics import Dynamics
+
+    lwr = Robot.load().defaults
+    d = drive_robot.defaults
+    assert (d.base_frame, d.ee_frame) == (lwr.base_frame, lwr.ee_frame)
+    assert (d.pose, d.sweep_centre, d.sweep_amplitude) == (
+        lwr.pose,
+        lwr.sweep_centre,
+        lwr.sweep_amplitude,
+    )
+    M = Dynamics(drive_robot.plant).mass_matrix(np.array(d.pose))
+    np.testing.assert_allclose(d.damping, 40.0 * np.diag(M), rtol=0, atol=0.5)
