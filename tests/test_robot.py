@@ -354,3 +354,13 @@ def test_drive_model_defaults(drive_robot):
     )
     M = Dynamics(drive_robot.plant).mass_matrix(np.array(d.pose))
     np.testing.assert_allclose(d.damping, 40.0 * np.diag(M), rtol=0, atol=0.5)
+
+
+def test_a_shipped_scenario_runs_on_the_drive_model(drive_train):
+    """Same frame, link and joint names: the sphere scenario runs unchanged on the drive arm."""
+    from drake_brake.runner import run
+    from drake_brake.scenario import load_scenario
+
+    result = run(load_scenario("sphere", override=f"robot: {{model: '{drive_train.model}'}}"))
+    assert result.summary["braked"] and not result.summary["collided"]
+    assert result.summary["final_distance_m"] > 0.045  # ε = 0.05 m, one tick's approach less
