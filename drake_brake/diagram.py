@@ -1,10 +1,15 @@
 """The integrated diagram (thesis fig 5.1), built by one factory from a Scenario.
 
-    plant.state ─┬─> NominalController ───────────> TorqueSwitch.nominal_actuation ─┐
-                 ├─> BrakingController ───────────> TorqueSwitch.braking_actuation  │
-                 └─> BrakingTrajectoryPredictor ──> BrakingTrigger.prediction       │
-                                    BrakingTrigger.fired ─> TorqueSwitch.fired      │
-    plant.actuation <───────────────────────────────────────── TorqueSwitch.actuation┘
+    plant.state ─> MeasuredState ─┬─> NominalController ─────> TorqueSwitch.nominal_actuation ─┐
+                                  └─> StateEstimator ─┬─> BrakingController ─> .braking_actuation │
+                 (command: TorqueSwitch.actuation) ─┘ └─> BrakingTrajectoryPredictor          │
+                                BrakingTrajectoryPredictor ─> BrakingTrigger ─> .fired        │
+    plant.actuation <─ ActuationDelay <─────────────────────────────────── TorqueSwitch.actuation┘
+
+MeasuredState (scenario.sensing) and ActuationDelay (scenario.actuation) are the world between
+the arm and the controllers; the StateEstimator is the safety layer's compensation of the
+latency it is told of (sensing/actuation.assumed_latency_ticks, by default the true ones). With
+no latency, resolution or noise they pass their inputs through unchanged, bit for bit.
 
 Two worlds come from one builder (scene/world.py). The simulated one is what the arm moves in:
 a continuous plant (the runner integrates it with error control), robot–obstacle contact
@@ -20,22 +25,27 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable
 
+import numpy as np
 from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, SceneGraph
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import Diagram, DiagramBuilder, OutputPort
 from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
 from drake_brake.braking import BrakingLaw, make_law
+from drake_brake.dynamics import Dynamics
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.prediction import Predictor, make_predictor
 from drake_brake.robot import Robot, load_defaults
 from drake_brake.scenario import Scenario
 from drake_brake.scene import Clearance, add_world
 from drake_brake.systems import (
+    ActuationDelay,
     BrakingController,
     BrakingTrajectoryPredictor,
     BrakingTrigger,
+    MeasuredState,
     NominalController,
+    StateEstimator,
     TorqueSwitch,
 )
 
@@ -64,8 +74,12 @@ class Handles:
     predictor: BrakingTrajectoryPredictor | None
     trigger: BrakingTrigger | None
     switch: TorqueSwitch | None
+    estimator: StateEstimator | None
     loggers: dict[str, VectorLogSink]
     visualizer: MeshcatVisualizer | None
+    # Between the plant and the controllers (None when built with bypass_io).
+    measured_state: MeasuredState | None = None
+    actuation_delay: ActuationDelay | None = None
 
     @property
     def robot(self) -> Robot:
@@ -135,10 +149,17 @@ def add_safety_layer(
     nominal_actuation: OutputPort,
     *,
     predictor_factory: PredictorFactory | None = None,
-) -> tuple[BrakingLaw, BrakingController, BrakingTrajectoryPredictor, BrakingTrigger, TorqueSwitch]:
-    """The braking controller, predictor, trigger and switch, wired between `state` and the
-    switch's `actuation` output (connect that to the plant). The law is built once and shared by
-    the controller and the predictor."""
+) -> tuple[
+    BrakingLaw,
+    BrakingController,
+    BrakingTrajectoryPredictor,
+    BrakingTrigger,
+    TorqueSwitch,
+    StateEstimator,
+]:
+    """The state estimator, braking controller, predictor, trigger and switch, wired between
+    `state` (measured) and the switch's `actuation` output (to the plant, through the actuation
+    delay). The controller and the predictor share the law and read the estimator's state."""
     robot, period = model.robot, scenario.control_period
     if not model.clearance.pairs:
         raise DrakeBrakeError(
@@ -169,13 +190,17 @@ def add_safety_layer(
         BrakingTrigger(clearance=model.clearance, threshold=scenario.threshold, period=period),
     )
     switch = builder.AddNamedSystem("torque_switch", TorqueSwitch(n=robot.n))
-    builder.Connect(state, braking.GetInputPort("state"))
-    builder.Connect(state, predictor.GetInputPort("state"))
+    estimator = add_state_estimator(
+        builder, scenario, robot, state, switch.GetOutputPort("actuation")
+    )
+    estimated = estimator.GetOutputPort("estimated_state")
+    builder.Connect(estimated, braking.GetInputPort("state"))
+    builder.Connect(estimated, predictor.GetInputPort("state"))
     builder.Connect(predictor.GetOutputPort("prediction"), trigger.GetInputPort("prediction"))
     builder.Connect(nominal_actuation, switch.GetInputPort("nominal_actuation"))
     builder.Connect(braking.GetOutputPort("actuation"), switch.GetInputPort("braking_actuation"))
     builder.Connect(trigger.GetOutputPort("fired"), switch.GetInputPort("fired"))
-    return law, braking, predictor, trigger, switch
+    return law, braking, predictor, trigger, switch, estimator
 
 
 def add_to_builder(
@@ -184,10 +209,12 @@ def add_to_builder(
     *,
     meshcat: Meshcat | None = None,
     predictor_factory: PredictorFactory | None = None,
+    bypass_io: bool = False,
 ) -> Handles:
     """Adds the whole closed loop for `scenario` to `builder` (Meshcat only when given one), for
     a caller who adds systems of their own before building. `predictor_factory(robot, law)`
-    replaces the scenario's predictor with one of the caller's."""
+    replaces the scenario's predictor with one of the caller's. `bypass_io` (a reference, for
+    perfect sensing and actuation only) leaves out MeasuredState and ActuationDelay."""
     scenario.validate()
     period = scenario.control_period
     model = make_model(scenario)
@@ -195,12 +222,13 @@ def add_to_builder(
     plant = world.plant
     nominal = add_nominal_controller(builder, scenario, model.robot)
     state = plant.get_state_output_port()
+    loggers = {"state": LogVectorOutput(state, builder, publish_period=period)}  # the truth
+    measured_state, state = _sensing(builder, scenario, model.robot, state, bypass=bypass_io)
     builder.Connect(state, nominal.GetInputPort("state"))
-    loggers = {"state": LogVectorOutput(state, builder, publish_period=period)}
-    law = braking = predictor = trigger = switch = None
+    law = braking = predictor = trigger = switch = estimator = None
     actuation = nominal.GetOutputPort("actuation")
     if scenario.braking_enabled:
-        law, braking, predictor, trigger, switch = add_safety_layer(
+        law, braking, predictor, trigger, switch, estimator = add_safety_layer(
             builder, scenario, model, state, actuation, predictor_factory=predictor_factory
         )
         actuation = switch.GetOutputPort("actuation")
@@ -209,7 +237,9 @@ def add_to_builder(
         loggers["compute_time"] = LogVectorOutput(
             predictor.GetOutputPort("compute_time"), builder, period
         )
+    actuation_delay, actuation = _actuation(builder, scenario, model.robot, actuation, bypass_io)
     builder.Connect(actuation, plant.get_actuation_input_port())
+    # The torque at the motors (with an actuation delay, the command of L ticks before).
     loggers["actuation"] = LogVectorOutput(actuation, builder, publish_period=period)
     visualizer = None
     if meshcat is not None:
@@ -225,8 +255,11 @@ def add_to_builder(
         predictor=predictor,
         trigger=trigger,
         switch=switch,
+        estimator=estimator,
         loggers=loggers,
         visualizer=visualizer,
+        measured_state=measured_state,
+        actuation_delay=actuation_delay,
     )
 
 
@@ -235,12 +268,126 @@ def make_diagram(
     *,
     meshcat: Meshcat | None = None,
     predictor_factory: PredictorFactory | None = None,
+    bypass_io: bool = False,
 ) -> tuple[Diagram, Handles]:
-    """Builds the whole closed loop for `scenario`; Meshcat only when given one."""
+    """Builds the whole closed loop for `scenario`; Meshcat only when given one (`bypass_io`:
+    see add_to_builder)."""
     builder = DiagramBuilder()
     handles = add_to_builder(
-        builder, scenario, meshcat=meshcat, predictor_factory=predictor_factory
+        builder,
+        scenario,
+        meshcat=meshcat,
+        predictor_factory=predictor_factory,
+        bypass_io=bypass_io,
     )
     diagram = builder.Build()
     diagram.set_name(f"drake_brake_{scenario.name}")
     return diagram, handles
+
+
+# --- between the plant and the controllers -------------------------------------------------------
+
+
+def _resting_state(scenario: Scenario, robot: Robot) -> tuple[np.ndarray, np.ndarray]:
+    """[q0; 0] at motion.initial, and the torque g(q0) that holds the arm at rest there: what the
+    sensors read and the motors ran before t = 0."""
+    q0 = np.asarray(scenario.motion.initial, dtype=float)
+    g = Dynamics(robot.plant).terms(q0, np.zeros(robot.n))[2]
+    return np.concatenate([q0, np.zeros(robot.n)]), g
+
+
+def _sensing(builder, scenario, robot, state, *, bypass: bool):
+    """(MeasuredState, its output), or (None, `state`) when bypassed (perfect sensing only)."""
+    if bypass:
+        check_perfect_io(scenario)
+        return None, state
+    measured = add_measured_state(builder, scenario, robot, state)
+    return measured, measured.GetOutputPort("measured_state")
+
+
+def _actuation(builder, scenario, robot, actuation, bypass: bool):
+    """(ActuationDelay, its output), or (None, `actuation`) when bypassed."""
+    if bypass:
+        return None, actuation
+    delay = add_actuation_delay(builder, scenario, robot, actuation)
+    return delay, delay.GetOutputPort("delayed_actuation")
+
+
+def add_measured_state(
+    builder: DiagramBuilder, scenario: Scenario, robot: Robot, state: OutputPort
+) -> MeasuredState:
+    """The MeasuredState of scenario.sensing, its input connected to `state`."""
+    sensing = scenario.sensing
+    x0, _ = _resting_state(scenario, robot)
+    measured = builder.AddNamedSystem(
+        "measured_state",
+        MeasuredState(
+            n=robot.n,
+            period=scenario.control_period,
+            latency_ticks=sensing.latency_ticks,
+            position_resolution=sensing.position_resolution,
+            position_noise=sensing.position_noise,
+            velocity_noise=sensing.velocity_noise,
+            seed=sensing.seed,
+            initial_state=x0,
+        ),
+    )
+    builder.Connect(state, measured.GetInputPort("state"))
+    return measured
+
+
+def add_actuation_delay(
+    builder: DiagramBuilder, scenario: Scenario, robot: Robot, actuation: OutputPort
+) -> ActuationDelay:
+    """The ActuationDelay of scenario.actuation, its input connected to `actuation`."""
+    _, g = _resting_state(scenario, robot)
+    delay = builder.AddNamedSystem(
+        "actuation_delay",
+        ActuationDelay(
+            n=robot.n,
+            period=scenario.control_period,
+            latency_ticks=scenario.actuation.latency_ticks,
+            initial=g,
+        ),
+    )
+    builder.Connect(actuation, delay.GetInputPort("actuation"))
+    return delay
+
+
+def add_state_estimator(
+    builder: DiagramBuilder,
+    scenario: Scenario,
+    robot: Robot,
+    measured: OutputPort,
+    command: OutputPort,
+) -> StateEstimator:
+    """The safety layer's StateEstimator over the latency it is told of, between `measured` and
+    the controllers; `command` is the commanded torque (the switch's output)."""
+    _, g = _resting_state(scenario, robot)
+    estimator = builder.AddNamedSystem(
+        "state_estimator",
+        StateEstimator(
+            plant=robot.plant,
+            period=scenario.control_period,
+            latency_ticks=scenario.assumed_latency_ticks(),
+            initial_command=g,
+        ),
+    )
+    builder.Connect(measured, estimator.GetInputPort("measured_state"))
+    builder.Connect(command, estimator.GetInputPort("command"))
+    return estimator
+
+
+def check_perfect_io(scenario: Scenario) -> None:
+    """bypass_io stands for systems that do nothing: refused unless sensing and actuation are."""
+    s, a = scenario.sensing, scenario.actuation
+    if (s.latency_ticks, s.position_resolution, s.position_noise, s.velocity_noise) != (
+        0,
+        0,
+        0,
+        0,
+    ) or a.latency_ticks != 0:
+        raise DrakeBrakeError(
+            "bypass_io: only for perfect sensing and actuation (every latency, resolution and "
+            "noise 0)"
+        )

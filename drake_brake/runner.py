@@ -205,6 +205,7 @@ def summarize(r: RunResult) -> dict:
         "collided": bool(r.distance[k] < 0.0),
         "final_ee_m": [float(c) for c in r.ee[-1]],
         "peak_joint_velocity_ratio": float(np.max(np.abs(r.v) / r.velocity_limit)),
+        "peak_joint_velocity_ratio_braking": _peak_after(r, r.trigger_time),
         "simulated_time_s": simulated,
         "wall_time_s": r.wall_time,
         "real_time_factor": simulated / r.wall_time if r.wall_time > 0 else None,
@@ -217,11 +218,48 @@ def summarize(r: RunResult) -> dict:
         "prediction_overruns": int(np.count_nonzero(compute > s.control_period)),
         "prediction_ticks": int(compute.size),
         "recording": None,
+        **_io_summary(s),
     }
     if r.trigger_time is not None and np.any(r.fired > 0.5):
         i = int(np.argmax(r.fired > 0.5))  # the d̂ that fired the trigger
         summary["predicted_distance_at_trigger_m"] = _num(float(r.predicted_distance[i]))
     return summary
+
+
+def _peak_after(r: RunResult, t0: float | None) -> float | None:
+    """Largest |q̇_i|/q̇_max,i from t0 on (None without t0)."""
+    if t0 is None:
+        return None
+    after = r.t >= t0
+    return float(np.max(np.abs(r.v[after]) / r.velocity_limit)) if np.any(after) else None
+
+
+def _io_summary(s: Scenario) -> dict:
+    """The sensing and actuation that were active, and whether the latency stayed within what the
+    safety layer was told of (and compensates): beyond it, the run shows what happens, nothing
+    the safety layer vouches for."""
+    sensing, actuation = s.sensing, s.actuation
+    exceeded = sensing.latency_ticks > sensing.assumed() or (
+        actuation.latency_ticks > actuation.assumed()
+    )
+    return {
+        "sensing": {
+            "latency_ticks": sensing.latency_ticks,
+            "assumed_latency_ticks": sensing.assumed(),
+            "position_resolution_rad": sensing.position_resolution,
+            "position_noise_rad": sensing.position_noise,
+            "velocity_noise_rad_s": sensing.velocity_noise,
+            "seed": sensing.seed,
+        },
+        "actuation": {
+            "latency_ticks": actuation.latency_ticks,
+            "assumed_latency_ticks": actuation.assumed(),
+        },
+        "latency_ticks": s.latency_ticks(),
+        "assumed_latency_ticks": s.assumed_latency_ticks(),
+        # True latency (measurement or actuation) longer than the safety layer compensates.
+        "latency_bound_exceeded": bool(exceeded),
+    }
 
 
 def format_summary(summary: dict) -> str:
@@ -244,6 +282,22 @@ def format_summary(summary: dict) -> str:
         f"{f('prediction_compute_ms_p99', ' ms', '{:.3f}')} p99, "
         f"{summary['prediction_overruns']} of {summary['prediction_ticks']} ticks over the period",
     ]
+    sensing, actuation = summary.get("sensing"), summary.get("actuation")
+    if sensing is not None and actuation is not None:
+        lines.append(
+            f"  sensing: latency {sensing['latency_ticks']} ticks (compensated "
+            f"{sensing['assumed_latency_ticks']}), resolution "
+            f"{sensing['position_resolution_rad']:g} rad, noise σ_q "
+            f"{sensing['position_noise_rad']:g} rad, σ_v {sensing['velocity_noise_rad_s']:g} "
+            f"rad/s (seed {sensing['seed']}); actuation: latency {actuation['latency_ticks']} "
+            f"ticks (compensated {actuation['assumed_latency_ticks']})"
+        )
+    if summary.get("latency_bound_exceeded"):
+        lines.append(
+            f"  WARNING: latency beyond the declared bound ({summary['latency_ticks']} ticks, the "
+            f"safety layer compensates {summary['assumed_latency_ticks']}): this run is outside "
+            "what the safety layer covers"
+        )
     if summary.get("recording"):
         lines.append(f"  recording: {summary['recording']}")
     return "\n".join(lines)

@@ -114,6 +114,12 @@ class Sensing:
     position_noise: float = 0.0  # rad, σ of Gaussian noise on q, ≥ 0
     velocity_noise: float = 0.0  # rad/s, σ of Gaussian noise on q̇, ≥ 0
     seed: int = 0  # of the noise
+    # The latency_ticks the safety layer is told of and compensates (-1: the true one). Set it
+    # below latency_ticks to run beyond the declared bound.
+    assumed_latency_ticks: int = -1
+
+    def assumed(self) -> int:
+        return self.latency_ticks if self.assumed_latency_ticks < 0 else self.assumed_latency_ticks
 
 
 @dataclasses.dataclass
@@ -121,6 +127,11 @@ class Actuation:
     """Between the controllers and the plant."""
 
     latency_ticks: int = 0  # control periods between a torque command and the motors, ≥ 0
+    # The latency_ticks the safety layer is told of and compensates (-1: the true one).
+    assumed_latency_ticks: int = -1
+
+    def assumed(self) -> int:
+        return self.latency_ticks if self.assumed_latency_ticks < 0 else self.assumed_latency_ticks
 
 
 @dataclasses.dataclass
@@ -169,6 +180,14 @@ class Scenario:
     sensing: Sensing = dataclasses.field(default_factory=Sensing)
     actuation: Actuation = dataclasses.field(default_factory=Actuation)
     known: Known = dataclasses.field(default_factory=Known)
+
+    def latency_ticks(self) -> int:
+        """The true total latency, measurement + actuation, in control periods."""
+        return self.sensing.latency_ticks + self.actuation.latency_ticks
+
+    def assumed_latency_ticks(self) -> int:
+        """The total latency the safety layer is told of and compensates."""
+        return self.sensing.assumed() + self.actuation.assumed()
 
     def validate(self) -> "Scenario":
         """Raises DrakeBrakeError naming the first bad field and its allowed range."""
@@ -230,6 +249,15 @@ class Scenario:
             if not (isinstance(value, int) and 0 <= value <= MAX_LATENCY_TICKS):
                 raise DrakeBrakeError(
                     f"{field} must be an integer in [0, {MAX_LATENCY_TICKS}], got {value}"
+                )
+        for field, value in (
+            ("sensing.assumed_latency_ticks", s.assumed_latency_ticks),
+            ("actuation.assumed_latency_ticks", self.actuation.assumed_latency_ticks),
+        ):
+            if not (isinstance(value, int) and -1 <= value <= MAX_LATENCY_TICKS):
+                raise DrakeBrakeError(
+                    f"{field} must be -1 (the true latency) or an integer in "
+                    f"[0, {MAX_LATENCY_TICKS}], got {value}"
                 )
         for field, value, unit in (
             ("sensing.position_resolution", s.position_resolution, "rad"),

@@ -7,6 +7,7 @@ from pydrake.geometry import Meshcat, Role
 import drake_brake.robot
 from drake_brake.diagram import make_diagram, make_model
 from drake_brake.errors import DrakeBrakeError
+from drake_brake.runner import collect, make_simulator, run
 from drake_brake.scenario import load_scenario
 from drake_brake.scene import add_world
 
@@ -48,10 +49,9 @@ def test_systems_and_wiring(built):
     assert h.plant.time_step() == 0.0  # continuous: the runner integrates it (RK3)
     assert h.visualizer is None
     assert set(h.loggers) >= {"state", "actuation", "predicted_distance", "fired"}
-    # The switch drives the plant; the trigger feeds the switch.
+    # The switch drives the plant (through the actuation delay); the trigger feeds the switch.
     connections = _connections(diagram)
     plant_name = h.plant.get_name()
-    assert connections[(plant_name, "actuation")] == ("torque_switch", "actuation")
     assert connections[("torque_switch", "fired")] == ("trigger", "fired")
     assert connections[("torque_switch", "nominal_actuation")] == (
         "nominal_controller",
@@ -62,8 +62,46 @@ def test_systems_and_wiring(built):
         "actuation",
     )
     assert connections[("trigger", "prediction")] == ("predictor", "prediction")
-    for system in ("nominal_controller", "braking_controller", "predictor"):
-        assert connections[(system, "state")] == (plant_name, "state")
+    # Sensing and actuation between the plant and the controllers; the safety layer reads the
+    # state estimator (its latency compensation), the nominal controller the measured state.
+    assert connections[(plant_name, "actuation")] == ("actuation_delay", "delayed_actuation")
+    assert connections[("actuation_delay", "actuation")] == ("torque_switch", "actuation")
+    assert connections[("measured_state", "state")] == (plant_name, "state")
+    assert connections[("nominal_controller", "state")] == ("measured_state", "measured_state")
+    assert connections[("state_estimator", "measured_state")] == (
+        "measured_state",
+        "measured_state",
+    )
+    assert connections[("state_estimator", "command")] == ("torque_switch", "actuation")
+    for system in ("braking_controller", "predictor"):
+        assert connections[(system, "state")] == ("state_estimator", "estimated_state")
+    assert h.loggers["state"].get_input_port().size() == 14  # the true state is logged
+
+
+def test_perfect_sensing_and_actuation_change_nothing(sphere):
+    """With every latency, resolution and noise 0 the run is the run without those systems,
+    to the digit (Drake's event ordering: consumers at t_k see x(t_k) and the command of t_k
+    reaches the plant at t_k, as before)."""
+    with_io = run(sphere).summary
+    diagram, h = make_diagram(sphere, bypass_io=True)
+    assert h.measured_state is None and h.actuation_delay is None
+    simulator = make_simulator(diagram, h, sphere)
+    simulator.AdvanceTo(sphere.duration)
+    bypassed = collect(sphere, h, simulator.get_context(), wall_time=0.0).summary
+    timing = {"wall_time_s", "real_time_factor", "recording"} | {
+        k for k in bypassed if k.startswith("prediction_")
+    }
+    assert {k: v for k, v in with_io.items() if k not in timing} == {
+        k: v for k, v in bypassed.items() if k not in timing
+    }
+    assert with_io["trigger_time_s"] == 1.924
+    assert round(with_io["final_distance_m"], 4) == 0.0498
+
+
+def test_bypass_is_only_for_perfect_io(sphere):
+    noisy = load_scenario("sphere", override="sensing: {velocity_noise: 0.01}")
+    with pytest.raises(DrakeBrakeError, match="bypass_io: only for perfect sensing"):
+        make_diagram(noisy, bypass_io=True)
 
 
 def test_controller_and_predictor_share_one_law_at_the_control_period():
@@ -80,7 +118,12 @@ def test_braking_disabled_leaves_the_nominal_controller_alone(sphere):
     diagram, h = make_diagram(s)
     assert h.trigger is None and h.predictor is None and h.braking is None and h.switch is None
     connections = _connections(diagram)
-    assert connections[(h.plant.get_name(), "actuation")] == ("nominal_controller", "actuation")
+    assert connections[(h.plant.get_name(), "actuation")] == (
+        "actuation_delay",
+        "delayed_actuation",
+    )
+    assert connections[("actuation_delay", "actuation")] == ("nominal_controller", "actuation")
+    assert h.estimator is None
 
 
 def test_the_arm_passes_through_obstacles_but_distances_see_them(built, sphere):

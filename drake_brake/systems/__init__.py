@@ -1,12 +1,18 @@
 """LeafSystems: thin wrappers over the braking laws and predictors."""
 
+from drake_brake.systems.actuation_delay import ActuationDelay
 from drake_brake.systems.braking_controller import BrakingController
+from drake_brake.systems.measured_state import MeasuredState
 from drake_brake.systems.nominal_controller import NominalController
 from drake_brake.systems.predictor import BrakingTrajectoryPredictor, PredictionResult
+from drake_brake.systems.state_estimator import StateEstimator
 from drake_brake.systems.torque_switch import TorqueSwitch
 from drake_brake.systems.trigger import BrakingTrigger
 
 __all__ = [
+    "ActuationDelay",
+    "MeasuredState",
+    "StateEstimator",
     "BrakingController",
     "NominalController",
     "BrakingTrajectoryPredictor",
