@@ -3,13 +3,22 @@ torques; in the closed loop, braking with latency as stable and as short of ε a
 
 import numpy as np
 import pytest
+from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.analysis import Simulator
+from pydrake.systems.framework import DiagramBuilder
 
+from drake_brake.braking import BrakingParams, make_law
 from drake_brake.dynamics import Dynamics
 from drake_brake.errors import DrakeBrakeError
+from drake_brake.robot import DEFAULT_MODEL, add_robot
 from drake_brake.runner import format_summary, run
 from drake_brake.scenario import load_scenario
-from drake_brake.systems import StateEstimator
+from drake_brake.systems import (
+    ActuationDelay,
+    BrakingController,
+    MeasuredState,
+    StateEstimator,
+)
 from drake_brake.systems.state_estimator import extrapolate
 
 DT = 0.001
@@ -126,3 +135,49 @@ def test_latency_beyond_the_declared_bound_is_reported():
     assert "WARNING" not in format_summary(told)
     # Uncompensated ticks cost distance: the arm stops measurably closer than ε.
     assert beyond["final_distance_m"] < told["final_distance_m"] - 0.002
+
+
+def brake_from(robot, law, x0, *, sensing, actuation, assumed, duration=0.3):
+    """The braking controller alone on a continuous plant, behind the sensing/actuation systems
+    and the estimator; returns |q̇| at the end, rad/s."""
+    builder = DiagramBuilder()
+    plant = builder.AddSystem(MultibodyPlant(0.0))
+    add_robot(plant, model=DEFAULT_MODEL, base_frame="")
+    plant.Finalize()
+    measured = builder.AddSystem(
+        MeasuredState(n=7, period=DT, latency_ticks=sensing, initial_state=x0)
+    )
+    estimator = builder.AddSystem(
+        StateEstimator(plant=robot.plant, period=DT, latency_ticks=assumed)
+    )
+    braking = builder.AddSystem(BrakingController(plant=robot.plant, law=law))
+    delay = builder.AddSystem(ActuationDelay(n=7, period=DT, latency_ticks=actuation))
+    builder.Connect(plant.get_state_output_port(), measured.get_input_port())
+    builder.Connect(measured.get_output_port(), estimator.GetInputPort("measured_state"))
+    builder.Connect(braking.get_output_port(), estimator.GetInputPort("command"))
+    builder.Connect(estimator.get_output_port(), braking.get_input_port())
+    builder.Connect(braking.get_output_port(), delay.get_input_port())
+    builder.Connect(delay.get_output_port(), plant.get_actuation_input_port())
+    simulator = Simulator(builder.Build())
+    simulator.get_mutable_integrator().set_maximum_step_size(DT)
+    context = plant.GetMyMutableContextFromRoot(simulator.get_mutable_context())
+    plant.SetPositionsAndVelocities(context, x0)
+    simulator.AdvanceTo(duration)
+    return np.abs(plant.GetVelocities(context))
+
+
+def test_uncompensated_latency_keeps_braking_from_coming_to_rest(robot, braking_states):
+    """Algorithm 3's dead-beat step on a one-tick-old velocity never brings the arm to rest;
+    compensated (told the latency) it stops as without latency."""
+    law = make_law(
+        BrakingParams(controller="simultaneous", smoothing="oscillation_check"),
+        effort_limit=robot.limits.effort,
+        control_period=DT,
+    )
+    rest = 0.01  # rad/s, the scenarios' rest_velocity
+    for q0, v0 in braking_states[:2]:
+        x0 = np.concatenate([q0, v0])
+        assert brake_from(robot, law, x0, sensing=0, actuation=0, assumed=0).max() < rest
+        assert brake_from(robot, law, x0, sensing=1, actuation=0, assumed=0).max() > 2 * rest
+        assert brake_from(robot, law, x0, sensing=1, actuation=0, assumed=1).max() < rest
+        assert brake_from(robot, law, x0, sensing=1, actuation=1, assumed=2).max() < rest
