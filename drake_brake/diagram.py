@@ -35,9 +35,11 @@ from drake_brake.systems import (
     BrakingController,
     BrakingTrajectoryPredictor,
     BrakingTrigger,
+    JointFriction,
     NominalController,
     TorqueSwitch,
 )
+from drake_brake.truth import model_hook, truth_hook
 
 PredictorFactory = Callable[[Robot, BrakingLaw], Predictor]
 
@@ -55,7 +57,7 @@ class SafetyModel:
 class Handles:
     """The parts of the built diagram a runner or a test needs."""
 
-    plant: MultibodyPlant  # the simulated arm
+    plant: MultibodyPlant  # the simulated arm (the truth)
     scene_graph: SceneGraph
     model: SafetyModel
     nominal: NominalController
@@ -66,6 +68,7 @@ class Handles:
     switch: TorqueSwitch | None
     loggers: dict[str, VectorLogSink]
     visualizer: MeshcatVisualizer | None
+    friction: JointFriction | None = None  # the truth's joint friction (None: none)
 
     @property
     def robot(self) -> Robot:
@@ -77,6 +80,8 @@ class Handles:
 
 
 def _add_world(builder: DiagramBuilder, scenario: Scenario, *, robot_pushed: bool):
+    """The simulated world (robot_pushed=False) is the truth: scenario.truth's payload and mass
+    scale; the safety model (True) carries the payload it is told of (truth.py)."""
     return add_world(
         builder,
         model=scenario.robot.model,
@@ -84,11 +89,36 @@ def _add_world(builder: DiagramBuilder, scenario: Scenario, *, robot_pushed: boo
         obstacles=scenario.scene.obstacles,
         directives=scenario.scene.directives,
         robot_pushed=robot_pushed,
+        before_finalize=model_hook(scenario) if robot_pushed else truth_hook(scenario),
     )
 
 
+def add_joint_friction(
+    builder: DiagramBuilder, scenario: Scenario, plant: MultibodyPlant
+) -> JointFriction | None:
+    """The truth's joint friction on the simulated plant (None when truth.friction gives none)."""
+    friction = scenario.truth.friction
+    if not (friction.coulomb or friction.viscous):
+        return None
+    system = builder.AddNamedSystem(
+        "joint_friction",
+        JointFriction(
+            n=plant.num_velocities(),
+            coulomb=friction.coulomb,
+            viscous=friction.viscous,
+            smoothing=friction.smoothing,
+        ),
+    )
+    builder.Connect(plant.get_state_output_port(), system.GetInputPort("state"))
+    builder.Connect(
+        system.GetOutputPort("generalized_force"), plant.get_applied_generalized_force_input_port()
+    )
+    return system
+
+
 def make_model(scenario: Scenario) -> SafetyModel:
-    """The safety layer's model of the scenario's robot and obstacles (parsed once)."""
+    """The safety layer's model of the scenario's robot and obstacles (parsed once), with the
+    payload it is told of: the midpoint of known.payload_mass (truth.known_payload)."""
     builder = DiagramBuilder()
     world = _add_world(builder, scenario, robot_pushed=True)
     diagram = builder.Build()
@@ -152,8 +182,16 @@ def add_safety_layer(
         control_period=period,
         default_damping=robot.defaults.damping or None,
     )
+    hold = scenario.hold
     braking = builder.AddNamedSystem(
-        "braking_controller", BrakingController(plant=robot.plant, law=law)
+        "braking_controller",
+        BrakingController(
+            plant=robot.plant,
+            law=law,
+            rest_velocity=scenario.rest_velocity if hold.enabled else None,
+            hold_frequency=hold.frequency,
+            hold_damping_ratio=hold.damping_ratio,
+        ),
     )
     if predictor_factory is not None:
         prediction = predictor_factory(robot, law)
@@ -175,6 +213,8 @@ def add_safety_layer(
     builder.Connect(nominal_actuation, switch.GetInputPort("nominal_actuation"))
     builder.Connect(braking.GetOutputPort("actuation"), switch.GetInputPort("braking_actuation"))
     builder.Connect(trigger.GetOutputPort("fired"), switch.GetInputPort("fired"))
+    if hold.enabled:
+        builder.Connect(trigger.GetOutputPort("fired"), braking.GetInputPort("fired"))
     return law, braking, predictor, trigger, switch
 
 
@@ -193,6 +233,7 @@ def add_to_builder(
     model = make_model(scenario)
     world = _add_world(builder, scenario, robot_pushed=False)
     plant = world.plant
+    friction = add_joint_friction(builder, scenario, plant)
     nominal = add_nominal_controller(builder, scenario, model.robot)
     state = plant.get_state_output_port()
     builder.Connect(state, nominal.GetInputPort("state"))
@@ -227,6 +268,7 @@ def add_to_builder(
         switch=switch,
         loggers=loggers,
         visualizer=visualizer,
+        friction=friction,
     )
 
 

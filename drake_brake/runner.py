@@ -218,10 +218,25 @@ def summarize(r: RunResult) -> dict:
         "prediction_ticks": int(compute.size),
         "recording": None,
     }
+    summary.update(_drift_after_rest(r))
     if r.trigger_time is not None and np.any(r.fired > 0.5):
         i = int(np.argmax(r.fired > 0.5))  # the d̂ that fired the trigger
         summary["predicted_distance_at_trigger_m"] = _num(float(r.predicted_distance[i]))
     return summary
+
+
+def _drift_after_rest(r: RunResult) -> dict:
+    """How far the arm moved after it came to rest (stop_time) until the end of the run: the
+    largest end-effector displacement from the rest pose (m) and the largest joint displacement
+    (rad); None without a stop. A stop that holds keeps both near zero."""
+    if r.stop_time is None:
+        return {"drift_after_rest_m": None, "drift_after_rest_rad": None}
+    k = int(np.searchsorted(r.t, r.stop_time))
+    ee, q = r.ee[k:] - r.ee[k], r.q[k:] - r.q[k]
+    return {
+        "drift_after_rest_m": float(np.max(np.linalg.norm(ee, axis=1))),
+        "drift_after_rest_rad": float(np.max(np.abs(q))),
+    }
 
 
 def format_summary(summary: dict) -> str:
@@ -238,6 +253,8 @@ def format_summary(summary: dict) -> str:
         f"  distance robot–obstacle: min {f('min_distance_m', ' m')} at "
         f"{f('min_distance_time_s', ' s', '{:.3f}')}, final {f('final_distance_m', ' m')}, "
         f"collided: {summary['collided']}",
+        f"  drift after rest: {f('drift_after_rest_m', ' m', '{:.2e}')} at the end effector, "
+        f"{f('drift_after_rest_rad', ' rad', '{:.2e}')} at the joints",
         f"  simulated {f('simulated_time_s', ' s', '{:.3f}')} in {f('wall_time_s', ' s', '{:.2f}')}"
         f" (real-time factor {f('real_time_factor', '', '{:.3f}')}); prediction "
         f"{f('prediction_compute_ms_median', ' ms', '{:.3f}')} median, "

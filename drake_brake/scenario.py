@@ -82,7 +82,8 @@ class Payload:
 
     mass: float = 0.0  # kg, ≥ 0 (0: none)
     com: list[float] = _vec(0.0, 0.0, 0.0)  # m, its centre of mass in the end-effector frame
-    # kg·m², principal moments about the centre of mass, along the end-effector frame's axes, ≥ 0
+    # kg·m², principal moments about the centre of mass, along the end-effector frame's axes, ≥ 0,
+    # each at most the sum of the other two (a rigid body's); all 0 for a point mass.
     inertia: list[float] = _vec(0.0, 0.0, 0.0)
 
 
@@ -103,6 +104,19 @@ class Truth:
     payload: Payload = dataclasses.field(default_factory=Payload)
     friction: Friction = dataclasses.field(default_factory=Friction)
     mass_scale: float = 1.0  # every link's mass and inertia × this, > 0 (a model error)
+
+
+@dataclasses.dataclass
+class Hold:
+    """The stop that holds: once the trigger has fired and the arm is at rest (every
+    |q̇_i| ≤ rest_velocity), the braking controller latches "holding" and from then on sends
+    τ = M(q)(ω²(q_hold − q) − 2ζω q̇) + C q̇ + g(q), clipped to ±braking.limit_scale·τ_max: a
+    position hold at the stop configuration with gravity compensation, as the real LWR's
+    controlled stop before its brakes engage. It never releases by itself."""
+
+    enabled: bool = True  # false: the braking law goes on after rest (the arm may sag)
+    frequency: float = 200.0  # ω, rad/s, in (0, 0.5 / control_period]
+    damping_ratio: float = 1.0  # ζ, unitless, > 0
 
 
 @dataclasses.dataclass
@@ -149,6 +163,8 @@ class Scenario:
     braking: BrakingParams = dataclasses.field(default_factory=BrakingParams)
     # False: the nominal motion runs unguarded (no predictor, no trigger) — to show the collision.
     braking_enabled: bool = True
+    # After the stop: the position hold the braking controller switches to at rest.
+    hold: Hold = dataclasses.field(default_factory=Hold)
     predictor: PredictorConfig = dataclasses.field(default_factory=PredictorConfig)
     # ε, m, ≥ 0: brake when the predicted minimum robot–obstacle distance is ≤ ε.
     threshold: float = 0.05
@@ -202,6 +218,7 @@ class Scenario:
         if self.scene.directives:
             resolve_directives(self.scene.directives)
         self._validate_motion()
+        self._validate_hold()
         self._validate_imperfections()
         return self
 
@@ -209,9 +226,19 @@ class Scenario:
         payload = self.truth.payload
         require(payload.mass >= 0, "truth.payload.mass must be ≥ 0 kg", payload.mass)
         check_vector("truth.payload.com", payload.com)
-        if not np.all(check_vector("truth.payload.inertia", payload.inertia) >= 0):
+        moments = check_vector("truth.payload.inertia", payload.inertia)
+        if not np.all(moments >= 0):
             raise DrakeBrakeError(
                 f"truth.payload.inertia: every moment must be ≥ 0 kg·m², got {payload.inertia}"
+            )
+        if np.any(moments > moments.sum() - moments + 1e-12 * moments.sum()):
+            raise DrakeBrakeError(
+                "truth.payload.inertia: each principal moment must be at most the sum of the "
+                f"other two (a rigid body's), got {payload.inertia}"
+            )
+        if payload.mass == 0 and np.any(moments > 0):
+            raise DrakeBrakeError(
+                f"truth.payload.inertia: must be 0 without a payload (mass 0), got {payload.inertia}"
             )
         friction = self.truth.friction
         for name in ("coulomb", "viscous"):
@@ -245,6 +272,15 @@ class Scenario:
                 "known.payload_mass must be [lowest, highest] with 0 ≤ lowest ≤ highest kg, "
                 f"got {lo_hi}"
             )
+
+    def _validate_hold(self) -> None:
+        hold, limit = self.hold, 0.5 / self.control_period
+        require(
+            0 < hold.frequency <= limit,
+            f"hold.frequency must be in (0, {limit:.4g}] rad/s (≤ 0.5 / control_period)",
+            hold.frequency,
+        )
+        require(hold.damping_ratio > 0, "hold.damping_ratio must be > 0", hold.damping_ratio)
 
     def _validate_simulator(self) -> None:
         sim = self.simulator

@@ -1,6 +1,7 @@
 """LeafSystems: thin wrappers over the braking laws and predictors."""
 
 from drake_brake.systems.braking_controller import BrakingController
+from drake_brake.systems.joint_friction import JointFriction
 from drake_brake.systems.nominal_controller import NominalController
 from drake_brake.systems.predictor import BrakingTrajectoryPredictor, PredictionResult
 from drake_brake.systems.torque_switch import TorqueSwitch
@@ -8,6 +9,7 @@ from drake_brake.systems.trigger import BrakingTrigger
 
 __all__ = [
     "BrakingController",
+    "JointFriction",
     "NominalController",
     "BrakingTrajectoryPredictor",
     "PredictionResult",

@@ -1,35 +1,70 @@
-"""BrakingController: a braking law sampled and held at the control rate."""
+"""BrakingController: a braking law sampled and held at the control rate, then a stop that holds."""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import EventStatus, LeafSystem
 
 from drake_brake.braking import BrakingLaw
+from drake_brake.checks import check_positive
 from drake_brake.dynamics import Dynamics
 from drake_brake.errors import DrakeBrakeError
+
+# The hold's discrete state: [holding (0/1), done (0/1), q_hold (n)].
+HOLDING, DONE, Q_HOLD = 0, 1, 2
 
 
 class BrakingController(LeafSystem):
     """Evaluates a braking law on the measured state every control period and holds the torque
-    (zero-order hold, as the real robot's 1 kHz loop does).
+    (zero-order hold, as the real robot's 1 kHz loop does); with a hold (rest_velocity given),
+    holds the arm where it stopped.
 
     .. pydrake_system::
 
         name: BrakingController
         input_ports:
         - state
+        - fired
         output_ports:
         - actuation
+        - holding
 
     ``state`` is the plant's [q; v]; ``actuation`` the joint torques, |τ| ≤ limit_scale·τ_max.
     The held torque is discrete state, updated at initialization and every control period
     (law.control_period). `law` is built outside (make_law), so that the predictors can be given
     the very same object.
+
+    The hold (only with ``rest_velocity``; ``fired`` and ``holding`` exist only then): the update
+    at t_k latches "holding" — discrete state [holding, q_hold], q_hold = q(t_k) — when the
+    trigger's ``fired`` is set (> 0.5, or NaN as the TorqueSwitch reads it) and the arm is at rest
+    (every |q̇_i| ≤ rest_velocity). From that update on the torque is
+
+        τ = M(q)(ω²(q_hold − q) − 2ζω q̇) + C q̇ + g(q),  clipped to ±limit_scale·τ_max,
+
+    a PD position hold at the stop configuration with gravity compensation (the LWR's controlled
+    stop, before its brakes engage), with the gains of a critically damped (ζ = 1) second-order
+    error of natural frequency ω whatever the inertia, since they are scaled by the model's M.
+    A payload the model does not know exactly leaves a steady offset e ≈ (ω² M)⁻¹ Δg, which the
+    PD term takes up (no integral action: the offset is small and nothing can wind up). The
+    latch never releases by itself: neither "fired" going back nor motion unlatches it. Until it
+    latches the output is the law's, unchanged, so the hold changes nothing before the arm is at
+    rest. ``fired`` is the trigger's state output, read in the same discrete-update group as the
+    trigger's own update: the hold sees the trigger's decision of the previous tick (one tick
+    after the switch), which only matters if the arm is at rest when the trigger fires.
     """
 
-    def __init__(self, *, plant: MultibodyPlant, law: BrakingLaw):
+    def __init__(
+        self,
+        *,
+        plant: MultibodyPlant,
+        law: BrakingLaw,
+        rest_velocity: float | None = None,
+        hold_frequency: float = 200.0,
+        hold_damping_ratio: float = 1.0,
+    ):
         super().__init__()
         self._n = plant.num_positions()
         if law.n != self._n:
@@ -37,8 +72,28 @@ class BrakingController(LeafSystem):
         self.law = law
         self._dynamics = Dynamics(plant)
         self._state = self.DeclareVectorInputPort("state", 2 * self._n)
-        torque = self.DeclareDiscreteState(self._n)
-        self.DeclareStateOutputPort("actuation", torque)
+        self._torque = self.DeclareDiscreteState(self._n)
+        self.DeclareStateOutputPort("actuation", self._torque)
+        self.rest_velocity = None
+        if rest_velocity is not None:
+            self.rest_velocity = check_positive("rest_velocity", rest_velocity, "rad/s")
+            self.hold_frequency = check_positive("hold.frequency", hold_frequency, "rad/s")
+            self.hold_damping_ratio = check_positive("hold.damping_ratio", hold_damping_ratio, "")
+            if self.hold_frequency * law.control_period > 0.5:
+                raise DrakeBrakeError(
+                    f"hold.frequency must be ≤ 0.5 / control_period = "
+                    f"{0.5 / law.control_period:.4g} rad/s, got {hold_frequency}"
+                )
+            self._fired = self.DeclareVectorInputPort("fired", 1)
+            self._hold = self.DeclareDiscreteState(np.zeros(Q_HOLD + self._n))
+            self.DeclareVectorOutputPort(
+                "holding",
+                1,
+                lambda context, output: output.SetAtIndex(
+                    0, context.get_discrete_state(self._hold).GetAtIndex(HOLDING)
+                ),
+                prerequisites_of_calc={self.xd_ticket()},
+            )
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=law.control_period, offset_sec=0.0, update=self._update
         )
@@ -46,11 +101,48 @@ class BrakingController(LeafSystem):
 
     def torque(self, x: np.ndarray) -> np.ndarray:
         """The braking torque for the state x = [q; v]."""
+        return self._law_torque(x)[0]
+
+    def _law_torque(self, x: np.ndarray) -> tuple[np.ndarray, bool]:
+        """(τ, done): the law's torque, and whether by the model it brings every |q̇_i| to
+        ≤ rest_velocity within one control period (v + T M⁻¹(τ − C q̇ − g); False without a
+        hold)."""
         q, v = x[: self._n], x[self._n :]
         M, Cv, g = self._dynamics.terms(q, v)
-        return self.law(M, Cv, g, v)
+        tau = self.law(M, Cv, g, v)
+        if self.rest_velocity is None:
+            return tau, False
+        v_next = v + self.law.control_period * np.linalg.solve(M, tau - Cv - g)
+        return tau, bool(np.all(np.abs(v_next) <= self.rest_velocity))
+
+    def hold_torque(self, q_hold: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """The holding torque at q_hold for the state x = [q; v] (needs a hold)."""
+        q, v = x[: self._n], x[self._n :]
+        w, zeta = self.hold_frequency, self.hold_damping_ratio
+        M, Cv, g = self._dynamics.terms(q, v)
+        tau = M @ (w * w * (np.asarray(q_hold) - q) - 2.0 * zeta * w * v) + Cv + g
+        return np.clip(tau, -self.law.tau_limit, self.law.tau_limit)
 
     def _update(self, context, discrete_state) -> EventStatus:
         x = self._state.Eval(context)
-        discrete_state.get_mutable_vector(0).SetFromVector(self.torque(x))
+        if self.rest_velocity is None:
+            tau = self.torque(x)
+        else:
+            tau = self._update_hold(context, x, discrete_state.get_mutable_vector(self._hold))
+        discrete_state.get_mutable_vector(self._torque).SetFromVector(tau)
         return EventStatus.Succeeded()
+
+    def _update_hold(self, context, x: np.ndarray, hold) -> np.ndarray:
+        old = context.get_discrete_state(self._hold).get_value()
+        if old[HOLDING] > 0.5:
+            return self.hold_torque(old[Q_HOLD:], x)
+        fired = self._fired.Eval(context)[0]
+        fired = math.isnan(fired) or fired > 0.5
+        at_rest = bool(np.all(np.abs(x[self._n :]) <= self.rest_velocity))
+        if fired and (at_rest or old[DONE] > 0.5):
+            q_hold = x[: self._n].copy()
+            hold.SetFromVector(np.concatenate([[1.0, 1.0], q_hold]))
+            return self.hold_torque(q_hold, x)
+        tau, done = self._law_torque(x)
+        hold.SetAtIndex(DONE, 1.0 if (fired and done) else 0.0)
+        return tau

@@ -1,0 +1,176 @@
+"""Two models, not one: the bodies that make the simulated arm (the truth) differ from the safety
+layer's model of it, and the payload that model carries.
+
+The truth (`Scenario.truth`, simulated world only): a payload welded to the end-effector frame
+(mass, centre of mass in that frame, principal moments along its axes), every robot link's mass
+and inertia × mass_scale, and joint friction (systems/joint_friction.py, wired by the diagram).
+
+What the safety layer is told (`Scenario.known`): the payload mass lies in [lo, hi], at the
+truth's centre of mass. The safety model (diagram.make_model: the robot the nominal and braking
+controllers, the braking law and the predictor compute with) carries a payload body of the
+*midpoint* (lo + hi)/2, its principal moments those of the truth scaled by mass/truth mass (the
+same shape, lighter or heavier). Why the midpoint: g(q) is linear in the payload mass, so the
+gravity-compensation error |g_true − g_model| ≤ ½(hi − lo)·|∂g/∂m| over the whole range — the
+smallest worst case any single value gives, and with it the smallest steady sag the hold's PD
+term must take up (hold in systems/braking_controller.py). M(q) and g(q) stay consistent: the
+payload is a body of the model's plant, so every M, C q̇, g the safety layer evaluates has it.
+
+What remains (not done here): the predictor predicts with the midpoint payload only. A margin
+for the range needs the worst case over [lo, hi] — the braking torque box ±τ_lim − C q̇ − g and
+the inertia M both change with the mass, so the stop is longest at one end of the range (usually
+the heaviest, not necessarily) — e.g. predicting with the lo and hi models (and the midpoint the
+controller really uses for g) and taking the minimum distance, or bounding the deceleration lost
+to ½(hi − lo)·|∂g/∂m|. Friction is not modelled by the safety layer (it only helps braking, but
+it also means the law's torque box is not the arm's); mass_scale has no known range yet.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.geometry import Sphere
+from pydrake.math import RigidTransform
+from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import (
+    ModelInstanceIndex,
+    RigidBody,
+    RotationalInertia,
+    SpatialInertia,
+)
+
+from drake_brake.errors import DrakeBrakeError
+from drake_brake.robot import load_defaults
+from drake_brake.scenario import Known, Payload, Scenario
+
+PAYLOAD_INSTANCE = "payload"  # model instance of the payload body (not the robot's)
+PAYLOAD_BODY = "payload"
+MASS_SCALE_INSTANCE = "truth_mass_scale"  # the links' mass corrections (see scale_link_masses)
+PAYLOAD_VISUAL_RADIUS = 0.03  # m, the Meshcat sphere at the payload's centre of mass
+PAYLOAD_COLOR = np.array([0.9, 0.5, 0.1, 1.0])  # RGBA
+
+
+def ee_frame_name(scenario: Scenario) -> str:
+    """The end-effector frame the payload is welded to (robot.ee_frame, or the model's default)."""
+    name = scenario.robot.ee_frame or load_defaults(scenario.robot.model).ee_frame
+    if not name:
+        raise DrakeBrakeError(
+            f"robot.ee_frame: not given, and '{scenario.robot.model}' has no defaults file naming "
+            "one (the payload is welded to it)"
+        )
+    return name
+
+
+def payload_inertia(payload: Payload) -> SpatialInertia:
+    """M_BBo_B of the payload body B, whose frame is the end-effector frame E."""
+    I_BBcm = RotationalInertia(*(float(x) for x in payload.inertia))
+    try:
+        return SpatialInertia.MakeFromCentralInertia(
+            mass=float(payload.mass),
+            p_PScm_E=np.asarray(payload.com, dtype=float),
+            I_SScm_E=I_BBcm,
+        )
+    except RuntimeError as e:
+        raise DrakeBrakeError(f"truth.payload: not a rigid body's inertia: {e}") from e
+
+
+def known_payload(scenario: Scenario) -> Payload:
+    """The payload the safety model carries: the midpoint of known.payload_mass, at the truth's
+    centre of mass, the truth's principal moments scaled with the mass (a point mass when the
+    truth has none)."""
+    mass = known_payload_mass(scenario.known)
+    truth = scenario.truth.payload
+    scale = mass / truth.mass if truth.mass > 0 else 0.0
+    return Payload(
+        mass=mass, com=list(truth.com), inertia=[scale * float(x) for x in truth.inertia]
+    )
+
+
+def known_payload_mass(known: Known) -> float:
+    """kg: the mass the controllers, the law and the predictor model the payload with."""
+    lo, hi = known.payload_mass
+    return 0.5 * (float(lo) + float(hi))
+
+
+def add_payload(
+    plant: MultibodyPlant,
+    robot_instance: ModelInstanceIndex,
+    ee_frame: str,
+    payload: Payload,
+    *,
+    visual: bool,
+) -> RigidBody | None:
+    """Welds a payload body to the robot's end-effector frame (nothing for mass 0); `visual`
+    adds a small sphere at its centre of mass for Meshcat. No collision geometry: the monitored
+    distances are the robot's."""
+    if payload.mass <= 0:
+        return None
+    if not plant.HasFrameNamed(ee_frame, robot_instance):
+        raise DrakeBrakeError(f"robot.ee_frame: the robot model has no frame '{ee_frame}'")
+    instance = plant.AddModelInstance(PAYLOAD_INSTANCE)
+    body = plant.AddRigidBody(PAYLOAD_BODY, instance, payload_inertia(payload))
+    plant.WeldFrames(
+        plant.GetFrameByName(ee_frame, robot_instance), body.body_frame(), RigidTransform()
+    )
+    if visual and plant.geometry_source_is_registered():
+        plant.RegisterVisualGeometry(
+            body,
+            RigidTransform(np.asarray(payload.com, dtype=float)),
+            Sphere(PAYLOAD_VISUAL_RADIUS),
+            PAYLOAD_BODY,
+            PAYLOAD_COLOR,
+        )
+    return body
+
+
+def scale_link_masses(plant: MultibodyPlant, robot_instance: ModelInstanceIndex, scale: float):
+    """Every robot link's mass and inertia × scale, in the plant's defaults (so any context the
+    diagram makes has them), before Finalize.
+
+    pydrake 1.51 has no setter for a body's *default* spatial inertia (only a context's,
+    RigidBody.SetSpatialInertiaInBodyFrame), so each link gets a body welded to it at its own
+    frame carrying (scale − 1)·M_link — negative for scale < 1, which Drake accepts for a
+    welded body when told to skip the validity check; the composite, scale·M_link, is valid.
+    M(q), C(q, q̇)q̇ and g(q) are linear in the spatial inertias, so they come out exactly
+    scale × the model's (tested). Reflected rotor inertia, if a model had any, is not scaled."""
+    if scale == 1.0:
+        return
+    instance = plant.AddModelInstance(MASS_SCALE_INSTANCE)
+    for index in list(plant.GetBodyIndices(robot_instance)):
+        link = plant.get_body(index)
+        M = link.default_spatial_inertia()
+        if M.get_mass() == 0:
+            continue
+        correction = SpatialInertia(
+            mass=(scale - 1.0) * M.get_mass(),
+            p_PScm_E=M.get_com(),
+            G_SP_E=M.get_unit_inertia(),
+            skip_validity_check=True,
+        )
+        body = plant.AddRigidBody(f"{link.name()}_mass_scale", instance, correction)
+        plant.WeldFrames(link.body_frame(), body.body_frame(), RigidTransform())
+
+
+def truth_hook(scenario: Scenario):
+    """add_world's before_finalize for the simulated world: mass scale, then the payload."""
+    truth = scenario.truth
+    if truth.mass_scale == 1.0 and truth.payload.mass == 0:
+        return None
+    ee_frame = ee_frame_name(scenario) if truth.payload.mass > 0 else ""
+
+    def hook(plant: MultibodyPlant, instance: ModelInstanceIndex) -> None:
+        scale_link_masses(plant, instance, truth.mass_scale)
+        add_payload(plant, instance, ee_frame, truth.payload, visual=True)
+
+    return hook
+
+
+def model_hook(scenario: Scenario):
+    """add_world's before_finalize for the safety model: the payload it is told of."""
+    payload = known_payload(scenario)
+    if payload.mass == 0:
+        return None
+    ee_frame = ee_frame_name(scenario)
+
+    def hook(plant: MultibodyPlant, instance: ModelInstanceIndex) -> None:
+        add_payload(plant, instance, ee_frame, payload, visual=False)
+
+    return hook
