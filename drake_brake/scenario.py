@@ -238,7 +238,8 @@ class Scenario:
             )
         if payload.mass == 0 and np.any(moments > 0):
             raise DrakeBrakeError(
-                f"truth.payload.inertia: must be 0 without a payload (mass 0), got {payload.inertia}"
+                "truth.payload.inertia: must be 0 without a payload (mass 0), "
+                f"got {payload.inertia}"
             )
         friction = self.truth.friction
         for name in ("coulomb", "viscous"):

@@ -149,3 +149,81 @@ def test_rejects_a_law_for_another_arm(robot):
     law = make_law(BrakingParams(), effort_limit=[50.0, 30.0, 10.0], control_period=0.001)
     with pytest.raises(DrakeBrakeError, match="braking: law has 3 joints, plant 7"):
         BrakingController(plant=robot.plant, law=law)
+
+
+# --- the stop that holds ------------------------------------------------------------------------
+
+REST = 0.01  # rad/s
+Q_STOP = np.array([0.3, 0.6, -0.2, -1.1, 0.4, 0.9, 0.1])
+
+
+def _holding_controller(robot):
+    law = _make(robot, BrakingParams())
+    dut = BrakingController(plant=robot.plant, law=law, rest_velocity=REST, hold_frequency=200.0)
+    context = dut.CreateDefaultContext()
+    return dut, law, context
+
+
+def _tick(dut, context, x, fired):
+    dut.GetInputPort("state").FixValue(context, x)
+    dut.GetInputPort("fired").FixValue(context, [fired])
+    context.SetDiscreteState(dut.EvalUniquePeriodicDiscreteUpdate(context))
+    return dut.GetOutputPort("actuation").Eval(context), dut.GetOutputPort("holding").Eval(context)
+
+
+def test_the_hold_latches_once_fired_and_at_rest_and_never_releases(robot, dynamics):
+    dut, law, context = _holding_controller(robot)
+    assert [dut.get_input_port(i).get_name() for i in range(2)] == ["state", "fired"]
+    at_rest = np.concatenate([Q_STOP, np.full(7, 0.5 * REST)])
+    moving = np.concatenate([Q_STOP, np.full(7, 0.5)])
+    # Not fired: the law, whatever the velocity.
+    tau, holding = _tick(dut, context, at_rest, 0.0)
+    assert holding[0] == 0.0
+    np.testing.assert_allclose(tau, _expected(law, dynamics, at_rest), rtol=1e-12, atol=1e-12)
+    # Fired but moving: still the law.
+    tau, holding = _tick(dut, context, moving, 1.0)
+    assert holding[0] == 0.0
+    np.testing.assert_allclose(tau, _expected(law, dynamics, moving), rtol=1e-12, atol=1e-12)
+    # Fired and at rest: holds at this configuration.
+    tau, holding = _tick(dut, context, at_rest, 1.0)
+    assert holding[0] == 1.0
+    M, Cv, g = dynamics.terms(Q_STOP, at_rest[7:])
+    np.testing.assert_allclose(tau, M @ (-400.0 * at_rest[7:]) + Cv + g, rtol=1e-12, atol=1e-12)
+    # Pushed away (and "fired" gone, and moving fast): PD back to the stop, gravity compensated.
+    dq = np.array([0.001, -0.002, 0.0005, 0.001, -0.001, 0.002, -0.003])
+    v = np.array([0.05, -0.02, 0.01, 0.0, 0.03, -0.04, 0.02])
+    tau, holding = _tick(dut, context, np.concatenate([Q_STOP + dq, v]), 0.0)
+    assert holding[0] == 1.0
+    M, Cv, g = dynamics.terms(Q_STOP + dq, v)
+    expected = np.clip(M @ (-(200.0**2) * dq - 400.0 * v) + Cv + g, -law.tau_limit, law.tau_limit)
+    np.testing.assert_allclose(tau, expected, rtol=1e-12, atol=1e-12)
+    assert np.linalg.norm(tau - g) > 0.1  # the PD term acts
+    # Clipped to the braking torque limits, however far it is pushed.
+    tau, _ = _tick(dut, context, np.concatenate([Q_STOP + 100 * dq, v]), 0.0)
+    assert np.all(np.abs(tau) <= law.tau_limit) and np.any(np.abs(tau) == law.tau_limit)
+
+
+def test_the_hold_latches_when_the_law_says_the_arm_stops_this_tick(robot, dynamics):
+    """If at t_k−1 the law, by the model, brought every |q̇_i| ≤ rest_velocity, the hold takes
+    over at t_k even when the arm (a heavier truth) still creeps faster than that."""
+    dut, law, context = _holding_controller(robot)
+    slow = np.concatenate([Q_STOP, np.full(7, 3 * REST)])  # the law stops this in one tick
+    tau, holding = _tick(dut, context, slow, 1.0)
+    assert holding[0] == 0.0
+    np.testing.assert_allclose(tau, _expected(law, dynamics, slow), rtol=1e-12, atol=1e-12)
+    creeping = np.concatenate([Q_STOP, np.full(7, 2 * REST)])
+    _, holding = _tick(dut, context, creeping, 1.0)
+    assert holding[0] == 1.0
+
+
+def test_without_rest_velocity_there_is_no_hold(robot):
+    dut = BrakingController(plant=robot.plant, law=_make(robot, BrakingParams()))
+    assert dut.num_input_ports() == 1 and dut.num_output_ports() == 1
+
+
+def test_hold_gains_are_checked(robot):
+    law = _make(robot, BrakingParams())
+    with pytest.raises(DrakeBrakeError, match="hold.frequency must be ≤ 0.5 / control_period"):
+        BrakingController(plant=robot.plant, law=law, rest_velocity=REST, hold_frequency=501.0)
+    with pytest.raises(DrakeBrakeError, match="rest_velocity must be > 0"):
+        BrakingController(plant=robot.plant, law=law, rest_velocity=0.0)

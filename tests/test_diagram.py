@@ -62,6 +62,8 @@ def test_systems_and_wiring(built):
         "actuation",
     )
     assert connections[("trigger", "prediction")] == ("predictor", "prediction")
+    # The hold latches on the trigger's decision.
+    assert connections[("braking_controller", "fired")] == ("trigger", "fired")
     for system in ("nominal_controller", "braking_controller", "predictor"):
         assert connections[(system, "state")] == (plant_name, "state")
 

@@ -25,6 +25,8 @@ SUMMARY_KEYS = {
     "real_time_factor",
     "prediction_compute_ms_median",
     "prediction_compute_ms_p99",
+    "drift_after_rest_m",
+    "drift_after_rest_rad",
 }
 
 
@@ -202,3 +204,71 @@ def test_fast_gravity_loaded_motion_is_stopped_short(predictor):
     if predictor == "varying_inertia":
         unguarded = run(load_scenario("sphere_fast", override="braking_enabled: false")).summary
         assert unguarded["collided"] and unguarded["min_distance_m"] < -0.05
+
+
+# --- two models, not one: the truth differs; the stop holds ------------------------------------
+
+# 2 kg at 5 cm along the flange axis, a cylinder's moments (the flange's own are ~1e-4 kg·m²).
+PAYLOAD_2KG = "truth: {payload: {mass: 2.0, com: [0, 0, 0.05], inertia: [0.002, 0.002, 0.002]}}"
+DRIFT_BOUND_M = 1e-3  # m, the end effector after rest
+
+
+def _run_sphere(*parts: str):
+    return run(load_scenario("sphere", override="{" + ", ".join(parts) + "}"))
+
+
+@pytest.fixture(scope="module")
+def unknown_payload():
+    """The controllers, the law and the predictor do not know of the 2 kg."""
+    return _run_sphere(PAYLOAD_2KG, "known: {payload_mass: [0, 0]}")
+
+
+def test_the_hold_changes_nothing_before_rest(sphere):
+    no_hold = _run_sphere("hold: {enabled: false}")
+    assert no_hold.trigger_time == sphere.trigger_time
+    assert no_hold.stop_time == sphere.stop_time
+    k = int(np.searchsorted(sphere.t, sphere.stop_time))
+    np.testing.assert_array_equal(no_hold.q[: k + 1], sphere.q[: k + 1])
+    np.testing.assert_array_equal(no_hold.tau[: k + 1], sphere.tau[: k + 1])
+    assert sphere.summary["drift_after_rest_m"] < 1e-6
+
+
+def test_an_unknown_payload_brakes_and_holds(unknown_payload):
+    s = unknown_payload.summary
+    assert s["braked"] and not s["collided"] and s["stop_time_s"] is not None
+    assert s["drift_after_rest_m"] < DRIFT_BOUND_M
+
+
+def test_a_payload_known_as_a_range_brakes_and_holds():
+    s = _run_sphere(PAYLOAD_2KG, "known: {payload_mass: [0, 3]}").summary
+    assert s["braked"] and not s["collided"] and s["stop_time_s"] is not None
+    assert s["drift_after_rest_m"] < DRIFT_BOUND_M
+    assert s["drift_after_rest_rad"] < 1e-3
+
+
+def test_without_the_hold_an_unknown_payload_sags(unknown_payload):
+    """The law alone compensates the model's gravity: the arm never comes to rest, it creeps
+    down (dead-beat on the model leaves q̇ = dt·M⁻¹Δg, ~0.02 rad/s at joint 4)."""
+    end = unknown_payload.t[-1]
+    sagging = _run_sphere(
+        PAYLOAD_2KG, "known: {payload_mass: [0, 0]}", "hold: {enabled: false}", f"duration: {end}"
+    )
+    assert sagging.stop_time is None
+    # From when the held arm came to rest to the end: held, it stays; unheld, it creeps down.
+    start = unknown_payload.stop_time
+    for r, low, high in ((sagging, 1e-4, np.inf), (unknown_payload, 0.0, 2e-5)):
+        k = int(np.searchsorted(r.t, start))
+        moved = float(np.max(np.linalg.norm(r.ee[k:] - r.ee[k], axis=1)))
+        assert low <= moved < high, (moved, r.scenario.hold.enabled)
+
+
+def test_joint_friction_still_brakes_short_and_holds():
+    """1–5 N·m of Coulomb friction on the big joints; the distal ones stay small, since
+    tanh(q̇/smoothing) makes them stiff for the explicit integrator (joint 7: 7e-5 kg·m²)."""
+    s = _run_sphere(
+        "truth: {friction: {coulomb: [5, 5, 3, 3, 1, 0.5, 0.01], "
+        "viscous: [1, 1, 0.5, 0.5, 0.1, 0.05, 0.001], smoothing: 0.05}}"
+    ).summary
+    assert s["braked"] and not s["collided"]
+    assert s["min_distance_m"] > s["threshold_m"] - 0.005
+    assert s["drift_after_rest_m"] < DRIFT_BOUND_M
