@@ -38,9 +38,14 @@ class BrakingController(LeafSystem):
     the very same object.
 
     The hold (only with ``rest_velocity``; ``fired`` and ``holding`` exist only then): the update
-    at t_k latches "holding" — discrete state [holding, q_hold], q_hold = q(t_k) — when the
-    trigger's ``fired`` is set (> 0.5, or NaN as the TorqueSwitch reads it) and the arm is at rest
-    (every |q̇_i| ≤ rest_velocity). From that update on the torque is
+    at t_k latches "holding" — discrete state [holding, done, q_hold], q_hold = q(t_k) — when the
+    trigger's ``fired`` is set (> 0.5, or NaN as the TorqueSwitch reads it) and either the arm is
+    at rest (every |q̇_i| ≤ rest_velocity) or "done": the law's torque of t_k−1, by the model
+    (q̇ + dt·M⁻¹(τ − C q̇ − g)), brought every |q̇_i| ≤ rest_velocity. The second matters when
+    the truth is heavier than the model: the law's dead-beat end then leaves the arm creeping at
+    dt·M⁻¹Δg (~0.02 rad/s for an unknown 2 kg on the LWR), above rest_velocity for ever. In a
+    true model "done" at t_k−1 means at rest at t_k, so the latch tick is the same. From that
+    update on the torque is
 
         τ = M(q)(ω²(q_hold − q) − 2ζω q̇) + C q̇ + g(q),  clipped to ±limit_scale·τ_max,
 

@@ -39,7 +39,10 @@ class JointFriction(LeafSystem):
     layer does not model friction. Stateless, direct feedthrough from ``state`` (the plant's state
     output does not depend on its inputs, so the loop is not algebraic). The tanh makes the
     Coulomb term smooth for the error-controlled integrator: below `smoothing` rad/s it fades
-    linearly to zero, so a joint at rest feels no static friction (no stiction).
+    linearly to zero, so a joint at rest feels no static friction (no stiction). Near q̇ = 0 it
+    acts as a damping of coulomb/smoothing: on a light joint (the LWR's joint 7, 7e-5 kg·m²) that
+    is stiff for the explicit, error-controlled integrator (coulomb 5 N·m at 0.01 rad/s: a time
+    constant of 1e-7 s), so such runs crawl; keep coulomb/smoothing small on the distal joints.
     """
 
     def __init__(
