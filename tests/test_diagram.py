@@ -62,6 +62,8 @@ def test_systems_and_wiring(built):
         "actuation",
     )
     assert connections[("trigger", "prediction")] == ("predictor", "prediction")
+    # The hold latches on the trigger's decision.
+    assert connections[("braking_controller", "fired")] == ("trigger", "fired")
     # Sensing and actuation between the plant and the controllers; the safety layer reads the
     # state estimator (its latency compensation), the nominal controller the measured state.
     assert connections[(plant_name, "actuation")] == ("actuation_delay", "delayed_actuation")

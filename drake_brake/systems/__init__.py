@@ -2,6 +2,7 @@
 
 from drake_brake.systems.actuation_delay import ActuationDelay
 from drake_brake.systems.braking_controller import BrakingController
+from drake_brake.systems.joint_friction import JointFriction
 from drake_brake.systems.measured_state import MeasuredState
 from drake_brake.systems.nominal_controller import NominalController
 from drake_brake.systems.predictor import BrakingTrajectoryPredictor, PredictionResult
@@ -14,6 +15,7 @@ __all__ = [
     "MeasuredState",
     "StateEstimator",
     "BrakingController",
+    "JointFriction",
     "NominalController",
     "BrakingTrajectoryPredictor",
     "PredictionResult",
