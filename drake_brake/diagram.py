@@ -203,17 +203,7 @@ def add_safety_layer(
         control_period=period,
         default_damping=robot.defaults.damping or None,
     )
-    hold = scenario.hold
-    braking = builder.AddNamedSystem(
-        "braking_controller",
-        BrakingController(
-            plant=robot.plant,
-            law=law,
-            rest_velocity=scenario.rest_velocity if hold.enabled else None,
-            hold_frequency=hold.frequency,
-            hold_damping_ratio=hold.damping_ratio,
-        ),
-    )
+    braking = _add_braking_controller(builder, scenario, robot, law)
     if predictor_factory is not None:
         prediction = predictor_factory(robot, law)
     else:
@@ -238,9 +228,25 @@ def add_safety_layer(
     builder.Connect(nominal_actuation, switch.GetInputPort("nominal_actuation"))
     builder.Connect(braking.GetOutputPort("actuation"), switch.GetInputPort("braking_actuation"))
     builder.Connect(trigger.GetOutputPort("fired"), switch.GetInputPort("fired"))
-    if hold.enabled:
+    if scenario.hold.enabled:
         builder.Connect(trigger.GetOutputPort("fired"), braking.GetInputPort("fired"))
     return law, braking, predictor, trigger, switch, estimator
+
+
+def _add_braking_controller(
+    builder: DiagramBuilder, scenario: Scenario, robot: Robot, law: BrakingLaw
+) -> BrakingController:
+    hold = scenario.hold
+    return builder.AddNamedSystem(
+        "braking_controller",
+        BrakingController(
+            plant=robot.plant,
+            law=law,
+            rest_velocity=scenario.rest_velocity if hold.enabled else None,
+            hold_frequency=hold.frequency,
+            hold_damping_ratio=hold.damping_ratio,
+        ),
+    )
 
 
 def add_to_builder(
