@@ -260,6 +260,12 @@ def _io_summary(s: Scenario) -> dict:
         "assumed_latency_ticks": s.assumed_latency_ticks(),
         # True latency (measurement or actuation) longer than the safety layer compensates.
         "latency_bound_exceeded": bool(exceeded),
+        # The true payload outside the range the safety layer is told of (known.payload_mass).
+        "payload_mass_kg": s.truth.payload.mass,
+        "known_payload_mass_kg": list(s.known.payload_mass),
+        "payload_bound_exceeded": not (
+            s.known.payload_mass[0] <= s.truth.payload.mass <= s.known.payload_mass[1]
+        ),
     }
 
 
@@ -314,6 +320,12 @@ def format_summary(summary: dict) -> str:
             f"  WARNING: latency beyond the declared bound ({summary['latency_ticks']} ticks, the "
             f"safety layer compensates {summary['assumed_latency_ticks']}): this run is outside "
             "what the safety layer covers"
+        )
+    if summary.get("payload_bound_exceeded"):
+        lo, hi = summary["known_payload_mass_kg"]
+        lines.append(
+            f"  WARNING: payload {summary['payload_mass_kg']:g} kg outside the declared range "
+            f"[{lo:g}, {hi:g}] kg: this run is outside what the safety layer covers"
         )
     if summary.get("recording"):
         lines.append(f"  recording: {summary['recording']}")

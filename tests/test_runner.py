@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from drake_brake.commands import cli
-from drake_brake.runner import run
-from drake_brake.scenario import load_scenario
+from drake_brake.runner import format_summary, run
+from drake_brake.scenario import DIAGRAMS_DIR, load_scenario
 
 SUMMARY_KEYS = {
     "scenario",
@@ -272,3 +272,30 @@ def test_joint_friction_still_brakes_short_and_holds():
     assert s["braked"] and not s["collided"]
     assert s["min_distance_m"] > s["threshold_m"] - 0.005
     assert s["drift_after_rest_m"] < DRIFT_BOUND_M
+
+
+@pytest.mark.parametrize("name", sorted(p.stem for p in DIAGRAMS_DIR.glob("*.yaml")))
+def test_every_shipped_scenario_brakes_without_collision_under_its_bounds(name):
+    s = run(load_scenario(name)).summary
+    assert s["braked"] and not s["collided"]
+    assert not s["latency_bound_exceeded"] and not s["payload_bound_exceeded"]
+    assert s["final_distance_m"] > 0.0
+    assert s["drift_after_rest_m"] is not None  # it came to rest, and held
+
+
+def test_the_real_arm_scenario_holds_within_its_noise():
+    """sphere_real: drive-train arm, 1 + 1 ticks of latency, quantisation, noise, a 2 kg payload
+    known as [0, 3] kg. After the stop the hold keeps the flange still to within what the noise
+    on q (σ_q) can move it through the hold's stiffness: 5 σ_q over the arm's 1.2 m reach."""
+    scenario = load_scenario("sphere_real")
+    s = run(scenario).summary
+    assert s["braked"] and not s["collided"]
+    assert s["final_distance_m"] > scenario.threshold - 0.003  # ε, one tick's approach at most
+    assert s["drift_after_rest_m"] < 5 * scenario.sensing.position_noise * 1.2
+
+
+def test_a_payload_beyond_its_declared_range_is_reported_not_vouched_for():
+    scenario = load_scenario("sphere_real", override="truth: {payload: {mass: 4.0}}")
+    s = run(scenario).summary
+    assert s["payload_bound_exceeded"]
+    assert "WARNING: payload 4 kg outside the declared range [0, 3] kg" in format_summary(s)
