@@ -50,6 +50,23 @@ class Dynamics:
         g = -plant.CalcGravityGeneralizedForces(context)
         return M, Cv, g
 
+    def state_derivative(self, x: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """[q̇; q̈] of the arm under the joint torque tau, q̈ = M⁻¹(τ − C q̇ − g) (1-dof joints:
+        q̇ = v). The model's own terms, not the plant's forward dynamics: a plant registered
+        with a SceneGraph would want geometry, and contact, for those."""
+        n = self.n
+        M, Cv, g = self.terms(x[:n], x[n:])
+        return np.concatenate([x[n:], np.linalg.solve(M, tau - Cv - g)])
+
+    def rk4_step(self, x: np.ndarray, tau: np.ndarray, h: float) -> np.ndarray:
+        """x after h s under the constant torque tau: one classical Runge–Kutta 4 step."""
+        f = self.state_derivative
+        k1 = f(x, tau)
+        k2 = f(x + 0.5 * h * k1, tau)
+        k3 = f(x + 0.5 * h * k2, tau)
+        k4 = f(x + h * k3, tau)
+        return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
         self._plant.SetPositions(self._context, q)
         return self._plant.CalcMassMatrix(self._context)

@@ -128,3 +128,31 @@ def test_held_prediction_is_an_immutable_copy(robot):
     np.testing.assert_allclose(held.q, 0.1)
     with pytest.raises(ValueError, match="read-only"):
         held.q[0, 0] = 1.0
+
+
+def test_a_state_that_cannot_be_evaluated_is_no_prediction(robot):
+    """The state input may come from a system that fails (the latency compensation): the update
+    stores no prediction, with the reason, so the trigger brakes; the simulation goes on."""
+    from pydrake.systems.framework import DiagramBuilder, LeafSystem
+
+    class Broken(LeafSystem):
+        def __init__(self):
+            super().__init__()
+            self.DeclareVectorOutputPort("state", 14, self._calc)
+
+        def _calc(self, context, output):
+            raise RuntimeError("no measurement")
+
+    builder = DiagramBuilder()
+    source = builder.AddSystem(Broken())
+    dut = builder.AddSystem(
+        BrakingTrajectoryPredictor(predictor=FakePredictor(robot), period=0.001)
+    )
+    builder.Connect(source.get_output_port(), dut.GetInputPort("state"))
+    simulator = Simulator(builder.Build())
+    simulator.AdvanceTo(0.0025)
+    context = dut.GetMyContextFromRoot(simulator.get_context())
+    result = dut.GetOutputPort("prediction").Eval(context)
+    assert result.prediction is None
+    assert result.error == "state: RuntimeError: no measurement"
+    assert result.time == pytest.approx(0.002)

@@ -55,12 +55,6 @@ class ExactPredictor(Predictor):
         self._dynamics = Dynamics(robot.plant)
         self._check = StateCheck(robot)
 
-    def _derivative(self, x: np.ndarray, tau: np.ndarray) -> np.ndarray:
-        """[q̇; q̈] under the joint torque tau (1-dof joints: q̇ = v)."""
-        n = self.robot.n
-        M, Cv, g = self._dynamics.terms(x[:n], x[n:])
-        return np.concatenate([x[n:], np.linalg.solve(M, tau - Cv - g)])
-
     def predict(self, q, v) -> Prediction:
         q, v = self._check(q, v)
         n = self.robot.n
@@ -69,7 +63,7 @@ class ExactPredictor(Predictor):
         ticks = int(round(self.max_time / period))
         X = np.empty((ticks + 1, 2 * n))
         X[0, :n], X[0, n:] = q, v
-        f = self._derivative
+        step = self._dynamics.rk4_step
         stop_index = 0 if np.max(np.abs(v)) <= self.v_stop else None
         k = 0
         while stop_index is None and k < ticks:
@@ -77,11 +71,7 @@ class ExactPredictor(Predictor):
             M, Cv, g = self._dynamics.terms(x[:n], x[n:])
             tau = self.law(M, Cv, g, x[n:])
             for _ in range(self.substeps):
-                k1 = f(x, tau)
-                k2 = f(x + 0.5 * h * k1, tau)
-                k3 = f(x + 0.5 * h * k2, tau)
-                k4 = f(x + h * k3, tau)
-                x = x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+                x = step(x, tau, h)
             k += 1
             X[k] = x
             if np.max(np.abs(x[n:])) <= self.v_stop:

@@ -125,8 +125,13 @@ class BrakingTrajectoryPredictor(LeafSystem):
         return PredictionResult(prediction, "", elapsed)
 
     def _update(self, context, state) -> EventStatus:
-        x = np.array(self._state.Eval(context), dtype=float)
-        result = dataclasses.replace(self.predict(x), time=context.get_time())
+        try:  # the state may come from a system that can fail (the latency compensation)
+            x = np.array(self._state.Eval(context), dtype=float)
+        except Exception as e:  # noqa: BLE001 — no state to predict from: the trigger brakes
+            result = PredictionResult(None, f"state: {type(e).__name__}: {e}", 0.0)
+        else:
+            result = self.predict(x)
+        result = dataclasses.replace(result, time=context.get_time())
         state.get_mutable_abstract_state(self._result).set_value(result)
         return EventStatus.Succeeded()
 

@@ -17,19 +17,9 @@ from drake_brake.systems.measured_state import check_ticks
 def extrapolate(dynamics: Dynamics, x: np.ndarray, torques, dt: float) -> np.ndarray:
     """The state after applying each torque of `torques` (oldest first) for `dt` s from x = [q; v],
     integrating M(q) q̈ = τ − C(q, q̇) q̇ − g(q) with one classical Runge–Kutta step per torque."""
-    n = dynamics.n
     x = np.array(x, dtype=float)
-
-    def f(x, tau):
-        M, Cv, g = dynamics.terms(x[:n], x[n:])
-        return np.concatenate([x[n:], np.linalg.solve(M, tau - Cv - g)])
-
     for tau in torques:
-        k1 = f(x, tau)
-        k2 = f(x + 0.5 * dt * k1, tau)
-        k3 = f(x + 0.5 * dt * k2, tau)
-        k4 = f(x + dt * k3, tau)
-        x = x + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        x = dynamics.rk4_step(x, np.asarray(tau, dtype=float), dt)
     return x
 
 
