@@ -16,6 +16,7 @@ from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import Diagram, EventStatus
 
+from drake_brake.braking import LAWS
 from drake_brake.diagram import Handles, PredictorFactory, make_diagram
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.scenario import Scenario
@@ -235,6 +236,15 @@ def _peak_after(r: RunResult, t0: float | None) -> float | None:
     return float(np.max(np.abs(r.v[after]) / r.velocity_limit)) if np.any(after) else None
 
 
+def law_optimistic(s: Scenario) -> frozenset[str]:
+    """The predictors known to be optimistic for the scenario's braking law (BrakingLaw)."""
+    return (
+        LAWS[s.braking.controller].optimistic_predictors
+        if s.braking.controller in LAWS
+        else (frozenset())
+    )
+
+
 def _io_summary(s: Scenario) -> dict:
     """The sensing and actuation that were active, and whether the latency stayed within what the
     safety layer was told of (and compensates): beyond it, the run shows what happens, nothing
@@ -263,6 +273,7 @@ def _io_summary(s: Scenario) -> dict:
         # The true payload outside the range the safety layer is told of (known.payload_mass).
         "payload_mass_kg": s.truth.payload.mass,
         "known_payload_mass_kg": list(s.known.payload_mass),
+        "baseline_prediction": s.predictor.name in law_optimistic(s),
         "payload_bound_exceeded": not (
             s.known.payload_mass[0] <= s.truth.payload.mass <= s.known.payload_mass[1]
         ),
@@ -320,6 +331,12 @@ def format_summary(summary: dict) -> str:
             f"  WARNING: latency beyond the declared bound ({summary['latency_ticks']} ticks, the "
             f"safety layer compensates {summary['assumed_latency_ticks']}): this run is outside "
             "what the safety layer covers"
+        )
+    if summary.get("baseline_prediction"):
+        lines.append(
+            f"  WARNING: {summary['predictor']} prediction of {summary['controller']} braking is "
+            "known to be optimistic (the arm stops later than predicted): a baseline, not a "
+            "safety layer"
         )
     if summary.get("payload_bound_exceeded"):
         lo, hi = summary["known_payload_mass_kg"]

@@ -299,3 +299,14 @@ def test_a_payload_beyond_its_declared_range_is_reported_not_vouched_for():
     s = run(scenario).summary
     assert s["payload_bound_exceeded"]
     assert "WARNING: payload 4 kg outside the declared range [0, 3] kg" in format_summary(s)
+
+
+def test_a_known_optimistic_prediction_is_called_a_baseline():
+    s = load_scenario(
+        "sphere",
+        override="{braking: {controller: hypercube}, predictor: {name: constant_inertia}}",
+    )
+    summary = run(s).summary
+    assert summary["baseline_prediction"]
+    assert "known to be optimistic" in format_summary(summary)
+    assert not run(load_scenario("sphere")).summary["baseline_prediction"]

@@ -45,6 +45,9 @@ class BrakingLaw(abc.ABC):
     needs_modes: bool = False
     # The varying-inertia predictor's default scheme for this law (see varying_inertia.SCHEMES).
     varying_inertia_scheme: str = "start"
+    # Predictors whose prediction of this law is known to be optimistic (the arm stops later and
+    # further than predicted): a run with one is a baseline, and its summary says so.
+    optimistic_predictors: frozenset[str] = frozenset()
 
     def __init__(
         self,
