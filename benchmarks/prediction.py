@@ -26,9 +26,11 @@ from drake_brake.accuracy import check_run_args, run
 from drake_brake.commands.validate import check_output_paths
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.prediction.varying_inertia import SCHEMES
-from drake_brake.robot import DEFAULT_MODEL, resolve_model_path
+from drake_brake.robot import DEFAULT_MODEL, MODELS_PACKAGE, resolve_model_path
 
 DEFAULT_JSON = Path(__file__).resolve().parent / "results" / "prediction.json"
+DRIVE_MODEL = f"package://{MODELS_PACKAGE}/lwr4plus_drive.urdf"  # the arm with its drive train
+DEFAULT_ROBOTS = (DEFAULT_MODEL, DRIVE_MODEL)
 # Issue 3's figures, simultaneous braking: (max final EE error m, median compute ms or None).
 TARGETS = {
     "constant_inertia": (0.05, 0.2),
@@ -75,6 +77,20 @@ def print_table(rows) -> list[dict]:
     return out
 
 
+def campaign(model: str, common: dict) -> list:
+    """Every controller × predictor (both varying-inertia schemes) on one robot, sorted."""
+    rows = []
+    for r in run(**common, model=model, predictors=["constant_inertia", "exact"], progress=True):
+        rows.append((r.predictor, r))
+    for scheme in SCHEMES:
+        varying = run(
+            **common, model=model, predictors=["varying_inertia"], scheme=scheme, progress=True
+        )
+        rows += [(f"varying_inertia ({scheme})", r) for r in varying]
+    order = {c: i for i, c in enumerate(("joint_damping", "hypercube", "simultaneous"))}
+    return sorted(rows, key=lambda lr: (order[lr[1].controller], lr[0]))
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--states", type=int, default=50)
@@ -82,40 +98,44 @@ def main(argv=None) -> int:
     p.add_argument("--step", type=float, default=0.01, help="varying-inertia Δ, s")
     p.add_argument("--repeats", type=int, default=5, help="timed calls per state")
     p.add_argument("--json", type=Path, default=DEFAULT_JSON)
-    p.add_argument("--robot", default=DEFAULT_MODEL, help="robot model (default: the LWR 4+)")
+    robots = p.add_mutually_exclusive_group()
+    robots.add_argument(
+        "--robots",
+        default=",".join(DEFAULT_ROBOTS),
+        help="robot models, one table each (default: the data-sheet LWR 4+, then the drive arm)",
+    )
+    robots.add_argument("--robot", help="one robot model only (same as --robots MODEL)")
     args = p.parse_args(argv)
+    models = [args.robot] if args.robot else [m for m in args.robots.split(",") if m]
     try:
         check_run_args(args.states, args.step, args.repeats)
         check_output_paths(args.json, None)
-        resolve_model_path(args.robot)
+        if not models:
+            raise DrakeBrakeError("--robots: no robot model given")
+        for model in models:
+            resolve_model_path(model)
     except DrakeBrakeError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    common = dict(
-        states=args.states, seed=args.seed, step=args.step, repeats=args.repeats, model=args.robot
-    )
-    rows = []
-    for r in run(**common, predictors=["constant_inertia", "exact"], progress=True):
-        rows.append((r.predictor, r))
-    for scheme in SCHEMES:
-        for r in run(**common, predictors=["varying_inertia"], scheme=scheme, progress=True):
-            rows.append((f"varying_inertia ({scheme})", r))
-    order = {c: i for i, c in enumerate(("joint_damping", "hypercube", "simultaneous"))}
-    rows.sort(key=lambda lr: (order[lr[1].controller], lr[0]))
-
-    print(
-        f"\n{args.states} states, seed {args.seed}, Δ = {args.step} s, {args.repeats} timed calls"
-    )
-    out = print_table(rows)
+    common = dict(states=args.states, seed=args.seed, step=args.step, repeats=args.repeats)
+    arms = {}
+    for model in models:
+        rows = campaign(model, common)
+        print(
+            f"\n{model}: {args.states} states, seed {args.seed}, Δ = {args.step} s, "
+            f"{args.repeats} timed calls"
+        )
+        arms[model] = print_table(rows)
     doc = {
-        "robot": args.robot,
+        "robot": models[0],
         "states": args.states,
         "seed": args.seed,
         "step_s": args.step,
         "repeats": args.repeats,
         "machine": {"cpus": os.cpu_count(), "python": platform.python_version()},
         "load_average": os.getloadavg(),
-        "results": out,
+        "results": arms[models[0]],  # the first arm, as before
+        "robots": arms,
     }
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps(doc, indent=2) + "\n")
