@@ -35,6 +35,9 @@ IMPERFECTIONS = {
         "truth: {friction: {coulomb: [5, 5, 3, 3, 1, 0.5, 0.01], smoothing: 0.05}}"
     ),
     "link masses +10 % (model error)": "truth: {mass_scale: 1.1}",
+    "drive train unknown to the model (model error)": (
+        "truth: {model: package://drake_brake_models/lwr4plus_drive.urdf}"
+    ),
     "beyond: latency 3 ticks, told 1": "sensing: {latency_ticks: 3, assumed_latency_ticks: 1}",
     "beyond: payload 2 kg, told none": f"truth: {{{PAYLOAD % 2.0}}}",
 }

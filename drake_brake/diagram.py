@@ -94,17 +94,33 @@ class Handles:
 
 
 def _add_world(builder: DiagramBuilder, scenario: Scenario, *, robot_pushed: bool):
-    """The simulated world (robot_pushed=False) is the truth: scenario.truth's payload and mass
-    scale; the safety model (True) carries the payload it is told of (truth.py)."""
+    """The simulated world (robot_pushed=False) is the truth: scenario.truth's model file,
+    payload and mass scale; the safety model (True) carries the payload it is told of (truth.py)."""
+    truth_model = scenario.truth.model if not robot_pushed else ""
     return add_world(
         builder,
-        model=scenario.robot.model,
+        model=truth_model or scenario.robot.model,
         base_frame=scenario.robot.base_frame,
         obstacles=scenario.scene.obstacles,
         directives=scenario.scene.directives,
         robot_pushed=robot_pushed,
         before_finalize=model_hook(scenario) if robot_pushed else truth_hook(scenario),
     )
+
+
+def _check_same_joints(plant: MultibodyPlant, instance, robot: Robot) -> None:
+    """The simulated arm (truth.model) must have the safety model's moving joints, in order."""
+
+    def moving(p, i):
+        return [
+            p.get_joint(j).name() for j in p.GetJointIndices(i) if p.get_joint(j).num_positions()
+        ]
+
+    names, expected = moving(plant, instance), moving(robot.plant, robot.instance)
+    if names != expected:
+        raise DrakeBrakeError(
+            f"truth.model: its joints {names} must be the robot model's {expected}"
+        )
 
 
 def add_joint_friction(
@@ -266,6 +282,7 @@ def add_to_builder(
     model = make_model(scenario)
     world = _add_world(builder, scenario, robot_pushed=False)
     plant = world.plant
+    _check_same_joints(plant, world.robot_instance, model.robot)
     friction = add_joint_friction(builder, scenario, plant)
     nominal = add_nominal_controller(builder, scenario, model.robot)
     state = plant.get_state_output_port()

@@ -104,6 +104,9 @@ class Truth:
     payload: Payload = dataclasses.field(default_factory=Payload)
     friction: Friction = dataclasses.field(default_factory=Friction)
     mass_scale: float = 1.0  # every link's mass and inertia × this, > 0 (a model error)
+    # Another model file for the simulated arm (same joints and frames), e.g. the drive-train LWR
+    # while the safety layer believes the data-sheet one; empty: robot.model.
+    model: str = ""
 
 
 @dataclasses.dataclass
@@ -232,6 +235,8 @@ class Scenario:
         require(self.predictor.step > 0.0, "predictor.step must be > 0 s", self.predictor.step)
         self.braking.validate()
         resolve_model_path(self.robot.model)
+        if self.truth.model:
+            resolve_model_path(self.truth.model)
         for i, obstacle in enumerate(self.scene.obstacles):
             obstacle.check(f"scene.obstacles[{i}]")
         if self.scene.directives:

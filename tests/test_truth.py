@@ -131,3 +131,25 @@ def test_friction_is_wired_to_the_simulated_plant():
 def test_errors_name_the_field(text, message):
     with pytest.raises(DrakeBrakeError, match=message):
         make_diagram(_scenario(text))
+
+
+def test_the_truth_may_be_another_model_of_the_arm(lwr6, tmp_path):
+    """truth.model: the simulated arm is the drive-train LWR while the safety layer believes the
+    data-sheet one: the simulated M carries the reflected rotor inertias, the model's does not.
+    A model with other joints is refused, naming the field."""
+    drive = "package://drake_brake_models/lwr4plus_drive.urdf"
+    scenario = load_scenario("sphere", override=f"truth: {{model: '{drive}'}}")
+    _, h = make_diagram(scenario)
+    q = np.array(scenario.motion.initial)
+    context = h.plant.CreateDefaultContext()
+    h.plant.SetPositions(context, q)
+    M_truth = h.plant.CalcMassMatrix(context)
+    reflected = np.array(
+        [160.0**2 * 1.321e-4] * 4 + [100.0**2 * 1.321e-4] + [160.0**2 * 4.54e-5] * 2
+    )
+    context_model = h.robot.plant.CreateDefaultContext()
+    h.robot.plant.SetPositions(context_model, q)
+    M_model = h.robot.plant.CalcMassMatrix(context_model)
+    np.testing.assert_allclose(np.diag(M_truth - M_model), reflected, rtol=1e-9)
+    with pytest.raises(DrakeBrakeError, match=r"truth\.model: its joints .* must be the robot"):
+        make_diagram(load_scenario("sphere", override=f"truth: {{model: '{lwr6(tmp_path)}'}}"))
