@@ -108,6 +108,13 @@ def _add_world(builder: DiagramBuilder, scenario: Scenario, *, robot_pushed: boo
     )
 
 
+def _add_truth(builder: DiagramBuilder, scenario: Scenario, model: SafetyModel):
+    """(the simulated world, its joint friction or None): the truth the arm moves in."""
+    world = _add_world(builder, scenario, robot_pushed=False)
+    _check_same_joints(world.plant, world.robot_instance, model.robot)
+    return world, add_joint_friction(builder, scenario, world.plant)
+
+
 def _check_same_joints(plant: MultibodyPlant, instance, robot: Robot) -> None:
     """The simulated arm (truth.model) must have the safety model's moving joints, in order."""
 
@@ -280,10 +287,8 @@ def add_to_builder(
     scenario.validate()
     period = scenario.control_period
     model = make_model(scenario)
-    world = _add_world(builder, scenario, robot_pushed=False)
+    world, friction = _add_truth(builder, scenario, model)
     plant = world.plant
-    _check_same_joints(plant, world.robot_instance, model.robot)
-    friction = add_joint_friction(builder, scenario, plant)
     nominal = add_nominal_controller(builder, scenario, model.robot)
     state = plant.get_state_output_port()
     loggers = {"state": LogVectorOutput(state, builder, publish_period=period)}  # the truth
