@@ -97,10 +97,12 @@ def _add_world(builder: DiagramBuilder, scenario: Scenario, *, robot_pushed: boo
     """The simulated world (robot_pushed=False) is the truth: scenario.truth's model file,
     payload and mass scale; the safety model (True) carries the payload it is told of (truth.py)."""
     truth_model = scenario.truth.model if not robot_pushed else ""
+    # The robot model's base frame, whichever file the truth is.
+    base_frame = scenario.robot.base_frame or load_defaults(scenario.robot.model).base_frame
     return add_world(
         builder,
         model=truth_model or scenario.robot.model,
-        base_frame=scenario.robot.base_frame,
+        base_frame=base_frame,
         obstacles=scenario.scene.obstacles,
         directives=scenario.scene.directives,
         robot_pushed=robot_pushed,
@@ -111,12 +113,18 @@ def _add_world(builder: DiagramBuilder, scenario: Scenario, *, robot_pushed: boo
 def _add_truth(builder: DiagramBuilder, scenario: Scenario, model: SafetyModel):
     """(the simulated world, its joint friction or None): the truth the arm moves in."""
     world = _add_world(builder, scenario, robot_pushed=False)
-    _check_same_joints(world.plant, world.robot_instance, model.robot)
+    _check_same_arm(world, model)
     return world, add_joint_friction(builder, scenario, world.plant)
 
 
-def _check_same_joints(plant: MultibodyPlant, instance, robot: Robot) -> None:
-    """The simulated arm (truth.model) must have the safety model's moving joints, in order."""
+def _check_same_arm(world, model: SafetyModel) -> None:
+    """The simulated arm (truth.model) may differ from the safety model in its dynamics only:
+    the same moving joints in order, the same collision geometry on the same bodies, and the
+    same kinematics. The run's true distances and flange path are computed on the model's
+    geometry (runner.collect), so this is what makes them the truth's."""
+    plant, instance, robot = world.plant, world.robot_instance, model.robot
+    truth_inspector = world.scene_graph.model_inspector()
+    model_inspector = model.clearance.scene_graph.model_inspector()
 
     def moving(p, i):
         return [
@@ -128,6 +136,41 @@ def _check_same_joints(plant: MultibodyPlant, instance, robot: Robot) -> None:
         raise DrakeBrakeError(
             f"truth.model: its joints {names} must be the robot model's {expected}"
         )
+    for body in (robot.plant.get_body(b) for b in robot.plant.GetBodyIndices(robot.instance)):
+        if not plant.HasBodyNamed(body.name(), instance):
+            raise DrakeBrakeError(f"truth.model: has no body '{body.name()}' of the robot model")
+        other = plant.GetBodyByName(body.name(), instance)
+        if _geometry(plant, truth_inspector, other) != _geometry(
+            robot.plant, model_inspector, body
+        ):
+            raise DrakeBrakeError(
+                f"truth.model: body '{body.name()}' has other collision geometry than the robot "
+                "model's (the truth may differ in its dynamics only)"
+            )
+    rng = np.random.default_rng(0)
+    context, model_context = plant.CreateDefaultContext(), robot.plant.CreateDefaultContext()
+    lo, hi = robot.limits.position_lower, robot.limits.position_upper
+    for q in rng.uniform(lo, hi, (3, robot.n)):
+        plant.SetPositions(context, instance, q)
+        robot.plant.SetPositions(model_context, q)
+        for b in robot.plant.GetBodyIndices(robot.instance):
+            body = robot.plant.get_body(b)
+            X_truth = plant.GetBodyByName(body.name(), instance).EvalPoseInWorld(context)
+            X_model = body.EvalPoseInWorld(model_context)
+            if not X_truth.IsNearlyEqualTo(X_model, 1e-9):
+                raise DrakeBrakeError(
+                    f"truth.model: body '{body.name()}' is elsewhere than in the robot model at "
+                    f"q = {np.round(q, 3).tolist()} (the truth may differ in its dynamics only)"
+                )
+
+
+def _geometry(plant: MultibodyPlant, inspector, body) -> list[str]:
+    """A body's collision shapes and their poses in the body frame, comparable across plants."""
+    shapes = []
+    for g in plant.GetCollisionGeometriesForBody(body):
+        X_BG = np.round(inspector.GetPoseInFrame(g).GetAsMatrix34(), 12)
+        shapes.append(f"{inspector.GetShape(g)!r} at {X_BG.tolist()}")
+    return sorted(shapes)
 
 
 def add_joint_friction(

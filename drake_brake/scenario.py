@@ -104,8 +104,9 @@ class Truth:
     payload: Payload = dataclasses.field(default_factory=Payload)
     friction: Friction = dataclasses.field(default_factory=Friction)
     mass_scale: float = 1.0  # every link's mass and inertia × this, > 0 (a model error)
-    # Another model file for the simulated arm (same joints and frames), e.g. the drive-train LWR
-    # while the safety layer believes the data-sheet one; empty: robot.model.
+    # Another model file for the simulated arm, e.g. the drive-train LWR while the safety layer
+    # believes the data-sheet one; empty: robot.model. It may differ in its dynamics only (same
+    # joints, kinematics and collision geometry; checked when the diagram is built).
     model: str = ""
 
 

@@ -153,3 +153,36 @@ def test_the_truth_may_be_another_model_of_the_arm(lwr6, tmp_path):
     np.testing.assert_allclose(np.diag(M_truth - M_model), reflected, rtol=1e-9)
     with pytest.raises(DrakeBrakeError, match=r"truth\.model: its joints .* must be the robot"):
         make_diagram(load_scenario("sphere", override=f"truth: {{model: '{lwr6(tmp_path)}'}}"))
+
+
+JOINT_2 = '<child link="lwr_link_2"/>\n    <origin xyz="0 0 0.2085"'
+LINK_3_CYLINDER = (
+    '<collision name="lwr_link_3_collision_0">\n      <origin xyz="0 0 0.11425" rpy="0 0 0"/>\n'
+    '      <geometry><cylinder radius="0.062"'
+)
+
+
+@pytest.mark.parametrize(
+    "edit, match",
+    [
+        (  # a longer upper arm: other kinematics
+            (JOINT_2, JOINT_2.replace("0.2085", "0.2285")),
+            r"truth\.model: body '.*' is elsewhere than in the robot model",
+        ),
+        (  # a thicker link: other collision geometry
+            (LINK_3_CYLINDER, LINK_3_CYLINDER.replace("0.062", "0.08")),
+            r"truth\.model: body 'lwr_link_3' has other collision geometry",
+        ),
+    ],
+)
+def test_the_truth_model_may_differ_in_its_dynamics_only(tmp_path, edit, match):
+    """The run's true distances are measured on the model's geometry, so a truth.model whose
+    kinematics or collision geometry differ is refused."""
+    from drake_brake.robot import DEFAULT_MODEL, resolve_model_path
+
+    text = resolve_model_path(DEFAULT_MODEL).read_text()
+    assert edit[0] in text
+    model = tmp_path / "other.urdf"
+    model.write_text(text.replace(edit[0], edit[1], 1))
+    with pytest.raises(DrakeBrakeError, match=match):
+        make_diagram(load_scenario("sphere", override=f"truth: {{model: '{model}'}}"))
