@@ -51,3 +51,15 @@ def check_vector(field: str, v, size: int = 3) -> np.ndarray:
     if a.shape != (size,) or not np.all(np.isfinite(a)):
         raise DrakeBrakeError(f"{field} must be {size} finite numbers, got {v}")
     return a
+
+
+def check_non_negative(field: str, value, unit: str) -> float:
+    require(finite(value) and value >= 0, f"{field} must be ≥ 0 {unit}", value)
+    return float(value)
+
+
+def check_ticks(field: str, value) -> int:
+    """A count of control periods: an integer ≥ 0."""
+    if not (isinstance(value, int | np.integer) and not isinstance(value, bool) and value >= 0):
+        raise DrakeBrakeError(f"{field} must be an integer ≥ 0, got {value}")
+    return int(value)

@@ -238,11 +238,8 @@ def _peak_after(r: RunResult, t0: float | None) -> float | None:
 
 def law_optimistic(s: Scenario) -> frozenset[str]:
     """The predictors known to be optimistic for the scenario's braking law (BrakingLaw)."""
-    return (
-        LAWS[s.braking.controller].optimistic_predictors
-        if s.braking.controller in LAWS
-        else (frozenset())
-    )
+    law = LAWS.get(s.braking.controller)
+    return law.optimistic_predictors if law is not None else frozenset()
 
 
 def _io_summary(s: Scenario) -> dict:

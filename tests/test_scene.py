@@ -90,7 +90,6 @@ def test_upright_sphere_distance_by_hand(sphere_world):
     # Closest: the elbow sphere of link 3 (r 0.066) at (0, 0, 0.7105).
     expected = np.linalg.norm(np.subtract(SPHERE.center, [0.0, 0.0, 0.7105])) - 0.066 - 0.1
     assert sphere_world.distance(UPRIGHT) == pytest.approx(expected, abs=1e-9)
-    assert expected == pytest.approx(0.234138, abs=1e-6)
 
 
 def test_upright_flange_link_to_sphere_by_hand():

@@ -10,7 +10,8 @@ Clearance's own; the distances from whichever of two implementations is exact fo
   its broad phase skips what is far (`min_along` passes the best distance so far as max_distance);
 - every other pair (cylinder, capsule, box, ellipsoid against box, cylinder, half-space, ...):
   coal. Drake 1.51 measures those with GJK, and its cylinder–box and capsule–box distances
-  over-estimate by up to 7 mm, the unsafe direction (benchmarks/distances.py), and it has no
+  over-estimate (0.5 mm in benchmarks/distances.py, 19 mm in a case reported in issue 8: the
+  unsafe direction), and it has no
   distance at all between a HalfSpace and anything but a sphere; coal agrees with the closed
   forms to 1e-9 m there. Such pairs are culled by their bounding spheres before coal is asked.
 

@@ -5,9 +5,8 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
-from drake_brake.checks import check_control_period
+from drake_brake.checks import check_control_period, check_ticks
 from drake_brake.errors import DrakeBrakeError
-from drake_brake.systems.measured_state import check_ticks
 
 
 class ActuationDelay(LeafSystem):

@@ -5,20 +5,8 @@ from __future__ import annotations
 import numpy as np
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
-from drake_brake.checks import check_control_period, require
+from drake_brake.checks import check_control_period, check_non_negative, check_ticks
 from drake_brake.errors import DrakeBrakeError
-
-
-def check_ticks(name: str, value) -> int:
-    """A count of control periods: an integer ≥ 0."""
-    if not (isinstance(value, int | np.integer) and not isinstance(value, bool) and value >= 0):
-        raise DrakeBrakeError(f"{name} must be an integer ≥ 0, got {value}")
-    return int(value)
-
-
-def _check_non_negative(name: str, value, unit: str) -> float:
-    require(value >= 0, f"{name} must be ≥ 0 {unit}", value)
-    return float(value)
 
 
 def quantise(q: np.ndarray, resolution: float) -> np.ndarray:
@@ -84,13 +72,13 @@ class MeasuredState(LeafSystem):
         self.n = n
         self.period = check_control_period(period, "measured state: period")
         self.latency_ticks = check_ticks("sensing.latency_ticks", latency_ticks)
-        self.position_resolution = _check_non_negative(
+        self.position_resolution = check_non_negative(
             "sensing.position_resolution", position_resolution, "rad"
         )
         self.sigma = np.concatenate(
             [
-                np.full(n, _check_non_negative("sensing.position_noise", position_noise, "rad")),
-                np.full(n, _check_non_negative("sensing.velocity_noise", velocity_noise, "rad/s")),
+                np.full(n, check_non_negative("sensing.position_noise", position_noise, "rad")),
+                np.full(n, check_non_negative("sensing.velocity_noise", velocity_noise, "rad/s")),
             ]
         )
         self.seed = check_ticks("sensing.seed", seed)

@@ -8,10 +8,9 @@ import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 
-from drake_brake.checks import check_control_period
+from drake_brake.checks import check_control_period, check_ticks
 from drake_brake.dynamics import Dynamics
 from drake_brake.errors import DrakeBrakeError
-from drake_brake.systems.measured_state import check_ticks
 
 
 def extrapolate(dynamics: Dynamics, x: np.ndarray, torques, dt: float) -> np.ndarray:
