@@ -98,7 +98,20 @@ class _CoalPair:
     obstacle: GeometryId
     robot_shape: object  # coal geometry
     obstacle_shape: object
-    reach: float  # m, sum of the two bounding radii
+    robot_radius: float  # m, the robot shape's bounding radius
+    obstacle_radius: float  # m, the obstacle's (inf for a half-space)
+    # The obstacle's pose, fixed (world.py refuses obstacles that move with anything): in world,
+    # and as coal wants it.
+    X_WO: object
+    obstacle_tf: object
+
+    def lower_bound(self, p_WR: np.ndarray) -> float:
+        """A distance the pair cannot be closer than, from the robot shape's origin p_WR alone:
+        its bounding sphere against the obstacle's (or, for a half-space, against the plane)."""
+        p_OR = p_WR - self.X_WO.translation()
+        if math.isinf(self.obstacle_radius):  # a half-space: z ≤ 0 in its frame
+            return float(self.X_WO.rotation().col(2) @ p_OR) - self.robot_radius
+        return float(np.linalg.norm(p_OR)) - self.robot_radius - self.obstacle_radius
 
 
 @dataclass(frozen=True)
@@ -189,13 +202,24 @@ class Clearance:
         ]
 
     def _make_coal_pairs(self, inspector: SceneGraphInspector) -> list[_CoalPair]:
+        query_object = self._query_port.Eval(self._sg_context)
         coal_pairs = []
         for p in self.pairs:
             a, b = inspector.GetShape(p.robot), inspector.GetShape(p.obstacle)
             if measured_by_coal(a, b):
-                reach = bounding_radius(a) + bounding_radius(b)
-                shapes = (_COAL_SHAPES[type(a)](a), _COAL_SHAPES[type(b)](b))
-                coal_pairs.append(_CoalPair(p.robot, p.obstacle, *shapes, reach))
+                X_WO = query_object.GetPoseInWorld(p.obstacle)
+                coal_pairs.append(
+                    _CoalPair(
+                        p.robot,
+                        p.obstacle,
+                        _COAL_SHAPES[type(a)](a),
+                        _COAL_SHAPES[type(b)](b),
+                        bounding_radius(a),
+                        bounding_radius(b),
+                        X_WO,
+                        coal.Transform3s(X_WO.rotation().matrix(), X_WO.translation()),
+                    )
+                )
         return coal_pairs
 
     def _keep_only_pairs(self) -> None:
@@ -248,16 +272,15 @@ class Clearance:
         return best
 
     def _coal_distance(self, query_object, pair: _CoalPair, limit: float = math.inf) -> float:
-        """coal's signed distance of one pair (inf when its bounding spheres are ≥ limit apart)."""
+        """coal's signed distance of one pair (inf when its lower bound is ≥ limit)."""
         X_WR = query_object.GetPoseInWorld(pair.robot)
-        X_WO = query_object.GetPoseInWorld(pair.obstacle)
-        if np.linalg.norm(X_WR.translation() - X_WO.translation()) - pair.reach >= limit:
+        if pair.lower_bound(X_WR.translation()) >= limit:
             return math.inf
         return coal.distance(
             pair.robot_shape,
             coal.Transform3s(X_WR.rotation().matrix(), X_WR.translation()),
             pair.obstacle_shape,
-            coal.Transform3s(X_WO.rotation().matrix(), X_WO.translation()),
+            pair.obstacle_tf,
             self._coal_request,
             coal.DistanceResult(),
         )
