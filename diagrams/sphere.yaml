@@ -1,22 +1,35 @@
-# Thesis Table 6.1 (real-time simulation): a sphere in the arm's path, simultaneous braking with
-# Algorithm 3 (oscillation_check), threshold ε = 0.05 m, varying-inertia prediction.
-# Constant inertia: drake-brake simulate sphere --scenario-text "predictor: {name: constant_inertia}"
-# (or diagrams/sphere_constant.yaml). Without braking, the same motion runs through the sphere:
-# drake-brake simulate sphere --scenario-text "braking_enabled: false"
+# Thesis Table 6.1 (real-time simulation) on the real arm: the LWR with its drive train (reflected
+# rotor inertia, joint damping: models/lwr4plus_drive.urdf), a sphere in the arm's path,
+# simultaneous braking with Algorithm 3 (oscillation_check), threshold ε = 0.05 m, varying-inertia
+# prediction. Constant inertia: drake-brake simulate sphere --scenario-text "predictor: {name:
+# constant_inertia}" (or diagrams/sphere_constant.yaml). Without braking, the same motion runs
+# through the sphere: drake-brake simulate sphere --scenario-text "braking_enabled: false".
+# The motion is chosen for the thesis' regime, not for a result: joints 1, 2 and 4 peak at 90 % of
+# their velocity limits together (2 and 4 change M), in one minimum-jerk segment whose straight
+# joint-space line puts the flange on the sphere's centre at 70 % of the segment, so that the
+# flange reaches ε + r of the centre (s = 0.58) just after the speed peak (s = 0.5) and the
+# trigger fires near it.
+# The data-sheet arm (no drive train; the figures before the re-base, README):
+#   --scenario-text "robot: {model: package://drake_brake_models/lwr4plus.urdf}"
 name: sphere
 description: >-
-  Table 6.1: sphere centre (-0.4, 0, 0.7) m, radius 0.1 m; the flange sweeps through its centre
-  (joint 1 from -1.1 to 1.1 rad in 2.5 s, peak 1.65 rad/s) after a 1 s move to the start pose.
+  Table 6.1: sphere centre (-0.4, 0, 0.7) m, radius 0.1 m, on the drive-train LWR. One 1.2 s
+  reach from rest: joint 1 from -0.774 to 0.332 rad, joint 2 from -0.867 to 0.239 rad, joint 4
+  from -0.633 to -1.92 rad (each peaking at 90 % of its velocity limit: 1.73, 1.73, 2.01 rad/s);
+  the flange passes through the sphere's centre at t = 0.84 s, moving down and across.
+robot:
+  model: package://drake_brake_models/lwr4plus_drive.urdf
 scene:
   obstacles:
     - !Sphere {name: sphere, center: [-0.4, 0.0, 0.7], radius: 0.1}
 motion:
-  # rad. The start pose, then the sweep: at joint 1 = 0 the flange is at the sphere's centre.
-  initial: [-0.7, 0.2, 0.0, -1.2, 0.0, 1.3, 0.0]
+  # rad. Start at rest, upper arm tilted back (flange at (0.24, -0.24, 1.00) m); at 70 % of the
+  # segment the flange is at the sphere's centre; end with the upper arm forward and the elbow
+  # folded (flange at (-0.39, -0.14, 0.40) m).
+  initial: [-0.774, -0.867, 0.0, -0.633, 0.0, 1.0, 0.0]
   waypoints:
-    - [-1.1, 0.0, 0.0, -1.401, 0.0, 1.539, 0.0]
-    - [1.1, 0.0, 0.0, -1.401, 0.0, 1.539, 0.0]
-  durations: [1.0, 2.5]  # s
+    - [0.332, 0.239, 0.0, -1.92, 0.0, 1.0, 0.0]
+  durations: [1.2]  # s
 braking:
   controller: simultaneous
   smoothing: oscillation_check
@@ -26,7 +39,7 @@ predictor:
   step: 0.01  # s
 threshold: 0.05  # m
 control_period: 0.001  # s
-duration: 4.0  # s
+duration: 2.0  # s
 visualization:
   camera: [-1.7, 0.9, 1.3]  # m
   target: [-0.2, 0.1, 0.55]  # m

@@ -1,19 +1,25 @@
-# Thesis Table 6.1 with the constant-inertia prediction (section 6.3.1); otherwise the same as
-# sphere.yaml (tests/test_scenario.py checks that they differ only in the predictor).
+# Thesis Table 6.1 with the constant-inertia prediction (section 6.3.1) on the drive-train LWR;
+# otherwise the same as sphere.yaml (tests/test_scenario.py checks that they differ only in the
+# predictor; sphere.yaml says why its motion is what it is).
 name: sphere_constant
 description: >-
-  Table 6.1: sphere centre (-0.4, 0, 0.7) m, radius 0.1 m; the flange sweeps through its centre
-  (joint 1 from -1.1 to 1.1 rad in 2.5 s, peak 1.65 rad/s) after a 1 s move to the start pose.
+  Table 6.1: sphere centre (-0.4, 0, 0.7) m, radius 0.1 m, on the drive-train LWR. One 1.2 s
+  reach from rest: joint 1 from -0.774 to 0.332 rad, joint 2 from -0.867 to 0.239 rad, joint 4
+  from -0.633 to -1.92 rad (each peaking at 90 % of its velocity limit: 1.73, 1.73, 2.01 rad/s);
+  the flange passes through the sphere's centre at t = 0.84 s, moving down and across.
+robot:
+  model: package://drake_brake_models/lwr4plus_drive.urdf
 scene:
   obstacles:
     - !Sphere {name: sphere, center: [-0.4, 0.0, 0.7], radius: 0.1}
 motion:
-  # rad. The start pose, then the sweep: at joint 1 = 0 the flange is at the sphere's centre.
-  initial: [-0.7, 0.2, 0.0, -1.2, 0.0, 1.3, 0.0]
+  # rad. Start at rest, upper arm tilted back (flange at (0.24, -0.24, 1.00) m); at 70 % of the
+  # segment the flange is at the sphere's centre; end with the upper arm forward and the elbow
+  # folded (flange at (-0.39, -0.14, 0.40) m).
+  initial: [-0.774, -0.867, 0.0, -0.633, 0.0, 1.0, 0.0]
   waypoints:
-    - [-1.1, 0.0, 0.0, -1.401, 0.0, 1.539, 0.0]
-    - [1.1, 0.0, 0.0, -1.401, 0.0, 1.539, 0.0]
-  durations: [1.0, 2.5]  # s
+    - [0.332, 0.239, 0.0, -1.92, 0.0, 1.0, 0.0]
+  durations: [1.2]  # s
 braking:
   controller: simultaneous
   smoothing: oscillation_check
@@ -23,7 +29,7 @@ predictor:
   step: 0.01  # s
 threshold: 0.05  # m
 control_period: 0.001  # s
-duration: 4.0  # s
+duration: 2.0  # s
 visualization:
   camera: [-1.7, 0.9, 1.3]  # m
   target: [-0.2, 0.1, 0.55]  # m
