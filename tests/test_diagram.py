@@ -96,8 +96,9 @@ def test_perfect_sensing_and_actuation_change_nothing(sphere):
     assert {k: v for k, v in with_io.items() if k not in timing} == {
         k: v for k, v in bypassed.items() if k not in timing
     }
-    assert with_io["trigger_time_s"] == 1.924
-    assert round(with_io["final_distance_m"], 4) == 0.0498
+    # The shipped sphere on the drive-train arm, as measured (README).
+    assert with_io["trigger_time_s"] == 0.536
+    assert round(with_io["final_distance_m"], 4) == 0.0500
 
 
 def test_bypass_is_only_for_perfect_io(sphere):
@@ -269,7 +270,7 @@ def test_a_model_welded_to_the_robot_is_refused(tmp_path):
     dmd = tmp_path / "tool.dmd.yaml"
     dmd.write_text(
         f"directives:\n- add_model:\n    name: tool\n    file: file://{sdf}\n"
-        "- add_weld:\n    parent: lwr4plus::lwr_flange\n    child: tool::tip\n"
+        "- add_weld:\n    parent: lwr4plus_drive::lwr_flange\n    child: tool::tip\n"
     )
     s = load_scenario("sphere", override=f"scene: {{directives: '{dmd}'}}")
     with pytest.raises(DrakeBrakeError, match=r"'tool' is attached to the robot \(body 'tip'\)"):

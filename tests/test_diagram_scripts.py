@@ -35,11 +35,12 @@ def test_run_diagram_brakes_short_of_the_sphere(sphere, capsys):
 def test_own_system_logs_the_flange_speed(sphere):
     own = script("own_system")
     t, speed, fired = own.run(sphere)
-    assert fired is not None and 1.5 < fired < 2.5
-    # Against finite differences of the flange path, from the same run's FK.
+    # Against the runner on the same scenario (the same closed loop), and finite differences
+    # of the flange path from that run's FK.
     from drake_brake.runner import run
 
     result = run(sphere)
+    assert fired is not None and fired == result.trigger_time
     ee = result.ee
     fd = np.linalg.norm(np.diff(ee, axis=0), axis=1) / np.diff(result.t)
     k = int(np.argmax(fd))
@@ -47,7 +48,11 @@ def test_own_system_logs_the_flange_speed(sphere):
     assert speed[-1] < 0.01  # at rest after braking
 
 
-def test_swap_predictor_runs_every_predictor_and_the_latency_one(sphere):
+def test_swap_predictor_runs_every_predictor_and_the_latency_one():
+    # On the data-sheet arm: its 50 ms stops (against the drive train's 0.2 s) keep the exact
+    # predictor's run, which integrates every stop, a few seconds long.
+    data_sheet = "package://drake_brake_models/lwr4plus.urdf"
+    sphere = load_scenario("sphere", override=f"robot: {{model: '{data_sheet}'}}")
     results = script("swap_predictor").run_all(sphere)
     assert list(results) == [
         "constant_inertia",

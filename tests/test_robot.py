@@ -226,8 +226,8 @@ def test_a_model_without_defaults_names_the_frames_it_needs(lwr6, tmp_path):
 
 @pytest.mark.parametrize("controller", ["simultaneous", "joint_damping"])
 def test_a_second_robot_runs_a_scenario(lwr6, tmp_path, controller):
-    """The sphere scenario on the 6-joint arm: the same sweep without joint 7; joint damping
-    takes the gains from the robot's defaults file."""
+    """Table 6.1's sphere on the 6-joint arm (made from the data-sheet LWR), with a joint-1 sweep
+    through it; joint damping takes the gains from the robot's defaults file."""
     from drake_brake.runner import run
     from drake_brake.scenario import load_scenario
 
@@ -236,6 +236,8 @@ robot: {{model: '{lwr6(tmp_path)}'}}
 motion:
   initial: [-0.7, 0.2, 0.0, -1.2, 0.0, 1.3]
   waypoints: [[-1.1, 0.0, 0.0, -1.401, 0.0, 1.539], [1.1, 0.0, 0.0, -1.401, 0.0, 1.539]]
+  durations: [1.0, 2.5]
+duration: 4.0
 braking: {{controller: {controller}, smoothing: oscillation_check}}
 """
     result = run(load_scenario("sphere", override=override))

@@ -51,6 +51,18 @@ def test_sphere_varying_inertia_stops_about_epsilon_short(sphere):
     assert s["predicted_distance_at_trigger_m"] <= eps
 
 
+def test_constant_inertia_misses_epsilon_by_more_than_varying_inertia(sphere):
+    """Table 6.1 on the drive-train arm: joints 2 and 4 move during the 0.2 s stop, so the
+    inertia frozen at the trigger shows (measured: constant 8.2 mm from ε, varying 0.0 mm; the
+    thesis: 97 mm and 8.5 mm)."""
+    constant = run(load_scenario("sphere_constant")).summary
+    varying = sphere.summary
+    eps = varying["threshold_m"]
+    assert constant["braked"] and not constant["collided"]
+    error = {s["predictor"]: abs(s["final_distance_m"] - eps) for s in (constant, varying)}
+    assert error["constant_inertia"] > error["varying_inertia"] + 0.003
+
+
 def test_logs_line_up_with_the_trigger(sphere):
     """d̂ is timed by when it was computed: the first fired sample is at the trigger time, and
     before it every d̂ was above ε."""
@@ -190,17 +202,24 @@ def test_meshcat_mode_serves_prints_the_url_and_returns_when_nobody_is_there(tmp
     assert (out / "recording.html").stat().st_size > 0
 
 
+# How far inside ε each predictor may let sphere_fast end, m. Constant inertia freezes M, C q̇ and
+# g at the trigger for the drive-train arm's ~0.2 s stop, while the arm reaches down: measured
+# 10.8 mm inside ε (varying inertia 1.0 mm, one tick's approach).
+FAST_INSIDE_EPSILON = {"constant_inertia": 0.015, "varying_inertia": 0.005}
+
+
 @pytest.mark.parametrize("predictor", ["constant_inertia", "varying_inertia"])
 def test_fast_gravity_loaded_motion_is_stopped_short(predictor):
-    """sphere_fast: joints 2 and 4 near their velocity limits, braking against gravity for ~0.1 s.
-    Braked, the arm stops about ε short; unguarded, the same motion runs into the sphere."""
+    """sphere_fast: joints 2 and 4 near their velocity limits, braking against gravity for ~0.2 s
+    (the drive-train arm). Braked, the arm stops about ε short; unguarded, the same motion runs
+    into the sphere."""
     scenario = load_scenario("sphere_fast", override=f"predictor: {{name: {predictor}}}")
     s = run(scenario).summary
     eps = s["threshold_m"]
     assert s["braked"] and not s["collided"]
     assert s["peak_joint_velocity_ratio"] > 0.8
-    assert s["braking_duration_s"] > 0.05
-    assert eps - 0.005 <= s["final_distance_m"] <= eps + 0.01
+    assert s["braking_duration_s"] > 0.15
+    assert eps - FAST_INSIDE_EPSILON[predictor] <= s["final_distance_m"] <= eps + 0.01
     if predictor == "varying_inertia":
         unguarded = run(load_scenario("sphere_fast", override="braking_enabled: false")).summary
         assert unguarded["collided"] and unguarded["min_distance_m"] < -0.05
@@ -230,12 +249,19 @@ def test_the_hold_changes_nothing_before_rest(sphere):
     k = int(np.searchsorted(sphere.t, sphere.stop_time))
     np.testing.assert_array_equal(no_hold.q[: k + 1], sphere.q[: k + 1])
     np.testing.assert_array_equal(no_hold.tau[: k + 1], sphere.tau[: k + 1])
-    assert sphere.summary["drift_after_rest_m"] < 1e-6
+    # At rest means |q̇_i| ≤ rest_velocity, not 0: the hold (critically damped at ω) catches each
+    # joint within rest_velocity / (e·ω) of where it was (measured 1.4e-5 rad against 1.8e-5).
+    s = sphere.scenario
+    assert s.hold.damping_ratio == 1.0
+    assert sphere.summary["drift_after_rest_rad"] <= s.rest_velocity / (np.e * s.hold.frequency)
 
 
 def test_an_unknown_payload_brakes_and_holds(unknown_payload):
+    """Beyond the declared bound (the safety layer is told of no payload) the run is flagged, not
+    vouched for: on the sphere's gravity-loaded reach the 2 kg it does not know of lengthens the
+    stop (0.32 s against 0.21 s) and the arm ends 37 mm inside the sphere. It still holds."""
     s = unknown_payload.summary
-    assert s["braked"] and not s["collided"] and s["stop_time_s"] is not None
+    assert s["braked"] and s["payload_bound_exceeded"] and s["stop_time_s"] is not None
     assert s["drift_after_rest_m"] < DRIFT_BOUND_M
 
 
@@ -247,16 +273,18 @@ def test_a_payload_known_as_a_range_brakes_and_holds():
 
 
 def test_without_the_hold_an_unknown_payload_sags(unknown_payload):
-    """The law alone compensates the model's gravity: the arm never comes to rest, it creeps
-    down (dead-beat on the model leaves q̇ = dt·M⁻¹Δg, ~0.02 rad/s at joint 4)."""
-    end = unknown_payload.t[-1]
+    """The law alone compensates the model's gravity: the arm creeps down (dead-beat on the model
+    leaves q̇ = dt·M⁻¹Δg; with the drive train's rotor inertias in M that is ~3e-3 rad/s, below
+    rest_velocity, so the run calls it at rest while it creeps on)."""
+    end = float(unknown_payload.t[-1])
     sagging = _run_sphere(
         PAYLOAD_2KG, "known: {payload_mass: [0, 0]}", "hold: {enabled: false}", f"duration: {end}"
     )
-    assert sagging.stop_time is None
-    # From when the held arm came to rest to the end: held, it stays; unheld, it creeps down.
+    # From when the held arm came to rest to the end: unheld, it creeps down (measured 0.17 mm in
+    # 0.1 s); held, it keeps the hold's static offset under the unknown weight, Δg/(M ω²) at each
+    # joint, ~1e-4 rad at the shoulder's 12 N·m (measured 0.026 mm at the flange).
     start = unknown_payload.stop_time
-    for r, low, high in ((sagging, 1e-4, np.inf), (unknown_payload, 0.0, 2e-5)):
+    for r, low, high in ((sagging, 1e-4, np.inf), (unknown_payload, 0.0, 5e-5)):
         k = int(np.searchsorted(r.t, start))
         moved = float(np.max(np.linalg.norm(r.ee[k:] - r.ee[k], axis=1)))
         assert low <= moved < high, (moved, r.scenario.hold.enabled)

@@ -171,7 +171,7 @@ def test_bad_input_names_the_field(override, match):
             "motion: {initial: [0, 0, 0]}",
             r"motion\.initial needs 7 joint angles \(rad\), one per joint, got 3",
         ),
-        ("motion: {durations: [1.0, 0.2]}", r"motion\.durations\[1\] = 0\.2 s is too short"),
+        ("motion: {durations: [0.2]}", r"motion\.durations\[0\] = 0\.2 s is too short"),
         (
             "braking: {controller: joint_damping, damping: [1, 2]}",
             r"braking\.damping: .*7",

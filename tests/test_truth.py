@@ -56,11 +56,18 @@ def test_the_payload_adds_its_weight_to_the_simulated_arm_only():
 
 
 @pytest.mark.parametrize("scale", [0.7, 1.3])
-def test_mass_scale_scales_M_and_g_of_the_simulated_arm_exactly(scale):
-    _, h = make_diagram(_scenario(f"truth: {{mass_scale: {scale}}}"))
+def test_mass_scale_scales_M_and_g_of_the_simulated_arm_exactly(scale, drive_train):
+    """The links' masses and inertias scale; the motors' reflected inertias (on the diagonal of
+    the drive-train arm's M) are no link's, and do not."""
+    scenario = _scenario(f"truth: {{mass_scale: {scale}}}")
+    assert scenario.robot.model == drive_train.model
+    _, h = make_diagram(scenario)
     M_sim, g_sim, _ = _terms(h.plant, Q)
     M_model, g_model, _ = _terms(h.robot.plant, Q)
-    np.testing.assert_allclose(M_sim, scale * M_model, rtol=1e-12, atol=1e-15)
+    reflected = np.diag(drive_train.gear_ratio**2 * drive_train.rotor_inertia)
+    np.testing.assert_allclose(
+        M_sim - reflected, scale * (M_model - reflected), rtol=1e-12, atol=1e-14
+    )
     np.testing.assert_allclose(g_sim, scale * g_model, rtol=1e-12, atol=1e-12)
 
 
@@ -133,12 +140,15 @@ def test_errors_name_the_field(text, message):
         make_diagram(_scenario(text))
 
 
-def test_the_truth_may_be_another_model_of_the_arm(lwr6, tmp_path):
+def test_the_truth_may_be_another_model_of_the_arm(lwr6, tmp_path, drive_train):
     """truth.model: the simulated arm is the drive-train LWR while the safety layer believes the
     data-sheet one: the simulated M carries the reflected rotor inertias, the model's does not.
     A model with other joints is refused, naming the field."""
-    drive = "package://drake_brake_models/lwr4plus_drive.urdf"
-    scenario = load_scenario("sphere", override=f"truth: {{model: '{drive}'}}")
+    data_sheet = "package://drake_brake_models/lwr4plus.urdf"
+    drive = drive_train.model
+    scenario = load_scenario(
+        "sphere", override=f"{{robot: {{model: '{data_sheet}'}}, truth: {{model: '{drive}'}}}}"
+    )
     _, h = make_diagram(scenario)
     q = np.array(scenario.motion.initial)
     context = h.plant.CreateDefaultContext()
