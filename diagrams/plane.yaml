@@ -20,8 +20,9 @@ description: >-
   Table 6.2 on the drive-train LWR: a left-to-right motion through the plane y = -0.0013 m in
   1.2 s (joint 1 from 1.513 to 0.407 rad, joint 2 from -1.274 to -0.168 rad, joint 4 from 0.299
   to 1.586 rad, each peaking at 90 % of its velocity limit: the upper arm rises from its lean
-  while the elbow folds; the wrist from y = 0.80 m to -0.23 m). The distance is the wrist's and flange's (links 5-7), like the thesis' end-effector
-  distance: the base and shoulder stand on the plane.
+  while the elbow folds; the wrist from y = 0.80 m to -0.23 m). The distance is the wrist's and
+  flange's (links 5-7), like the thesis' end-effector distance: the base and shoulder stand on
+  the plane.
 robot:
   model: package://drake_brake_models/lwr4plus_drive.urdf
   monitored_bodies: [lwr_link_5, lwr_link_6, lwr_link_7]
