@@ -35,6 +35,7 @@ from drake_brake.braking import BrakingLaw, make_law
 from drake_brake.dynamics import Dynamics
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.prediction import Predictor, make_predictor
+from drake_brake.prediction.payload_range import PayloadRangePredictor
 from drake_brake.robot import Robot, load_defaults
 from drake_brake.scenario import Scenario
 from drake_brake.scene import Clearance, add_world
@@ -49,7 +50,7 @@ from drake_brake.systems import (
     StateEstimator,
     TorqueSwitch,
 )
-from drake_brake.truth import model_hook, truth_hook
+from drake_brake.truth import model_hook, payload_plant, truth_hook
 
 PredictorFactory = Callable[[Robot, BrakingLaw], Predictor]
 
@@ -255,7 +256,9 @@ def add_safety_layer(
 ]:
     """The state estimator, braking controller, predictor, trigger and switch, wired between
     `state` (measured) and the switch's `actuation` output (to the plant, through the actuation
-    delay). The controller and the predictor share the law and read the estimator's state."""
+    delay). The controller and the predictor share the law and read the estimator's state. The
+    predictor (the scenario's, or `predictor_factory`'s) is wrapped to predict for the whole
+    payload range when known.payload_mass has lo < hi (payload_range)."""
     robot, period = model.robot, scenario.control_period
     if not model.clearance.pairs:
         raise DrakeBrakeError(
@@ -276,6 +279,7 @@ def add_safety_layer(
         prediction = make_predictor(
             scenario.predictor.name, robot=robot, law=law, step=scenario.predictor.step
         )
+    prediction = payload_range(scenario, prediction)
     predictor = builder.AddNamedSystem(
         "predictor", BrakingTrajectoryPredictor(predictor=prediction, period=period)
     )
@@ -297,6 +301,23 @@ def add_safety_layer(
     if scenario.hold.enabled:
         builder.Connect(trigger.GetOutputPort("fired"), braking.GetInputPort("fired"))
     return law, braking, predictor, trigger, switch, estimator
+
+
+def payload_range(scenario: Scenario, prediction: Predictor) -> Predictor:
+    """`prediction` (made for the model's midpoint payload) wrapped to predict for the whole of
+    known.payload_mass = [lo, hi] (prediction/payload_range.py): the stops of the arm carrying lo
+    and hi under the controller of the midpoint model are added to its rows. Unchanged when
+    lo == hi (the model's payload is then the only one declared). The end models are plants of
+    the robot with those payloads (truth.payload_plant), built here once."""
+    lo, hi = (float(m) for m in scenario.known.payload_mass)
+    if not lo < hi:
+        return prediction
+    hold = scenario.hold
+    return PayloadRangePredictor(
+        inner=prediction,
+        ends=[payload_plant(scenario, lo), payload_plant(scenario, hi)],
+        rest_velocity=scenario.rest_velocity if hold.enabled else None,
+    )
 
 
 def _add_braking_controller(

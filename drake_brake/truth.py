@@ -38,7 +38,7 @@ from pydrake.multibody.tree import (
 )
 
 from drake_brake.errors import DrakeBrakeError
-from drake_brake.robot import load_defaults
+from drake_brake.robot import add_robot, load_defaults
 from drake_brake.scenario import Known, Payload, Scenario
 
 PAYLOAD_INSTANCE = "payload"  # model instance of the payload body (not the robot's)
@@ -76,7 +76,14 @@ def known_payload(scenario: Scenario) -> Payload:
     """The payload the safety model carries: the midpoint of known.payload_mass, at the truth's
     centre of mass, the truth's principal moments scaled with the mass (a point mass when the
     truth has none)."""
-    mass = known_payload_mass(scenario.known)
+    return model_payload(scenario, known_payload_mass(scenario.known))
+
+
+def model_payload(scenario: Scenario, mass: float) -> Payload:
+    """The payload of the safety layer's models at `mass`: at the truth's centre of mass, the
+    truth's principal moments scaled by mass/truth mass. Its whole spatial inertia is then
+    proportional to the mass, so M, C q̇ and g of a model carrying it are affine in the mass."""
+    mass = float(mass)
     truth = scenario.truth.payload
     scale = mass / truth.mass if truth.mass > 0 else 0.0
     return Payload(
@@ -165,7 +172,12 @@ def truth_hook(scenario: Scenario):
 
 def model_hook(scenario: Scenario):
     """add_world's before_finalize for the safety model: the payload it is told of."""
-    payload = known_payload(scenario)
+    return payload_hook(scenario, known_payload_mass(scenario.known))
+
+
+def payload_hook(scenario: Scenario, mass: float):
+    """A before_finalize that welds model_payload(scenario, mass) (None for mass 0)."""
+    payload = model_payload(scenario, mass)
     if payload.mass == 0:
         return None
     ee_frame = ee_frame_name(scenario)
@@ -174,3 +186,18 @@ def model_hook(scenario: Scenario):
         add_payload(plant, instance, ee_frame, payload, visual=False)
 
     return hook
+
+
+def payload_plant(scenario: Scenario, mass: float) -> MultibodyPlant:
+    """A finalized continuous plant of the scenario's robot carrying model_payload(scenario,
+    mass), without SceneGraph or obstacles: for its dynamics only (prediction/payload_range.py
+    integrates the arm at the ends of known.payload_mass with it). The robot is the safety
+    model's (no truth mass scale); the scene's directives are not added (they weld obstacles,
+    which carry no mass of the arm)."""
+    plant = MultibodyPlant(time_step=0.0)
+    instance = add_robot(plant, model=scenario.robot.model, base_frame=scenario.robot.base_frame)
+    hook = payload_hook(scenario, mass)
+    if hook is not None:
+        hook(plant, instance)
+    plant.Finalize()
+    return plant
