@@ -31,6 +31,16 @@ after it, and from there the hold's PD term (ω = 200 rad/s by default) keeps th
 not predicted. Without a hold only v_stop ends a path; the creep then does not come to rest, the
 stop time is inf and the trigger brakes (the arm would sag for ever).
 
+Measured (tests/test_payload_range.py): on sphere_fast with [0, 3] kg the light end is unstable
+under the law of the 1.5 kg model from many states: the wrist's true inertia is far below the
+model's, the law's braking torque (dead-beat for the model) overshoots and joint 7 ends in an
+oscillation at the torque limit; the true arm with ~0 kg diverges the same way (the simulation
+fails). Such an end path never comes to rest, the trigger brakes at once, and the arm stops near
+its start: safe, but the range then costs the motion. The remedy is in the controller, not here
+(e.g. a law whose M is the range's lightest, which a dead-beat law tolerates up to 2× too light).
+The "done" end also ends a path while the true arm may still move (up to ~0.9 rad/s at a light
+joint in the tests' state): the hold then stops it over ~|q̇|/ω.
+
 Fails safe: an inner prediction that raises raises here (the BrakingTrajectoryPredictor turns it
 into "brake"); one that does not come to rest, or an end path that has not come to rest within
 max_time, gives stop_time = inf (the trigger brakes); a non-finite state raises in the law.
