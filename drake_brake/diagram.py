@@ -273,13 +273,7 @@ def add_safety_layer(
         default_damping=robot.defaults.damping or None,
     )
     braking = _add_braking_controller(builder, scenario, robot, law)
-    if predictor_factory is not None:
-        prediction = predictor_factory(robot, law)
-    else:
-        prediction = make_predictor(
-            scenario.predictor.name, robot=robot, law=law, step=scenario.predictor.step
-        )
-    prediction = payload_range(scenario, prediction)
+    prediction = payload_range(scenario, _predictor(scenario, robot, law, predictor_factory))
     predictor = builder.AddNamedSystem(
         "predictor", BrakingTrajectoryPredictor(predictor=prediction, period=period)
     )
@@ -301,6 +295,14 @@ def add_safety_layer(
     if scenario.hold.enabled:
         builder.Connect(trigger.GetOutputPort("fired"), braking.GetInputPort("fired"))
     return law, braking, predictor, trigger, switch, estimator
+
+
+def _predictor(scenario, robot, law, predictor_factory) -> Predictor:
+    if predictor_factory is not None:
+        return predictor_factory(robot, law)
+    return make_predictor(
+        scenario.predictor.name, robot=robot, law=law, step=scenario.predictor.step
+    )
 
 
 def payload_range(scenario: Scenario, prediction: Predictor) -> Predictor:
