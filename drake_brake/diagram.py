@@ -23,7 +23,7 @@ here and handed to the systems.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import numpy as np
 from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, SceneGraph
@@ -35,7 +35,7 @@ from drake_brake.braking import BrakingLaw, make_law
 from drake_brake.dynamics import Dynamics
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.prediction import Predictor, make_predictor
-from drake_brake.prediction.payload_range import PayloadRangePredictor
+from drake_brake.prediction.payload_range import PayloadRangePredictor, end_predictor
 from drake_brake.robot import Robot, load_defaults
 from drake_brake.scenario import Scenario
 from drake_brake.scene import Clearance, add_world
@@ -266,6 +266,7 @@ def add_safety_layer(
             "scene.directives are empty), or robot.monitored_bodies have no collision geometry; "
             "set braking_enabled: false to run the motion alone"
         )
+    ends = payload_range_plants(scenario)
     law = make_law(
         scenario.braking,
         effort_limit=robot.limits.effort,
@@ -273,7 +274,7 @@ def add_safety_layer(
         default_damping=robot.defaults.damping or None,
     )
     braking = _add_braking_controller(builder, scenario, robot, law)
-    prediction = payload_range(scenario, _predictor(scenario, robot, law, predictor_factory))
+    prediction = payload_range(scenario, _predictor(scenario, robot, law, predictor_factory), ends)
     predictor = builder.AddNamedSystem(
         "predictor", BrakingTrajectoryPredictor(predictor=prediction, period=period)
     )
@@ -305,21 +306,43 @@ def _predictor(scenario, robot, law, predictor_factory) -> Predictor:
     )
 
 
-def payload_range(scenario: Scenario, prediction: Predictor) -> Predictor:
-    """`prediction` (made for the model's midpoint payload) wrapped to predict for the whole of
-    known.payload_mass = [lo, hi] (prediction/payload_range.py): the stops of the arm carrying lo
-    and hi under the controller of the midpoint model are added to its rows. Unchanged when
-    lo == hi (the model's payload is then the only one declared). The end models are plants of
-    the robot with those payloads (truth.payload_plant), built here once."""
+def payload_range_plants(scenario: Scenario) -> tuple[MultibodyPlant, MultibodyPlant] | None:
+    """The arms at the ends of known.payload_mass = [lo, hi] (truth.payload_plant), built once;
+    None when lo == hi (the model's payload is then the only one declared)."""
     lo, hi = (float(m) for m in scenario.known.payload_mass)
     if not lo < hi:
+        return None
+    return payload_plant(scenario, lo), payload_plant(scenario, hi)
+
+
+def payload_range(
+    scenario: Scenario, prediction: Predictor, ends: Sequence[MultibodyPlant] | None
+) -> Predictor:
+    """`prediction` (made for the model's midpoint payload) wrapped to predict for the whole
+    payload range (prediction/payload_range.py): the stops of the arms `ends` (the range's lo
+    and hi, payload_range_plants) under the controller of the midpoint model are added to its
+    rows. Unchanged without ends."""
+    if not ends:
         return prediction
-    hold = scenario.hold
+    rest = latch_velocity(scenario) if scenario.hold.enabled else None
     return PayloadRangePredictor(
         inner=prediction,
-        ends=[payload_plant(scenario, lo), payload_plant(scenario, hi)],
-        rest_velocity=scenario.rest_velocity if hold.enabled else None,
+        ends=[end_predictor(prediction, Dynamics(p), rest_velocity=rest) for p in ends],
     )
+
+
+# σ of the velocity noise added to rest_velocity for the hold's latch: with noise σ_v on every
+# joint, |q̇_i| ≤ rest_velocity for all at once is rarely true of a measured state at rest
+# (σ_v = 0.05 rad/s against 0.01: measured, the hold never latched and Algorithm 3's dead-beat
+# turned the noise into torque-limit dither); 3σ holds for all 7 joints of an arm at rest 99 %
+# of the ticks.
+LATCH_NOISE_SIGMAS = 3.0
+
+
+def latch_velocity(scenario: Scenario) -> float:
+    """rad/s: the speed below which the braking controller latches its hold (every |q̇_i| of
+    the estimated state): rest_velocity plus LATCH_NOISE_SIGMAS × the sensing's velocity noise."""
+    return scenario.rest_velocity + LATCH_NOISE_SIGMAS * scenario.sensing.velocity_noise
 
 
 def _add_braking_controller(
@@ -331,7 +354,7 @@ def _add_braking_controller(
         BrakingController(
             plant=robot.plant,
             law=law,
-            rest_velocity=scenario.rest_velocity if hold.enabled else None,
+            rest_velocity=latch_velocity(scenario) if hold.enabled else None,
             hold_frequency=hold.frequency,
             hold_damping_ratio=hold.damping_ratio,
         ),

@@ -39,8 +39,11 @@ class Dynamics:
 
     def terms(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(M(q), C(q, v) v + D v, g(q)); Drake's gravity force is −g in the thesis' sign
-        convention, and D v is the joints' viscous damping (zero unless the model has any)."""
+        convention, and D v is the joints' viscous damping (zero unless the model has any).
+        DrakeBrakeError for a non-finite state: Drake's SetPositions would end the process
+        (pydrake turns its failed assertion into SystemExit, which no fail-safe catches)."""
         plant, context = self._plant, self._context
+        check_finite_state(q, v)
         plant.SetPositions(context, q)
         plant.SetVelocities(context, v)
         M = plant.CalcMassMatrix(context)
@@ -68,8 +71,14 @@ class Dynamics:
         return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        check_finite_state(q, q)
         self._plant.SetPositions(self._context, q)
         return self._plant.CalcMassMatrix(self._context)
+
+
+def check_finite_state(q: np.ndarray, v: np.ndarray) -> None:
+    if not (np.isfinite(q).all() and np.isfinite(v).all()):
+        raise DrakeBrakeError(f"dynamics: the state must be finite, got q = {q}, v = {v}")
 
 
 def decouple(M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -270,6 +270,8 @@ class Robot:
         """p_WE for each row of qs, shape (N, 3); the predictors call this every tick."""
         plant, context, frame, world = self.plant, self._context, self.ee_frame, self._world
         qs = np.atleast_2d(qs)
+        if not np.isfinite(qs).all():  # SetPositions would end the process (SystemExit)
+            raise DrakeBrakeError("robot: end-effector positions of a non-finite configuration")
         ee = np.empty((len(qs), 3))
         for k, q in enumerate(qs):
             plant.SetPositions(context, q)

@@ -76,6 +76,9 @@ class Visualization:
     target: list[float] = _vec(0.0, 0.0, 0.5)  # m, where it looks, world frame
 
 
+MAX_GYRATION_RADIUS = 0.5  # m, of a payload: a 1.7 m rod about its middle
+
+
 @dataclasses.dataclass
 class Payload:
     """A rigid load fixed to the end-effector frame (a tool, a part)."""
@@ -265,6 +268,15 @@ class Scenario:
             raise DrakeBrakeError(
                 "truth.payload.inertia: must be 0 without a payload (mass 0), "
                 f"got {payload.inertia}"
+            )
+        # The safety models keep the payload's shape (truth.model_payload scales its moments
+        # with the mass): a gram carrying a kilogram's moments would become a body metres wide.
+        if payload.mass > 0 and math.sqrt(moments.max() / payload.mass) > MAX_GYRATION_RADIUS:
+            raise DrakeBrakeError(
+                "truth.payload.inertia: its radius of gyration √(I/m) = "
+                f"{math.sqrt(moments.max() / payload.mass):.3g} m must be ≤ "
+                f"{MAX_GYRATION_RADIUS} m (moments {payload.inertia} kg·m² for "
+                f"{payload.mass} kg)"
             )
         friction = self.truth.friction
         for name in ("coulomb", "viscous"):

@@ -62,6 +62,9 @@ class Prediction:
     v: np.ndarray  # (N, n) rad/s
     stop_time: float  # s, predicted time to rest
     ee: np.ndarray  # (N, 3) m, p_WE: end-effector path in world
+    # Row indices at which a new, independent path starts (e.g. one per payload of a declared
+    # range): rows i−1 and i with i in breaks are not a motion. Empty: one path.
+    breaks: tuple[int, ...] = ()
 
     @property
     def final_ee(self) -> np.ndarray:

@@ -8,6 +8,14 @@ plant is registered with a SceneGraph for the distances, and its forward dynamic
 want geometry, and contact, that a prediction must not have.) It is the reference the
 closed-form predictors trade accuracy for speed against, and it tracks the BrakingSimulator
 (error-controlled RK3) to well under a millimetre.
+
+With a `world` (another arm than the model: an end of a declared payload range) the law still
+computes its torque from the model's M, C q̇, g at the predicted state, as the controller does,
+and the world's forward dynamics are integrated under it. Such an arm does not reach v_stop under
+the law's dead-beat end (it creeps at ~T·M_w⁻¹Δg); with `rest_velocity` (the braking
+controller's hold) the path also ends where the controller's "done" holds — the law's torque, by
+the model, brings every |q̇_i| ≤ rest_velocity within one period — since the controller latches
+its hold then.
 """
 
 from __future__ import annotations
@@ -42,9 +50,17 @@ class ExactPredictor(Predictor):
         substeps: int = 1,
         v_stop: float = DEFAULT_STOP_VELOCITY,
         max_time: float = DEFAULT_MAX_TIME,
+        world: Dynamics | None = None,
+        rest_velocity: float | None = None,
     ):
         super().__init__(robot=robot, law=law)
         check_predictor_options(2, v_stop, max_time)
+        if world is not None and world.n != robot.n:
+            raise DrakeBrakeError(f"exact predictor: world has {world.n} joints, robot {robot.n}")
+        if rest_velocity is not None and not (np.isfinite(rest_velocity) and rest_velocity > 0):
+            raise DrakeBrakeError(
+                f"exact predictor: rest_velocity must be > 0 rad/s, got {rest_velocity}"
+            )
         if not (isinstance(substeps, int | np.integer) and substeps >= 1):
             raise DrakeBrakeError(
                 f"exact predictor substeps must be an integer ≥ 1, got {substeps}"
@@ -53,6 +69,8 @@ class ExactPredictor(Predictor):
         self.v_stop = float(v_stop)
         self.max_time = float(max_time)
         self._dynamics = Dynamics(robot.plant)
+        self.world = world
+        self.rest_velocity = None if rest_velocity is None else float(rest_velocity)
         self._check = StateCheck(robot)
 
     def predict(self, q, v) -> Prediction:
@@ -63,18 +81,22 @@ class ExactPredictor(Predictor):
         ticks = int(round(self.max_time / period))
         X = np.empty((ticks + 1, 2 * n))
         X[0, :n], X[0, n:] = q, v
-        step = self._dynamics.rk4_step
+        step = (self.world or self._dynamics).rk4_step
+        rest = self.rest_velocity
         stop_index = 0 if np.max(np.abs(v)) <= self.v_stop else None
         k = 0
         while stop_index is None and k < ticks:
             x = X[k]
             M, Cv, g = self._dynamics.terms(x[:n], x[n:])
             tau = self.law(M, Cv, g, x[n:])
+            done = rest is not None and (
+                np.max(np.abs(x[n:] + period * np.linalg.solve(M, tau - Cv - g))) <= rest
+            )
             for _ in range(self.substeps):
                 x = step(x, tau, h)
             k += 1
             X[k] = x
-            if np.max(np.abs(x[n:])) <= self.v_stop:
+            if done or np.max(np.abs(x[n:])) <= self.v_stop:
                 stop_index = k
         Qs = X[: k + 1, :n]
         return Prediction(

@@ -22,6 +22,7 @@ is DAMPING or MODAL_BANG_BANG.
 from __future__ import annotations
 
 import numpy as np
+import scipy.linalg
 
 from drake_brake.braking import BrakingLaw, Propagation
 from drake_brake.dynamics import Dynamics, decouple
@@ -48,6 +49,12 @@ from drake_brake.robot import Robot
 # or, for the bang-bang laws, also at its predicted middle (second order, two evaluations a step).
 SCHEMES = ("start", "midpoint")
 MIN_SAMPLES_PER_STEP = 4
+# With a world: the largest ratio ρ = λ_max(M_w⁻¹ M) of the model's inertia to the world arm's
+# for which a step of Δ holds the world's acceleration. Beyond it the law's torque (right for
+# the model) over-drives some direction of the lighter arm, which the controller corrects every
+# control period: the step is then taken in control periods. 2: where a dead-beat step of the
+# model starts to overshoot on the world (BrakingLaw).
+MAX_INERTIA_RATIO = 2.0
 
 
 def check_step(step) -> float:
@@ -85,6 +92,7 @@ class VaryingInertiaPredictor(Predictor):
         v_stop: float = DEFAULT_STOP_VELOCITY,
         max_time: float = DEFAULT_MAX_TIME,
         scheme: str | None = None,
+        world: Dynamics | None = None,
     ):
         super().__init__(robot=robot, law=law)
         check_predictor_options(2, v_stop, max_time)
@@ -106,6 +114,17 @@ class VaryingInertiaPredictor(Predictor):
         self._damping = law.damping if self._is_damping else None
         self._period = law.control_period
         self._lock = law.params.smoothing == "oscillation_check"
+        # The arm the motion happens on, when it is not the model the law computes with (an end
+        # of a declared payload range): the law's torque from the model, the arm's response from
+        # the world. Only for the bang-bang laws: joint damping's closed form is of M q̈ = −K_d q̇.
+        if world is not None and self._is_damping:
+            raise DrakeBrakeError(
+                "varying_inertia: predicting another arm than the model (a payload range) is "
+                f"supported for the bang-bang laws only, not '{law.name}'; use exact"
+            )
+        if world is not None and world.n != robot.n:
+            raise DrakeBrakeError(f"varying_inertia: world has {world.n} joints, robot {robot.n}")
+        self.world = world
 
     def predict(self, q, v) -> Prediction:
         q, v = self._check(q, v)
@@ -139,18 +158,26 @@ class VaryingInertiaPredictor(Predictor):
         return np.linspace(span / k, span, k)
 
     def _acceleration(self, q, v) -> tuple[np.ndarray, np.ndarray]:
-        """(Q, q̈): M's modal basis at q and the braking law's joint acceleration M⁻¹ũ there."""
+        """(Q, q̈): M's modal basis at q and the braking law's joint acceleration M⁻¹ũ there;
+        with a world, the world arm's q̈ = M_w⁻¹(ũ + C q̇ + g − C_w q̇ − g_w) under the torque the
+        law computes from the model (still in the model's modal basis)."""
         M, Cv, g = self._dynamics.terms(q, v)
         u_min, u_max = self.law.box(Cv, g)
         m_Q, Q = decouple(M)
         u = self.law.compensated(M, v, u_min, u_max, decomposition=(m_Q, Q))
-        return Q, Q @ ((Q.T @ u) / m_Q)
+        if self.world is None:
+            return Q, Q @ ((Q.T @ u) / m_Q)
+        M_w, Cv_w, g_w = self.world.terms(q, v)
+        self._ratio = float(scipy.linalg.eigh(M, M_w, eigvals_only=True)[-1])
+        return Q, np.linalg.solve(M_w, u + (Cv - Cv_w) + (g - g_w))
 
     def _bang_bang_step(self, q, v, dt):
         """Constant braking acceleration over the step; each mode of M stops at its own zero
         crossing. "midpoint": the acceleration is re-evaluated at the predicted middle of the
         step's motion, except for the modes already at rest by then."""
         Q, a = self._acceleration(q, v)
+        if self.world is not None and self._ratio > MAX_INERTIA_RATIO:
+            return self._period_steps(q, v, dt, Q, a)
         v_Q, a_Q = Q.T @ v, Q.T @ a
         t_stop = modal_stop_times(v_Q, a_Q)
         last = float(np.max(t_stop))
@@ -175,6 +202,32 @@ class VaryingInertiaPredictor(Predictor):
         times = self._sample_times(dt)
         dq, V = uniform_modal_motion(Q, v_Q, a_Q, t_stop, times)
         return times, dq, V, bool(np.max(np.abs(V[-1])) <= self.v_stop)
+
+    def _period_steps(self, q, v, dt, Q, a):
+        """The step in control periods, the acceleration re-evaluated at each (a world far
+        lighter than the model, MAX_INERTIA_RATIO); rows every Δ/2 as _sample_times, and the
+        last."""
+        T, t, dq = self._period, 0.0, np.zeros_like(q)
+        ts, dqs, vs = [], [], []
+        every = max(1, int(round(0.5 * self.step / T)))
+        at_rest = False
+        while t < dt - 1e-12 and not at_rest:
+            if ts:
+                Q, a = self._acceleration(q + dq, v)
+            v_Q, a_Q = Q.T @ v, Q.T @ a
+            t_stop = modal_stop_times(v_Q, a_Q)
+            h = min(T, dt - t, float(np.max(t_stop)))
+            at_rest = float(np.max(t_stop)) <= min(T, dt - t)
+            d, v = uniform_modal_step(Q, v_Q, a_Q, t_stop, h)
+            t, dq = t + h, dq + d
+            if at_rest:
+                v = np.zeros_like(v)
+            ts.append(t)
+            dqs.append(dq)
+            vs.append(v)
+        at_rest = at_rest or bool(np.max(np.abs(vs[-1])) <= self.v_stop)
+        rows = list(range(every - 1, len(ts) - 1, every)) + [len(ts) - 1]
+        return np.array(ts)[rows], np.array(dqs)[rows], np.array(vs)[rows], at_rest
 
     def _damping_step(self, q, v, dt):
         """Joint damping over the step; "midpoint" redoes it with the middle's M and box."""

@@ -51,6 +51,7 @@ def _frozen(p: Prediction) -> Prediction:
         v=_read_only(p.v),
         stop_time=float(p.stop_time),
         ee=_read_only(p.ee),
+        breaks=tuple(int(i) for i in p.breaks),
     )
 
 
