@@ -395,6 +395,8 @@ def add_to_builder(
         loggers["compute_time"] = LogVectorOutput(
             predictor.GetOutputPort("compute_time"), builder, period
         )
+        if scenario.hold.enabled:
+            loggers["holding"] = LogVectorOutput(braking.GetOutputPort("holding"), builder, period)
     actuation_delay, actuation = _actuation(builder, scenario, model.robot, actuation, bypass_io)
     builder.Connect(actuation, plant.get_actuation_input_port())
     # The torque at the motors (with an actuation delay, the command of L ticks before).

@@ -39,6 +39,7 @@ class RunResult:
     compute_time: np.ndarray  # (M,) s, wall time of each prediction (NaN: not measured)
     trigger_time: float | None  # s, when the trigger fired
     stop_time: float | None  # s, first tick at rest after the trigger
+    hold_time: float | None  # s, when the braking controller latched its hold (None: never)
     wall_time: float  # s, spent in Simulator.AdvanceTo
     velocity_limit: np.ndarray  # (n,) rad/s
     effort_limit: np.ndarray  # (n,) N·m
@@ -152,6 +153,7 @@ def collect(scenario: Scenario, h: Handles, context, *, wall_time: float) -> Run
         resting = np.all(np.abs(v) <= scenario.rest_velocity, axis=1) & (t >= trigger_time)
         if np.any(resting):
             stop_time = float(t[np.argmax(resting)])
+    hold_time = _hold_time(h, context, scenario.control_period)
     result = RunResult(
         scenario=scenario,
         t=t,
@@ -166,12 +168,23 @@ def collect(scenario: Scenario, h: Handles, context, *, wall_time: float) -> Run
         compute_time=compute_time,
         trigger_time=trigger_time,
         stop_time=stop_time,
+        hold_time=hold_time,
         wall_time=wall_time,
         velocity_limit=h.robot.limits.velocity,
         effort_limit=h.robot.limits.effort,
     )
     result.summary = summarize(result)
     return result
+
+
+def _hold_time(h: Handles, context, period: float) -> float | None:
+    """When the braking controller latched its hold: its `holding` output, logged at t_k before
+    the updates at t_k, first reads 1 one tick after the latching update."""
+    if "holding" not in h.loggers:
+        return None
+    t, holding = _log(h.loggers["holding"], context)
+    latched = holding[:, 0] > 0.5
+    return float(t[np.argmax(latched)] - period) if np.any(latched) else None
 
 
 def _num(x) -> float | None:
@@ -199,6 +212,7 @@ def summarize(r: RunResult) -> dict:
         "braking_duration_s": (
             _num(r.stop_time - r.trigger_time) if r.stop_time is not None else None
         ),
+        "hold_time_s": _num(r.hold_time),
         "predicted_distance_at_trigger_m": None,
         "min_distance_m": _num(float(r.distance[k])),
         "min_distance_time_s": float(r.t[k]),
@@ -278,12 +292,14 @@ def _io_summary(s: Scenario) -> dict:
 
 
 def _drift_after_rest(r: RunResult) -> dict:
-    """How far the arm moved after it came to rest (stop_time) until the end of the run: the
-    largest end-effector displacement from the rest pose (m) and the largest joint displacement
-    (rad); None without a stop. A stop that holds keeps both near zero."""
-    if r.stop_time is None:
+    """How far the arm moved after it came to rest (stop_time; without one, from the hold's
+    latch: with sensor noise the held arm jitters above rest_velocity) until the end of the
+    run: the largest end-effector displacement from the rest pose (m) and the largest joint
+    displacement (rad); None without either. A stop that holds keeps both near zero."""
+    rest = r.stop_time if r.stop_time is not None else r.hold_time
+    if rest is None:
         return {"drift_after_rest_m": None, "drift_after_rest_rad": None}
-    k = int(np.searchsorted(r.t, r.stop_time))
+    k = int(np.searchsorted(r.t, rest))
     ee, q = r.ee[k:] - r.ee[k], r.q[k:] - r.q[k]
     return {
         "drift_after_rest_m": float(np.max(np.linalg.norm(ee, axis=1))),
@@ -301,7 +317,8 @@ def format_summary(summary: dict) -> str:
         f"({summary['smoothing']}), {summary['predictor']} prediction, ε = "
         f"{summary['threshold_m']:.3f} m",
         f"  braked: {summary['braked']}  trigger at {f('trigger_time_s', ' s')}, at rest at "
-        f"{f('stop_time_s', ' s')} (braking {f('braking_duration_s', ' s')})",
+        f"{f('stop_time_s', ' s')} (braking {f('braking_duration_s', ' s')}), holding from "
+        f"{f('hold_time_s', ' s', '{:.3f}')}",
         f"  distance robot–obstacle: min {f('min_distance_m', ' m')} at "
         f"{f('min_distance_time_s', ' s', '{:.3f}')}, final {f('final_distance_m', ' m')}, "
         f"collided: {summary['collided']}",

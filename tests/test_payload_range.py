@@ -7,81 +7,115 @@ import pytest
 from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
-from drake_brake.braking import make_law
-from drake_brake.diagram import make_diagram, make_model, payload_range
-from drake_brake.prediction import ExactPredictor, Prediction, Predictor
-from drake_brake.prediction.payload_range import PayloadRangePredictor
+from drake_brake.braking import BrakingParams, make_law
+from drake_brake.diagram import (
+    latch_velocity,
+    make_diagram,
+    make_model,
+    payload_range,
+    payload_range_plants,
+)
+from drake_brake.dynamics import Dynamics
+from drake_brake.prediction import ExactPredictor, Prediction, Predictor, VaryingInertiaPredictor
+from drake_brake.prediction.payload_range import PayloadRangePredictor, end_predictor
 from drake_brake.runner import run
 from drake_brake.scenario import load_scenario
 from drake_brake.systems import BrakingController
-from drake_brake.truth import payload_plant
 
-PAYLOAD = "payload: {mass: %g, com: [0.0, 0.0, 0.05], inertia: [0.002, 0.002, 0.002]}"
-KNOWN = "known: {payload_mass: [0, 3]}"
-Q = np.array([0.0, 0.35, 0.0, -0.5, 0.0, 0.5, 0.0])  # rad, sphere_fast's reach halfway
-V = np.array([0.0, 1.2, 0.0, -1.2, 0.0, 0.0, 0.0])  # rad/s, down and forward, against gravity
+PAYLOAD = "payload: {mass: %g, com: [0.0, 0.0, 0.05], inertia: [%g, %g, %g]}"
+Q = np.array([-0.2, 0.0, 0.0, -1.401, 0.0, 1.539, 0.0])  # rad, sphere_real's sweep
+V = np.array([1.4, 0.3, 0.0, -0.4, 0.0, 0.2, 0.0])  # rad/s
 
 
-def _scenario(mass: float, known: str = KNOWN):
-    return load_scenario("sphere_fast", override=f"{{truth: {{{PAYLOAD % mass}}}, {known}}}")
+def _scenario(mass: float, known: str = "known: {payload_mass: [0, 3]}", name="sphere_real"):
+    moment = 0.001 * mass  # kg·m²: the shipped 2 kg payload's shape
+    payload = PAYLOAD % (mass, moment, moment, moment)
+    return load_scenario(name, override=f"{{truth: {{{payload}}}, {known}}}")
 
 
-def _wrapper(scenario):
+def _parts(scenario, predictor=VaryingInertiaPredictor, braking=None):
     model = make_model(scenario)
     law = make_law(
-        scenario.braking,
+        braking or scenario.braking,
         effort_limit=model.robot.limits.effort,
         control_period=scenario.control_period,
         default_damping=model.robot.defaults.damping or None,
     )
-    inner = ExactPredictor(robot=model.robot, law=law)
-    return model, law, inner, payload_range(scenario, inner)
+    inner = predictor(robot=model.robot, law=law)
+    ends = payload_range_plants(scenario)
+    return model, law, inner, ends, payload_range(scenario, inner, ends)
 
 
 def test_zero_width_range_is_not_wrapped():
-    scenario = load_scenario("sphere_fast", override=f"{{truth: {{{PAYLOAD % 2.0}}}}}")
+    scenario = _scenario(2.0, "known: {payload_mass: [2, 2]}")
+    assert payload_range_plants(scenario) is None
     _, handles = make_diagram(scenario)
     assert not isinstance(handles.predictor.predictor, PayloadRangePredictor)
-    _, _, inner, wrapped = _wrapper(scenario)
-    assert wrapped is inner
     _, handles = make_diagram(_scenario(2.0))
     assert isinstance(handles.predictor.predictor, PayloadRangePredictor)
 
 
-def test_rows_are_the_inner_prediction_then_the_ends():
-    model, _, inner, wrapped = _wrapper(_scenario(3.0))
-    p, p_inner = wrapped.predict(Q, V), inner.predict(Q, V)
-    k = len(p_inner.t)
-    np.testing.assert_allclose(p.q[:k], p_inner.q, rtol=0, atol=0)
-    np.testing.assert_allclose(p.ee[:k], p_inner.ee, rtol=0, atol=0)
-    t_hi, X_hi, stop_hi = wrapped.end_path(1, Q, V)
-    np.testing.assert_allclose(p.q[-1], X_hi[-1, :7], rtol=0, atol=0)
-    np.testing.assert_allclose(p.ee, model.robot.ee_positions(p.q), rtol=0, atol=1e-12)
-    assert np.isfinite(stop_hi) and p.stop_time >= max(stop_hi, p_inner.stop_time)
-    # The heavy end stops later and lower than the midpoint the model carries.
-    assert stop_hi > p_inner.stop_time
-    assert np.linalg.norm(p.ee[-1] - p_inner.ee[-1]) > 0.01
+def test_rows_are_the_inner_prediction_then_each_end():
+    _, _, inner, _, wrapped = _parts(_scenario(3.0))
+    p = wrapped.predict(Q, V)
+    paths = [inner.predict(Q, V)] + [end.predict(Q, V) for end in wrapped.ends]
+    starts = np.cumsum([len(path.t) for path in paths])
+    assert p.breaks == tuple(int(i) for i in starts[:-1])
+    for path, start in zip(paths, [0, *starts[:-1]], strict=True):
+        np.testing.assert_array_equal(p.q[start : start + len(path.t)], path.q)
+        np.testing.assert_array_equal(p.ee[start : start + len(path.t)], path.ee)
+    assert p.stop_time == max(path.stop_time for path in paths)
+    # The heavy end (3 kg under the 1.5 kg model's law) stops later and further.
+    assert paths[2].stop_time > paths[0].stop_time
+    assert np.linalg.norm(paths[2].final_ee - paths[0].final_ee) > 1e-3
+
+
+def test_the_ends_are_predicted_by_the_inner_kind_where_it_can_follow_another_arm():
+    scenario = _scenario(3.0)
+    _, _, _, _, wrapped = _parts(scenario)
+    assert all(isinstance(end, VaryingInertiaPredictor) for end in wrapped.ends)
+    assert all(end.world is not None for end in wrapped.ends)
+    # Joint damping's closed form is of M q̈ = −K_d q̇ only: its ends are integrated (exact).
+    damping = BrakingParams(controller="joint_damping")
+    _, _, _, _, wrapped = _parts(scenario, braking=damping)
+    assert all(isinstance(end, ExactPredictor) for end in wrapped.ends)
+    model, law, _, ends, _ = _parts(scenario, braking=damping)
+    with pytest.raises(Exception, match="bang-bang laws only"):
+        VaryingInertiaPredictor(robot=model.robot, law=law, world=Dynamics(ends[0]))
+
+
+@pytest.mark.parametrize("end", [0, 1])
+def test_an_end_against_its_exact_integration(end):
+    """The varying-inertia end path (steps of 2Δ, the end arm's acceleration under the model's
+    law) against the RK4 integration of the same closed loop every control period; measured
+    over 20 random states of the drive arm: ≤ 1.1 mm at the flange."""
+    scenario = _scenario(3.0)
+    model, law, inner, ends, wrapped = _parts(scenario)
+    rest = latch_velocity(scenario)
+    exact = end_predictor(
+        ExactPredictor(robot=model.robot, law=law), Dynamics(ends[end]), rest_velocity=rest
+    )
+    p_exact, p_end = exact.predict(Q, V), wrapped.ends[end].predict(Q, V)
+    assert np.isfinite(p_exact.stop_time) and np.isfinite(p_end.stop_time)
+    np.testing.assert_allclose(p_end.final_ee, p_exact.final_ee, rtol=0, atol=2e-3)
 
 
 def test_heavy_end_against_a_continuous_simulation():
-    """The arm with the 3 kg payload, a continuous plant integrated with error control, braked by
-    the BrakingController of the midpoint (1.5 kg) model with its hold, against the wrapper's
-    3 kg path. Bound 1 mm at the flange: both run the same zero-order-hold loop (law on the
-    midpoint model, held 1 ms); the wrapper's RK4 at 1 ms is far below that, the rest is the
-    hold's settling after the path's last row (≈ |q̇|/ω + (ω²M)⁻¹Δg, ~0.1 mm)."""
+    """The drive arm with the 3 kg payload, a continuous plant integrated with error control,
+    braked by the BrakingController of the midpoint (1.5 kg) model with its hold, against the
+    wrapper's 3 kg path: within 3 mm at the flange (the path ends where the hold latches; the
+    hold then stops the arm within ~|q̇|/ω)."""
     scenario = _scenario(3.0)
-    model, law, _, wrapped = _wrapper(scenario)
-    t_hi, X_hi, stop_hi = wrapped.end_path(1, Q, V)
-    assert np.isfinite(stop_hi)
+    model, law, _, ends, wrapped = _parts(scenario)
+    p_hi = wrapped.ends[1].predict(Q, V)
     builder = DiagramBuilder()
-    plant = builder.AddSystem(payload_plant(scenario, 3.0))
+    plant = builder.AddSystem(ends[1])
     controller = builder.AddSystem(
-        BrakingController(plant=model.robot.plant, law=law, rest_velocity=scenario.rest_velocity)
+        BrakingController(plant=model.robot.plant, law=law, rest_velocity=latch_velocity(scenario))
     )
     builder.Connect(plant.get_state_output_port(), controller.GetInputPort("state"))
     builder.Connect(controller.GetOutputPort("actuation"), plant.get_actuation_input_port())
-    diagram = builder.Build()
-    simulator = Simulator(diagram)
+    simulator = Simulator(builder.Build())
     context = simulator.get_mutable_context()
     controller.GetInputPort("fired").FixValue(
         controller.GetMyContextFromRoot(context), np.array([1.0])
@@ -91,10 +125,9 @@ def test_heavy_end_against_a_continuous_simulation():
     integrator.set_target_accuracy(1e-8)
     integrator.set_maximum_step_size(1e-3)
     simulator.Initialize()
-    simulator.AdvanceTo(stop_hi + 0.2)
+    simulator.AdvanceTo(p_hi.stop_time + 0.2)
     q_true = plant.GetPositions(plant.GetMyContextFromRoot(context))
-    ee_true, ee_hi = model.robot.ee_positions(np.stack([q_true, X_hi[-1, :7]]))
-    np.testing.assert_allclose(ee_hi, ee_true, rtol=0, atol=1e-3)
+    np.testing.assert_allclose(model.robot.ee_position(q_true), p_hi.final_ee, rtol=0, atol=3e-3)
 
 
 class _Failing(Predictor):
@@ -106,35 +139,46 @@ class _Failing(Predictor):
 
 def test_fails_safe():
     scenario = _scenario(3.0)
-    model, law, inner, _ = _wrapper(scenario)
-    ends = [payload_plant(scenario, 0.0), payload_plant(scenario, 3.0)]
+    model, law, inner, ends, wrapped = _parts(scenario)
     stub = _Failing(robot=model.robot, law=None)
     stub.law = law
     with pytest.raises(RuntimeError, match="inner failed"):
-        PayloadRangePredictor(inner=stub, ends=ends).predict(Q, V)
-    short = PayloadRangePredictor(inner=inner, ends=ends[1:], max_time=0.01)
-    assert short.predict(Q, V).stop_time == np.inf  # not at rest within max_time: brake
+        PayloadRangePredictor(inner=stub, ends=wrapped.ends).predict(Q, V)
+    short = VaryingInertiaPredictor(
+        robot=model.robot, law=law, world=Dynamics(ends[1]), max_time=0.01
+    )
+    p = PayloadRangePredictor(inner=inner, ends=[short]).predict(Q, V)
+    assert p.stop_time == np.inf  # an end not at rest within max_time: the trigger brakes
+    other_law = make_law(
+        scenario.braking, effort_limit=model.robot.limits.effort, control_period=0.001
+    )
+    with pytest.raises(Exception, match="share the inner's robot and law"):
+        PayloadRangePredictor(
+            inner=inner, ends=[VaryingInertiaPredictor(robot=model.robot, law=other_law)]
+        )
 
 
-@pytest.mark.parametrize("mass", [2.0, 3.0])
-def test_payload_in_range_does_not_collide(mass):
+@pytest.mark.parametrize("mass", [0.0, 3.0])
+def test_payload_at_the_ends_of_the_range_does_not_collide(mass):
     s = run(_scenario(mass)).summary
     assert s["braked"] and not s["collided"] and not s["payload_bound_exceeded"]
-    assert s["final_distance_m"] > load_scenario("sphere_fast").threshold
+    assert s["final_distance_m"] > load_scenario("sphere_real").threshold
+    assert s["hold_time_s"] is not None and s["drift_after_rest_m"] < 2e-3
 
 
 def test_payload_beyond_range_is_flagged():
-    s = run(_scenario(4.0, f"{KNOWN}, duration: 0.05")).summary
+    s = run(_scenario(4.0, "known: {payload_mass: [0, 3]}, duration: 0.05")).summary
     assert s["payload_bound_exceeded"]
 
 
-def test_light_end_is_unstable_under_the_midpoint_law():
-    """Measured, not wanted: with [0, 3] kg on sphere_fast the 0 kg end's wrist (joint 7) has far
-    less inertia than the 1.5 kg model the law is dead-beat for, and the law's braking torque
-    makes it oscillate at the torque limit instead of stopping: the end path does not come to
-    rest, so the wrapper's stop_time is inf and the trigger brakes at the first moving tick."""
-    _, _, _, wrapped = _wrapper(_scenario(3.0))
+def test_light_end_without_a_drive_train_takes_control_period_steps():
+    """Measured, not wanted: on the data-sheet arm (no rotor inertia) a 1.5 kg model payload is
+    up to ~20× the 0 kg wrist's inertia in some direction; the law's torque over-drives that arm,
+    and the end path is taken in control periods (MAX_INERTIA_RATIO) and may not come to rest:
+    the trigger then brakes (stop_time inf), safe but early."""
+    _, _, _, _, wrapped = _parts(_scenario(3.0, name="sphere_fast"))
+    q = np.array([0.0, 0.35, 0.0, -0.5, 0.0, 0.5, 0.0])
     v = np.array([0.316, -0.53, -1.231, -1.296, 1.338, 1.591, 0.411])  # rad/s
-    _, X_lo, stop_lo = wrapped.end_path(0, Q, v)
-    assert stop_lo == np.inf
-    assert np.max(np.abs(X_lo[-100:, 13])) > 10.0  # rad/s at joint 7, at the limit cycle
+    light = wrapped.ends[0]
+    light.predict(q, v)
+    assert light._ratio > 2.0
