@@ -390,13 +390,7 @@ def add_to_builder(
             builder, scenario, model, state, actuation, predictor_factory=predictor_factory
         )
         actuation = switch.GetOutputPort("actuation")
-        for name in ("predicted_distance", "fired"):
-            loggers[name] = LogVectorOutput(trigger.GetOutputPort(name), builder, period)
-        loggers["compute_time"] = LogVectorOutput(
-            predictor.GetOutputPort("compute_time"), builder, period
-        )
-        if scenario.hold.enabled:
-            loggers["holding"] = LogVectorOutput(braking.GetOutputPort("holding"), builder, period)
+        loggers.update(_safety_loggers(builder, scenario, trigger, predictor, braking))
     actuation_delay, actuation = _actuation(builder, scenario, model.robot, actuation, bypass_io)
     builder.Connect(actuation, plant.get_actuation_input_port())
     # The torque at the motors (with an actuation delay, the command of L ticks before).
@@ -422,6 +416,20 @@ def add_to_builder(
         actuation_delay=actuation_delay,
         friction=friction,
     )
+
+
+def _safety_loggers(builder, scenario, trigger, predictor, braking) -> dict[str, VectorLogSink]:
+    period = scenario.control_period
+    loggers = {
+        name: LogVectorOutput(trigger.GetOutputPort(name), builder, period)
+        for name in ("predicted_distance", "fired")
+    }
+    loggers["compute_time"] = LogVectorOutput(
+        predictor.GetOutputPort("compute_time"), builder, period
+    )
+    if scenario.hold.enabled:
+        loggers["holding"] = LogVectorOutput(braking.GetOutputPort("holding"), builder, period)
+    return loggers
 
 
 def make_diagram(

@@ -164,6 +164,34 @@ class Known:
     payload_mass: list[float] = _vec(0.0, 0.0)
 
 
+def _validate_payload(payload: Payload) -> None:
+    require(payload.mass >= 0, "truth.payload.mass must be ≥ 0 kg", payload.mass)
+    check_vector("truth.payload.com", payload.com)
+    moments = check_vector("truth.payload.inertia", payload.inertia)
+    if not np.all(moments >= 0):
+        raise DrakeBrakeError(
+            f"truth.payload.inertia: every moment must be ≥ 0 kg·m², got {payload.inertia}"
+        )
+    if np.any(moments > moments.sum() - moments + 1e-12 * moments.sum()):
+        raise DrakeBrakeError(
+            "truth.payload.inertia: each principal moment must be at most the sum of the "
+            f"other two (a rigid body's), got {payload.inertia}"
+        )
+    if payload.mass == 0 and np.any(moments > 0):
+        raise DrakeBrakeError(
+            f"truth.payload.inertia: must be 0 without a payload (mass 0), got {payload.inertia}"
+        )
+    # The safety models keep the payload's shape (truth.model_payload scales its moments
+    # with the mass): a gram carrying a kilogram's moments would become a body metres wide.
+    if payload.mass > 0 and math.sqrt(moments.max() / payload.mass) > MAX_GYRATION_RADIUS:
+        raise DrakeBrakeError(
+            "truth.payload.inertia: its radius of gyration √(I/m) = "
+            f"{math.sqrt(moments.max() / payload.mass):.3g} m must be ≤ "
+            f"{MAX_GYRATION_RADIUS} m (moments {payload.inertia} kg·m² for "
+            f"{payload.mass} kg)"
+        )
+
+
 def _default_simulator() -> SimulatorConfig:
     # Error-controlled RK3, steps of at most one control period: a discrete plant at 1 ms is only
     # accurate to a millimetre or two, too coarse to judge a stop 5 cm short of an obstacle.
@@ -251,33 +279,7 @@ class Scenario:
         return self
 
     def _validate_imperfections(self) -> None:
-        payload = self.truth.payload
-        require(payload.mass >= 0, "truth.payload.mass must be ≥ 0 kg", payload.mass)
-        check_vector("truth.payload.com", payload.com)
-        moments = check_vector("truth.payload.inertia", payload.inertia)
-        if not np.all(moments >= 0):
-            raise DrakeBrakeError(
-                f"truth.payload.inertia: every moment must be ≥ 0 kg·m², got {payload.inertia}"
-            )
-        if np.any(moments > moments.sum() - moments + 1e-12 * moments.sum()):
-            raise DrakeBrakeError(
-                "truth.payload.inertia: each principal moment must be at most the sum of the "
-                f"other two (a rigid body's), got {payload.inertia}"
-            )
-        if payload.mass == 0 and np.any(moments > 0):
-            raise DrakeBrakeError(
-                "truth.payload.inertia: must be 0 without a payload (mass 0), "
-                f"got {payload.inertia}"
-            )
-        # The safety models keep the payload's shape (truth.model_payload scales its moments
-        # with the mass): a gram carrying a kilogram's moments would become a body metres wide.
-        if payload.mass > 0 and math.sqrt(moments.max() / payload.mass) > MAX_GYRATION_RADIUS:
-            raise DrakeBrakeError(
-                "truth.payload.inertia: its radius of gyration √(I/m) = "
-                f"{math.sqrt(moments.max() / payload.mass):.3g} m must be ≤ "
-                f"{MAX_GYRATION_RADIUS} m (moments {payload.inertia} kg·m² for "
-                f"{payload.mass} kg)"
-            )
+        _validate_payload(self.truth.payload)
         friction = self.truth.friction
         for name in ("coulomb", "viscous"):
             values = getattr(friction, name)

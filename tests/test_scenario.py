@@ -152,6 +152,10 @@ def test_round_trip_through_yaml():
         ("visualization: {publish_period: 0}", r"visualization\.publish_period must be > 0 s"),
         ("robot: [1, 2]", r"robot: must be a mapping of keys"),
         ("threshold: [0.1", r"--scenario-text: not valid YAML"),
+        (
+            "truth: {payload: {mass: 0.001, inertia: [0.002, 0.002, 0.002]}}",
+            r"truth\.payload\.inertia: its radius of gyration √\(I/m\) = 1\.41 m must be ≤ 0\.5 m",
+        ),
     ],
 )
 def test_bad_input_names_the_field(override, match):
