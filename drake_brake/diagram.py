@@ -23,7 +23,7 @@ here and handed to the systems.
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import numpy as np
 from pydrake.geometry import Meshcat, MeshcatVisualizer, MeshcatVisualizerParams, SceneGraph
@@ -35,6 +35,7 @@ from drake_brake.braking import BrakingLaw, make_law
 from drake_brake.dynamics import Dynamics
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.prediction import Predictor, make_predictor
+from drake_brake.prediction.payload_range import PayloadRangePredictor, end_predictor
 from drake_brake.robot import Robot, load_defaults
 from drake_brake.scenario import Scenario
 from drake_brake.scene import Clearance, add_world
@@ -49,7 +50,7 @@ from drake_brake.systems import (
     StateEstimator,
     TorqueSwitch,
 )
-from drake_brake.truth import model_hook, truth_hook
+from drake_brake.truth import model_hook, payload_plant, truth_hook
 
 PredictorFactory = Callable[[Robot, BrakingLaw], Predictor]
 
@@ -255,7 +256,9 @@ def add_safety_layer(
 ]:
     """The state estimator, braking controller, predictor, trigger and switch, wired between
     `state` (measured) and the switch's `actuation` output (to the plant, through the actuation
-    delay). The controller and the predictor share the law and read the estimator's state."""
+    delay). The controller and the predictor share the law and read the estimator's state. The
+    predictor (the scenario's, or `predictor_factory`'s) is wrapped to predict for the whole
+    payload range when known.payload_mass has lo < hi (payload_range)."""
     robot, period = model.robot, scenario.control_period
     if not model.clearance.pairs:
         raise DrakeBrakeError(
@@ -263,6 +266,7 @@ def add_safety_layer(
             "scene.directives are empty), or robot.monitored_bodies have no collision geometry; "
             "set braking_enabled: false to run the motion alone"
         )
+    ends = payload_range_plants(scenario)
     law = make_law(
         scenario.braking,
         effort_limit=robot.limits.effort,
@@ -270,12 +274,7 @@ def add_safety_layer(
         default_damping=robot.defaults.damping or None,
     )
     braking = _add_braking_controller(builder, scenario, robot, law)
-    if predictor_factory is not None:
-        prediction = predictor_factory(robot, law)
-    else:
-        prediction = make_predictor(
-            scenario.predictor.name, robot=robot, law=law, step=scenario.predictor.step
-        )
+    prediction = payload_range(scenario, _predictor(scenario, robot, law, predictor_factory), ends)
     predictor = builder.AddNamedSystem(
         "predictor", BrakingTrajectoryPredictor(predictor=prediction, period=period)
     )
@@ -299,6 +298,53 @@ def add_safety_layer(
     return law, braking, predictor, trigger, switch, estimator
 
 
+def _predictor(scenario, robot, law, predictor_factory) -> Predictor:
+    if predictor_factory is not None:
+        return predictor_factory(robot, law)
+    return make_predictor(
+        scenario.predictor.name, robot=robot, law=law, step=scenario.predictor.step
+    )
+
+
+def payload_range_plants(scenario: Scenario) -> tuple[MultibodyPlant, MultibodyPlant] | None:
+    """The arms at the ends of known.payload_mass = [lo, hi] (truth.payload_plant), built once;
+    None when lo == hi (the model's payload is then the only one declared)."""
+    lo, hi = (float(m) for m in scenario.known.payload_mass)
+    if not lo < hi:
+        return None
+    return payload_plant(scenario, lo), payload_plant(scenario, hi)
+
+
+def payload_range(
+    scenario: Scenario, prediction: Predictor, ends: Sequence[MultibodyPlant] | None
+) -> Predictor:
+    """`prediction` (made for the model's midpoint payload) wrapped to predict for the whole
+    payload range (prediction/payload_range.py): the stops of the arms `ends` (the range's lo
+    and hi, payload_range_plants) under the controller of the midpoint model are added to its
+    rows. Unchanged without ends."""
+    if not ends:
+        return prediction
+    rest = latch_velocity(scenario) if scenario.hold.enabled else None
+    return PayloadRangePredictor(
+        inner=prediction,
+        ends=[end_predictor(prediction, Dynamics(p), rest_velocity=rest) for p in ends],
+    )
+
+
+# σ of the velocity noise added to rest_velocity for the hold's latch: with noise σ_v on every
+# joint, |q̇_i| ≤ rest_velocity for all at once is rarely true of a measured state at rest
+# (σ_v = 0.05 rad/s against 0.01: measured, the hold never latched and Algorithm 3's dead-beat
+# turned the noise into torque-limit dither); 3σ holds for all 7 joints of an arm at rest 99 %
+# of the ticks.
+LATCH_NOISE_SIGMAS = 3.0
+
+
+def latch_velocity(scenario: Scenario) -> float:
+    """rad/s: the speed below which the braking controller latches its hold (every |q̇_i| of
+    the estimated state): rest_velocity plus LATCH_NOISE_SIGMAS × the sensing's velocity noise."""
+    return scenario.rest_velocity + LATCH_NOISE_SIGMAS * scenario.sensing.velocity_noise
+
+
 def _add_braking_controller(
     builder: DiagramBuilder, scenario: Scenario, robot: Robot, law: BrakingLaw
 ) -> BrakingController:
@@ -308,7 +354,7 @@ def _add_braking_controller(
         BrakingController(
             plant=robot.plant,
             law=law,
-            rest_velocity=scenario.rest_velocity if hold.enabled else None,
+            rest_velocity=latch_velocity(scenario) if hold.enabled else None,
             hold_frequency=hold.frequency,
             hold_damping_ratio=hold.damping_ratio,
         ),
@@ -344,11 +390,7 @@ def add_to_builder(
             builder, scenario, model, state, actuation, predictor_factory=predictor_factory
         )
         actuation = switch.GetOutputPort("actuation")
-        for name in ("predicted_distance", "fired"):
-            loggers[name] = LogVectorOutput(trigger.GetOutputPort(name), builder, period)
-        loggers["compute_time"] = LogVectorOutput(
-            predictor.GetOutputPort("compute_time"), builder, period
-        )
+        loggers.update(_safety_loggers(builder, scenario, trigger, predictor, braking))
     actuation_delay, actuation = _actuation(builder, scenario, model.robot, actuation, bypass_io)
     builder.Connect(actuation, plant.get_actuation_input_port())
     # The torque at the motors (with an actuation delay, the command of L ticks before).
@@ -374,6 +416,20 @@ def add_to_builder(
         actuation_delay=actuation_delay,
         friction=friction,
     )
+
+
+def _safety_loggers(builder, scenario, trigger, predictor, braking) -> dict[str, VectorLogSink]:
+    period = scenario.control_period
+    loggers = {
+        name: LogVectorOutput(trigger.GetOutputPort(name), builder, period)
+        for name in ("predicted_distance", "fired")
+    }
+    loggers["compute_time"] = LogVectorOutput(
+        predictor.GetOutputPort("compute_time"), builder, period
+    )
+    if scenario.hold.enabled:
+        loggers["holding"] = LogVectorOutput(braking.GetOutputPort("holding"), builder, period)
+    return loggers
 
 
 def make_diagram(

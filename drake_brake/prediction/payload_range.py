@@ -1,0 +1,104 @@
+"""A prediction for every payload of the declared range, not only the one the model carries.
+
+The safety layer is told that the payload mass lies in [lo, hi] (known.payload_mass); its model
+(the braking controller's, the law's, the inner predictor's) carries the midpoint (truth.py). The
+inner prediction is therefore the stop of the midpoint arm. With the true payload elsewhere in
+the range the real stop differs: the braking controller computes its torque with the *midpoint*
+model, τ = law(M_mid, C q̇_mid, g_mid, q̇), and that torque drives the arm with the true payload,
+M_true q̈ = τ − C q̇_true − g_true. A heavier arm than the model gets less deceleration (the
+law's torque box counted on a smaller g and M) and stops later and further.
+
+PayloadRangePredictor adds the stops of the range's ends to the inner prediction: one predictor
+per end, of the same kind as the inner one where it can follow another arm than its model (the
+varying-inertia predictor for the bang-bang laws: the law's torque from the model, the end arm's
+acceleration from its own M, C q̇, g, re-evaluated every step), else the exact one (RK4 of the
+end arm under the law's held torque, every control period). The returned Prediction holds the
+inner rows, then each end's; `breaks` marks where each end's path starts (a segment across a
+break is no motion). The trigger's minimum distance over the rows then covers the midpoint and
+both ends.
+
+Why the ends: M, C q̇ and g are affine in the payload mass (truth.model_payload: the payload's
+spatial inertia is proportional to it), so the torque mismatch the law does not know is largest
+at an end, and it grows monotonically with the distance from the midpoint. The stop is not proven
+monotone in the mass; the midpoint is in the rows as well. Measured against continuous
+simulations of the end arms in tests/test_payload_range.py.
+
+Fails safe: a predictor that raises raises here (the BrakingTrajectoryPredictor turns it into
+"brake"); stop_time is the longest of the paths', inf (brake) if any path does not come to rest.
+Prediction.t is per row, each path's own time since braking starts (not monotone across a break).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from drake_brake.braking import Propagation
+from drake_brake.dynamics import Dynamics
+from drake_brake.errors import DrakeBrakeError
+from drake_brake.prediction.base import Prediction, Predictor
+from drake_brake.prediction.exact import ExactPredictor
+from drake_brake.prediction.varying_inertia import VaryingInertiaPredictor
+
+
+def end_predictor(inner: Predictor, world: Dynamics, *, rest_velocity: float | None) -> Predictor:
+    """A predictor of the arm `world` braking under the law computed on inner's model: the
+    inner's kind where it can follow another arm (varying inertia, bang-bang laws), else exact.
+
+    rest_velocity: the braking controller's hold latch speed (None without a hold). An end arm
+    does not come to rest under the law of another model — the law's dead-beat end leaves it
+    creeping at ~T·M⁻¹Δg — but the controller latches its hold once every |q̇_i| is below that
+    speed (or once the law is "done", ExactPredictor), and the hold then stops it within
+    ~|q̇|/ω. The end path ends there."""
+    law = inner.law
+    if isinstance(inner, VaryingInertiaPredictor) and law.propagation is not Propagation.DAMPING:
+        v_stop = inner.v_stop if rest_velocity is None else max(inner.v_stop, rest_velocity)
+        return VaryingInertiaPredictor(
+            robot=inner.robot,
+            law=law,
+            step=inner.step,
+            v_stop=v_stop,
+            max_time=inner.max_time,
+            scheme=inner.scheme,
+            world=world,
+        )
+    return ExactPredictor(robot=inner.robot, law=law, world=world, rest_velocity=rest_velocity)
+
+
+class PayloadRangePredictor(Predictor):
+    """The inner prediction (the model's midpoint payload) plus one path per end of the range,
+    each predicted by its own predictor (end_predictor). Not registered by name: it needs the
+    end models (diagram.payload_range builds them from known.payload_mass)."""
+
+    name = "payload_range"
+    supports = frozenset(Propagation)  # the inner and the end predictors decide
+
+    def __init__(self, *, inner: Predictor, ends: Sequence[Predictor]):
+        super().__init__(robot=inner.robot, law=inner.law)
+        if inner.law is None:
+            raise DrakeBrakeError("payload range: the inner predictor has no braking law")
+        for end in ends:
+            if end.robot.n != inner.robot.n or end.law is not inner.law:
+                raise DrakeBrakeError(
+                    "payload range: every end predictor must share the inner's robot and law"
+                )
+        self.inner = inner
+        self.ends = tuple(ends)
+
+    def predict(self, q, v) -> Prediction:
+        inner = self.inner.predict(q, v)
+        q, v = inner.q[0], inner.v[0]  # checked by the inner predictor
+        paths = [inner] + [end.predict(q, v) for end in self.ends]
+        breaks, start = [], 0
+        for path in paths[:-1]:
+            start += len(path.t)
+            breaks.append(start)
+        return Prediction(
+            t=np.concatenate([p.t for p in paths]),
+            q=np.concatenate([p.q for p in paths]),
+            v=np.concatenate([p.v for p in paths]),
+            stop_time=float(max(p.stop_time for p in paths)),
+            ee=np.concatenate([p.ee for p in paths]),
+            breaks=tuple(breaks),
+        )
