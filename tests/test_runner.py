@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from drake_brake.commands import cli
-from drake_brake.runner import format_summary, run
+from drake_brake.runner import format_summary, law_optimistic, run
 from drake_brake.scenario import DIAGRAMS_DIR, load_scenario
 
 SUMMARY_KEYS = {
@@ -338,3 +338,5 @@ def test_a_known_optimistic_prediction_is_called_a_baseline():
     assert summary["baseline_prediction"]
     assert "known to be optimistic" in format_summary(summary)
     assert not run(load_scenario("sphere")).summary["baseline_prediction"]
+    # Measured optimistic on the drive arm too (Simultaneous.optimistic_predictors).
+    assert "constant_inertia" in law_optimistic(load_scenario("sphere_constant"))
