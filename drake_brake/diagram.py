@@ -306,13 +306,15 @@ def _predictor(scenario, robot, law, predictor_factory) -> Predictor:
     )
 
 
-def payload_range_plants(scenario: Scenario) -> tuple[MultibodyPlant, MultibodyPlant] | None:
-    """The arms at the ends of known.payload_mass = [lo, hi] (truth.payload_plant), built once;
-    None when lo == hi (the model's payload is then the only one declared)."""
-    lo, hi = (float(m) for m in scenario.known.payload_mass)
-    if not lo < hi:
+def payload_range_plants(scenario: Scenario) -> list[MultibodyPlant] | None:
+    """The arms at the corners of the declared ranges — known.payload_mass × known.mass_scale,
+    each [lo, hi] — built once (truth.payload_plant); None when both ranges are single values
+    (the model's is then the only arm declared)."""
+    masses = sorted({float(m) for m in scenario.known.payload_mass})
+    scales = sorted({float(k) for k in scenario.known.mass_scale})
+    if len(masses) == len(scales) == 1:
         return None
-    return payload_plant(scenario, lo), payload_plant(scenario, hi)
+    return [payload_plant(scenario, m, k) for k in scales for m in masses]
 
 
 def payload_range(

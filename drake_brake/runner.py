@@ -288,6 +288,14 @@ def _io_summary(s: Scenario) -> dict:
         "payload_bound_exceeded": not (
             s.known.payload_mass[0] <= s.truth.payload.mass <= s.known.payload_mass[1]
         ),
+        "mass_scale": s.truth.mass_scale,
+        "known_mass_scale": list(s.known.mass_scale),
+        "mass_scale_bound_exceeded": not (
+            s.known.mass_scale[0] <= s.truth.mass_scale <= s.known.mass_scale[1]
+        ),
+        # The simulated arm another model file than the safety layer's (truth.model): no
+        # declared bound covers that.
+        "model_bound_exceeded": bool(s.truth.model) and s.truth.model != s.robot.model,
     }
 
 
@@ -357,6 +365,17 @@ def format_summary(summary: dict) -> str:
         lines.append(
             f"  WARNING: payload {summary['payload_mass_kg']:g} kg outside the declared range "
             f"[{lo:g}, {hi:g}] kg: this run is outside what the safety layer covers"
+        )
+    if summary.get("mass_scale_bound_exceeded"):
+        lo, hi = summary["known_mass_scale"]
+        lines.append(
+            f"  WARNING: link mass scale {summary['mass_scale']:g} outside the declared range "
+            f"[{lo:g}, {hi:g}]: this run is outside what the safety layer covers"
+        )
+    if summary.get("model_bound_exceeded"):
+        lines.append(
+            "  WARNING: the simulated arm is another model (truth.model) than the safety "
+            "layer's: this run is outside what the safety layer covers"
         )
     if summary.get("recording"):
         lines.append(f"  recording: {summary['recording']}")

@@ -162,6 +162,9 @@ class Known:
     # kg, [lowest, highest] payload mass the arm may carry (at Truth.payload's centre of mass);
     # the controllers and the predictor model the arm with the payload they are told of.
     payload_mass: list[float] = _vec(0.0, 0.0)
+    # [lowest, highest] of truth.mass_scale (every link's mass and inertia × it, > 0): a model
+    # error the safety layer is told to tolerate; the model carries the midpoint.
+    mass_scale: list[float] = _vec(1.0, 1.0)
 
 
 def _validate_payload(payload: Payload) -> None:
@@ -320,6 +323,13 @@ class Scenario:
             raise DrakeBrakeError(
                 "known.payload_mass must be [lowest, highest] with 0 ≤ lowest ≤ highest kg, "
                 f"got {lo_hi}"
+            )
+        lo_hi = self.known.mass_scale
+        if not (
+            len(lo_hi) == 2 and all(math.isfinite(x) for x in lo_hi) and 0 < lo_hi[0] <= lo_hi[1]
+        ):
+            raise DrakeBrakeError(
+                f"known.mass_scale must be [lowest, highest] with 0 < lowest ≤ highest, got {lo_hi}"
             )
 
     def _validate_hold(self) -> None:

@@ -171,32 +171,43 @@ def truth_hook(scenario: Scenario):
 
 
 def model_hook(scenario: Scenario):
-    """add_world's before_finalize for the safety model: the payload it is told of."""
-    return payload_hook(scenario, known_payload_mass(scenario.known))
+    """add_world's before_finalize for the safety model: the payload it is told of, and the
+    midpoint of the mass scale it is told of."""
+    return payload_hook(
+        scenario, known_payload_mass(scenario.known), known_mass_scale(scenario.known)
+    )
 
 
-def payload_hook(scenario: Scenario, mass: float):
-    """A before_finalize that welds model_payload(scenario, mass) (None for mass 0)."""
+def known_mass_scale(known: Known) -> float:
+    """The link mass scale the safety model carries: the midpoint of known.mass_scale."""
+    lo, hi = known.mass_scale
+    return 0.5 * (float(lo) + float(hi))
+
+
+def payload_hook(scenario: Scenario, mass: float, scale: float = 1.0):
+    """A before_finalize that scales the links by `scale` and welds model_payload(scenario,
+    mass) (None when there is nothing to do)."""
     payload = model_payload(scenario, mass)
-    if payload.mass == 0:
+    if payload.mass == 0 and scale == 1.0:
         return None
-    ee_frame = ee_frame_name(scenario)
+    ee_frame = ee_frame_name(scenario) if payload.mass > 0 else ""
 
     def hook(plant: MultibodyPlant, instance: ModelInstanceIndex) -> None:
+        scale_link_masses(plant, instance, scale)
         add_payload(plant, instance, ee_frame, payload, visual=False)
 
     return hook
 
 
-def payload_plant(scenario: Scenario, mass: float) -> MultibodyPlant:
-    """A finalized continuous plant of the scenario's robot carrying model_payload(scenario,
-    mass), without SceneGraph or obstacles: for its dynamics only (prediction/payload_range.py
-    integrates the arm at the ends of known.payload_mass with it). The robot is the safety
-    model's (no truth mass scale); the scene's directives are not added (they weld obstacles,
-    which carry no mass of the arm)."""
+def payload_plant(scenario: Scenario, mass: float, scale: float = 1.0) -> MultibodyPlant:
+    """A finalized continuous plant of the scenario's robot, its links' masses and inertias ×
+    `scale`, carrying model_payload(scenario, mass), without SceneGraph or obstacles: for its
+    dynamics only (prediction/payload_range.py predicts the arms at the corners of the declared
+    ranges with it). The scene's directives are not added (they weld obstacles, which carry no
+    mass of the arm)."""
     plant = MultibodyPlant(time_step=0.0)
     instance = add_robot(plant, model=scenario.robot.model, base_frame=scenario.robot.base_frame)
-    hook = payload_hook(scenario, mass)
+    hook = payload_hook(scenario, mass, scale)
     if hook is not None:
         hook(plant, instance)
     plant.Finalize()

@@ -18,7 +18,7 @@ from drake_brake.diagram import (
 from drake_brake.dynamics import Dynamics
 from drake_brake.prediction import ExactPredictor, Prediction, Predictor, VaryingInertiaPredictor
 from drake_brake.prediction.payload_range import PayloadRangePredictor, end_predictor
-from drake_brake.runner import run
+from drake_brake.runner import format_summary, run
 from drake_brake.scenario import load_scenario
 from drake_brake.systems import BrakingController
 
@@ -176,9 +176,39 @@ def test_light_end_without_a_drive_train_takes_control_period_steps():
     up to ~20× the 0 kg wrist's inertia in some direction; the law's torque over-drives that arm,
     and the end path is taken in control periods (MAX_INERTIA_RATIO) and may not come to rest:
     the trigger then brakes (stop_time inf), safe but early."""
-    _, _, _, _, wrapped = _parts(_scenario(3.0, name="sphere_fast"))
+    data_sheet = "robot: {model: package://drake_brake_models/lwr4plus.urdf}"
+    _, _, _, _, wrapped = _parts(_scenario(3.0, f"known: {{payload_mass: [0, 3]}}, {data_sheet}"))
     q = np.array([0.0, 0.35, 0.0, -0.5, 0.0, 0.5, 0.0])
     v = np.array([0.316, -0.53, -1.231, -1.296, 1.338, 1.591, 0.411])  # rad/s
     light = wrapped.ends[0]
     light.predict(q, v)
     assert light._ratio > 2.0
+
+
+def test_a_mass_scale_range_predicts_its_corners():
+    """known.mass_scale × known.payload_mass: one end arm per corner, the model at the middle."""
+    scenario = _scenario(2.0, "known: {payload_mass: [0, 3], mass_scale: [0.9, 1.1]}")
+    plants = payload_range_plants(scenario)
+    assert len(plants) == 4
+    q = np.array(scenario.motion.initial)
+    masses = [Dynamics(p).mass_matrix(q) for p in plants]
+    model = make_model(scenario)
+    M = Dynamics(model.robot.plant).mass_matrix(q)
+    # M is affine in the scale and the payload mass: the model is the corners' mean.
+    np.testing.assert_allclose(np.mean(masses, axis=0), M, rtol=1e-12, atol=1e-12)
+    only_scale = load_scenario("sphere_fast", override="known: {mass_scale: [0.9, 1.1]}")
+    assert len(payload_range_plants(only_scale)) == 2
+
+
+def test_links_heavier_than_the_model_within_the_declared_scale_do_not_collide():
+    heavier = "truth: {mass_scale: 1.1}"
+    beyond = run(load_scenario("sphere_fast", override=f"{{{heavier}}}")).summary
+    declared = run(
+        load_scenario("sphere_fast", override=f"{{{heavier}, known: {{mass_scale: [0.9, 1.1]}}}}")
+    ).summary
+    assert beyond["mass_scale_bound_exceeded"] and not declared["mass_scale_bound_exceeded"]
+    assert "link mass scale 1.1 outside the declared range [1, 1]" in format_summary(beyond)
+    assert not declared["collided"]
+    # Measured: 15 mm inside ε unless declared, 0.3 mm with it (the prediction's own error).
+    assert declared["final_distance_m"] > beyond["final_distance_m"] + 0.01
+    assert declared["final_distance_m"] > load_scenario("sphere_fast").threshold - 2e-3

@@ -153,6 +153,10 @@ def test_round_trip_through_yaml():
         ("robot: [1, 2]", r"robot: must be a mapping of keys"),
         ("threshold: [0.1", r"--scenario-text: not valid YAML"),
         (
+            "known: {mass_scale: [1.1, 0.9]}",
+            r"known\.mass_scale must be \[lowest, highest\] with 0 < lowest ≤ highest",
+        ),
+        (
             "truth: {payload: {mass: 0.001, inertia: [0.002, 0.002, 0.002]}}",
             r"truth\.payload\.inertia: its radius of gyration √\(I/m\) = 1\.41 m must be ≤ 0\.5 m",
         ),
