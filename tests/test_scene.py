@@ -220,6 +220,32 @@ def test_along_and_min_along(sphere_world):
         assert sphere_world.min_along(path) == (pytest.approx(d.min(), abs=1e-12), np.argmin(d))
 
 
+@pytest.mark.parametrize("obstacle", [SPHERE, Box(center=[0.45, 0.3, 0.5], size=[0.2, 0.3, 0.4])])
+def test_closest_points_are_the_witnesses_of_the_distance(obstacle):
+    """Drake's (sphere) and coal's (cylinder–box) witnesses: as far apart as the distance, the
+    obstacle's on its surface, and the distance the Clearance's own."""
+    clearance = make_world([obstacle])
+    rng = np.random.default_rng(6)
+    checked = 0
+    for q in rng.uniform(-2.0, 2.0, (40, 7)):
+        d, p_R, p_O = clearance.closest_points(q)
+        assert d == pytest.approx(clearance.distance(q), abs=1e-9)
+        if d > 0:
+            assert np.linalg.norm(p_R - p_O) == pytest.approx(d, abs=1e-6)
+            if obstacle is SPHERE:
+                gap = np.linalg.norm(p_O - np.array(SPHERE.center)) - SPHERE.radius
+                assert gap == pytest.approx(0.0, abs=1e-9)
+            else:  # on the axis-aligned box's surface: one coordinate at a face, all within
+                half = 0.5 * np.array(obstacle.size)
+                offset = np.abs(p_O - np.array(obstacle.center))
+                assert np.all(offset <= half + 1e-6) and np.any(np.abs(offset - half) < 1e-6)
+            checked += 1
+    assert checked > 20
+    bad = UPRIGHT.copy()
+    bad[0] = np.nan
+    assert math.isnan(clearance.closest_points(bad)[0])
+
+
 def test_non_finite_configuration_is_nan(sphere_world):
     bad = UPRIGHT.copy()
     bad[3] = np.nan

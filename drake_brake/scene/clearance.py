@@ -301,6 +301,42 @@ class Clearance:
             out[GeometryPair(c.robot, c.obstacle)] = self._coal_distance(query_object, c)
         return out
 
+    def closest_points(self, q) -> tuple[float, np.ndarray, np.ndarray]:
+        """(distance, p_WR, p_WO) of the closest pair at robot positions q (n,): the signed
+        distance (m) and the witness points on the robot and on the obstacle, in world. For
+        drawing (not on the trigger's path): every pair is measured, nothing culled. NaN and
+        NaN points when q is not finite, (inf, NaN points) when there is no pair."""
+        q = np.asarray(q, dtype=float)
+        if q.shape != (self.n,):
+            raise DrakeBrakeError(f"Clearance: q must have shape ({self.n},), got {q.shape}")
+        nowhere = np.full(3, math.nan)
+        if not np.all(np.isfinite(q)):
+            return math.nan, nowhere, nowhere
+        best = (math.inf, nowhere, nowhere)
+        self.plant.SetPositions(self._plant_context, self.robot_instance, q)
+        query_object = self._query_port.Eval(self._sg_context)
+        for p in self._drake_pairs:
+            r = query_object.ComputeSignedDistancePairClosestPoints(p.robot, p.obstacle)
+            if r.distance < best[0]:
+                X_WA = query_object.GetPoseInWorld(r.id_A)
+                X_WB = query_object.GetPoseInWorld(r.id_B)
+                p_A, p_B = X_WA @ r.p_ACa, X_WB @ r.p_BCb
+                best = (r.distance, *((p_A, p_B) if r.id_A == p.robot else (p_B, p_A)))
+        for c in self._coal_pairs:
+            X_WR = query_object.GetPoseInWorld(c.robot)
+            result = coal.DistanceResult()
+            d = coal.distance(
+                c.robot_shape,
+                coal.Transform3s(X_WR.rotation().matrix(), X_WR.translation()),
+                c.obstacle_shape,
+                c.obstacle_tf,
+                self._coal_request,
+                result,
+            )
+            if d < best[0]:
+                best = (d, np.array(result.getNearestPoint1()), np.array(result.getNearestPoint2()))
+        return float(best[0]), np.asarray(best[1], float), np.asarray(best[2], float)
+
     def distance(self, q) -> float:
         """Minimum signed distance robot–obstacles at robot positions q (n,), m."""
         q = np.asarray(q, dtype=float)
