@@ -46,6 +46,7 @@ from drake_brake.systems import (
     JointFriction,
     MeasuredState,
     NominalController,
+    PredictionVisualizer,
     StateEstimator,
     TorqueSwitch,
 )
@@ -79,6 +80,9 @@ class Handles:
     estimator: StateEstimator | None
     loggers: dict[str, VectorLogSink]
     visualizer: MeshcatVisualizer | None
+    # The predicted stop drawn in Meshcat (None without Meshcat, braking, or visualization.ghost
+    # and .shell).
+    prediction_visualizer: PredictionVisualizer | None = None
     # Between the plant and the controllers (None when built with bypass_io).
     measured_state: MeasuredState | None = None
     actuation_delay: ActuationDelay | None = None
@@ -353,10 +357,9 @@ def add_to_builder(
     builder.Connect(actuation, plant.get_actuation_input_port())
     # The torque at the motors (with an actuation delay, the command of L ticks before).
     loggers["actuation"] = LogVectorOutput(actuation, builder, publish_period=period)
-    visualizer = None
-    if meshcat is not None:
-        params = MeshcatVisualizerParams(publish_period=scenario.visualization.publish_period)
-        visualizer = MeshcatVisualizer.AddToBuilder(builder, world.scene_graph, meshcat, params)
+    visualizer, prediction_visualizer = _add_meshcat(
+        builder, scenario, world.scene_graph, model, meshcat, predictor, trigger
+    )
     return Handles(
         plant=plant,
         scene_graph=world.scene_graph,
@@ -373,7 +376,52 @@ def add_to_builder(
         measured_state=measured_state,
         actuation_delay=actuation_delay,
         friction=friction,
+        prediction_visualizer=prediction_visualizer,
     )
+
+
+def _add_meshcat(builder, scenario, scene_graph, model, meshcat, predictor, trigger):
+    """(the arm's MeshcatVisualizer, the PredictionVisualizer) when given a Meshcat; each None
+    when not drawn (the prediction only with braking)."""
+    if meshcat is None:
+        return None, None
+    params = MeshcatVisualizerParams(publish_period=scenario.visualization.publish_period)
+    visualizer = MeshcatVisualizer.AddToBuilder(builder, scene_graph, meshcat, params)
+    if trigger is None:
+        return visualizer, None
+    return visualizer, add_prediction_visualizer(
+        builder, scenario, model, meshcat, predictor, trigger
+    )
+
+
+def add_prediction_visualizer(
+    builder: DiagramBuilder,
+    scenario: Scenario,
+    model: SafetyModel,
+    meshcat: Meshcat,
+    predictor: BrakingTrajectoryPredictor,
+    trigger: BrakingTrigger,
+) -> PredictionVisualizer | None:
+    """The drawing of the predictor's and trigger's outputs (scenario.visualization.ghost,
+    .shell), or None when neither is asked for."""
+    view = scenario.visualization
+    if not (view.ghost or view.shell):
+        return None
+    system = builder.AddNamedSystem(
+        "prediction_visualizer",
+        PredictionVisualizer(
+            meshcat=meshcat,
+            robot=model.robot,
+            clearance=model.clearance,
+            threshold=scenario.threshold,
+            period=view.ghost_period,
+            ghost=view.ghost,
+            shell=view.shell,
+        ),
+    )
+    builder.Connect(predictor.GetOutputPort("prediction"), system.GetInputPort("prediction"))
+    builder.Connect(trigger.GetOutputPort("fired"), system.GetInputPort("fired"))
+    return system
 
 
 def make_diagram(

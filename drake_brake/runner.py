@@ -12,7 +12,7 @@ import math
 import time
 
 import numpy as np
-from pydrake.geometry import Meshcat
+from pydrake.geometry import Meshcat, MeshcatAnimation
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import Diagram, EventStatus
 
@@ -109,22 +109,47 @@ def run(
     diagram, h = make_diagram(scenario, meshcat=meshcat, predictor_factory=predictor_factory)
     simulator = make_simulator(diagram, h, scenario, realtime_rate=realtime_rate)
     if meshcat is not None:
-        view = scenario.visualization
-        meshcat.SetCameraPose(np.asarray(view.camera, float), np.asarray(view.target, float))
+        start_recording(meshcat, scenario)
     simulator.Initialize()
-    if h.visualizer is not None:
-        h.visualizer.StartRecording(set_transforms_while_recording=True)
+    first_frame = simulator.get_context().Clone() if meshcat is not None else None
     start = time.perf_counter()
     simulator.AdvanceTo(scenario.duration)
     wall_time = time.perf_counter() - start
-    recording_html = None
-    if h.visualizer is not None:
-        h.visualizer.StopRecording()
-        h.visualizer.PublishRecording()
-        recording_html = meshcat.StaticHtml()
     result = collect(scenario, h, simulator.get_context(), wall_time=wall_time)
-    result.recording_html = recording_html
+    if meshcat is not None:
+        result.recording_html = finish_recording(meshcat, h, first_frame)
+        result.summary = summarize(result)
     return result
+
+
+def start_recording(meshcat: Meshcat, scenario: Scenario) -> None:
+    """Points the camera at the scene and starts a recording before the simulator initializes:
+    the initialization publishes (the arm at motion.initial) are its first frame. One frame per
+    publish of the faster of the arm's and the prediction's drawings."""
+    view = scenario.visualization
+    meshcat.SetCameraPose(np.asarray(view.camera, float), np.asarray(view.target, float))
+    meshcat.DeleteRecording()
+    period = view.publish_period
+    if scenario.braking_enabled and view.ghost:
+        period = min(period, view.ghost_period)
+    meshcat.StartRecording(frames_per_second=1.0 / period, set_visualizations_while_recording=True)
+
+
+def finish_recording(meshcat: Meshcat, h: Handles, first_frame) -> str:
+    """Stops the recording, draws the run's first frame again (the scene a recording opens on;
+    otherwise the last one sent), and returns the self-contained HTML of the recording, which
+    plays once by itself when opened and stays on its last frame."""
+    meshcat.StopRecording()
+    for system in (h.visualizer, h.prediction_visualizer):
+        if system is not None:  # not recording any more: sent to the scene only
+            system.ForcedPublish(system.GetMyContextFromRoot(first_frame))
+    animation = meshcat.get_mutable_recording()
+    animation.set_autoplay(True)
+    animation.set_loop_mode(MeshcatAnimation.LoopMode.kLoopOnce)
+    animation.set_repetitions(1)
+    animation.set_clamp_when_finished(True)
+    meshcat.PublishRecording()
+    return meshcat.StaticHtml()
 
 
 def collect(scenario: Scenario, h: Handles, context, *, wall_time: float) -> RunResult:
@@ -219,6 +244,8 @@ def summarize(r: RunResult) -> dict:
         "prediction_overruns": int(np.count_nonzero(compute > s.control_period)),
         "prediction_ticks": int(compute.size),
         "recording": None,
+        # Bytes of the self-contained HTML recording (None without one).
+        "recording_bytes": len(r.recording_html.encode()) if r.recording_html else None,
         **_io_summary(s),
     }
     summary.update(_drift_after_rest(r))
@@ -342,5 +369,7 @@ def format_summary(summary: dict) -> str:
             f"[{lo:g}, {hi:g}] kg: this run is outside what the safety layer covers"
         )
     if summary.get("recording"):
-        lines.append(f"  recording: {summary['recording']}")
+        size = summary.get("recording_bytes")
+        size = f" ({size / 1e6:.1f} MB)" if size else ""
+        lines.append(f"  recording: {summary['recording']}{size}")
     return "\n".join(lines)

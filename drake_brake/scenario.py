@@ -74,6 +74,13 @@ class Visualization:
     publish_period: float = 0.02
     camera: list[float] = _vec(1.6, 1.6, 1.3)  # m, where the Meshcat camera sits, world frame
     target: list[float] = _vec(0.0, 0.0, 0.5)  # m, where it looks, world frame
+    # The predicted stop drawn over the run (systems/prediction_visualizer.py), with braking on:
+    # the ghost arm at the predicted rest pose, the predicted flange path, the closest points.
+    ghost: bool = True
+    # s, ≥ control_period: how often the prediction is drawn (and recorded: the recording grows
+    # with 1 / ghost_period).
+    ghost_period: float = 0.01
+    shell: bool = True  # the obstacles grown by ε (threshold), translucent
 
 
 @dataclasses.dataclass
@@ -218,16 +225,7 @@ class Scenario:
         require(self.settle >= 0.0, "settle must be ≥ 0 s", self.settle)
         require(self.rest_velocity > 0.0, "rest_velocity must be > 0 rad/s", self.rest_velocity)
         self._validate_simulator()
-        view = self.visualization
-        require(
-            view.publish_period > 0,
-            "visualization.publish_period must be > 0 s",
-            view.publish_period,
-        )
-        check_vector("visualization.camera", view.camera)
-        check_vector("visualization.target", view.target)
-        if np.allclose(view.camera, view.target):
-            raise DrakeBrakeError("visualization.camera must differ from visualization.target")
+        self._validate_visualization()
         if self.predictor.name not in PREDICTOR_CLASSES:
             raise DrakeBrakeError(
                 f"predictor.name: unknown '{self.predictor.name}'; "
@@ -307,6 +305,25 @@ class Scenario:
                 "known.payload_mass must be [lowest, highest] with 0 ≤ lowest ≤ highest kg, "
                 f"got {lo_hi}"
             )
+
+    def _validate_visualization(self) -> None:
+        view = self.visualization
+        require(
+            view.publish_period > 0,
+            "visualization.publish_period must be > 0 s",
+            view.publish_period,
+        )
+        check_vector("visualization.camera", view.camera)
+        check_vector("visualization.target", view.target)
+        if np.allclose(view.camera, view.target):
+            raise DrakeBrakeError("visualization.camera must differ from visualization.target")
+        require(
+            self.control_period <= view.ghost_period <= self.duration,
+            f"visualization.ghost_period must be in [control_period, duration] = "
+            f"[{self.control_period:g}, {self.duration:g}] s (the prediction changes once a "
+            "control period)",
+            view.ghost_period,
+        )
 
     def _validate_hold(self) -> None:
         hold, limit = self.hold, 0.5 / self.control_period

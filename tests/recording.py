@@ -37,6 +37,17 @@ def find_chromium() -> str | None:
     return None
 
 
+# Run in the page once the recording's animation is loaded: stop it at a time (s).
+_SEEK = """<script>
+(function seek() {
+  const a = (typeof viewer === "undefined") ? null : viewer.animator;
+  if (!a || a.actions.length == 0) { setTimeout(seek, 5); return; }
+  a.pause(); a.seek(%r);
+})();
+</script>
+"""
+
+
 def screenshot(
     html: str | Path,
     png: str | Path,
@@ -44,15 +55,24 @@ def screenshot(
     size: tuple[int, int] = (800, 600),
     budget_ms: int = 10000,
     timeout: float = 60.0,
+    seek: float | None = None,
 ) -> Path:
     """Renders the HTML file in headless Chromium and saves a PNG screenshot of it.
 
     budget_ms is Chromium's virtual time budget: how long the page's scripts may run (the
-    recording loads and draws) before the shot.
+    recording loads and draws) before the shot. With `seek` (s), a copy of a Meshcat recording
+    is shot instead, its animation stopped at that time as soon as it has loaded.
     """
     html, png = Path(html).resolve(), Path(png).resolve()
     if not html.is_file():
         raise DrakeBrakeError(f"screenshot: no such HTML file '{html}'")
+    if seek is not None:
+        text = html.read_text()
+        if "</body>" not in text:
+            raise DrakeBrakeError(f"screenshot: '{html}' has no </body> to seek from")
+        seeking = png.with_suffix(".seek.html")
+        seeking.write_text(text.replace("</body>", _SEEK % float(seek) + "</body>", 1))
+        html = seeking
     if not (size[0] > 0 and size[1] > 0):
         raise DrakeBrakeError(f"screenshot: size must be positive pixels, got {size}")
     if not budget_ms > 0:
@@ -100,3 +120,25 @@ def color_pixels(png: str | Path, rgb=ARM_ORANGE, *, tolerance: float = 0.2) -> 
     scaled = image * (target.max() / np.maximum(peak, 1e-6))
     close = np.all(np.abs(scaled - target) <= tolerance, axis=-1) & (peak[..., 0] > 0.25)
     return int(np.count_nonzero(close))
+
+
+def chroma_pixels(
+    png: str | Path, rgb, *, min_chroma: float = 0.12, min_cosine: float = 0.95
+) -> int:
+    """How many pixels carry the colour `rgb` (in [0, 1]) seen through something translucent:
+    a pixel's chroma (the pixel minus its grey, the mean of its channels) points the way rgb's
+    does (cosine ≥ min_cosine) and is at least min_chroma long. A translucent object over the
+    grey background or the grey links keeps its hue and loses saturation, so this finds the
+    ghost where color_pixels (which wants the hue at full strength) would not; the background's
+    faint tint is far shorter than min_chroma."""
+    import matplotlib.image
+
+    image = np.asarray(matplotlib.image.imread(str(png)), dtype=float)[..., :3]
+    if image.max() > 1.0:  # 8-bit
+        image = image / 255.0
+    target = np.asarray(rgb, dtype=float)
+    target = target - target.mean()
+    chroma = image - image.mean(axis=-1, keepdims=True)
+    length = np.linalg.norm(chroma, axis=-1)
+    cosine = (chroma @ target) / (np.maximum(length, 1e-9) * np.linalg.norm(target))
+    return int(np.count_nonzero((length >= min_chroma) & (cosine >= min_cosine)))

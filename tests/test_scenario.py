@@ -150,6 +150,12 @@ def test_round_trip_through_yaml():
         ("robot: {model: nowhere.urdf}", r"robot model: no such file 'nowhere\.urdf'"),
         ("scene: {directives: nowhere.dmd.yaml}", r"scene\.directives: no such file"),
         ("visualization: {publish_period: 0}", r"visualization\.publish_period must be > 0 s"),
+        (
+            "visualization: {ghost_period: 0.0001}",
+            r"visualization\.ghost_period must be in \[control_period, duration\] = "
+            r"\[0\.001, 4\] s",
+        ),
+        ("visualization: {ghost: maybe}", r"visualization\.ghost: must be true or false"),
         ("robot: [1, 2]", r"robot: must be a mapping of keys"),
         ("threshold: [0.1", r"--scenario-text: not valid YAML"),
     ],

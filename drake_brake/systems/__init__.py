@@ -5,6 +5,7 @@ from drake_brake.systems.braking_controller import BrakingController
 from drake_brake.systems.joint_friction import JointFriction
 from drake_brake.systems.measured_state import MeasuredState
 from drake_brake.systems.nominal_controller import NominalController
+from drake_brake.systems.prediction_visualizer import PredictionVisualizer
 from drake_brake.systems.predictor import BrakingTrajectoryPredictor, PredictionResult
 from drake_brake.systems.state_estimator import StateEstimator
 from drake_brake.systems.torque_switch import TorqueSwitch
@@ -19,6 +20,7 @@ __all__ = [
     "NominalController",
     "BrakingTrajectoryPredictor",
     "PredictionResult",
+    "PredictionVisualizer",
     "TorqueSwitch",
     "BrakingTrigger",
 ]
