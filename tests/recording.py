@@ -3,6 +3,8 @@ count of the pixels of a colour in it (the arm's orange shows the robot was draw
 
 from __future__ import annotations
 
+import html as html_module
+import re
 import shutil
 import subprocess
 import tempfile
@@ -37,15 +39,39 @@ def find_chromium() -> str | None:
     return None
 
 
-# Run in the page once the recording's animation is loaded: stop it at a time (s).
-_SEEK = """<script>
+# Scripts run in a Meshcat recording's page. Its commands (the scene, then the animation) are
+# handled once their data: URLs are fetched, after the page's scripts have run.
+# Once the animation has loaded: stop it at a time (s).
+SEEK = """
 (function seek() {
   const a = (typeof viewer === "undefined") ? null : viewer.animator;
   if (!a || a.actions.length == 0) { setTimeout(seek, 5); return; }
   a.pause(); a.seek(%r);
 })();
-</script>
 """
+# Never load the animation: the page shows the scene as the recording holds it.
+NO_ANIMATION = "viewer.animator.load = function () {};"
+# Once the animation has loaded: its playback settings, as the page's title.
+PLAYBACK = """
+(function report() {
+  const a = viewer.animator;
+  if (a.actions.length == 0) { setTimeout(report, 5); return; }
+  document.title = JSON.stringify({
+    playing: a.playing, duration: a.duration,
+    loop: a.actions.map(x => x.loop), repetitions: a.actions.map(x => x.repetitions),
+    clamp: a.actions.map(x => x.clampWhenFinished)});
+})();
+"""
+
+
+def with_script(html: str | Path, script: str, out: str | Path) -> Path:
+    """A copy of the HTML file at `out` that runs `script` at the end of its body."""
+    text = Path(html).read_text()
+    if "</body>" not in text:
+        raise DrakeBrakeError(f"screenshot: '{html}' has no </body> to add a script to")
+    out = Path(out)
+    out.write_text(text.replace("</body>", f"<script>{script}</script>\n</body>", 1))
+    return out
 
 
 def screenshot(
@@ -56,25 +82,45 @@ def screenshot(
     budget_ms: int = 10000,
     timeout: float = 60.0,
     seek: float | None = None,
+    script: str = "",
 ) -> Path:
     """Renders the HTML file in headless Chromium and saves a PNG screenshot of it.
 
     budget_ms is Chromium's virtual time budget: how long the page's scripts may run (the
-    recording loads and draws) before the shot. With `seek` (s), a copy of a Meshcat recording
-    is shot instead, its animation stopped at that time as soon as it has loaded.
+    recording loads and draws) before the shot. With `seek` (s) or a `script` (JavaScript), a
+    copy of the page that runs them is shot instead: `seek` stops a Meshcat recording's
+    animation at that time as soon as it has loaded.
     """
     html, png = Path(html).resolve(), Path(png).resolve()
     if not html.is_file():
         raise DrakeBrakeError(f"screenshot: no such HTML file '{html}'")
-    if seek is not None:
-        text = html.read_text()
-        if "</body>" not in text:
-            raise DrakeBrakeError(f"screenshot: '{html}' has no </body> to seek from")
-        seeking = png.with_suffix(".seek.html")
-        seeking.write_text(text.replace("</body>", _SEEK % float(seek) + "</body>", 1))
-        html = seeking
     if not (size[0] > 0 and size[1] > 0):
         raise DrakeBrakeError(f"screenshot: size must be positive pixels, got {size}")
+    if seek is not None:
+        script += SEEK % float(seek)
+    if script:
+        html = with_script(html, script, png.with_suffix(".script.html"))
+    args = [f"--screenshot={png}", f"--window-size={size[0]},{size[1]}"]
+    done = _chromium(html, args, budget_ms=budget_ms, timeout=timeout)
+    if done.returncode != 0 or not png.is_file():
+        raise RuntimeError(
+            f"chromium failed (exit {done.returncode}) on {html}: {done.stderr[-2000:]}"
+        )
+    return png
+
+
+def page_title(html: str | Path, script: str, *, budget_ms: int = 2000) -> str:
+    """The title of the page once `script` has run in it (a script reports through it)."""
+    html = Path(html).resolve()
+    page = with_script(html, script, html.with_suffix(".title.html"))
+    done = _chromium(page, ["--dump-dom"], budget_ms=budget_ms, timeout=60.0)
+    match = re.search(r"<title>(.*?)</title>", done.stdout, re.S)
+    if done.returncode != 0 or match is None:
+        raise RuntimeError(f"chromium failed (exit {done.returncode}) on {page}")
+    return html_module.unescape(match.group(1))
+
+
+def _chromium(html: Path, args: list[str], *, budget_ms: int, timeout: float):
     if not budget_ms > 0:
         raise DrakeBrakeError(f"screenshot: budget_ms must be > 0, got {budget_ms}")
     browser = find_chromium()
@@ -87,39 +133,46 @@ def screenshot(
             browser,
             *CHROMIUM_FLAGS,
             f"--user-data-dir={profile}",
-            f"--screenshot={png}",
-            f"--window-size={size[0]},{size[1]}",
+            *args,
             f"--virtual-time-budget={int(budget_ms)}",
             html.as_uri(),
         ]
         # Headless Chromium now and then hangs on a loaded machine; a second try has passed.
         for attempt in range(2):
             try:
-                done = subprocess.run(command, capture_output=True, text=True, timeout=timeout)
-                break
+                return subprocess.run(command, capture_output=True, text=True, timeout=timeout)
             except subprocess.TimeoutExpired:
                 if attempt:
                     raise
-    if done.returncode != 0 or not png.is_file():
-        raise RuntimeError(
-            f"chromium failed (exit {done.returncode}) on {html}: {done.stderr[-2000:]}"
-        )
-    return png
+    raise AssertionError("unreachable")
 
 
 def color_pixels(png: str | Path, rgb=ARM_ORANGE, *, tolerance: float = 0.2) -> int:
-    """How many pixels of the image have the hue of `rgb`, lit or shaded: each channel of the
-    pixel, scaled so its brightest channel matches rgb's, within `tolerance` of rgb."""
-    import matplotlib.image
+    """How many pixels of the image have the hue of `rgb`, lit or shaded (color_mask)."""
+    return int(np.count_nonzero(color_mask(png, rgb, tolerance=tolerance)))
 
-    image = np.asarray(matplotlib.image.imread(str(png)), dtype=float)[..., :3]
-    if image.max() > 1.0:  # 8-bit
-        image = image / 255.0
+
+def color_mask(png: str | Path, rgb=ARM_ORANGE, *, tolerance: float = 0.2) -> np.ndarray:
+    """The pixels of the image that have the hue of `rgb`, lit or shaded: each channel of the
+    pixel, scaled so its brightest channel matches rgb's, within `tolerance` of rgb."""
+    image = _rgb(png)
     target = np.asarray(rgb, dtype=float)
     peak = image.max(axis=-1, keepdims=True)
     scaled = image * (target.max() / np.maximum(peak, 1e-6))
-    close = np.all(np.abs(scaled - target) <= tolerance, axis=-1) & (peak[..., 0] > 0.25)
-    return int(np.count_nonzero(close))
+    return np.all(np.abs(scaled - target) <= tolerance, axis=-1) & (peak[..., 0] > 0.25)
+
+
+def overlap(a: np.ndarray, b: np.ndarray) -> float:
+    """Intersection over union of two pixel masks (1: the same pixels; 0: none in common)."""
+    union = np.count_nonzero(a | b)
+    return np.count_nonzero(a & b) / union if union else 1.0
+
+
+def _rgb(png: str | Path) -> np.ndarray:
+    import matplotlib.image
+
+    image = np.asarray(matplotlib.image.imread(str(png)), dtype=float)[..., :3]
+    return image / 255.0 if image.max() > 1.0 else image  # 8-bit
 
 
 def chroma_pixels(
@@ -131,11 +184,7 @@ def chroma_pixels(
     grey background or the grey links keeps its hue and loses saturation, so this finds the
     ghost where color_pixels (which wants the hue at full strength) would not; the background's
     faint tint is far shorter than min_chroma."""
-    import matplotlib.image
-
-    image = np.asarray(matplotlib.image.imread(str(png)), dtype=float)[..., :3]
-    if image.max() > 1.0:  # 8-bit
-        image = image / 255.0
+    image = _rgb(png)
     target = np.asarray(rgb, dtype=float)
     target = target - target.mean()
     chroma = image - image.mean(axis=-1, keepdims=True)
