@@ -19,6 +19,7 @@ from pydrake.systems.framework import Diagram, EventStatus
 from drake_brake.braking import LAWS
 from drake_brake.diagram import Handles, PredictorFactory, make_diagram
 from drake_brake.errors import DrakeBrakeError
+from drake_brake.recording_hud import with_hud
 from drake_brake.scenario import Scenario
 
 
@@ -117,9 +118,25 @@ def run(
     wall_time = time.perf_counter() - start
     result = collect(scenario, h, simulator.get_context(), wall_time=wall_time)
     if meshcat is not None:
-        result.recording_html = finish_recording(meshcat, h, first_frame)
+        result.recording_html = _with_numbers(finish_recording(meshcat, h, first_frame), result)
         result.summary = summarize(result)
     return result
+
+
+def _with_numbers(html: str, r: RunResult) -> str:
+    """The recording with the trigger's d̂ and state over it, once a ghost period (the
+    prediction's drawing) when it is drawn; unchanged without braking."""
+    s = r.scenario
+    if not (s.braking_enabled and s.visualization.ghost) or len(r.predicted_t) == 0:
+        return html
+    step = max(1, round(s.visualization.ghost_period / s.control_period))
+    return with_hud(
+        html,
+        t=r.predicted_t[::step],
+        distance=r.predicted_distance[::step],
+        fired=r.fired[::step],
+        threshold=s.threshold,
+    )
 
 
 def start_recording(meshcat: Meshcat, scenario: Scenario) -> None:

@@ -46,7 +46,7 @@ SEEK = """
 (function seek() {
   const a = (typeof viewer === "undefined") ? null : viewer.animator;
   if (!a || a.actions.length == 0) { setTimeout(seek, 5); return; }
-  a.pause(); a.seek(%r);
+  a.pause(); a.seek(%(t)r); a.display_progress(%(t)r);
 })();
 """
 # Never load the animation: the page shows the scene as the recording holds it.
@@ -97,7 +97,7 @@ def screenshot(
     if not (size[0] > 0 and size[1] > 0):
         raise DrakeBrakeError(f"screenshot: size must be positive pixels, got {size}")
     if seek is not None:
-        script += SEEK % float(seek)
+        script += SEEK % {"t": float(seek)}
     if script:
         html = with_script(html, script, png.with_suffix(".script.html"))
     args = [f"--screenshot={png}", f"--window-size={size[0]},{size[1]}"]

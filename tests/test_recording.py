@@ -11,6 +11,7 @@ from recording import (
     ARM_ORANGE,
     NO_ANIMATION,
     PLAYBACK,
+    SEEK,
     chroma_pixels,
     color_mask,
     color_pixels,
@@ -29,6 +30,15 @@ from drake_brake.systems.prediction_visualizer import GHOST_ARMED, GHOST_FIRED
 ARMED = (GHOST_ARMED.r(), GHOST_ARMED.g(), GHOST_ARMED.b())
 FIRED = (GHOST_FIRED.r(), GHOST_FIRED.g(), GHOST_FIRED.b())
 THREE_LOOP_ONCE = 2200  # three.js' LoopOnce
+# Once the animation is at time t, the overlay's text as the page's title.
+HUD_TEXT = """
+(function hud() {
+  const a = viewer.animator;
+  if (a.actions.length == 0 || Math.abs(a.time - %(t)r) > 1e-9) { setTimeout(hud, 5); return; }
+  requestAnimationFrame(() => requestAnimationFrame(() => {
+    document.title = document.getElementById("drake-brake-hud").textContent; }));
+})();
+"""
 
 # Skipped on a developer's machine without Chromium; in CI (.ci/run installs it) never.
 needs_chromium = pytest.mark.skipif(
@@ -118,3 +128,11 @@ def test_the_sphere_recording_shows_the_ghost_and_its_colour_on_firing(tmp_path)
     after = screenshot(html, tmp_path / "after.png", seek=result.trigger_time + 0.05)
     assert chroma_pixels(before, ARMED) > 500 and chroma_pixels(before, FIRED) < 50
     assert chroma_pixels(after, FIRED) > 500 and chroma_pixels(after, ARMED) < 50
+    # The overlay's numbers at those times: the trigger's state and d̂ (its samples, once a
+    # ghost period).
+    step = round(0.01 / 0.001)
+    for t, state in ((result.trigger_time - 0.02, "armed"), (result.trigger_time + 0.05, "fired")):
+        k = np.flatnonzero(result.predicted_t[::step] <= t + 1e-9)[-1]
+        d = result.predicted_distance[::step][k]
+        text = page_title(html, SEEK % {"t": t} + HUD_TEXT % {"t": t}, budget_ms=3000)
+        assert f"trigger {state}" in text and f"d\u0302 {d:.3f} m" in text, text
