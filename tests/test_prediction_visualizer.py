@@ -29,7 +29,11 @@ class NotingMeshcat(Meshcat):
 
     def __init__(self):
         super().__init__()
-        self.transforms, self.properties = {}, {}
+        self.transforms, self.properties, self.objects = {}, {}, {}
+
+    def SetObject(self, path, shape, rgba):
+        self.objects[path] = shape
+        super().SetObject(path, shape, rgba)
 
     def SetTransform(self, path, X, time_in_recording=None):
         self.transforms[path] = X
@@ -145,6 +149,20 @@ def test_the_shell_is_the_obstacle_grown_by_epsilon(model):
     assert not meshcat.HasPath(f"{PREFIX}/ghost")  # ghost: false draws the shell alone
     _, meshcat, _ = drawn(model, PredictionResult(prediction), 0.0, shell=False)
     assert not meshcat.HasPath(f"{PREFIX}/shell")
+
+
+def test_a_plane_s_shell_is_its_drawn_square_moved_out_by_epsilon():
+    scenario = load_scenario("plane")
+    model = make_model(scenario)
+    prediction = braking_path(model.robot, np.zeros(7), np.zeros(7))
+    _, meshcat, _ = drawn(model, PredictionResult(prediction), 0.0, ghost=False)
+    (plane,) = scenario.scene.obstacles
+    shell = meshcat.objects[f"{PREFIX}/shell/0"]
+    assert (shell.width(), shell.depth()) == (plane.extent, plane.extent)
+    # Its centre: ε from the plane, on the free side (the plane's normal).
+    normal = np.asarray(plane.normal, float) / np.linalg.norm(plane.normal)
+    centre = meshcat.transforms[f"{PREFIX}/shell/0"].translation()
+    assert (centre - np.asarray(plane.point, float)) @ normal == pytest.approx(0.05, abs=1e-12)
 
 
 def test_geometry_helpers():

@@ -38,7 +38,7 @@ SHELL_COLOR = Rgba(0.85, 0.1, 0.1, 0.15)
 PATH_SEGMENTS = 20  # the flange path, resampled to this many segments of equal length
 PATH_RADIUS = 0.004  # m
 WITNESS_RADIUS = 0.012  # m
-HALF_SPACE_SIZE = 3.0  # m, the side of the square that draws a half-space's shell
+HALF_SPACE_SIZE = 3.0  # m, the side of a half-space's shell when it has no slab drawn
 # m: the ghost's shapes are drawn this much larger than the arm's, so that where the two coincide
 # (the arm at rest, or braking within millimetres) the ghost wraps the arm instead of flickering
 # through its surface.
@@ -76,7 +76,18 @@ def robot_geometry(robot: Robot, inspector) -> list[GhostGeometry]:
     return shapes
 
 
-def inflated(shape, margin: float):
+def drawn_extent(inspector, geometry) -> float:
+    """The edge of the square Meshcat draws for a half-space (its illustration slab of the same
+    name, scene/plane.py), or HALF_SPACE_SIZE without one."""
+    frame, name = inspector.GetFrameId(geometry), inspector.GetName(geometry)
+    for g in inspector.GetGeometries(frame, Role.kIllustration):
+        shape = inspector.GetShape(g)
+        if inspector.GetName(g) == name and isinstance(shape, Box):
+            return min(shape.width(), shape.depth())
+    return HALF_SPACE_SIZE
+
+
+def inflated(shape, margin: float, *, extent: float = HALF_SPACE_SIZE):
     """The shape grown by `margin` (m) on every side, for drawing the ε-shell: exact for a
     sphere and a capsule, a shape that holds the true ε-offset for the others (a box's rounded
     edges drawn square)."""
@@ -93,7 +104,7 @@ def inflated(shape, margin: float):
     if isinstance(shape, Ellipsoid):
         return Ellipsoid(shape.a() + margin, shape.b() + margin, shape.c() + margin)
     if isinstance(shape, HalfSpace):  # z ≤ 0 in its frame: a thin square at z = margin
-        return Box(HALF_SPACE_SIZE, HALF_SPACE_SIZE, 1e-3)
+        return Box(extent, extent, 1e-3)
     return None  # a mesh or a convex hull: no shell drawn
 
 
@@ -243,7 +254,7 @@ class PredictionVisualizer(LeafSystem):
             sorted({p.obstacle for p in self.clearance.pairs}, key=lambda g: g.get_value())
         ):
             original = inspector.GetShape(g)
-            shape = inflated(original, self.threshold)
+            shape = inflated(original, self.threshold, extent=drawn_extent(inspector, g))
             if shape is None:
                 continue
             X_WG = query.GetPoseInWorld(g)
