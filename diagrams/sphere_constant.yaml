@@ -25,5 +25,5 @@ threshold: 0.05  # m
 control_period: 0.001  # s
 duration: 4.0  # s
 visualization:
-  camera: [-1.7, 0.9, 1.3]  # m
+  camera: [-1.2, 0.9, 1.1]  # m
   target: [-0.2, 0.1, 0.55]  # m
