@@ -22,6 +22,7 @@ SUMMARY_KEYS = {
     "final_distance_m",
     "collided",
     "recording",
+    "recording_bytes",
     "real_time_factor",
     "prediction_compute_ms_median",
     "prediction_compute_ms_p99",
@@ -82,6 +83,8 @@ def test_cli_writes_recording_plots_and_summary(tmp_path):
     ):
         assert (out / name).stat().st_size > 0, name
     assert s["recording"] == str(out / "recording.html")
+    assert s["recording_bytes"] == (out / "recording.html").stat().st_size
+    assert f"recording.html ({s['recording_bytes'] / 1e6:.1f} MB)" in format_summary(s)
     assert json.loads((out / "summary.json").read_text()) == s
     html = (out / "recording.html").read_text()
     assert "<script" in html and "http://" not in html.split("<script", 1)[0]
