@@ -12,13 +12,14 @@ import math
 import time
 
 import numpy as np
-from pydrake.geometry import Meshcat
+from pydrake.geometry import Meshcat, MeshcatAnimation
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import Diagram, EventStatus
 
 from drake_brake.braking import LAWS
 from drake_brake.diagram import Handles, PredictorFactory, make_diagram
 from drake_brake.errors import DrakeBrakeError
+from drake_brake.recording_hud import with_hud
 from drake_brake.scenario import Scenario
 
 
@@ -110,22 +111,63 @@ def run(
     diagram, h = make_diagram(scenario, meshcat=meshcat, predictor_factory=predictor_factory)
     simulator = make_simulator(diagram, h, scenario, realtime_rate=realtime_rate)
     if meshcat is not None:
-        view = scenario.visualization
-        meshcat.SetCameraPose(np.asarray(view.camera, float), np.asarray(view.target, float))
+        start_recording(meshcat, scenario)
     simulator.Initialize()
-    if h.visualizer is not None:
-        h.visualizer.StartRecording(set_transforms_while_recording=True)
+    first_frame = simulator.get_context().Clone() if meshcat is not None else None
     start = time.perf_counter()
     simulator.AdvanceTo(scenario.duration)
     wall_time = time.perf_counter() - start
-    recording_html = None
-    if h.visualizer is not None:
-        h.visualizer.StopRecording()
-        h.visualizer.PublishRecording()
-        recording_html = meshcat.StaticHtml()
     result = collect(scenario, h, simulator.get_context(), wall_time=wall_time)
-    result.recording_html = recording_html
+    if meshcat is not None:
+        result.recording_html = _with_numbers(finish_recording(meshcat, h, first_frame), result)
+        result.summary = summarize(result)
     return result
+
+
+def _with_numbers(html: str, r: RunResult) -> str:
+    """The recording with the trigger's d̂ and state over it, once a ghost period (the
+    prediction's drawing) when it is drawn; unchanged without braking."""
+    s = r.scenario
+    if not (s.braking_enabled and s.visualization.ghost) or len(r.predicted_t) == 0:
+        return html
+    step = max(1, round(s.visualization.ghost_period / s.control_period))
+    return with_hud(
+        html,
+        t=r.predicted_t[::step],
+        distance=r.predicted_distance[::step],
+        fired=r.fired[::step],
+        threshold=s.threshold,
+    )
+
+
+def start_recording(meshcat: Meshcat, scenario: Scenario) -> None:
+    """Points the camera at the scene and starts a recording before the simulator initializes:
+    the initialization publishes (the arm at motion.initial) are its first frame. One frame per
+    publish of the faster of the arm's and the prediction's drawings."""
+    view = scenario.visualization
+    meshcat.SetCameraPose(np.asarray(view.camera, float), np.asarray(view.target, float))
+    meshcat.DeleteRecording()
+    period = view.publish_period
+    if scenario.braking_enabled and view.ghost:
+        period = min(period, view.ghost_period)
+    meshcat.StartRecording(frames_per_second=1.0 / period, set_visualizations_while_recording=True)
+
+
+def finish_recording(meshcat: Meshcat, h: Handles, first_frame) -> str:
+    """Stops the recording, draws the run's first frame again (the scene a recording opens on;
+    otherwise the last one sent), and returns the self-contained HTML of the recording, which
+    plays once by itself when opened and stays on its last frame."""
+    meshcat.StopRecording()
+    for system in (h.visualizer, h.prediction_visualizer):
+        if system is not None:  # not recording any more: sent to the scene only
+            system.ForcedPublish(system.GetMyContextFromRoot(first_frame))
+    animation = meshcat.get_mutable_recording()
+    animation.set_autoplay(True)
+    animation.set_loop_mode(MeshcatAnimation.LoopMode.kLoopOnce)
+    animation.set_repetitions(1)
+    animation.set_clamp_when_finished(True)
+    meshcat.PublishRecording()
+    return meshcat.StaticHtml()
 
 
 def collect(scenario: Scenario, h: Handles, context, *, wall_time: float) -> RunResult:
@@ -233,6 +275,8 @@ def summarize(r: RunResult) -> dict:
         "prediction_overruns": int(np.count_nonzero(compute > s.control_period)),
         "prediction_ticks": int(compute.size),
         "recording": None,
+        # Bytes of the self-contained HTML recording (None without one).
+        "recording_bytes": len(r.recording_html.encode()) if r.recording_html else None,
         **_io_summary(s),
     }
     summary.update(_drift_after_rest(r))
@@ -378,5 +422,7 @@ def format_summary(summary: dict) -> str:
             "layer's: this run is outside what the safety layer covers"
         )
     if summary.get("recording"):
-        lines.append(f"  recording: {summary['recording']}")
+        size = summary.get("recording_bytes")
+        size = f" ({size / 1e6:.1f} MB)" if size else ""
+        lines.append(f"  recording: {summary['recording']}{size}")
     return "\n".join(lines)
