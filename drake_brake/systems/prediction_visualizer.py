@@ -126,6 +126,12 @@ def segment_pose(a: np.ndarray, b: np.ndarray) -> tuple[RigidTransform, float]:
     return RigidTransform(R, 0.5 * (np.asarray(a, float) + np.asarray(b, float))), length
 
 
+def first_path_end(prediction) -> int:
+    """The rows of the prediction's first path (the model's own; a payload range adds the ends'
+    after it, Prediction.breaks): the ghost and the drawn path are that one's."""
+    return prediction.breaks[0] if prediction.breaks else len(prediction.q)
+
+
 class PredictionVisualizer(LeafSystem):
     """Draws, every ``period`` s, the prediction of the BrakingTrajectoryPredictor in Meshcat:
     the ghost arm at the predicted rest configuration, the predicted flange path, the closest
@@ -198,7 +204,7 @@ class PredictionVisualizer(LeafSystem):
         prediction = self._prediction.Eval(context).prediction
         if prediction is None:
             return None
-        return self.body_poses(prediction.q[-1])
+        return self.body_poses(prediction.q[first_path_end(prediction) - 1])
 
     def body_poses(self, q) -> dict[str, RigidTransform]:
         """X_WB of each body the ghost draws, at robot positions q."""
@@ -276,11 +282,12 @@ class PredictionVisualizer(LeafSystem):
         if not shown:
             return EventStatus.Succeeded()
         fired = bool(self._fired.Eval(context)[0] > 0.5)
-        for name, X_WB in self.body_poses(prediction.q[-1]).items():
+        end = first_path_end(prediction)
+        for name, X_WB in self.body_poses(prediction.q[end - 1]).items():
             m.SetTransform(self._path("ghost", name), X_WB, t)
             m.SetProperty(self._path("ghost", name, "armed"), "visible", not fired, t)
             m.SetProperty(self._path("ghost", name, "fired"), "visible", fired, t)
-        points = resample(prediction.ee, PATH_SEGMENTS)
+        points = resample(prediction.ee[:end], PATH_SEGMENTS)
         for i in range(PATH_SEGMENTS):
             self._segment(self._path("path", str(i)), points[i], points[i + 1], t)
         d, p_R, p_O = self.closest_pair(prediction.q)
