@@ -1,6 +1,7 @@
 """Each imperfection of the real world, alone, at its declared bound, on the shipped scenarios.
 
-    python benchmarks/imperfections.py [--scenarios sphere,sphere_fast,plane] [--json PATH]
+    python benchmarks/imperfections.py [--scenarios sphere,sphere_fast,plane,sphere_real]
+        [--json PATH]
 
 For every scenario and imperfection (the scenario's own text with one `truth`/`sensing`/`actuation`
 /`known` setting added, the safety layer told of it where the scenario can say so): whether the
@@ -21,7 +22,16 @@ from drake_brake.runner import run
 from drake_brake.scenario import load_scenario
 
 DEFAULT_JSON = Path(__file__).resolve().parent / "results" / "imperfections.json"
-PAYLOAD = "payload: {mass: %g, com: [0.0, 0.0, 0.05], inertia: [0.002, 0.002, 0.002]}"
+# The shipped 2 kg payload's shape (sphere_real.yaml), its moments scaled with the mass.
+PAYLOAD = "payload: {mass: %g, com: [0.0, 0.0, 0.05], inertia: [%g, %g, %g]}"
+
+
+def payload(mass: float) -> str:
+    return PAYLOAD % (mass, *(0.001 * mass,) * 3)
+
+
+DATA_SHEET = "package://drake_brake_models/lwr4plus.urdf"
+DRIVE = "package://drake_brake_models/lwr4plus_drive.urdf"
 KNOWN = "known: {payload_mass: [0, 3]}"
 IMPERFECTIONS = {
     "none": "",
@@ -29,18 +39,33 @@ IMPERFECTIONS = {
     "encoder 1e-5 rad + noise 5e-4 rad, 0.05 rad/s": (
         "sensing: {position_resolution: 1.0e-5, position_noise: 5.0e-4, velocity_noise: 0.05}"
     ),
-    "payload 2 kg, known [0, 3] kg": f"{{truth: {{{PAYLOAD % 2.0}}}, {KNOWN}}}",
-    "payload 3 kg, known [0, 3] kg": f"{{truth: {{{PAYLOAD % 3.0}}}, {KNOWN}}}",
+    "payload 2 kg, known [0, 3] kg": f"{{truth: {{{payload(2.0)}}}, {KNOWN}}}",
+    "payload 3 kg, known [0, 3] kg": f"{{truth: {{{payload(3.0)}}}, {KNOWN}}}",
     "Coulomb friction 5/5/3/3/1/0.5/0.01 N·m": (
         "truth: {friction: {coulomb: [5, 5, 3, 3, 1, 0.5, 0.01], smoothing: 0.05}}"
     ),
-    "link masses +10 % (model error)": "truth: {mass_scale: 1.1}",
-    "drive train unknown to the model (model error)": (
-        "truth: {model: package://drake_brake_models/lwr4plus_drive.urdf}"
+    "link masses +10 %, known [0.9, 1.1]": (
+        "{truth: {mass_scale: 1.1}, known: {mass_scale: [0.9, 1.1]}}"
     ),
     "beyond: latency 3 ticks, told 1": "sensing: {latency_ticks: 3, assumed_latency_ticks: 1}",
-    "beyond: payload 2 kg, told none": f"truth: {{{PAYLOAD % 2.0}}}",
+    "beyond: payload 2 kg, told none": (
+        f"{{truth: {{{payload(2.0)}}}, known: {{payload_mass: [0, 0]}}}}"
+    ),
+    "beyond: link masses +10 %, told none": (
+        "{truth: {mass_scale: 1.1}, known: {mass_scale: [1, 1]}}"
+    ),
+    "beyond: drive train unknown to the model": (
+        f"{{robot: {{model: {DATA_SHEET}}}, truth: {{model: {DRIVE}}}}}"
+    ),
 }
+
+
+BOUND_FLAGS = (
+    "latency_bound_exceeded",
+    "payload_bound_exceeded",
+    "mass_scale_bound_exceeded",
+    "model_bound_exceeded",
+)
 
 
 def measure(name: str, label: str, override: str) -> dict:
@@ -58,13 +83,13 @@ def measure(name: str, label: str, override: str) -> dict:
         else (s["min_distance_m"] - scenario.threshold),
         "peak_velocity_ratio_braking": s["peak_joint_velocity_ratio_braking"],
         "drift_after_rest_m": s["drift_after_rest_m"],
-        "bound_exceeded": bool(s["latency_bound_exceeded"] or s["payload_bound_exceeded"]),
+        "bound_exceeded": any(s[k] for k in BOUND_FLAGS),
     }
 
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--scenarios", default="sphere,sphere_fast,plane")
+    p.add_argument("--scenarios", default="sphere,sphere_fast,plane,sphere_real")
     p.add_argument("--json", type=Path, default=DEFAULT_JSON)
     args = p.parse_args(argv)
     names = [n for n in args.scenarios.split(",") if n]

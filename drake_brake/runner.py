@@ -359,6 +359,41 @@ def _drift_after_rest(r: RunResult) -> dict:
     }
 
 
+def _warnings(summary: dict) -> list[str]:
+    """The printed summary's warnings: runs outside the declared bounds, baselines."""
+    lines = []
+    if summary.get("latency_bound_exceeded"):
+        lines.append(
+            f"  WARNING: latency beyond the declared bound ({summary['latency_ticks']} ticks, the "
+            f"safety layer compensates {summary['assumed_latency_ticks']}): this run is outside "
+            "what the safety layer covers"
+        )
+    if summary.get("baseline_prediction"):
+        lines.append(
+            f"  WARNING: {summary['predictor']} prediction of {summary['controller']} braking is "
+            "known to be optimistic (the arm stops later than predicted): a baseline, not a "
+            "safety layer"
+        )
+    if summary.get("payload_bound_exceeded"):
+        lo, hi = summary["known_payload_mass_kg"]
+        lines.append(
+            f"  WARNING: payload {summary['payload_mass_kg']:g} kg outside the declared range "
+            f"[{lo:g}, {hi:g}] kg: this run is outside what the safety layer covers"
+        )
+    if summary.get("mass_scale_bound_exceeded"):
+        lo, hi = summary["known_mass_scale"]
+        lines.append(
+            f"  WARNING: link mass scale {summary['mass_scale']:g} outside the declared range "
+            f"[{lo:g}, {hi:g}]: this run is outside what the safety layer covers"
+        )
+    if summary.get("model_bound_exceeded"):
+        lines.append(
+            "  WARNING: the simulated arm is another model (truth.model) than the safety "
+            "layer's: this run is outside what the safety layer covers"
+        )
+    return lines
+
+
 def format_summary(summary: dict) -> str:
     def f(key, unit="", fmt="{:.4f}"):
         value = summary.get(key)
@@ -392,35 +427,7 @@ def format_summary(summary: dict) -> str:
             f"rad/s (seed {sensing['seed']}); actuation: latency {actuation['latency_ticks']} "
             f"ticks (compensated {actuation['assumed_latency_ticks']})"
         )
-    if summary.get("latency_bound_exceeded"):
-        lines.append(
-            f"  WARNING: latency beyond the declared bound ({summary['latency_ticks']} ticks, the "
-            f"safety layer compensates {summary['assumed_latency_ticks']}): this run is outside "
-            "what the safety layer covers"
-        )
-    if summary.get("baseline_prediction"):
-        lines.append(
-            f"  WARNING: {summary['predictor']} prediction of {summary['controller']} braking is "
-            "known to be optimistic (the arm stops later than predicted): a baseline, not a "
-            "safety layer"
-        )
-    if summary.get("payload_bound_exceeded"):
-        lo, hi = summary["known_payload_mass_kg"]
-        lines.append(
-            f"  WARNING: payload {summary['payload_mass_kg']:g} kg outside the declared range "
-            f"[{lo:g}, {hi:g}] kg: this run is outside what the safety layer covers"
-        )
-    if summary.get("mass_scale_bound_exceeded"):
-        lo, hi = summary["known_mass_scale"]
-        lines.append(
-            f"  WARNING: link mass scale {summary['mass_scale']:g} outside the declared range "
-            f"[{lo:g}, {hi:g}]: this run is outside what the safety layer covers"
-        )
-    if summary.get("model_bound_exceeded"):
-        lines.append(
-            "  WARNING: the simulated arm is another model (truth.model) than the safety "
-            "layer's: this run is outside what the safety layer covers"
-        )
+    lines.extend(_warnings(summary))
     if summary.get("recording"):
         size = summary.get("recording_bytes")
         size = f" ({size / 1e6:.1f} MB)" if size else ""
