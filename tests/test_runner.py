@@ -10,6 +10,12 @@ from drake_brake.commands import cli
 from drake_brake.runner import format_summary, law_optimistic, run
 from drake_brake.scenario import DIAGRAMS_DIR, load_scenario
 
+BOUND_FLAGS = (
+    "latency_bound_exceeded",
+    "payload_bound_exceeded",
+    "mass_scale_bound_exceeded",
+    "model_bound_exceeded",
+)
 SUMMARY_KEYS = {
     "scenario",
     "controller",
@@ -323,6 +329,47 @@ def test_the_real_arm_scenario_holds_within_its_noise():
     assert s["braked"] and not s["collided"]
     assert s["final_distance_m"] > scenario.threshold - 0.003  # ε, one tick's approach at most
     assert s["drift_after_rest_m"] < 5 * scenario.sensing.position_noise * 1.2
+
+
+PAYLOAD_3KG = "payload: {mass: 3.0, com: [0.0, 0.0, 0.05], inertia: [0.003, 0.003, 0.003]}"
+# Each imperfection at its declared bound (the safety layer told of it), on the drive-arm sphere.
+AT_BOUND = {
+    "latency": "{sensing: {latency_ticks: 1}, actuation: {latency_ticks: 1}}",
+    "noise": "sensing: {position_resolution: 1.0e-5, position_noise: 5.0e-4, velocity_noise: 0.05}",
+    "payload_top_of_range": f"{{truth: {{{PAYLOAD_3KG}}}, known: {{payload_mass: [0, 3]}}}}",
+    "mass_scale_top_of_range": "{truth: {mass_scale: 1.1}, known: {mass_scale: [0.9, 1.1]}}",
+}
+
+
+@pytest.mark.parametrize("imperfection", sorted(AT_BOUND))
+def test_each_imperfection_at_its_declared_bound_brakes_short_and_holds(imperfection):
+    scenario = load_scenario("sphere", override=AT_BOUND[imperfection])
+    s = run(scenario).summary
+    assert s["braked"] and not s["collided"]
+    assert not any(s[k] for k in BOUND_FLAGS)
+    # ε less the prediction's own error on this motion (varying inertia, no imperfection:
+    # 0.0500 m) and the noise's effect on the predicted stop.
+    assert s["final_distance_m"] > scenario.threshold - 0.005
+    assert s["hold_time_s"] is not None and s["drift_after_rest_m"] < DRIFT_BOUND_M
+
+
+BEYOND = {
+    "latency_bound_exceeded": "sensing: {latency_ticks: 3, assumed_latency_ticks: 1}",
+    "payload_bound_exceeded": f"truth: {{{PAYLOAD_3KG}}}",
+    "mass_scale_bound_exceeded": "truth: {mass_scale: 1.1}",
+    "model_bound_exceeded": (
+        "robot: {model: package://drake_brake_models/lwr4plus.urdf}, "
+        "truth: {model: package://drake_brake_models/lwr4plus_drive.urdf}"
+    ),
+}
+
+
+@pytest.mark.parametrize("flag", sorted(BEYOND))
+def test_each_imperfection_beyond_its_bound_is_flagged(flag):
+    s = run(load_scenario("sphere", override=f"{{{BEYOND[flag]}, duration: 0.05}}"))
+    flags = {k for k in BOUND_FLAGS if s.summary[k]}
+    assert flags == {flag}
+    assert "outside" in format_summary(s.summary)
 
 
 def test_a_payload_beyond_its_declared_range_is_reported_not_vouched_for():

@@ -153,7 +153,7 @@ def test_round_trip_through_yaml():
         (
             "visualization: {ghost_period: 0.0001}",
             r"visualization\.ghost_period must be in \[control_period, duration\] = "
-            r"\[0\.001, 4\] s",
+            r"\[0\.001, 2\] s",
         ),
         ("visualization: {ghost: maybe}", r"visualization\.ghost: must be true or false"),
         ("robot: [1, 2]", r"robot: must be a mapping of keys"),
