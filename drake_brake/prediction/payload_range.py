@@ -62,6 +62,7 @@ def end_predictor(inner: Predictor, world: Dynamics, *, rest_velocity: float | N
             max_time=inner.max_time,
             scheme=inner.scheme,
             world=world,
+            rest_velocity=rest_velocity,
         )
     return ExactPredictor(robot=inner.robot, law=law, world=world, rest_velocity=rest_velocity)
 

@@ -93,6 +93,7 @@ class VaryingInertiaPredictor(Predictor):
         max_time: float = DEFAULT_MAX_TIME,
         scheme: str | None = None,
         world: Dynamics | None = None,
+        rest_velocity: float | None = None,
     ):
         super().__init__(robot=robot, law=law)
         check_predictor_options(2, v_stop, max_time)
@@ -125,9 +126,19 @@ class VaryingInertiaPredictor(Predictor):
         if world is not None and world.n != robot.n:
             raise DrakeBrakeError(f"varying_inertia: world has {world.n} joints, robot {robot.n}")
         self.world = world
+        # With a world and the controller's hold: the path also ends where the controller's
+        # "done" holds (the law's torque, by the model, brings every |q̇_i| ≤ rest_velocity within
+        # a control period), since it latches its hold there; the world arm itself creeps on.
+        if rest_velocity is not None and not (np.isfinite(rest_velocity) and rest_velocity > 0):
+            raise DrakeBrakeError(
+                f"varying_inertia: rest_velocity must be > 0 rad/s, got {rest_velocity}"
+            )
+        self.rest_velocity = None if world is None or rest_velocity is None else rest_velocity
+        self._done = False
 
     def predict(self, q, v) -> Prediction:
         q, v = self._check(q, v)
+        self._done = False
         advance = self._damping_step if self._is_damping else self._bang_bang_step
         ts, dqs, vs = [np.zeros(1)], [np.zeros((1, len(q)))], [v[None, :]]
         q0, t = q, 0.0
@@ -167,6 +178,9 @@ class VaryingInertiaPredictor(Predictor):
         u = self.law.compensated(M, v, u_min, u_max, decomposition=(m_Q, Q))
         if self.world is None:
             return Q, Q @ ((Q.T @ u) / m_Q)
+        if self.rest_velocity is not None:
+            v_next = v + self._period * (Q @ ((Q.T @ u) / m_Q))
+            self._done = float(np.max(np.abs(v_next))) <= self.rest_velocity
         M_w, Cv_w, g_w = self.world.terms(q, v)
         self._ratio = float(scipy.linalg.eigh(M, M_w, eigvals_only=True)[-1])
         return Q, np.linalg.solve(M_w, u + (Cv - Cv_w) + (g - g_w))
@@ -176,6 +190,8 @@ class VaryingInertiaPredictor(Predictor):
         crossing. "midpoint": the acceleration is re-evaluated at the predicted middle of the
         step's motion, except for the modes already at rest by then."""
         Q, a = self._acceleration(q, v)
+        if self._done:  # the controller latches its hold here
+            return np.zeros(1), np.zeros((1, len(q))), v[None, :], True
         if self.world is not None and self._ratio > MAX_INERTIA_RATIO:
             return self._period_steps(q, v, dt, Q, a)
         v_Q, a_Q = Q.T @ v, Q.T @ a
@@ -214,6 +230,8 @@ class VaryingInertiaPredictor(Predictor):
         while t < dt - 1e-12 and not at_rest:
             if ts:
                 Q, a = self._acceleration(q + dq, v)
+                if self._done:
+                    break
             v_Q, a_Q = Q.T @ v, Q.T @ a
             t_stop = modal_stop_times(v_Q, a_Q)
             h = min(T, dt - t, float(np.max(t_stop)))
@@ -225,7 +243,9 @@ class VaryingInertiaPredictor(Predictor):
             ts.append(t)
             dqs.append(dq)
             vs.append(v)
-        at_rest = at_rest or bool(np.max(np.abs(vs[-1])) <= self.v_stop)
+        if not ts:  # done at the step's start
+            return np.zeros(1), np.zeros((1, len(q))), v[None, :], True
+        at_rest = at_rest or self._done or bool(np.max(np.abs(vs[-1])) <= self.v_stop)
         rows = list(range(every - 1, len(ts) - 1, every)) + [len(ts) - 1]
         return np.array(ts)[rows], np.array(dqs)[rows], np.array(vs)[rows], at_rest
 
