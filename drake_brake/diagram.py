@@ -50,6 +50,7 @@ from drake_brake.systems import (
     StateEstimator,
     TorqueSwitch,
 )
+from drake_brake.systems.state_estimator import ObserverBounds
 from drake_brake.truth import model_hook, payload_plant, truth_hook
 
 PredictorFactory = Callable[[Robot, BrakingLaw], Predictor]
@@ -284,7 +285,7 @@ def add_safety_layer(
     )
     switch = builder.AddNamedSystem("torque_switch", TorqueSwitch(n=robot.n))
     estimator = add_state_estimator(
-        builder, scenario, robot, state, switch.GetOutputPort("actuation")
+        builder, scenario, robot, state, switch.GetOutputPort("actuation"), ends=ends
     )
     estimated = estimator.GetOutputPort("estimated_state")
     builder.Connect(estimated, braking.GetInputPort("state"))
@@ -529,10 +530,14 @@ def add_state_estimator(
     robot: Robot,
     measured: OutputPort,
     command: OutputPort,
+    *,
+    ends: Sequence[MultibodyPlant] | None = None,
 ) -> StateEstimator:
     """The safety layer's StateEstimator over the latency it is told of, between `measured` and
-    the controllers; `command` is the commanded torque (the switch's output)."""
-    _, g = _resting_state(scenario, robot)
+    the controllers; `command` is the commanded torque (the switch's output). With noise
+    declared (sensing.filtered()) it filters the measurement (observer_bounds; `ends`: the arms
+    at the ends of known.payload_mass, payload_range_plants)."""
+    x0, g = _resting_state(scenario, robot)
     estimator = builder.AddNamedSystem(
         "state_estimator",
         StateEstimator(
@@ -540,6 +545,8 @@ def add_state_estimator(
             period=scenario.control_period,
             latency_ticks=scenario.assumed_latency_ticks(),
             initial_command=g,
+            observer=observer_bounds(scenario, robot, ends),
+            initial_state=x0,
         ),
     )
     builder.Connect(measured, estimator.GetInputPort("measured_state"))
@@ -560,3 +567,59 @@ def check_perfect_io(scenario: Scenario) -> None:
             "bypass_io: only for perfect sensing and actuation (every latency, resolution and "
             "noise 0)"
         )
+
+
+# rad/s², the least acceleration error the observer allows for on any joint: what the model
+# leaves out whatever the payload (joint friction: 0.5 rad/s² is ≈ 1.7 N·m on the drive-train
+# LWR's joints 1–4, whose reflected rotor inertia alone is 3.4 kg·m²; the RK4 step's own error
+# is far below it).
+MIN_ACCELERATION_NOISE = 0.5
+# Configurations over which the payload range's acceleration error is bounded: the motion's
+# own, and this many drawn uniformly within the joint limits (seeded).
+PAYLOAD_SAMPLES = 32
+
+
+def observer_bounds(
+    scenario: Scenario, robot: Robot, ends: Sequence[MultibodyPlant] | None
+) -> ObserverBounds | None:
+    """What the state estimator's observer is told (None: no observer, sensing.filtered()):
+    the declared noise and sensing.filter's acceleration noise, by default
+    payload_acceleration_error (at least MIN_ACCELERATION_NOISE)."""
+    sensing = scenario.sensing
+    if not sensing.filtered():
+        return None
+    a = sensing.filter.acceleration_noise
+    if a > 0:
+        sigma_a = np.full(robot.n, float(a))
+    else:
+        payload = payload_acceleration_error(scenario, robot, ends)
+        sigma_a = np.maximum(payload, MIN_ACCELERATION_NOISE)
+    return ObserverBounds(
+        position_noise=sensing.position_noise,
+        velocity_noise=sensing.velocity_noise,
+        position_resolution=sensing.position_resolution,
+        acceleration_noise=sigma_a,
+        bias_time=sensing.filter.bias_time,
+    )
+
+
+def payload_acceleration_error(
+    scenario: Scenario, robot: Robot, ends: Sequence[MultibodyPlant] | None
+) -> np.ndarray:
+    """rad/s², per joint: the largest |M⁻¹(g_end − g)| of the model (its payload the range's
+    midpoint) against the arms at the range's ends, over the motion's configurations and
+    PAYLOAD_SAMPLES random ones: how far the model's q̈ is off at rest for any declared payload
+    (zeros without a range). ΔM q̈ is left to the observer's bias_time."""
+    if not ends:
+        return np.zeros(robot.n)
+    model, others = Dynamics(robot.plant), [Dynamics(p) for p in ends]
+    lo, hi = robot.limits.position_lower, robot.limits.position_upper
+    motion = [scenario.motion.initial, *scenario.motion.waypoints]
+    rng = np.random.default_rng(0)
+    zero = np.zeros(robot.n)
+    worst = zero.copy()
+    for q in [*np.asarray(motion, dtype=float), *rng.uniform(lo, hi, (PAYLOAD_SAMPLES, robot.n))]:
+        M, _, g = model.terms(q, zero)
+        for other in others:
+            worst = np.maximum(worst, np.abs(np.linalg.solve(M, other.terms(q, zero)[2] - g)))
+    return worst

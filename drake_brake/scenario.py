@@ -127,6 +127,23 @@ class Hold:
 
 
 @dataclasses.dataclass
+class Filter:
+    """The safety layer's observer of the measured state (systems/state_estimator.py): a
+    per-joint steady-state Kalman filter on [q, q̇, model's acceleration error] around the
+    model's prediction under the commanded torques."""
+
+    # true: filter when position_noise or velocity_noise > 0 (without noise the estimator is the
+    # unfiltered one, bit for bit); false: the raw measurement, noise and all.
+    enabled: bool = True
+    # rad/s², > 0, σ_a of the model's acceleration error on every joint; -1: per joint, from
+    # known.payload_mass (M⁻¹Δg at its ends, at least 0.5 rad/s² for what is not modelled).
+    acceleration_noise: float = -1.0
+    # s, > 0: the model's error may change by σ_a within this time. Shorter: the filter follows
+    # a sudden model error sooner and filters the noise less.
+    bias_time: float = 0.02
+
+
+@dataclasses.dataclass
 class Sensing:
     """Between the plant and the controllers: what they measure of the arm's state."""
 
@@ -138,9 +155,16 @@ class Sensing:
     # The latency_ticks the safety layer is told of and compensates (-1: the true one). Set it
     # below latency_ticks to run beyond the declared bound.
     assumed_latency_ticks: int = -1
+    # The observer filtering the noise for the safety layer.
+    filter: Filter = dataclasses.field(default_factory=Filter)
 
     def assumed(self) -> int:
         return self.latency_ticks if self.assumed_latency_ticks < 0 else self.assumed_latency_ticks
+
+    def filtered(self) -> bool:
+        """Whether the safety layer filters the measurement (sensing.filter.enabled)."""
+        noisy = self.position_noise > 0 or self.velocity_noise > 0
+        return self.filter.enabled and noisy
 
 
 @dataclasses.dataclass
@@ -190,6 +214,15 @@ def _validate_payload(payload: Payload) -> None:
             f"{MAX_GYRATION_RADIUS} m (moments {payload.inertia} kg·m² for "
             f"{payload.mass} kg)"
         )
+
+
+def _validate_filter(f: Filter) -> None:
+    require(
+        f.acceleration_noise == -1.0 or f.acceleration_noise > 0,
+        "sensing.filter.acceleration_noise must be > 0 rad/s² or -1 (from known.payload_mass)",
+        f.acceleration_noise,
+    )
+    check_positive("sensing.filter.bias_time", f.bias_time, "s")
 
 
 def _default_simulator() -> SimulatorConfig:
@@ -313,6 +346,7 @@ class Scenario:
             ("sensing.velocity_noise", s.velocity_noise, "rad/s"),
         ):
             require(value >= 0, f"{field} must be ≥ 0 {unit}", value)
+        _validate_filter(s.filter)
         lo_hi = self.known.payload_mass
         if not (
             len(lo_hi) == 2 and all(math.isfinite(x) for x in lo_hi) and 0 <= lo_hi[0] <= lo_hi[1]

@@ -156,6 +156,17 @@ def test_round_trip_through_yaml():
             "truth: {payload: {mass: 0.001, inertia: [0.002, 0.002, 0.002]}}",
             r"truth\.payload\.inertia: its radius of gyration √\(I/m\) = 1\.41 m must be ≤ 0\.5 m",
         ),
+        (
+            "sensing: {filter: {enabled: kalman}}",
+            r"sensing\.filter\.enabled: must be true or false, got 'kalman'",
+        ),
+        (
+            "sensing: {filter: {acceleration_noise: 0}}",
+            r"sensing\.filter\.acceleration_noise must be > 0 rad/s² or -1",
+        ),
+        ("sensing: {filter: {bias_time: -0.1}}", r"sensing\.filter\.bias_time must be > 0 s"),
+        ("sensing: {filter: {gain: 0.1}}", r"sensing\.filter\.gain: unknown key; allowed: enabled"),
+        ("sensing: {filter: on}", r"sensing\.filter: must be a mapping of keys"),
     ],
 )
 def test_bad_input_names_the_field(override, match):
