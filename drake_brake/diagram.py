@@ -32,6 +32,7 @@ from pydrake.systems.framework import Diagram, DiagramBuilder, OutputPort
 from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
 from drake_brake.braking import BrakingLaw, make_law
+from drake_brake.braking.latch import HoldLatch
 from drake_brake.dynamics import Dynamics
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.prediction import Predictor, make_predictor
@@ -278,7 +279,7 @@ def add_safety_layer(
         control_period=period,
         default_damping=robot.defaults.damping or None,
     )
-    braking = _add_braking_controller(builder, scenario, robot, law)
+    braking = _add_braking_controller(builder, scenario, robot, law, ends or ())
     prediction = payload_range(scenario, _predictor(scenario, robot, law, predictor_factory), ends)
     predictor = builder.AddNamedSystem(
         "predictor", BrakingTrajectoryPredictor(predictor=prediction, period=period)
@@ -331,10 +332,15 @@ def payload_range(
     rows. Unchanged without ends."""
     if not ends:
         return prediction
-    rest = latch_velocity(scenario) if scenario.hold.enabled else None
+    latch = None
+    if scenario.hold.enabled:
+        latch = HoldLatch(
+            law=prediction.law,
+            rest_velocity=latch_velocity(scenario),
+            uncertain=[Dynamics(p) for p in ends],
+        )
     return PayloadRangePredictor(
-        inner=prediction,
-        ends=[end_predictor(prediction, Dynamics(p), rest_velocity=rest) for p in ends],
+        inner=prediction, ends=[end_predictor(prediction, Dynamics(p), latch=latch) for p in ends]
     )
 
 
@@ -353,7 +359,11 @@ def latch_velocity(scenario: Scenario) -> float:
 
 
 def _add_braking_controller(
-    builder: DiagramBuilder, scenario: Scenario, robot: Robot, law: BrakingLaw
+    builder: DiagramBuilder,
+    scenario: Scenario,
+    robot: Robot,
+    law: BrakingLaw,
+    uncertain: Sequence[MultibodyPlant],
 ) -> BrakingController:
     hold = scenario.hold
     return builder.AddNamedSystem(
@@ -364,6 +374,7 @@ def _add_braking_controller(
             rest_velocity=latch_velocity(scenario) if hold.enabled else None,
             hold_frequency=hold.frequency,
             hold_damping_ratio=hold.damping_ratio,
+            uncertain=uncertain,
         ),
     )
 

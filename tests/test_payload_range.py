@@ -91,9 +91,9 @@ def test_an_end_against_its_exact_integration(end):
     over 20 random states of the drive arm: ≤ 1.1 mm at the flange."""
     scenario = _scenario(3.0)
     model, law, inner, ends, wrapped = _parts(scenario)
-    rest = latch_velocity(scenario)
+    latch = wrapped.ends[end].latch
     exact = end_predictor(
-        ExactPredictor(robot=model.robot, law=law), Dynamics(ends[end]), rest_velocity=rest
+        ExactPredictor(robot=model.robot, law=law), Dynamics(ends[end]), latch=latch
     )
     p_exact, p_end = exact.predict(Q, V), wrapped.ends[end].predict(Q, V)
     assert np.isfinite(p_exact.stop_time) and np.isfinite(p_end.stop_time)

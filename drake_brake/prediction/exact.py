@@ -12,10 +12,8 @@ closed-form predictors trade accuracy for speed against, and it tracks the Braki
 With a `world` (another arm than the model: an end of a declared payload range) the law still
 computes its torque from the model's M, C q̇, g at the predicted state, as the controller does,
 and the world's forward dynamics are integrated under it. Such an arm does not reach v_stop under
-the law's dead-beat end (it creeps at ~T·M_w⁻¹Δg); with `rest_velocity` (the braking
-controller's hold) the path also ends where the controller's "done" holds — the law's torque, by
-the model, brings every |q̇_i| ≤ rest_velocity within one period — since the controller latches
-its hold then.
+the law's end (it creeps); with `latch` (the braking controller's HoldLatch,
+braking/latch.py) the path also ends where the controller would latch its hold.
 """
 
 from __future__ import annotations
@@ -23,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from drake_brake.braking import BrakingLaw, Propagation
+from drake_brake.braking.latch import HoldLatch
 from drake_brake.dynamics import Dynamics
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.prediction.base import (
@@ -51,16 +50,12 @@ class ExactPredictor(Predictor):
         v_stop: float = DEFAULT_STOP_VELOCITY,
         max_time: float = DEFAULT_MAX_TIME,
         world: Dynamics | None = None,
-        rest_velocity: float | None = None,
+        latch: HoldLatch | None = None,
     ):
         super().__init__(robot=robot, law=law)
         check_predictor_options(2, v_stop, max_time)
         if world is not None and world.n != robot.n:
             raise DrakeBrakeError(f"exact predictor: world has {world.n} joints, robot {robot.n}")
-        if rest_velocity is not None and not (np.isfinite(rest_velocity) and rest_velocity > 0):
-            raise DrakeBrakeError(
-                f"exact predictor: rest_velocity must be > 0 rad/s, got {rest_velocity}"
-            )
         if not (isinstance(substeps, int | np.integer) and substeps >= 1):
             raise DrakeBrakeError(
                 f"exact predictor substeps must be an integer ≥ 1, got {substeps}"
@@ -70,7 +65,7 @@ class ExactPredictor(Predictor):
         self.max_time = float(max_time)
         self._dynamics = Dynamics(robot.plant)
         self.world = world
-        self.rest_velocity = None if rest_velocity is None else float(rest_velocity)
+        self.latch = latch
         self._check = StateCheck(robot)
 
     def predict(self, q, v) -> Prediction:
@@ -82,16 +77,14 @@ class ExactPredictor(Predictor):
         X = np.empty((ticks + 1, 2 * n))
         X[0, :n], X[0, n:] = q, v
         step = (self.world or self._dynamics).rk4_step
-        rest = self.rest_velocity
+        latch = self.latch
         stop_index = 0 if np.max(np.abs(v)) <= self.v_stop else None
         k = 0
         while stop_index is None and k < ticks:
             x = X[k]
             M, Cv, g = self._dynamics.terms(x[:n], x[n:])
             tau = self.law(M, Cv, g, x[n:])
-            done = rest is not None and (
-                np.max(np.abs(x[n:] + period * np.linalg.solve(M, tau - Cv - g))) <= rest
-            )
+            done = latch is not None and latch(x[:n], x[n:], M, Cv, g, tau)
             for _ in range(self.substeps):
                 x = step(x, tau, h)
             k += 1

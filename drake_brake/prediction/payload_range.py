@@ -35,6 +35,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from drake_brake.braking import Propagation
+from drake_brake.braking.latch import HoldLatch
 from drake_brake.dynamics import Dynamics
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.prediction.base import Prediction, Predictor
@@ -42,18 +43,16 @@ from drake_brake.prediction.exact import ExactPredictor
 from drake_brake.prediction.varying_inertia import VaryingInertiaPredictor
 
 
-def end_predictor(inner: Predictor, world: Dynamics, *, rest_velocity: float | None) -> Predictor:
+def end_predictor(inner: Predictor, world: Dynamics, *, latch: HoldLatch | None) -> Predictor:
     """A predictor of the arm `world` braking under the law computed on inner's model: the
     inner's kind where it can follow another arm (varying inertia, bang-bang laws), else exact.
 
-    rest_velocity: the braking controller's hold latch speed (None without a hold). An end arm
-    does not come to rest under the law of another model — the law's dead-beat end leaves it
-    creeping at ~T·M⁻¹Δg — but the controller latches its hold once every |q̇_i| is below that
-    speed (or once the law is "done", ExactPredictor), and the hold then stops it within
-    ~|q̇|/ω. The end path ends there."""
+    latch: the braking controller's hold latch (None without a hold). An end arm does not come
+    to rest under the law of another model — it creeps — but the controller latches its hold
+    (braking/latch.py), and the hold then stops it within ~|q̇|/ω. The end path ends there."""
     law = inner.law
     if isinstance(inner, VaryingInertiaPredictor) and law.propagation is not Propagation.DAMPING:
-        v_stop = inner.v_stop if rest_velocity is None else max(inner.v_stop, rest_velocity)
+        v_stop = inner.v_stop if latch is None else max(inner.v_stop, latch.rest_velocity)
         return VaryingInertiaPredictor(
             robot=inner.robot,
             law=law,
@@ -62,9 +61,9 @@ def end_predictor(inner: Predictor, world: Dynamics, *, rest_velocity: float | N
             max_time=inner.max_time,
             scheme=inner.scheme,
             world=world,
-            rest_velocity=rest_velocity,
+            latch=latch,
         )
-    return ExactPredictor(robot=inner.robot, law=law, world=world, rest_velocity=rest_velocity)
+    return ExactPredictor(robot=inner.robot, law=law, world=world, latch=latch)
 
 
 class PayloadRangePredictor(Predictor):

@@ -25,6 +25,7 @@ import numpy as np
 import scipy.linalg
 
 from drake_brake.braking import BrakingLaw, Propagation
+from drake_brake.braking.latch import HoldLatch
 from drake_brake.dynamics import Dynamics, decouple
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.prediction.base import (
@@ -93,7 +94,7 @@ class VaryingInertiaPredictor(Predictor):
         max_time: float = DEFAULT_MAX_TIME,
         scheme: str | None = None,
         world: Dynamics | None = None,
-        rest_velocity: float | None = None,
+        latch: HoldLatch | None = None,
     ):
         super().__init__(robot=robot, law=law)
         check_predictor_options(2, v_stop, max_time)
@@ -126,14 +127,9 @@ class VaryingInertiaPredictor(Predictor):
         if world is not None and world.n != robot.n:
             raise DrakeBrakeError(f"varying_inertia: world has {world.n} joints, robot {robot.n}")
         self.world = world
-        # With a world and the controller's hold: the path also ends where the controller's
-        # "done" holds (the law's torque, by the model, brings every |q̇_i| ≤ rest_velocity within
-        # a control period), since it latches its hold there; the world arm itself creeps on.
-        if rest_velocity is not None and not (np.isfinite(rest_velocity) and rest_velocity > 0):
-            raise DrakeBrakeError(
-                f"varying_inertia: rest_velocity must be > 0 rad/s, got {rest_velocity}"
-            )
-        self.rest_velocity = None if world is None or rest_velocity is None else rest_velocity
+        # With a world and the controller's hold: the path also ends where the controller would
+        # latch its hold (braking/latch.py); the world arm itself creeps on.
+        self.latch = latch if world is not None else None
         self._done = False
 
     def predict(self, q, v) -> Prediction:
@@ -178,9 +174,8 @@ class VaryingInertiaPredictor(Predictor):
         u = self.law.compensated(M, v, u_min, u_max, decomposition=(m_Q, Q))
         if self.world is None:
             return Q, Q @ ((Q.T @ u) / m_Q)
-        if self.rest_velocity is not None:
-            v_next = v + self._period * (Q @ ((Q.T @ u) / m_Q))
-            self._done = float(np.max(np.abs(v_next))) <= self.rest_velocity
+        if self.latch is not None:
+            self._done = self.latch(q, v, M, Cv, g, u + Cv + g)
         M_w, Cv_w, g_w = self.world.terms(q, v)
         self._ratio = float(scipy.linalg.eigh(M, M_w, eigvals_only=True)[-1])
         return Q, np.linalg.solve(M_w, u + (Cv - Cv_w) + (g - g_w))

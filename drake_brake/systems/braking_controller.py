@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import EventStatus, LeafSystem
 
 from drake_brake.braking import BrakingLaw
+from drake_brake.braking.latch import HoldLatch
 from drake_brake.checks import check_positive
 from drake_brake.dynamics import Dynamics
 from drake_brake.errors import DrakeBrakeError
@@ -44,8 +46,11 @@ class BrakingController(LeafSystem):
     (q̇ + dt·M⁻¹(τ − C q̇ − g)), brought every |q̇_i| ≤ rest_velocity. The second matters when
     the truth is heavier than the model: the law's dead-beat end then leaves the arm creeping at
     dt·M⁻¹Δg (~0.02 rad/s for an unknown 2 kg on the LWR), above rest_velocity for ever. In a
-    true model "done" at t_k−1 means at rest at t_k, so the latch tick is the same. From that
-    update on the torque is
+    true model "done" at t_k−1 means at rest at t_k, so the latch tick is the same. Joint
+    damping is "done" only near rest, and against a torque error it creeps at K_d⁻¹δ instead:
+    with `uncertain` (plants of the arms the declared ranges allow) the latch also takes that
+    creep (braking/latch.py HoldLatch, the rule the range's predictors end their paths on).
+    From that update on the torque is
 
         τ = M(q)(ω²(q_hold − q) − 2ζω q̇) + C q̇ + g(q),  clipped to ±limit_scale·τ_max,
 
@@ -69,6 +74,7 @@ class BrakingController(LeafSystem):
         rest_velocity: float | None = None,
         hold_frequency: float = 200.0,
         hold_damping_ratio: float = 1.0,
+        uncertain: Sequence[MultibodyPlant] = (),
     ):
         super().__init__()
         self._n = plant.num_positions()
@@ -82,6 +88,11 @@ class BrakingController(LeafSystem):
         self.rest_velocity = None
         if rest_velocity is not None:
             self.rest_velocity = check_positive("rest_velocity", rest_velocity, "rad/s")
+            self.latch = HoldLatch(
+                law=law,
+                rest_velocity=self.rest_velocity,
+                uncertain=[Dynamics(p) for p in uncertain],
+            )
             self.hold_frequency = check_positive("hold.frequency", hold_frequency, "rad/s")
             self.hold_damping_ratio = check_positive("hold.damping_ratio", hold_damping_ratio, "")
             if self.hold_frequency * law.control_period > 0.5:
@@ -117,8 +128,7 @@ class BrakingController(LeafSystem):
         tau = self.law(M, Cv, g, v)
         if self.rest_velocity is None:
             return tau, False
-        v_next = v + self.law.control_period * np.linalg.solve(M, tau - Cv - g)
-        return tau, bool(np.all(np.abs(v_next) <= self.rest_velocity))
+        return tau, self.latch(q, v, M, Cv, g, tau)
 
     def hold_torque(self, q_hold: np.ndarray, x: np.ndarray) -> np.ndarray:
         """The holding torque at q_hold for the state x = [q; v] (needs a hold)."""
