@@ -338,3 +338,155 @@ def test_a_toy_obstacle_type_runs_in_a_scenario(pillar):
     assert result.summary["predicted_distance_at_trigger_m"] == pytest.approx(0.05, abs=3e-3)
     unguarded = run(load_scenario("sphere", override=override + "\nbraking_enabled: false"))
     assert unguarded.summary["collided"]
+
+
+# --- the motion between rows: lever arms, path lengths, the bound over a segment --------------
+
+
+def geometry_points(shape, X_WG, rng, k=40):
+    """k points on the surface of a robot geometry (sphere or cylinder) posed at X_WG."""
+    u = rng.normal(size=(k, 3))
+    u /= np.linalg.norm(u, axis=1)[:, None]
+    if isinstance(shape, Cylinder):
+        phi, z = rng.uniform(0, 2 * np.pi, k), rng.uniform(-0.5, 0.5, k) * shape.length()
+        z[: k // 2] = np.sign(z[: k // 2]) * 0.5 * shape.length()  # rims: the farthest points
+        local = np.column_stack([shape.radius() * np.cos(phi), shape.radius() * np.sin(phi), z])
+    else:  # Sphere
+        local = shape.radius() * u
+    return (X_WG.rotation().matrix() @ local.T).T + X_WG.translation()
+
+
+def test_lever_arms_bound_the_distance_from_each_axis(sphere_world):
+    """No point of the monitored geometry outboard of a joint is farther from its axis than the
+    joint's lever arm, over random configurations."""
+    c = sphere_world
+    plant, inspector = c.plant, c.scene_graph.model_inspector()
+    context = plant.CreateDefaultContext()
+    joints = sorted(
+        (plant.get_joint(j) for j in plant.GetJointIndices(c.robot_instance)),
+        key=lambda j: j.position_start(),
+    )
+    joints = [j for j in joints if j.num_positions() == 1]
+    outboard = [set(plant.GetBodiesKinematicallyAffectedBy([j.index()])) for j in joints]
+    geometries = {p.robot for p in c.pairs}
+    rng = np.random.default_rng(8)
+    lo, hi = plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
+    observed = np.zeros(len(joints))
+    for q in rng.uniform(lo, hi, (100, 7)):
+        plant.SetPositions(context, q)
+        for g in geometries:
+            body = plant.GetBodyFromFrameId(inspector.GetFrameId(g))
+            X_WG = plant.EvalBodyPoseInWorld(context, body) @ inspector.GetPoseInFrame(g)
+            points = geometry_points(inspector.GetShape(g), X_WG, rng)
+            for i, joint in enumerate(joints):
+                if body.index() not in outboard[i]:
+                    continue
+                X_WC = plant.EvalBodyPoseInWorld(context, joint.child_body())
+                X_CM = joint.frame_on_child().GetFixedPoseInBodyFrame()
+                o = X_WC @ X_CM.translation()
+                a = X_WC.rotation().matrix() @ X_CM.rotation().matrix() @ joint.revolute_axis()
+                r = points - o
+                rho = np.linalg.norm(r - np.outer(r @ a, a), axis=1)
+                observed[i] = max(observed[i], rho.max())
+    assert np.all(observed > 0)
+    assert np.all(observed <= c.lever_arms + 1e-12), (observed, c.lever_arms)
+
+
+def test_joint_path_lengths_of_constant_acceleration():
+    """∫|q̇| between two rows of a constant-acceleration motion, against dense sums of |Δq|,
+    with and without a reversal between them; and the floor |Δq| for inconsistent rows."""
+    from drake_brake.scene.clearance import joint_path_lengths
+
+    rng = np.random.default_rng(6)
+    for _ in range(50):
+        q0, v0, a = rng.normal(size=7), rng.normal(size=7), rng.normal(scale=40.0, size=7)
+        h = rng.uniform(0.01, 0.1)
+        s = np.linspace(0.0, h, 20001)[:, None]
+        q = q0 + v0 * s + 0.5 * a * s * s
+        dense = np.abs(np.diff(q, axis=0)).sum(axis=0)
+        rows = joint_path_lengths(q[[0, -1]], (v0 + a * s)[[0, -1]], [0.0, h])
+        np.testing.assert_allclose(rows[0], dense, rtol=1e-6, atol=1e-12)
+    # Rows that disagree with their velocities (v = 0, q moved): never below the straight motion.
+    assert joint_path_lengths(np.array([[0.0], [0.3]]), np.zeros((2, 1)), [0.0, 1.0])[0, 0] == 0.3
+
+
+MOTION_WORLDS = {
+    "sphere": [SPHERE],
+    "plane": [Plane(point=[0.0, -0.3, 0.0], normal=[0.2, 1.0, 0.1])],
+    "box": [Box(center=[0.45, 0.3, 0.5], size=[0.2, 0.3, 0.4], rpy=[0.3, -0.2, 0.5])],
+}
+
+
+@pytest.mark.parametrize("world", list(MOTION_WORLDS))
+def test_the_bound_holds_between_the_rows(world):
+    """Rows of a random constant-acceleration joint motion (2 rows 0.02–0.2 s apart, or 3,
+    reversals included): min_over_motion is below the distance all along the motion, sampled
+    densely, and the rows alone often are not."""
+    clearance = make_world(MOTION_WORLDS[world])
+    rng = np.random.default_rng(list(MOTION_WORLDS).index(world))
+    hidden = cases = 0
+    for _ in range(3000):
+        q0, v0 = rng.uniform(-2.0, 2.0, 7), rng.uniform(-2.0, 2.0, 7)
+        a, h = rng.uniform(-60.0, 60.0, 7), rng.uniform(0.01, 0.1)
+        s = np.linspace(0.0, 2 * h, 101)[:, None]
+        q, v = q0 + v0 * s + 0.5 * a * s * s, v0 + a * s
+        if not 0.0 < clearance.distance(q[50]) < 0.2:  # near an obstacle, not in it
+            continue
+        dense = clearance.distances_along(q)
+        if not dense.min() > 0.0:  # clear all along (coal may answer -DBL_MAX when inside)
+            continue
+        rows = [0, 50, 100] if cases % 3 == 0 else [0, 100]
+        d, _ = clearance.min_over_motion(q[rows], v[rows], s[rows, 0])
+        assert d <= dense.min() + 1e-12
+        hidden += clearance.min_along(q[rows])[0] > dense.min() + 1e-3
+        cases += 1
+        if cases == 60:
+            break
+    assert cases == 60
+    assert hidden >= 10  # the rows alone miss a closer approach by a millimetre or more
+
+
+def brute_force(clearance, Q, V, t, breaks=()):
+    """min_over_motion's formula, every row measured in full."""
+    from drake_brake.scene.clearance import joint_path_lengths
+
+    d = clearance.distances_along(Q)
+    L = joint_path_lengths(Q, V, t) @ clearance.lever_arms
+    segments = [0.5 * (d[i] + d[i + 1] - L[i]) for i in range(len(Q) - 1) if i + 1 not in breaks]
+    return min([d.min(), *segments])
+
+
+def test_min_over_motion_culls_exactly(sphere_world, plane_world):
+    """Culling rows (as min_along does, widened by the neighbouring segments' motion) leaves the
+    bound exactly what measuring every row gives, breaks included."""
+    rng = np.random.default_rng(9)
+    for clearance in (sphere_world, plane_world):
+        for k in range(30):
+            q0, v0 = rng.uniform(-1.5, 1.5, 7), rng.uniform(-2, 2, 7)
+            t = np.linspace(0.0, rng.uniform(0.02, 0.3), int(rng.integers(2, 15)))[:, None]
+            a = -v0 / t[-1]
+            Q, V = q0 + v0 * t + 0.5 * a * t * t, v0 + a * t  # braking-like: to rest
+            breaks = () if k % 3 else tuple(sorted({int(b) for b in rng.integers(1, len(t), 2)}))
+            got, _ = clearance.min_over_motion(Q, V, t[:, 0], breaks)
+            assert got == pytest.approx(brute_force(clearance, Q, V, t[:, 0], breaks), abs=1e-12)
+
+
+def test_min_over_motion_breaks_and_bad_input(sphere_world):
+    c = sphere_world
+    Q = np.array([UPRIGHT, INTO_SPHERE, UPRIGHT])
+    t = np.array([0.0, 0.01, 0.02])
+    V = np.zeros_like(Q)
+    rows = c.min_along(Q)[0]
+    assert c.min_over_motion(Q, V, t)[0] < rows
+    assert c.min_over_motion(Q, V, t, breaks=(1, 2))[0] == rows  # no motion left: rows only
+    assert c.min_over_motion(Q[:1], V[:1], t[:1])[0] == c.distance(UPRIGHT)
+    bad = V.copy()
+    bad[2, 0] = np.nan
+    assert c.min_over_motion(Q, bad, t) == (pytest.approx(math.nan, nan_ok=True), 2)
+    with pytest.raises(DrakeBrakeError, match=r"breaks must be row indices in \[1, 2\]"):
+        c.min_over_motion(Q, V, t, breaks=(3,))
+    with pytest.raises(DrakeBrakeError, match="t must not decrease within a path"):
+        c.min_over_motion(Q, V, t[[0, 2, 1]])
+    c.min_over_motion(Q, V, t[[0, 1, 0]], breaks=(2,))  # a new path restarts at t = 0
+    with pytest.raises(DrakeBrakeError, match=r"V must have the shape of Q"):
+        c.min_over_motion(Q, V[:2], t)

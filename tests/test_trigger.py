@@ -1,4 +1,5 @@
-"""BrakingTrigger: fires at d̂ ≤ ε, latches, fails safe; the same-instant timing in a diagram."""
+"""BrakingTrigger: fires at d̂ ≤ ε (the bound over the motion between the predicted rows too),
+latches, fails safe; the same-instant timing in a diagram."""
 
 import dataclasses
 import math
@@ -46,12 +47,22 @@ def tilted(angle):
     return np.array([0.0, angle, 0, 0, 0, 0, 0])
 
 
-def result(Q):
-    """A PredictionResult whose braking path visits the configurations Q."""
+def result(Q, V=None, breaks=()):
+    """A PredictionResult whose braking path visits the configurations Q (10 ms apart; joint
+    velocities V, zero by default: the bound then takes the straight motion |Δq|)."""
     Q = np.atleast_2d(np.asarray(Q, dtype=float))
     t = np.linspace(0.0, 0.01 * (len(Q) - 1), len(Q))
-    prediction = Prediction(t=t, q=Q, v=np.zeros_like(Q), stop_time=t[-1], ee=np.zeros((len(Q), 3)))
+    V = np.zeros_like(Q) if V is None else np.asarray(V, dtype=float)
+    prediction = Prediction(
+        t=t, q=Q, v=V, stop_time=t[-1], ee=np.zeros((len(Q), 3)), breaks=tuple(breaks)
+    )
     return PredictionResult(prediction, "", 1e-4, time=0.0)
+
+
+def bound(clearance, res):
+    """The trigger's d̂ for a PredictionResult, straight from the Clearance."""
+    p = res.prediction
+    return clearance.min_over_motion(p.q, p.v, p.t, p.breaks)[0]
 
 
 FAR = [UPRIGHT, tilted(-0.1), tilted(-0.2)]  # tilting away from the sphere
@@ -94,15 +105,18 @@ def test_far_prediction_does_not_fire(clearance):
     simulator.AdvanceTo(0.0035)
     fired, time_fired, d = outputs(dut, context)
     assert fired == 0.0 and math.isnan(time_fired)
-    assert d == pytest.approx(clearance.min_along(FAR)[0], abs=1e-12)
-    assert d == pytest.approx(clearance.distance(UPRIGHT), abs=1e-12)  # tilting away: row 0
+    assert d == pytest.approx(bound(clearance, result(FAR)), abs=1e-12)
+    # Tilting away, the rows' closest is row 0; the motion bound is below it (0.1 rad of joint
+    # 2 between rows may move a point by 0.093 m), and still far from ε.
+    assert THRESHOLD < d < clearance.min_along(FAR)[0] == clearance.distance(UPRIGHT)
 
 
 def test_near_prediction_fires(clearance):
     dut, context, _ = make(clearance, prediction=result(NEAR))
     fired, time_fired, d = outputs(dut, context)
     assert fired == 1.0 and time_fired == 0.0
-    assert d == pytest.approx(clearance.min_along(NEAR)[0], abs=1e-12) and d < 0
+    assert d == pytest.approx(bound(clearance, result(NEAR)), abs=1e-12)
+    assert d <= clearance.min_along(NEAR)[0] < 0
 
 
 def test_stale_prediction_fires(clearance):
@@ -146,7 +160,7 @@ def test_the_first_row_counts(clearance):
     dut, context, _ = make(clearance, prediction=result([tilted(TILT), *FAR[1:]]))
     fired, _, d = outputs(dut, context)
     assert fired == 1.0
-    assert d == pytest.approx(clearance.distance(tilted(TILT)), abs=1e-12) and d < 0
+    assert d <= clearance.distance(tilted(TILT)) < 0
 
 
 @pytest.mark.parametrize(
@@ -167,13 +181,48 @@ def test_fails_safe(clearance, prediction):
 
 
 def test_exactly_at_threshold_fires(clearance):
-    Q = [UPRIGHT, tilted(0.5 * TILT)]
-    d = clearance.min_along(Q)[0]
-    assert 0 < d < clearance.distance(UPRIGHT)
+    Q = [tilted(a) for a in np.linspace(0.0, 0.5 * TILT, 21)]
+    d = bound(clearance, result(Q))
+    assert 0 < d < clearance.min_along(Q)[0] < clearance.distance(UPRIGHT)
     fired, _, got = outputs(*make(clearance, threshold=d, prediction=result(Q))[:2])
     assert fired == 1.0 and got == d
     just_below = float(np.nextafter(d, -np.inf))
     assert outputs(*make(clearance, threshold=just_below, prediction=result(Q))[:2])[0] == 0.0
+
+
+def swing(angle=0.7):
+    """Two configurations, joint 1 at ∓angle with the arm tilted towards the sphere: both clear
+    of it by more than ε, while the swing of joint 1 between them sweeps the arm through it."""
+    a, b = tilted(TILT), tilted(TILT)
+    a[0], b[0] = -angle, angle
+    return np.array([a, b])
+
+
+def test_an_approach_between_the_rows_fires(clearance):
+    Q = swing()
+    V = np.tile((Q[1] - Q[0]) / 0.01, (2, 1))  # constant joint velocity over the 10 ms
+    assert clearance.distance(tilted(TILT)) < 0  # the middle of the motion is inside the sphere
+    assert clearance.min_along(Q)[0] > THRESHOLD  # the rows alone would not fire
+    fired, _, d = outputs(*make(clearance, prediction=result(Q, V))[:2])
+    assert fired == 1.0 and d < 0
+
+
+def test_rows_across_a_break_are_not_a_motion(clearance):
+    """The two rows of the swing as two independent paths (breaks): nothing joins them, nothing
+    fires. Rows [a, a, b]: a break at 1 keeps the swing (1, 2), one at 2 only the rest (0, 1)."""
+    Q = swing()
+    fired, _, d = outputs(*make(clearance, prediction=result(Q, breaks=(1,)))[:2])
+    assert fired == 0.0 and d == clearance.min_along(Q)[0]
+    Q3 = Q[[0, 0, 1]]
+    assert outputs(*make(clearance, prediction=result(Q3, breaks=(1,)))[:2])[0] == 1.0
+    fired, _, d = outputs(*make(clearance, prediction=result(Q3, breaks=(2,)))[:2])
+    assert fired == 0.0 and d == clearance.min_along(Q)[0]
+
+
+@pytest.mark.parametrize("breaks", [(0,), (2,), (1.0,)])
+def test_bad_breaks_fail_safe(clearance, breaks):
+    fired, _, d = outputs(*make(clearance, prediction=result(FAR[:2], breaks=breaks))[:2])
+    assert fired == 1.0 and math.isnan(d)
 
 
 @pytest.mark.parametrize("threshold", [-0.01, math.nan, math.inf])

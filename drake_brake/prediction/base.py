@@ -54,7 +54,13 @@ def check_predictor_options(samples: int, v_stop: float, max_time: float) -> Non
 class Prediction:
     """A predicted braking trajectory from the current state, braking starting now.
 
-    Row 0 is the current state; the last row is the predicted rest state.
+    Row 0 is the current state; the last row is the predicted rest state. Between consecutive
+    rows the arm moves with q̇ linear in t (piecewise-constant acceleration), as far as the
+    trigger's motion bound is concerned (Clearance.min_over_motion).
+
+    `breaks`: the rows at which a new, independent path starts (e.g. one path per payload of a
+    declared range, concatenated; each restarts at t = 0 from the current state): rows i−1 and
+    i, i in breaks, are not joined by a motion. Empty: one path.
     """
 
     t: np.ndarray  # (N,) s since braking starts, t[0] = 0
@@ -62,6 +68,7 @@ class Prediction:
     v: np.ndarray  # (N, n) rad/s
     stop_time: float  # s, predicted time to rest
     ee: np.ndarray  # (N, 3) m, p_WE: end-effector path in world
+    breaks: tuple[int, ...] = ()  # row indices in [1, N−1], increasing
 
     @property
     def final_ee(self) -> np.ndarray:

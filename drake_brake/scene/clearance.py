@@ -17,6 +17,10 @@ Clearance's own; the distances from whichever of two implementations is exact fo
 
 Every pair is queried once when the Clearance is built, so a shape pair Drake cannot measure is
 rejected then, naming both geometries, not while the trigger runs.
+
+Between sampled configurations: `min_over_motion` bounds the distance over the motion joining
+them, from per-joint lever arms computed once here (`lever_arms`) and each segment's joint path
+lengths (`joint_path_lengths`); the argument and its assumptions are in its docstring.
 """
 
 from __future__ import annotations
@@ -114,6 +118,124 @@ class _CoalPair:
         return float(np.linalg.norm(p_OR)) - self.robot_radius - self.obstacle_radius
 
 
+def _point_to_line(p: np.ndarray, origin: np.ndarray, axis: np.ndarray) -> float:
+    """Distance from p to the line through origin along the unit vector axis, m."""
+    r = p - origin
+    return float(np.linalg.norm(r - (r @ axis) * axis))
+
+
+def _joint_offsets(joint) -> tuple[np.ndarray, np.ndarray, float]:
+    """(p_P, p_C, stroke): a point of the joint in its parent's frame and in its child's, that
+    coincide in every configuration up to `stroke` (a prismatic joint's largest travel)."""
+    X_PF = joint.frame_on_parent().GetFixedPoseInBodyFrame()
+    X_CM = joint.frame_on_child().GetFixedPoseInBodyFrame()
+    kind = joint.type_name()
+    if kind == "weld":
+        return (X_PF @ joint.X_FM() @ X_CM.inverse()).translation(), np.zeros(3), 0.0
+    if kind == "revolute":
+        return X_PF.translation(), X_CM.translation(), 0.0
+    if kind == "prismatic":
+        limits = (joint.position_lower_limits()[0], joint.position_upper_limits()[0])
+        stroke = max(abs(limits[0]), abs(limits[1]))
+        if math.isfinite(stroke):
+            return X_PF.translation(), X_CM.translation(), stroke
+        raise DrakeBrakeError(
+            f"Clearance: prismatic joint '{joint.name()}' needs finite position limits, got "
+            f"{limits} (they bound how far the geometry outboard of it can be)"
+        )
+    raise DrakeBrakeError(
+        f"Clearance: joint '{joint.name()}' is {kind}; the motion bound allows revolute, "
+        "prismatic and weld joints"
+    )
+
+
+class _Reach:
+    """How far the monitored geometry outboard of a body can be from a point or a line fixed in
+    that body, in any configuration: the triangle inequality at every joint of the chain (each
+    joint's origin a point of both bodies it connects) plus each geometry's bounding radius.
+    -inf when nothing monitored lies outboard."""
+
+    def __init__(self, plant: MultibodyPlant, instance: ModelInstanceIndex, geometries: dict):
+        self.children: dict = {}
+        for index in plant.GetJointIndices(instance):
+            joint = plant.get_joint(index)
+            self.children.setdefault(joint.parent_body().index(), []).append(joint)
+        self.geometries = geometries  # body index -> [(centre in the body's frame, radius)]
+
+    def from_point(self, body, p: np.ndarray) -> float:
+        reach = -math.inf
+        for centre, radius in self.geometries.get(body.index(), ()):
+            reach = max(reach, float(np.linalg.norm(p - centre)) + radius)
+        for joint in self.children.get(body.index(), ()):
+            p_P, p_C, stroke = _joint_offsets(joint)
+            beyond = self.from_point(joint.child_body(), p_C)
+            reach = max(reach, float(np.linalg.norm(p - p_P)) + stroke + beyond)
+        return reach
+
+    def from_line(self, body, origin: np.ndarray, axis: np.ndarray) -> float:
+        reach = -math.inf
+        for centre, radius in self.geometries.get(body.index(), ()):
+            reach = max(reach, _point_to_line(centre, origin, axis) + radius)
+        for joint in self.children.get(body.index(), ()):
+            p_P, p_C, stroke = _joint_offsets(joint)
+            beyond = self.from_point(joint.child_body(), p_C)
+            reach = max(reach, _point_to_line(p_P, origin, axis) + stroke + beyond)
+        return reach
+
+
+def lever_arms(
+    plant: MultibodyPlant,
+    instance: ModelInstanceIndex,
+    inspector: SceneGraphInspector,
+    geometries: Sequence[GeometryId],
+) -> np.ndarray:
+    """r (m/rad; m/m for a prismatic joint), one per position of `instance`: moving joint j
+    alone by dq_j moves no point of `geometries` by more than r_j·|dq_j|, in any configuration.
+
+    A revolute joint moves a point at distance ρ from its axis along an arc of length ρ·|dq_j|;
+    r_j bounds ρ over the points outboard of j, from the chain's fixed offsets (_Reach) — not the
+    joint's own rotation, which keeps ρ. A prismatic joint moves every outboard point by |dq_j|."""
+    by_body: dict = {}
+    for g in geometries:
+        body = plant.GetBodyFromFrameId(inspector.GetFrameId(g))
+        centre = inspector.GetPoseInFrame(g).translation()
+        by_body.setdefault(body.index(), []).append(
+            (centre, bounding_radius(inspector.GetShape(g)))
+        )
+    reach = _Reach(plant, instance, by_body)
+    everywhere = np.arange(plant.num_positions(), dtype=float)
+    local = {int(k): i for i, k in enumerate(plant.GetPositionsFromArray(instance, everywhere))}
+    r = np.zeros(plant.num_positions(instance))
+    for index in plant.GetJointIndices(instance):
+        joint = plant.get_joint(index)
+        if joint.num_positions() == 0:
+            continue
+        p_P, p_C, _ = _joint_offsets(joint)  # refuses joints it cannot bound
+        i = local[joint.position_start()]
+        if joint.type_name() == "prismatic":
+            r[i] = 1.0 if reach.from_point(joint.child_body(), p_C) > -math.inf else 0.0
+            continue
+        X_CM = joint.frame_on_child().GetFixedPoseInBodyFrame()
+        axis = X_CM.rotation().matrix() @ joint.revolute_axis()
+        r[i] = max(reach.from_line(joint.child_body(), p_C, axis), 0.0)
+    return r
+
+
+def joint_path_lengths(Q, V, t) -> np.ndarray:
+    """∫|q̇_j| dt between consecutive rows (N−1, n) of a sampled motion (t, q, q̇): with q̇ linear
+    between the rows (piecewise-constant acceleration), never below |Δq_j|. Exact for any motion
+    in which q̇_j keeps its sign between the rows (∫|q̇_j| = |Δq_j| then); where it reverses,
+    exact for constant acceleration."""
+    h = np.diff(t)[:, None]
+    v0, v1 = np.abs(V[:-1]), np.abs(V[1:])
+    speed = v0 + v1
+    # q̇ linear from v0 to v1: a trapezoid, or two triangles if it changes sign in between.
+    with np.errstate(invalid="ignore", divide="ignore"):
+        crossing = (v0 * v0 + v1 * v1) / speed
+    mean = np.where(V[:-1] * V[1:] < 0.0, crossing, speed)
+    return np.maximum(0.5 * h * mean, np.abs(np.diff(Q, axis=0)))
+
+
 @dataclass(frozen=True)
 class GeometryPair:
     """One robot geometry against one obstacle geometry."""
@@ -168,6 +290,9 @@ class Clearance:
         self._coal_request = distance_request()
         self._keep_only_pairs()
         self._check_supported(inspector)
+        monitored = sorted({p.robot for p in self.pairs}, key=lambda g: g.get_value())
+        # m per rad of joint path: see lever_arms and min_over_motion.
+        self.lever_arms = lever_arms(plant, robot_instance, inspector, monitored)
 
     def _robot_bodies(self, bodies: Sequence[str] | None) -> list:
         plant, instance = self.plant, self.robot_instance
@@ -317,16 +442,79 @@ class Clearance:
         row if Q has one. Equals min(distances_along(Q)), but each row is measured only against
         the best so far, so SceneGraph's broad phase skips the pairs that cannot be closer."""
         Q = self._check_rows(Q)
+        return self._min_rows(Q, None, None)
+
+    def min_over_motion(self, Q, V, t, breaks: Sequence[int] = ()) -> tuple[float, int]:
+        """A lower bound on the signed distance over the whole motion through the rows (t, Q, V)
+        (N ≥ 1; s, rad, rad/s), not only at them; and the row (or segment's first row) where it
+        is attained. NaN, with the offending row, if any entry is not finite.
+
+        Rows i and i+1 are joined by a motion, unless i+1 is in `breaks` (the rows of a new,
+        independent path). Over a segment no point of the monitored geometry travels further
+        than L_i = Σ_j r_j·∫|q̇_j| (lever_arms, joint_path_lengths: q̇ assumed linear between
+        the rows). The distance between the robot and a fixed obstacle is 1-Lipschitz in the
+        positions of the robot's points (no point moves by δ without the distance changing by
+        at most δ), so at a point of the segment reached after a travel λ ∈ [0, L_i],
+        d ≥ max(d_i − λ, d_{i+1} − (L_i − λ)) ≥ (d_i + d_{i+1} − L_i)/2. The result is
+        min(min_i d_i, min_i (d_i + d_{i+1} − L_i)/2) over the joined segments, exactly: rows
+        are culled as in min_along, only as far as they cannot change it (_min_rows).
+
+        (For penetration the Lipschitz argument holds for convex pairs; where the bound is
+        positive the robot is clear, which is what the trigger needs.)"""
+        Q = self._check_rows(Q)
+        V, t = np.asarray(V, dtype=float), np.asarray(t, dtype=float)
+        if V.shape != Q.shape or t.shape != Q.shape[:1]:
+            raise DrakeBrakeError(
+                f"Clearance: V must have the shape of Q {Q.shape} and t ({len(Q)},), got "
+                f"{V.shape} and {t.shape}"
+            )
+        linked = np.ones(max(len(Q) - 1, 0), dtype=bool)
+        for b in breaks:
+            if not (isinstance(b, int | np.integer) and 0 < b < len(Q)):
+                raise DrakeBrakeError(
+                    f"Clearance: breaks must be row indices in [1, {len(Q) - 1}], got {b!r}"
+                )
+            linked[b - 1] = False
+        bad = np.flatnonzero(~(np.isfinite(Q).all(1) & np.isfinite(V).all(1) & np.isfinite(t)))
+        if bad.size:
+            return math.nan, int(bad[0])
+        if np.any(np.diff(t)[linked] < 0.0):
+            raise DrakeBrakeError("Clearance: t must not decrease within a path")
+        L = joint_path_lengths(Q, V, t) @ self.lever_arms
+        return self._min_rows(Q, L, linked)
+
+    def _min_rows(self, Q, L, linked) -> tuple[float, int]:
+        """min(min_i d_i, min over linked segments of (d_i + d_{i+1} − L_i)/2) (rows only if L is
+        None), measuring row i only below a limit ℓ_i, past which it cannot change the result.
+
+        If d_i ≥ ℓ_i, all that is known is that, and d_i is taken as ℓ_i. With B the smallest
+        term so far (B ≥ F, the final result) and ℓ_i = max(B, 2B + L_{i−1} − d_{i−1},
+        B + L_i): row i's term is ≥ B; the segment before it, ≥ (ℓ_i + d_{i−1} − L_{i−1})/2
+        ≥ B; the one after, ≥ (B + L_i + d_{i+1} − L_i)/2 ≥ F as every d ≥ F. So a culled row
+        only enters terms ≥ F, each taken no larger than it is: the minimum is F exactly."""
         if len(Q) == 0:
             raise DrakeBrakeError("Clearance: Q must have at least one row")
         bad = np.flatnonzero(~np.all(np.isfinite(Q), axis=1))
         if bad.size:
             return math.nan, int(bad[0])
-        best, best_row = math.inf, 0
+        best, best_row, previous = math.inf, 0, math.inf
+        last = len(Q) - 1
         for row, q in enumerate(Q):
-            d = self._min_at(q, best)
+            back = L is not None and row > 0 and linked[row - 1]
+            limit = best
+            if back:
+                limit = max(limit, 2.0 * best + L[row - 1] - previous)
+            if L is not None and row < last and linked[row]:
+                limit = max(limit, best + L[row])
+            d = self._min_at(q, limit)
             if d != d:
                 return math.nan, row
+            d = min(d, limit)  # culled: d ≥ limit is all that is known
             if d < best:
                 best, best_row = d, row
+            if back:
+                segment = 0.5 * (previous + d - L[row - 1])
+                if segment < best:
+                    best, best_row = segment, row - 1
+            previous = d
         return best, best_row

@@ -31,11 +31,25 @@ class BrakingTrigger(LeafSystem):
         - time_fired
 
     ``prediction`` is a :class:`~drake_brake.systems.predictor.PredictionResult` from
-    BrakingTrajectoryPredictor. The predicted minimum distance d̂ is the minimum signed distance
-    robot–obstacles (m) over every configuration of the predicted braking trajectory, its first
-    row being the measured one; ``clearance`` measures them with SceneGraph signed distances in
-    the safety layer's model of the scene. The trigger fires when d̂ ≤ ``threshold`` (thesis
-    eq. 5.1: y = step(ε − d̂)).
+    BrakingTrajectoryPredictor. The predicted minimum distance d̂ is a lower bound on the signed
+    distance robot–obstacles (m) all along the predicted braking trajectory, not only at its
+    rows (the first being the measured state): ``clearance`` measures the rows with SceneGraph
+    signed distances (coal where Drake's are not exact) in the safety layer's model of the scene,
+    and Clearance.min_over_motion bounds the motion between consecutive rows, d̂ =
+    min(min_i d_i, min_i (d_i + d_{i+1} − L_i)/2), L_i the farthest any point of the monitored
+    geometry can travel from row i to i+1 (never across one of Prediction.breaks). The trigger
+    fires when d̂ ≤ ``threshold`` (thesis eq. 5.1: y = step(ε − d̂)).
+
+    Guarantee: if the arm follows the predicted path, its distance to the obstacles stays ≥ d̂
+    all along it, between the rows too (for d̂ > 0; anything less fires anyway), provided that
+    (1) ∫|q̇_j| between rows is as estimated: L_i takes max(|Δq_j|, ∫|q̇_j| with q̇ linear in
+    t), exact whatever the motion's shape while q̇_j keeps its sign over the segment (then
+    ∫|q̇_j| = |Δq_j|); only where a joint reverses between rows does it rest on
+    piecewise-constant acceleration, which the closed-form predictors assume (up to modes of M
+    stopping inside a segment); (2) the obstacles are fixed (world.py refuses any other); (3)
+    every monitored geometry lies within its bounding sphere (clearance.bounding_radius). Not
+    covered: how far the real arm departs from the prediction (the prediction's own error), and
+    the arm's nominal motion between two ticks before the trigger fires (1 ms; 2 mm at 2 m/s).
 
     Discrete state [fired (0/1), time_fired (s, NaN until fired), predicted_distance (m)],
     updated at initialization and every ``period`` s; the outputs are this state. Once fired it
@@ -56,8 +70,7 @@ class BrakingTrigger(LeafSystem):
     from t_k on; braking starts where the prediction assumed (tested in test_trigger.py). Were
     both discrete (or both unrestricted), the trigger at t_k would read the prediction from
     x(t_{k-1}): one period of latency, the arm travelling one period further than predicted
-    (at 2 m/s and 1 kHz, 2 mm). The predicted path is checked at its samples (rows of
-    Prediction.q) only; ε must cover the motion between samples.
+    (at 2 m/s and 1 kHz, 2 mm).
     """
 
     def __init__(
@@ -119,7 +132,10 @@ class BrakingTrigger(LeafSystem):
             stale = context.get_time() - result.time > self.max_prediction_age
             if stale or not math.isfinite(prediction.stop_time) or len(prediction.q) == 0:
                 return math.nan
-            return float(self.clearance.min_along(prediction.q)[0])  # NaN propagates
+            d, _ = self.clearance.min_over_motion(
+                prediction.q, prediction.v, prediction.t, prediction.breaks
+            )
+            return float(d)  # NaN propagates
         except Exception:  # noqa: BLE001 — whatever went wrong, the answer is "brake"
             return math.nan
 
