@@ -6,7 +6,7 @@
 Each scenario is run once (drake_brake.runner.run) to get the states the arm really passes
 through before the trigger fires; at every --every-th tick of that stretch the scenario's own
 predictor and Clearance (as built by make_diagram) are timed: the prediction, the trigger's
-distance over the predicted path, and the two together (what the 1 kHz tick must fit in 1 ms).
+distance bound over the predicted path (Clearance.min_over_motion, as the trigger calls it), and the two together (what the 1 kHz tick must fit in 1 ms).
 Wall clock medians and p99 over all timed calls, repeated --repeats times per state. The
 scenario's real-time factor (simulated s per wall s) comes from the same run.
 """
@@ -42,7 +42,7 @@ def measure(name: str, every: int, repeats: int) -> dict:
             start = time.perf_counter()
             prediction = predictor.predict(result.q[k], result.v[k])
             middle = time.perf_counter()
-            clearance.min_along(prediction.q)
+            clearance.min_over_motion(prediction.q, prediction.v, prediction.t, prediction.breaks)
             stop = time.perf_counter()
             predict.append(middle - start)
             distance.append(stop - middle)
