@@ -6,7 +6,8 @@
 Each scenario is run once (drake_brake.runner.run) to get the states the arm really passes
 through before the trigger fires; at every --every-th tick of that stretch the scenario's own
 predictor and Clearance (as built by make_diagram) are timed: the prediction, the trigger's
-distance bound over the predicted path (Clearance.min_over_motion, as the trigger calls it), and the two together (what the 1 kHz tick must fit in 1 ms).
+distance bound over the predicted path (Clearance.min_over_motion, as the trigger calls it),
+and the two together (what the 1 kHz tick must fit in 1 ms).
 Wall clock medians and p99 over all timed calls, repeated --repeats times per state. The
 scenario's real-time factor (simulated s per wall s) comes from the same run.
 """

@@ -226,14 +226,14 @@ def joint_path_lengths(Q, V, t) -> np.ndarray:
     between the rows (piecewise-constant acceleration), never below |Δq_j|. Exact for any motion
     in which q̇_j keeps its sign between the rows (∫|q̇_j| = |Δq_j| then); where it reverses,
     exact for constant acceleration."""
-    h = np.diff(t)[:, None]
+    t = np.asarray(t, dtype=float)
+    h = (t[1:] - t[:-1])[:, None]
     v0, v1 = np.abs(V[:-1]), np.abs(V[1:])
     speed = v0 + v1
     # q̇ linear from v0 to v1: a trapezoid, or two triangles if it changes sign in between.
-    with np.errstate(invalid="ignore", divide="ignore"):
-        crossing = (v0 * v0 + v1 * v1) / speed
-    mean = np.where(V[:-1] * V[1:] < 0.0, crossing, speed)
-    return np.maximum(0.5 * h * mean, np.abs(np.diff(Q, axis=0)))
+    reverses = V[:-1] * V[1:] < 0.0
+    mean = np.where(reverses, (v0 * v0 + v1 * v1) / np.where(reverses, speed, 1.0), speed)
+    return np.maximum(0.5 * h * mean, np.abs(Q[1:] - Q[:-1]))
 
 
 @dataclass(frozen=True)
@@ -442,7 +442,7 @@ class Clearance:
         row if Q has one. Equals min(distances_along(Q)), but each row is measured only against
         the best so far, so SceneGraph's broad phase skips the pairs that cannot be closer."""
         Q = self._check_rows(Q)
-        return self._min_rows(Q, None, None)
+        return self._min_rows(Q, [-math.inf] * max(len(Q) - 1, 0))
 
     def min_over_motion(self, Q, V, t, breaks: Sequence[int] = ()) -> tuple[float, int]:
         """A lower bound on the signed distance over the whole motion through the rows (t, Q, V)
@@ -468,24 +468,27 @@ class Clearance:
                 f"Clearance: V must have the shape of Q {Q.shape} and t ({len(Q)},), got "
                 f"{V.shape} and {t.shape}"
             )
-        linked = np.ones(max(len(Q) - 1, 0), dtype=bool)
+        if not (np.isfinite(Q).all() and np.isfinite(V).all() and np.isfinite(t).all()):
+            bad = ~(np.isfinite(Q).all(1) & np.isfinite(V).all(1) & np.isfinite(t))
+            return math.nan, int(np.flatnonzero(bad)[0])
+        if len(Q) == 0:
+            raise DrakeBrakeError("Clearance: Q must have at least one row")
+        L = (joint_path_lengths(Q, V, t) @ self.lever_arms).tolist()
+        backwards = t[1:] < t[:-1]
         for b in breaks:
             if not (isinstance(b, int | np.integer) and 0 < b < len(Q)):
                 raise DrakeBrakeError(
                     f"Clearance: breaks must be row indices in [1, {len(Q) - 1}], got {b!r}"
                 )
-            linked[b - 1] = False
-        bad = np.flatnonzero(~(np.isfinite(Q).all(1) & np.isfinite(V).all(1) & np.isfinite(t)))
-        if bad.size:
-            return math.nan, int(bad[0])
-        if np.any(np.diff(t)[linked] < 0.0):
+            L[b - 1] = -math.inf  # no motion: the segment's terms and limits vanish
+            backwards[b - 1] = False
+        if backwards.any():
             raise DrakeBrakeError("Clearance: t must not decrease within a path")
-        L = joint_path_lengths(Q, V, t) @ self.lever_arms
-        return self._min_rows(Q, L, linked)
+        return self._min_rows(Q, L)
 
-    def _min_rows(self, Q, L, linked) -> tuple[float, int]:
-        """min(min_i d_i, min over linked segments of (d_i + d_{i+1} − L_i)/2) (rows only if L is
-        None), measuring row i only below a limit ℓ_i, past which it cannot change the result.
+    def _min_rows(self, Q, L: list[float]) -> tuple[float, int]:
+        """min(min_i d_i, min_i (d_i + d_{i+1} − L_i)/2) (L_i = −inf: rows i, i+1 not joined),
+        measuring row i only below a limit ℓ_i, past which it cannot change the result.
 
         If d_i ≥ ℓ_i, all that is known is that, and d_i is taken as ℓ_i. With B the smallest
         term so far (B ≥ F, the final result) and ℓ_i = max(B, 2B + L_{i−1} − d_{i−1},
@@ -494,27 +497,22 @@ class Clearance:
         only enters terms ≥ F, each taken no larger than it is: the minimum is F exactly."""
         if len(Q) == 0:
             raise DrakeBrakeError("Clearance: Q must have at least one row")
-        bad = np.flatnonzero(~np.all(np.isfinite(Q), axis=1))
-        if bad.size:
-            return math.nan, int(bad[0])
+        if not np.isfinite(Q).all():
+            return math.nan, int(np.flatnonzero(~np.isfinite(Q).all(1))[0])
         best, best_row, previous = math.inf, 0, math.inf
-        last = len(Q) - 1
+        reach = [-math.inf, *L, -math.inf]  # reach[i], reach[i + 1]: the segments around row i
         for row, q in enumerate(Q):
-            back = L is not None and row > 0 and linked[row - 1]
-            limit = best
-            if back:
-                limit = max(limit, 2.0 * best + L[row - 1] - previous)
-            if L is not None and row < last and linked[row]:
-                limit = max(limit, best + L[row])
+            back, ahead = reach[row], reach[row + 1]
+            # max() keeps `best` over a NaN (inf − inf: nothing measured yet, nothing culled).
+            limit = max(best, 2.0 * best + back - previous, best + ahead)
             d = self._min_at(q, limit)
             if d != d:
                 return math.nan, row
             d = min(d, limit)  # culled: d ≥ limit is all that is known
             if d < best:
                 best, best_row = d, row
-            if back:
-                segment = 0.5 * (previous + d - L[row - 1])
-                if segment < best:
-                    best, best_row = segment, row - 1
+            segment = 0.5 * (previous + d - back)  # +inf when not joined
+            if segment < best:
+                best, best_row = segment, row - 1
             previous = d
         return best, best_row
