@@ -392,6 +392,25 @@ def test_lever_arms_bound_the_distance_from_each_axis(sphere_world):
     assert np.all(observed <= c.lever_arms + 1e-12), (observed, c.lever_arms)
 
 
+def test_a_convex_tool_gets_a_lever_arm(tmp_path):
+    """A convex mesh on the flange (measured against a sphere by Drake) is bounded by its hull:
+    joint 7's lever arm reaches its farthest vertex from the flange axis (0.1 m)."""
+    mesh = tmp_path / "tetrahedron.obj"
+    mesh.write_text(
+        "v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nv 0 0 0.1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n"
+    )
+
+    def tool(plant, instance):
+        link7 = plant.GetBodyByName("lwr_link_7", instance)
+        X = RigidTransform([0.0, 0.0, 0.1])
+        plant.RegisterCollisionGeometry(link7, X, Convex(str(mesh)), "tool", ProximityProperties())
+
+    clearance = make_world([SPHERE], extra=tool)
+    without = make_world([SPHERE])
+    assert np.all(np.isfinite(clearance.lever_arms))
+    assert clearance.lever_arms[6] >= 0.1 > without.lever_arms[6]
+
+
 def test_joint_path_lengths_of_constant_acceleration():
     """∫|q̇| between two rows of a constant-acceleration motion, against dense sums of |Δq|,
     with and without a reversal between them; and the floor |Δq| for inconsistent rows."""

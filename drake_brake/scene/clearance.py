@@ -35,11 +35,13 @@ from pydrake.geometry import (
     Box,
     Capsule,
     CollisionFilterDeclaration,
+    Convex,
     Cylinder,
     Ellipsoid,
     GeometryId,
     GeometrySet,
     HalfSpace,
+    Mesh,
     Role,
     SceneGraph,
     SceneGraphInspector,
@@ -83,6 +85,9 @@ def bounding_radius(shape) -> float:
         return shape.radius() + 0.5 * shape.length()
     if isinstance(shape, Ellipsoid):
         return max(shape.a(), shape.b(), shape.c())
+    if isinstance(shape, Convex | Mesh):  # both hold their (scaled) convex hull
+        hull = shape.GetConvexHull()
+        return max(float(np.linalg.norm(hull.vertex(i))) for i in range(hull.num_vertices()))
     return math.inf  # HalfSpace: unbounded, never culled
 
 
@@ -198,10 +203,15 @@ def lever_arms(
     by_body: dict = {}
     for g in geometries:
         body = plant.GetBodyFromFrameId(inspector.GetFrameId(g))
+        radius = bounding_radius(inspector.GetShape(g))
+        if not math.isfinite(radius):
+            raise DrakeBrakeError(
+                f"Clearance: robot geometry '{inspector.GetName(g)}' "
+                f"({type(inspector.GetShape(g)).__name__}) is unbounded: the motion between "
+                "prediction samples cannot be bounded; use a bounded shape"
+            )
         centre = inspector.GetPoseInFrame(g).translation()
-        by_body.setdefault(body.index(), []).append(
-            (centre, bounding_radius(inspector.GetShape(g)))
-        )
+        by_body.setdefault(body.index(), []).append((centre, radius))
     reach = _Reach(plant, instance, by_body)
     everywhere = np.arange(plant.num_positions(), dtype=float)
     local = {int(k): i for i, k in enumerate(plant.GetPositionsFromArray(instance, everywhere))}
