@@ -237,13 +237,14 @@ def joint_path_lengths(Q, V, t) -> np.ndarray:
     in which q̇_j keeps its sign between the rows (∫|q̇_j| = |Δq_j| then); where it reverses,
     exact for constant acceleration."""
     t = np.asarray(t, dtype=float)
-    h = (t[1:] - t[:-1])[:, None]
+    half = 0.5 * (t[1:] - t[:-1])[:, None]
     v0, v1 = np.abs(V[:-1]), np.abs(V[1:])
-    speed = v0 + v1
     # q̇ linear from v0 to v1: a trapezoid, or two triangles if it changes sign in between.
+    mean = v0 + v1
     reverses = V[:-1] * V[1:] < 0.0
-    mean = np.where(reverses, (v0 * v0 + v1 * v1) / np.where(reverses, speed, 1.0), speed)
-    return np.maximum(0.5 * h * mean, np.abs(Q[1:] - Q[:-1]))
+    if reverses.any():  # rare while braking: the hot path skips it
+        mean[reverses] = (v0[reverses] ** 2 + v1[reverses] ** 2) / mean[reverses]
+    return np.maximum(half * mean, np.abs(Q[1:] - Q[:-1]))
 
 
 @dataclass(frozen=True)
