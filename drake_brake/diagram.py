@@ -284,13 +284,18 @@ def add_safety_layer(
     predictor = builder.AddNamedSystem(
         "predictor", BrakingTrajectoryPredictor(predictor=prediction, period=period)
     )
-    trigger = builder.AddNamedSystem(
-        "trigger",
-        BrakingTrigger(clearance=model.clearance, threshold=scenario.threshold, period=period),
-    )
     switch = builder.AddNamedSystem("torque_switch", TorqueSwitch(n=robot.n))
     estimator = add_state_estimator(
         builder, scenario, robot, state, switch.GetOutputPort("actuation"), ends=ends
+    )
+    trigger = builder.AddNamedSystem(
+        "trigger",
+        BrakingTrigger(
+            clearance=model.clearance,
+            threshold=scenario.threshold,
+            period=period,
+            state_error=state_error(scenario, estimator),
+        ),
     )
     estimated = estimator.GetOutputPort("estimated_state")
     builder.Connect(estimated, braking.GetInputPort("state"))
@@ -613,6 +618,19 @@ def add_state_estimator(
     builder.Connect(measured, estimator.GetInputPort("measured_state"))
     builder.Connect(command, estimator.GetInputPort("command"))
     return estimator
+
+
+def state_error(scenario: Scenario, estimator: StateEstimator):
+    """(σ_q, σ_v) per joint of the state the safety layer predicts from: the filter's (its
+    steady-state error, StateEstimator.sigma) or, unfiltered, the declared noise; None without
+    noise (the trigger then adds no margin)."""
+    if estimator.observer is not None:
+        return estimator.sigma[:, 0], estimator.sigma[:, 1]
+    s, n = scenario.sensing, estimator.n
+    if s.position_noise == s.velocity_noise == s.position_resolution == 0:
+        return None
+    sigma_q = float(np.hypot(s.position_noise, s.position_resolution / np.sqrt(12.0)))
+    return np.full(n, sigma_q), np.full(n, float(s.velocity_noise))
 
 
 def check_perfect_io(scenario: Scenario) -> None:

@@ -15,6 +15,8 @@ from drake_brake.systems.predictor import NO_PREDICTION, PredictionResult
 
 # Discrete state layout.
 FIRED, TIME_FIRED, PREDICTED_DISTANCE = 0, 1, 2
+# σ of the state estimate's error the noise margin covers (state_error).
+MARGIN_SIGMAS = 3.0
 
 
 class BrakingTrigger(LeafSystem):
@@ -51,6 +53,14 @@ class BrakingTrigger(LeafSystem):
     covered: how far the real arm departs from the prediction (the prediction's own error), and
     the arm's nominal motion between two ticks before the trigger fires (1 ms; 2 mm at 2 m/s).
 
+    Noise margin (``state_error`` = (σ_q, σ_v) per joint, the error of the state the prediction
+    starts from: the noise filter's steady-state σ, or the raw noise unfiltered): a position
+    error δq moves the predicted path by δq, a velocity error δq̇ by about δq̇·t_stop (the stop
+    distance grows as q̇²/2a, d/dq̇ = t_stop); through the lever arms r_j a monitored point moves
+    by Σ_j r_j δq_j. d̂ is lowered by MARGIN_SIGMAS × √Σ_j (r_j (σ_q,j + σ_v,j·t_stop))²: the
+    3σ of that displacement for independent joint errors (the filter's are). Measured on
+    sphere with sphere_real's noise: without it the arm ended 2.1 mm inside ε.
+
     Discrete state [fired (0/1), time_fired (s, NaN until fired), predicted_distance (m)],
     updated at initialization and every ``period`` s; the outputs are this state. Once fired it
     stays fired (the latch) and time_fired keeps the first firing time; predicted_distance keeps
@@ -80,6 +90,7 @@ class BrakingTrigger(LeafSystem):
         threshold: float,
         period: float,
         max_prediction_age: float | None = None,
+        state_error=None,
     ):
         super().__init__()
         if not (isinstance(threshold, int | float) and math.isfinite(threshold) and threshold >= 0):
@@ -99,6 +110,23 @@ class BrakingTrigger(LeafSystem):
             raise DrakeBrakeError(
                 f"trigger: max_prediction_age must be ≥ 0 s, got {max_prediction_age}"
             )
+        self._state_error = None
+        if state_error is not None:
+            sigma_q, sigma_v = (np.asarray(x, dtype=float) for x in state_error)
+            n = len(clearance.lever_arms)
+            if (
+                sigma_q.shape != (n,)
+                or sigma_v.shape != (n,)
+                or not (
+                    np.all(np.isfinite(sigma_q) & (sigma_q >= 0))
+                    and np.all(np.isfinite(sigma_v) & (sigma_v >= 0))
+                )
+            ):
+                raise DrakeBrakeError(
+                    f"trigger: state_error must be two vectors of {n} finite σ ≥ 0 (rad, rad/s)"
+                )
+            if np.any(sigma_q) or np.any(sigma_v):
+                self._state_error = (sigma_q, sigma_v)
         self._prediction = self.DeclareAbstractInputPort(
             "prediction", AbstractValue.Make(NO_PREDICTION)
         )
@@ -135,9 +163,18 @@ class BrakingTrigger(LeafSystem):
             d, _ = self.clearance.min_over_motion(
                 prediction.q, prediction.v, prediction.t, prediction.breaks
             )
-            return float(d)  # NaN propagates
+            return float(d) - self.noise_margin(prediction.stop_time)  # NaN propagates
         except Exception:  # noqa: BLE001 — whatever went wrong, the answer is "brake"
             return math.nan
+
+    def noise_margin(self, stop_time: float) -> float:
+        """m: MARGIN_SIGMAS × the σ of the predicted path's displacement that the state
+        estimate's error causes (class docstring); 0 without a declared state error."""
+        if self._state_error is None:
+            return 0.0
+        sigma_q, sigma_v = self._state_error
+        joint = sigma_q + sigma_v * stop_time
+        return MARGIN_SIGMAS * float(np.linalg.norm(self.clearance.lever_arms * joint))
 
     def _update(self, context, discrete_state) -> EventStatus:
         old = context.get_discrete_state(self._xd).get_value()
