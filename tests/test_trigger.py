@@ -275,3 +275,33 @@ def test_decides_on_the_prediction_of_the_same_instant(clearance, robot):
     fired, time_fired, _ = outputs(trigger, context)
     assert fired == 1.0
     assert time_fired == pytest.approx(0.005, abs=1e-9)  # the first update after switch_time
+
+
+def test_a_declared_state_error_lowers_d_hat_by_its_margin(clearance):
+    """3σ of the path's displacement through the lever arms: σ_q + σ_v·t_stop per joint."""
+    sigma_q, sigma_v = np.full(7, 1e-4), np.full(7, 0.01)
+    far = result(FAR)
+    noisy, context, _ = make(clearance, prediction=far, state_error=(sigma_q, sigma_v))
+    stop = far.prediction.stop_time
+    margin = 3.0 * np.linalg.norm(clearance.lever_arms * (sigma_q + sigma_v * stop))
+    assert noisy.noise_margin(stop) == pytest.approx(margin, rel=1e-12) and margin > 1e-3
+    assert outputs(noisy, context)[2] == pytest.approx(bound(clearance, far) - margin, abs=1e-12)
+    # A prediction that clears ε by less than the margin fires only with it.
+    threshold = bound(clearance, far) - 0.5 * margin
+    for state_error, fires in ((None, 0.0), ((sigma_q, sigma_v), 1.0)):
+        dut, context, _ = make(
+            clearance, threshold=threshold, prediction=far, state_error=state_error
+        )
+        assert outputs(dut, context)[0] == fires
+    zero, _, _ = make(clearance, state_error=(np.zeros(7), np.zeros(7)))
+    assert zero.noise_margin(1.0) == 0.0
+
+
+def test_bad_state_error(clearance):
+    with pytest.raises(DrakeBrakeError, match="state_error must be two vectors of 7 finite σ ≥ 0"):
+        BrakingTrigger(
+            clearance=clearance,
+            threshold=THRESHOLD,
+            period=PERIOD,
+            state_error=(np.full(7, -1.0), np.zeros(7)),
+        )
