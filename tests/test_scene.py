@@ -275,9 +275,8 @@ def test_bad_arguments(sphere_world):
         make_world([SPHERE], bodies=[])
 
 
-def test_unsupported_pair_is_rejected_at_construction(tmp_path):
-    """A convex mesh on the robot against a plane: neither Drake 1.51 nor coal (as wired here)
-    measures it, and the Clearance says so when it is built, naming both geometries."""
+def _tetrahedron_tool(tmp_path):
+    """A before_finalize hook: a convex tetrahedron (0.1 m edges) 0.1 m past the flange."""
     mesh = tmp_path / "tetrahedron.obj"
     mesh.write_text(
         "v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nv 0 0 0.1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n"
@@ -287,6 +286,14 @@ def test_unsupported_pair_is_rejected_at_construction(tmp_path):
         link7 = plant.GetBodyByName("lwr_link_7", instance)
         X = RigidTransform([0.0, 0.0, 0.1])
         plant.RegisterCollisionGeometry(link7, X, Convex(str(mesh)), "tool", ProximityProperties())
+
+    return tool
+
+
+def test_unsupported_pair_is_rejected_at_construction(tmp_path):
+    """A convex mesh on the robot against a plane: neither Drake 1.51 nor coal (as wired here)
+    measures it, and the Clearance says so when it is built, naming both geometries."""
+    tool = _tetrahedron_tool(tmp_path)
 
     with pytest.raises(
         DrakeBrakeError,
@@ -421,15 +428,7 @@ def test_lever_arms_bound_the_distance_from_each_axis(sphere_world):
 def test_a_convex_tool_gets_a_lever_arm(tmp_path):
     """A convex mesh on the flange (measured against a sphere by Drake) is bounded by its hull:
     joint 7's lever arm reaches its farthest vertex from the flange axis (0.1 m)."""
-    mesh = tmp_path / "tetrahedron.obj"
-    mesh.write_text(
-        "v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nv 0 0 0.1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n"
-    )
-
-    def tool(plant, instance):
-        link7 = plant.GetBodyByName("lwr_link_7", instance)
-        X = RigidTransform([0.0, 0.0, 0.1])
-        plant.RegisterCollisionGeometry(link7, X, Convex(str(mesh)), "tool", ProximityProperties())
+    tool = _tetrahedron_tool(tmp_path)
 
     clearance = make_world([SPHERE], extra=tool)
     without = make_world([SPHERE])
