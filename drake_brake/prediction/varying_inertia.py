@@ -159,8 +159,9 @@ class VaryingInertiaPredictor(Predictor):
 
     def _sample_times(self, span: float) -> np.ndarray:
         """Output samples within a step of length span: every Δ/2 and at least 4, the step's end
-        included. The trigger checks distances at the samples only; on a short stop (12 ms in the
-        sphere scenario) a step would otherwise give it just the start and the rest pose."""
+        included. The trigger measures the samples and bounds the motion between them (by the
+        lever arms × the joints' travel): denser samples keep that bound tight on a short stop,
+        which a step would otherwise cover with just its start and rest pose."""
         k = max(MIN_SAMPLES_PER_STEP, int(round(2.0 * span / self.step)))
         return np.linspace(span / k, span, k)
 
