@@ -289,13 +289,7 @@ def add_safety_layer(
         builder, scenario, robot, state, switch.GetOutputPort("actuation"), ends=ends
     )
     trigger = builder.AddNamedSystem(
-        "trigger",
-        BrakingTrigger(
-            clearance=model.clearance,
-            threshold=scenario.threshold,
-            period=period,
-            state_error=state_error(scenario, estimator),
-        ),
+        "trigger", make_trigger(scenario, model.clearance, state_error(scenario, estimator))
     )
     estimated = estimator.GetOutputPort("estimated_state")
     builder.Connect(estimated, braking.GetInputPort("state"))
@@ -618,6 +612,16 @@ def add_state_estimator(
     builder.Connect(measured, estimator.GetInputPort("measured_state"))
     builder.Connect(command, estimator.GetInputPort("command"))
     return estimator
+
+
+def make_trigger(scenario: Scenario, clearance: Clearance, error) -> BrakingTrigger:
+    """The scenario's BrakingTrigger: ε, the control period, the state error's margin."""
+    return BrakingTrigger(
+        clearance=clearance,
+        threshold=scenario.threshold,
+        period=scenario.control_period,
+        state_error=error,
+    )
 
 
 def state_error(scenario: Scenario, estimator: StateEstimator):

@@ -19,6 +19,21 @@ FIRED, TIME_FIRED, PREDICTED_DISTANCE = 0, 1, 2
 MARGIN_SIGMAS = 3.0
 
 
+def _check_state_error(state_error, n: int):
+    """(σ_q, σ_v) as arrays, None when absent or all zero; DrakeBrakeError when malformed."""
+    if state_error is None:
+        return None
+    sigma_q, sigma_v = (np.asarray(x, dtype=float) for x in state_error)
+    valid = sigma_q.shape == sigma_v.shape == (n,) and all(
+        np.all(np.isfinite(x) & (x >= 0)) for x in (sigma_q, sigma_v)
+    )
+    if not valid:
+        raise DrakeBrakeError(
+            f"trigger: state_error must be two vectors of {n} finite σ ≥ 0 (rad, rad/s)"
+        )
+    return (sigma_q, sigma_v) if (np.any(sigma_q) or np.any(sigma_v)) else None
+
+
 class BrakingTrigger(LeafSystem):
     """Fires, and stays fired, when the predicted minimum distance to the obstacles is ≤ ε.
 
@@ -110,23 +125,7 @@ class BrakingTrigger(LeafSystem):
             raise DrakeBrakeError(
                 f"trigger: max_prediction_age must be ≥ 0 s, got {max_prediction_age}"
             )
-        self._state_error = None
-        if state_error is not None:
-            sigma_q, sigma_v = (np.asarray(x, dtype=float) for x in state_error)
-            n = len(clearance.lever_arms)
-            if (
-                sigma_q.shape != (n,)
-                or sigma_v.shape != (n,)
-                or not (
-                    np.all(np.isfinite(sigma_q) & (sigma_q >= 0))
-                    and np.all(np.isfinite(sigma_v) & (sigma_v >= 0))
-                )
-            ):
-                raise DrakeBrakeError(
-                    f"trigger: state_error must be two vectors of {n} finite σ ≥ 0 (rad, rad/s)"
-                )
-            if np.any(sigma_q) or np.any(sigma_v):
-                self._state_error = (sigma_q, sigma_v)
+        self._state_error = _check_state_error(state_error, len(clearance.lever_arms))
         self._prediction = self.DeclareAbstractInputPort(
             "prediction", AbstractValue.Make(NO_PREDICTION)
         )
