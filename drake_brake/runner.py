@@ -316,6 +316,8 @@ def _io_summary(s: Scenario) -> dict:
             "position_noise_rad": sensing.position_noise,
             "velocity_noise_rad_s": sensing.velocity_noise,
             "seed": sensing.seed,
+            # Whether the safety layer filtered the measurement (sensing.filter, StateEstimator).
+            "filtered": sensing.filtered(),
         },
         "actuation": {
             "latency_ticks": actuation.latency_ticks,
@@ -424,7 +426,8 @@ def format_summary(summary: dict) -> str:
             f"{sensing['assumed_latency_ticks']}), resolution "
             f"{sensing['position_resolution_rad']:g} rad, noise σ_q "
             f"{sensing['position_noise_rad']:g} rad, σ_v {sensing['velocity_noise_rad_s']:g} "
-            f"rad/s (seed {sensing['seed']}); actuation: latency {actuation['latency_ticks']} "
+            f"rad/s (seed {sensing['seed']}{', filtered' if sensing.get('filtered') else ''}); "
+            f"actuation: latency {actuation['latency_ticks']} "
             f"ticks (compensated {actuation['assumed_latency_ticks']})"
         )
     lines.extend(_warnings(summary))

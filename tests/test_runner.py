@@ -329,6 +329,7 @@ def test_the_real_arm_scenario_holds_within_its_noise():
     assert s["braked"] and not s["collided"]
     assert s["final_distance_m"] > scenario.threshold - 0.003  # ε, one tick's approach at most
     assert s["drift_after_rest_m"] < 5 * scenario.sensing.position_noise * 1.2
+    assert s["sensing"]["filtered"] and "(seed 1, filtered)" in format_summary(s)
 
 
 PAYLOAD_3KG = "payload: {mass: 3.0, com: [0.0, 0.0, 0.05], inertia: [0.003, 0.003, 0.003]}"
