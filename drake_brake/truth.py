@@ -6,22 +6,21 @@ The truth (`Scenario.truth`, simulated world only): a payload welded to the end-
 and inertia × mass_scale, and joint friction (systems/joint_friction.py, wired by the diagram).
 
 What the safety layer is told (`Scenario.known`): the payload mass lies in [lo, hi], at the
-truth's centre of mass. The safety model (diagram.make_model: the robot the nominal and braking
-controllers, the braking law and the predictor compute with) carries a payload body of the
-*midpoint* (lo + hi)/2, its principal moments those of the truth scaled by mass/truth mass (the
-same shape, lighter or heavier). Why the midpoint: g(q) is linear in the payload mass, so the
-gravity-compensation error |g_true − g_model| ≤ ½(hi − lo)·|∂g/∂m| over the whole range — the
-smallest worst case any single value gives, and with it the smallest steady sag the hold's PD
+truth's centre of mass, and the link mass scale in [lo, hi]. The safety model (diagram.make_model:
+the robot the nominal and braking controllers, the braking law and the predictor compute with)
+carries the *midpoints*: a payload body of (lo + hi)/2, its principal moments those of the truth
+scaled by mass/truth mass (the same shape, lighter or heavier), and links scaled by the middle of
+the scale's range. Why the midpoint: g(q) is linear in the payload mass (and in the scale), so
+the gravity-compensation error |g_true − g_model| ≤ ½(hi − lo)·|∂g/∂m| over the whole range —
+the smallest worst case any single value gives, and with it the smallest steady sag the hold's PD
 term must take up (hold in systems/braking_controller.py). M(q) and g(q) stay consistent: the
 payload is a body of the model's plant, so every M, C q̇, g the safety layer evaluates has it.
 
-What remains (not done here): the predictor predicts with the midpoint payload only. A margin
-for the range needs the worst case over [lo, hi] — the braking torque box ±τ_lim − C q̇ − g and
-the inertia M both change with the mass, so the stop is longest at one end of the range (usually
-the heaviest, not necessarily) — e.g. predicting with the lo and hi models (and the midpoint the
-controller really uses for g) and taking the minimum distance, or bounding the deceleration lost
-to ½(hi − lo)·|∂g/∂m|. Friction is not modelled by the safety layer (it only helps braking, but
-it also means the law's torque box is not the arm's); mass_scale has no known range yet.
+The ranges' corners are arms of their own (payload_plant; diagram.payload_range_plants): the
+prediction covers them (prediction/payload_range.py), the hold's latch takes their torque error
+(braking/latch.py), and the noise filter's process noise comes from them (StateEstimator).
+Friction is not modelled by the safety layer: it only helps braking, but the law's torque box is
+then not the arm's.
 """
 
 from __future__ import annotations
