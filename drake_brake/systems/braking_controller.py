@@ -119,14 +119,14 @@ class BrakingController(LeafSystem):
         """The braking torque for the state x = [q; v]."""
         return self._law_torque(x)[0]
 
-    def _law_torque(self, x: np.ndarray) -> tuple[np.ndarray, bool]:
-        """(τ, done): the law's torque, and whether by the model it brings every |q̇_i| to
-        ≤ rest_velocity within one control period (v + T M⁻¹(τ − C q̇ − g); False without a
-        hold)."""
+    def _law_torque(self, x: np.ndarray, latching: bool = False) -> tuple[np.ndarray, bool]:
+        """(τ, done): the law's torque, and, when `latching` (braking with a hold), whether the
+        hold may latch (HoldLatch: done, or joint damping's creep); False otherwise, without
+        evaluating the latch (it may cost a model evaluation per declared corner)."""
         q, v = x[: self._n], x[self._n :]
         M, Cv, g = self._dynamics.terms(q, v)
         tau = self.law(M, Cv, g, v)
-        if self.rest_velocity is None:
+        if self.rest_velocity is None or not latching:
             return tau, False
         return tau, self.latch(q, v, M, Cv, g, tau)
 
@@ -158,6 +158,6 @@ class BrakingController(LeafSystem):
             q_hold = x[: self._n].copy()
             hold.SetFromVector(np.concatenate([[1.0, 1.0], q_hold]))
             return self.hold_torque(q_hold, x)
-        tau, done = self._law_torque(x)
-        hold.SetAtIndex(DONE, 1.0 if (fired and done) else 0.0)
+        tau, done = self._law_torque(x, latching=fired)
+        hold.SetAtIndex(DONE, 1.0 if done else 0.0)
         return tau
