@@ -615,12 +615,14 @@ def add_state_estimator(
 
 
 def make_trigger(scenario: Scenario, clearance: Clearance, error) -> BrakingTrigger:
-    """The scenario's BrakingTrigger: ε, the control period, the state error's margin."""
+    """The scenario's BrakingTrigger: ε, the control period, the state error's margin, and the
+    period as a deadline with predictor.deadline."""
     return BrakingTrigger(
         clearance=clearance,
         threshold=scenario.threshold,
         period=scenario.control_period,
         state_error=error,
+        deadline=scenario.control_period if scenario.predictor.deadline else None,
     )
 
 

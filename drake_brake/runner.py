@@ -274,6 +274,8 @@ def summarize(r: RunResult) -> dict:
         # controller these would have missed their deadline).
         "prediction_overruns": int(np.count_nonzero(compute > s.control_period)),
         "prediction_ticks": int(compute.size),
+        # Whether an overrun fired the trigger (predictor.deadline), rather than only being counted.
+        "deadline_enforced": s.predictor.deadline,
         "recording": None,
         # Bytes of the self-contained HTML recording (None without one).
         "recording_bytes": len(r.recording_html.encode()) if r.recording_html else None,
@@ -417,7 +419,12 @@ def format_summary(summary: dict) -> str:
         f" (real-time factor {f('real_time_factor', '', '{:.3f}')}); prediction "
         f"{f('prediction_compute_ms_median', ' ms', '{:.3f}')} median, "
         f"{f('prediction_compute_ms_p99', ' ms', '{:.3f}')} p99, "
-        f"{summary['prediction_overruns']} of {summary['prediction_ticks']} ticks over the period",
+        f"{summary['prediction_overruns']} of {summary['prediction_ticks']} ticks over the period"
+        + (
+            " (deadline enforced: an overrun fires the trigger)"
+            if summary.get("deadline_enforced")
+            else ""
+        ),
     ]
     sensing, actuation = summary.get("sensing"), summary.get("actuation")
     if sensing is not None and actuation is not None:

@@ -66,6 +66,10 @@ class PredictorConfig:
     name: str = "varying_inertia"
     # Δ, s, > 0: how often the varying-inertia predictor re-evaluates M, C q̇, g.
     step: float = 0.01
+    # true: a tick whose prediction and distance check took longer (wall clock) than the control
+    # period fires the trigger, as a real-time controller that missed its deadline would have no
+    # fresh prediction; false: simulated time waits for the computation (the default).
+    deadline: bool = False
 
 
 @dataclasses.dataclass

@@ -2,11 +2,14 @@
 collides; the CLI's outputs, and its refusal of bad input (exit 2, no files)."""
 
 import json
+import time
 
 import numpy as np
 import pytest
 
+from drake_brake.braking import Propagation
 from drake_brake.commands import cli
+from drake_brake.prediction import Predictor, make_predictor
 from drake_brake.runner import format_summary, law_optimistic, run
 from drake_brake.scenario import DIAGRAMS_DIR, load_scenario
 
@@ -391,3 +394,32 @@ def test_a_known_optimistic_prediction_is_called_a_baseline():
     assert not run(load_scenario("sphere")).summary["baseline_prediction"]
     # Measured optimistic on the drive arm too (Simultaneous.optimistic_predictors).
     assert "constant_inertia" in law_optimistic(load_scenario("sphere_constant"))
+
+
+class _Slow(Predictor):
+    """The scenario's varying-inertia prediction, 3 ms late (longer than the 1 ms period)."""
+
+    name = "slow_stub"
+    supports = frozenset(Propagation)
+
+    def __init__(self, *, robot, law):
+        super().__init__(robot=robot, law=law)
+        self.inner = make_predictor("varying_inertia", robot=robot, law=law)
+
+    def predict(self, q, v):
+        time.sleep(0.003)
+        return self.inner.predict(q, v)
+
+
+def test_with_a_deadline_an_overrunning_prediction_brakes_at_once():
+    """predictor.deadline: a prediction that always overruns the period fires the trigger at the
+    first tick; without the deadline simulated time waits for it."""
+    for deadline, fired_at in ((True, 0.0), (False, None)):
+        override = f"{{predictor: {{deadline: {str(deadline).lower()}}}, duration: 0.02}}"
+        summary = run(
+            load_scenario("sphere", override=override),
+            predictor_factory=lambda robot, law: _Slow(robot=robot, law=law),
+        ).summary
+        assert summary["deadline_enforced"] is deadline
+        assert summary["trigger_time_s"] == fired_at
+        assert summary["prediction_overruns"] == summary["prediction_ticks"]

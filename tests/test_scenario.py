@@ -144,6 +144,7 @@ def test_round_trip_through_yaml():
             r"exact",
         ),
         ("predictor: {step: 0}", r"predictor\.step must be > 0 s"),
+        ("predictor: {deadline: maybe}", r"predictor\.deadline: must be true or false"),
         ("control_period: 0", r"control_period must be in \(0, 0\.1\] s"),
         ("duration: -1", r"duration must be > 0 s"),
         ("name: '../x'", r"name must be a non-empty word"),

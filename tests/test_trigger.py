@@ -305,3 +305,21 @@ def test_bad_state_error(clearance):
             period=PERIOD,
             state_error=(np.full(7, -1.0), np.zeros(7)),
         )
+
+
+def test_a_missed_deadline_fires(clearance):
+    """With a deadline, a tick whose prediction took longer (its compute_time) fires, whatever d̂;
+    within it, or without a deadline, d̂ decides."""
+    slow = dataclasses.replace(result(FAR), compute_time=0.005)
+    fast = dataclasses.replace(result(FAR), compute_time=1e-5)
+    for prediction, deadline, fires in (
+        (slow, PERIOD, 1.0),
+        (fast, PERIOD, 0.0),
+        (slow, None, 0.0),
+        (dataclasses.replace(result(FAR), compute_time=math.nan), PERIOD, 1.0),
+    ):
+        dut, context, _ = make(clearance, prediction=prediction, deadline=deadline)
+        fired, _, d = outputs(dut, context)
+        assert fired == fires and math.isnan(d) == (fires == 1.0)
+    with pytest.raises(DrakeBrakeError, match="deadline must be > 0 s"):
+        BrakingTrigger(clearance=clearance, threshold=THRESHOLD, period=PERIOD, deadline=0.0)

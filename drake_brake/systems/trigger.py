@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -76,6 +77,11 @@ class BrakingTrigger(LeafSystem):
     3σ of that displacement for independent joint errors (the filter's are). Measured on
     sphere with sphere_real's noise: without it the arm ended 2.1 mm inside ε.
 
+    Deadline (``deadline`` s, the control period in the diagram with predictor.deadline): a tick
+    whose prediction (PredictionResult.compute_time) and distance check together took longer
+    than that, in wall-clock time, has no d̂ (NaN) and fires, as on a real-time controller the
+    result would not be there in time. Without it, simulated time waits for the computation.
+
     Discrete state [fired (0/1), time_fired (s, NaN until fired), predicted_distance (m)],
     updated at initialization and every ``period`` s; the outputs are this state. Once fired it
     stays fired (the latch) and time_fired keeps the first firing time; predicted_distance keeps
@@ -106,6 +112,7 @@ class BrakingTrigger(LeafSystem):
         period: float,
         max_prediction_age: float | None = None,
         state_error=None,
+        deadline: float | None = None,
     ):
         super().__init__()
         if not (isinstance(threshold, int | float) and math.isfinite(threshold) and threshold >= 0):
@@ -126,6 +133,9 @@ class BrakingTrigger(LeafSystem):
                 f"trigger: max_prediction_age must be ≥ 0 s, got {max_prediction_age}"
             )
         self._state_error = _check_state_error(state_error, len(clearance.lever_arms))
+        if deadline is not None and not (math.isfinite(deadline) and deadline > 0):
+            raise DrakeBrakeError(f"trigger: deadline must be > 0 s, got {deadline}")
+        self.deadline = None if deadline is None else float(deadline)
         self._prediction = self.DeclareAbstractInputPort(
             "prediction", AbstractValue.Make(NO_PREDICTION)
         )
@@ -159,9 +169,14 @@ class BrakingTrigger(LeafSystem):
             stale = context.get_time() - result.time > self.max_prediction_age
             if stale or not math.isfinite(prediction.stop_time) or len(prediction.q) == 0:
                 return math.nan
+            start = time.perf_counter()
             d, _ = self.clearance.min_over_motion(
                 prediction.q, prediction.v, prediction.t, prediction.breaks
             )
+            if self.deadline is not None:
+                spent = result.compute_time + (time.perf_counter() - start)
+                if not spent <= self.deadline:  # NaN (not measured) misses it too
+                    return math.nan
             return float(d) - self.noise_margin(prediction.stop_time)  # NaN propagates
         except Exception:  # noqa: BLE001 — whatever went wrong, the answer is "brake"
             return math.nan
