@@ -7,9 +7,11 @@ the state and holds its torque every control period (zero-order hold, as on the 
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
+from pydrake.multibody.tree import ModelInstanceIndex
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator, SimulatorConfig
 from pydrake.systems.framework import DiagramBuilder
 
@@ -54,7 +56,9 @@ class BrakingSimulator:
 
     Rest: every |q̇_i| ≤ rest_velocity. After rest the run goes on for `settle` seconds, so that
     chattering at rest shows in the log. The law (`law`, built once with make_law) is evaluated and
-    held every `control_period` seconds.
+    held every `control_period` seconds. `before_finalize(plant, instance)`, if given, adds to
+    the plant before it is finalized (e.g. truth.add_payload: the law then brakes the arm and
+    what it carries, knowing both exactly).
     """
 
     def __init__(
@@ -69,15 +73,11 @@ class BrakingSimulator:
         rest_velocity: float = 0.01,
         settle: float = 0.05,
         max_time: float = 2.0,
+        before_finalize: Callable[[MultibodyPlant, ModelInstanceIndex], None] | None = None,
     ):
-        if not rest_velocity > 0:
-            raise DrakeBrakeError(f"rest_velocity must be > 0 rad/s, got {rest_velocity}")
-        if not settle >= 0:
-            raise DrakeBrakeError(f"settle must be ≥ 0 s, got {settle}")
-        if not max_time > 0:
-            raise DrakeBrakeError(f"max_time must be > 0 s, got {max_time}")
-        if not 0 < accuracy < 1:
-            raise DrakeBrakeError(f"accuracy must be in (0, 1), got {accuracy}")
+        _check_run_settings(
+            rest_velocity=rest_velocity, settle=settle, max_time=max_time, accuracy=accuracy
+        )
         self.params = params
         self.rest_velocity = rest_velocity
         self.settle = settle
@@ -85,6 +85,8 @@ class BrakingSimulator:
         builder = DiagramBuilder()
         plant = builder.AddSystem(MultibodyPlant(time_step=0.0))
         instance = add_robot(plant, model=model, base_frame=base_frame)
+        if before_finalize is not None:
+            before_finalize(plant, instance)
         plant.Finalize()
         self.robot = Robot(plant, instance, ee_frame=ee_frame, defaults=load_defaults(model))
         self.law = make_law(
@@ -146,6 +148,17 @@ class BrakingSimulator:
             ee=self.robot.ee_positions(q),
             stop_index=stop_index,
         )
+
+
+def _check_run_settings(*, rest_velocity, settle, max_time, accuracy) -> None:
+    if not rest_velocity > 0:
+        raise DrakeBrakeError(f"rest_velocity must be > 0 rad/s, got {rest_velocity}")
+    if not settle >= 0:
+        raise DrakeBrakeError(f"settle must be ≥ 0 s, got {settle}")
+    if not max_time > 0:
+        raise DrakeBrakeError(f"max_time must be > 0 s, got {max_time}")
+    if not 0 < accuracy < 1:
+        raise DrakeBrakeError(f"accuracy must be in (0, 1), got {accuracy}")
 
 
 def simulate_braking(q0, v0, params: BrakingParams | None = None, **kwargs) -> BrakingLog:

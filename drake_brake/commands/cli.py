@@ -9,13 +9,14 @@ from __future__ import annotations
 import sys
 from collections.abc import Sequence
 
-from drake_brake.commands import figures, simulate, validate
+from drake_brake.commands import figures, report, simulate, validate
 from drake_brake.commands.common import EXIT_BAD_INPUT, guarded
 
 COMMANDS = {
     "simulate": (simulate.main, "run a scenario: summary, plots, Meshcat recording"),
     "validate": (validate.main, "prediction accuracy and compute time campaign"),
     "figures": (figures.main, "draw the thesis' braking figures 3.1, 3.6, 3.7, 3.9"),
+    "report": (report.main, "stopping time/distance report vs the time-optimal stop"),
 }
 DEFAULT_COMMAND = "simulate"
 

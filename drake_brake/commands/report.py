@@ -1,0 +1,124 @@
+"""`drake-brake report`: the stopping report (issue 12) — every braking law's stopping time and
+distance over ISO 10218-1 Annex B's grid (33 / 66 / 100 % of speed, payload and extension), split
+into reaction and braking, against the torque-limited time-optimal stop (TOPP-RA); a Markdown page
+with PNG curves, JSON, CSV and a state file that reproduces one reported stop.
+
+The full grid (3 × 3 × 3 states, both shoulder directions, 3 laws) takes a few minutes; --quick
+runs 100 % payload and extension only, at every speed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import shutil
+import sys
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+
+from drake_brake.commands.common import ArgumentError, check_writable
+from drake_brake.errors import DrakeBrakeError
+from drake_brake.report import ReportParams, report_rows, write_report
+from drake_brake.report.grid import DRIVE_MODEL
+from drake_brake.robot import Robot
+
+DEFAULT_OUT = "out/report"
+# flag -> ReportParams field
+LIST_FLAGS = {
+    "--speeds": "speeds",
+    "--payloads": "payloads",
+    "--extensions": "extensions",
+    "--directions": "directions",
+    "--laws": "laws",
+}
+NUMBER_FLAGS = {
+    "--rated-payload": "rated_payload",
+    "--limit-scale": "limit_scale",
+    "--latency": "latency",
+}
+
+
+class _Parser(argparse.ArgumentParser):
+    """Argument errors become DrakeBrakeError, so the cli reports them and exits 2."""
+
+    def error(self, message):
+        raise ArgumentError(f"report: {message}")
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="drake-brake report", description=__doc__.split("\n\n")[0])
+    p.add_argument(
+        "--robot", default=DRIVE_MODEL, help="robot model (default: the drive-train LWR)"
+    )
+    p.add_argument("--out", default=DEFAULT_OUT, help=f"output folder (default {DEFAULT_OUT})")
+    p.add_argument("--quick", action="store_true", help="100 %% payload and extension only")
+    for flag in LIST_FLAGS:
+        p.add_argument(flag, help="comma-separated; fractions in (0, 1] or names")
+    p.add_argument("--rated-payload", type=float, help="kg (default 7, the LWR 4+'s)")
+    p.add_argument("--limit-scale", type=float, help="fraction of τ_max braking may use (0.5)")
+    p.add_argument("--latency", type=float, help="s, sensing + actuation (default 0.002)")
+    return p
+
+
+def _list(flag: str, text: str) -> list:
+    items = [x.strip() for x in text.split(",") if x.strip()]
+    if LIST_FLAGS[flag] in ("directions", "laws"):
+        return items
+    try:
+        return [float(x) for x in items]
+    except ValueError as e:
+        raise ArgumentError(f"{flag}: numbers separated by commas needed, got '{text}'") from e
+
+
+def params_from(args) -> ReportParams:
+    """ReportParams from the flags; a bad value's error names its flag."""
+    given = {"model": args.robot}
+    if args.quick:
+        given |= {"payloads": [1.0], "extensions": [1.0]}
+    for flag, field in LIST_FLAGS.items():
+        text = getattr(args, field)
+        if text is not None:
+            given[field] = _list(flag, text)
+    for field in NUMBER_FLAGS.values():
+        value = getattr(args, field)
+        if value is not None:
+            given[field] = value
+    try:
+        return ReportParams(**given)
+    except DrakeBrakeError as e:
+        message = str(e)
+        for flag, field in LIST_FLAGS.items() | NUMBER_FLAGS.items():
+            message = message.replace(f"report.{field}", flag)
+        raise ArgumentError(message) from e
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    args = _parser().parse_args(argv)
+    out = Path(args.out)
+    check_writable(out, "--out", folder=True)
+    params = params_from(args)
+    try:
+        Robot.load(model=params.model)
+    except DrakeBrakeError as e:
+        raise ArgumentError(f"--robot: {e}") from e
+
+    def progress(row: dict) -> None:
+        print(
+            f"{row['law']:14s} speed {row['speed']:.0%} payload {row['payload']:.0%} "
+            f"extension {row['extension']:.0%} {row['direction']:15s} "
+            f"braking {row['braking_time']} s, ratio {row['ratio']}",
+            file=sys.stderr,
+        )
+
+    rows = report_rows(params, progress=progress)
+    command = shlex.join(["drake-brake", "report", *argv])
+    out.mkdir(parents=True, exist_ok=True)
+    # Written into a scratch folder, then moved into place: no half-written report.
+    with tempfile.TemporaryDirectory(dir=out, prefix=".report-") as scratch:
+        written = write_report(Path(scratch), params, rows, command)
+        for path in written.values():
+            shutil.move(path, out / path.name)
+            print(out / path.name)
+    return 0

@@ -1,0 +1,60 @@
+"""The report page (Markdown, beside its PNG curves and data)."""
+
+from __future__ import annotations
+
+from drake_brake.report.grid import ReportParams
+from drake_brake.report.output import FILES, TABLE_HEAD, ratio_summary, table_line
+
+DEFINITIONS = """\
+- **Stop**: the braking law's torque, held every control tick (zero-order hold) on the continuous
+  plant (`BrakingSimulator`, error-controlled), until every |q̇_i| ≤ 0.01 rad/s. A rest reached
+  only after a joint ran past its position limit counts as no stop (the arm fell and swung).
+- **Reaction** (time t_r = latency + one trigger tick): the arm goes on at its initial speed;
+  joint i travels |q̇_i|·t_r, the flange |v_flange|·t_r. **Braking**: from the state to rest.
+  **Stopping** = reaction + braking. Flange distances are path lengths (1 ms samples).
+- **Speed** s: every joint at s·q̇_max; all + except the shoulder (joint 2), which moves with
+  gravity (outward, falling: the harder stop) or against it.
+- **Extension** e: the flange's horizontal distance from joint 1's axis over the largest one (the
+  arm stretched straight out horizontally from the shoulder); the state is that stretched arm
+  tilted from the vertical by q2 = asin(e), every other joint at 0.
+- **Cannot hold**: at its rest pose gravity needs more than ±limit_scale·τ_max; the stop is
+  real, but the holding brakes must take over at once (as in a category-1 stop).
+- **Payload** p: p × the rated payload, 5 cm past the flange; the law knows it exactly.
+- **TOPP-RA**: the torque-limited time-optimal stop along the initial joint-space direction
+  (Drake's `Toppra`, shortest feasible path by bisection), to the same rest criterion, in the
+  laws' torque box ±limit_scale·τ_max widened by each joint's viscous damping at the initial
+  speed (a lower bound for stops along that direction). **ratio** = braking time / TOPP-RA time.
+  "—": no stop exists along the path within the torque box (gravity alone needs more).
+"""
+
+
+def page(rows: list[dict], params: ReportParams, pngs: dict[str, str], command: str) -> str:
+    lines = [
+        "# Stopping report (ISO 10218-1 Annex B style)",
+        "",
+        f"Robot `{params.model}`; rated payload {params.rated_payload:g} kg; braking torque "
+        f"≤ {params.limit_scale:g}·τ_max; latency {1e3 * params.latency:g} ms, control period "
+        f"{1e3 * params.control_period:g} ms (reaction time {1e3 * params.reaction_time:g} ms); "
+        f"smoothing `{params.smoothing}`. Made by `{command}`.",
+        "",
+        "## Definitions",
+        "",
+        DEFINITIONS,
+        "## Each law against the time-optimal stop",
+        "",
+        *ratio_summary(rows, params.laws),
+        "",
+    ]
+    for direction, png in pngs.items():
+        lines += [f"## Shoulder moving {direction.replace('_', ' ')}", "", f"![curves]({png})", ""]
+        lines += [TABLE_HEAD] + [table_line(r) for r in rows if r["direction"] == direction]
+        lines += [""]
+    lines += [
+        "## Reproducing a stop",
+        "",
+        f"`{FILES['state']}` holds one reported stop's state, law and payload, and what it gave;",
+        "`drake_brake.report.replay(path)` brakes again from it with `BrakingSimulator`",
+        f"(tests/test_report.py does). Data: `{FILES['json']}`, `{FILES['csv']}`.",
+        "",
+    ]
+    return "\n".join(lines)
