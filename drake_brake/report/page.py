@@ -24,7 +24,9 @@ DEFINITIONS = """\
   (Drake's `Toppra`, shortest feasible path by bisection), to the same rest criterion, in the
   laws' torque box ±limit_scale·τ_max widened by each joint's viscous damping at the initial
   speed (a lower bound for stops along that direction). **ratio** = braking time / TOPP-RA time.
-  "—": no stop exists along the path within the torque box (gravity alone needs more).
+  "—": no stop exists along the path within the torque box (gravity alone needs more). It
+  minimises time, not distance: a law on another path (joint damping) can stop the flange in
+  less distance and more time. It does not check the position limits.
 """
 
 
