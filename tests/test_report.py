@@ -107,3 +107,15 @@ def test_an_out_that_is_a_file_exits_2(tmp_path, capsys):
     out.write_text("")
     assert cli.main(["report", "--out", str(out)]) == 2
     assert "--out" in capsys.readouterr().err
+
+
+def test_the_command_replays_a_state_file(small, tmp_path, capsys):
+    params, rows = small
+    write_report(tmp_path, params, rows, "test")
+    assert cli.main(["report", "--replay", str(tmp_path / FILES["state"])]) == 0
+    printed = capsys.readouterr().out
+    assert f"braking_time: reported {pick_state_row(rows)['braking_time']}" in printed
+    bad = tmp_path / "bad.json"
+    bad.write_text("{}")
+    assert cli.main(["report", "--replay", str(bad)]) == 2
+    assert "--replay" in capsys.readouterr().err

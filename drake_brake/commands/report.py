@@ -19,7 +19,7 @@ from pathlib import Path
 
 from drake_brake.commands.common import ArgumentError, check_writable
 from drake_brake.errors import DrakeBrakeError
-from drake_brake.report import ReportParams, report_rows, write_report
+from drake_brake.report import ReportParams, replay, replayed, report_rows, write_report
 from drake_brake.report.grid import DRIVE_MODEL
 from drake_brake.robot import Robot
 
@@ -53,6 +53,11 @@ def _parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--out", default=DEFAULT_OUT, help=f"output folder (default {DEFAULT_OUT})")
     p.add_argument("--quick", action="store_true", help="100 %% payload and extension only")
+    p.add_argument(
+        "--replay",
+        metavar="STATE_FILE",
+        help="brake again from a report's stop.json and print what it gave then and now",
+    )
     for flag in LIST_FLAGS:
         p.add_argument(flag, help="comma-separated; fractions in (0, 1] or names")
     p.add_argument("--rated-payload", type=float, help="kg (default 7, the LWR 4+'s)")
@@ -96,6 +101,8 @@ def params_from(args) -> ReportParams:
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     args = _parser().parse_args(argv)
+    if args.replay is not None:
+        return _replay(Path(args.replay))
     out = Path(args.out)
     check_writable(out, "--out", folder=True)
     params = params_from(args)
@@ -121,4 +128,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         for path in written.values():
             shutil.move(path, out / path.name)
             print(out / path.name)
+    return 0
+
+
+def _replay(path: Path) -> int:
+    try:
+        log, state = replay(path)
+    except DrakeBrakeError as e:
+        raise ArgumentError(f"--replay: {e}") from e
+    now = replayed(log)
+    for key, then in state["expected"].items():
+        print(f"{key}: reported {then}, now {now[key]}")
     return 0

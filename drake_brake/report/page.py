@@ -55,8 +55,9 @@ def page(rows: list[dict], params: ReportParams, pngs: dict[str, str], command: 
         "## Reproducing a stop",
         "",
         f"`{FILES['state']}` holds one reported stop's state, law and payload, and what it gave;",
-        "`drake_brake.report.replay(path)` brakes again from it with `BrakingSimulator`",
-        f"(tests/test_report.py does). Data: `{FILES['json']}`, `{FILES['csv']}`.",
+        f"`drake-brake report --replay {FILES['state']}` (or `drake_brake.report.replay(path)`)",
+        "brakes again from it with `BrakingSimulator` and prints then and now",
+        f"(tests/test_report.py checks 1 ms and 1 mm). Data: `{FILES['json']}`, `{FILES['csv']}`.",
         "",
     ]
     return "\n".join(lines)
