@@ -19,6 +19,7 @@ from pydrake.systems.framework import Diagram, EventStatus
 from drake_brake.braking import LAWS
 from drake_brake.diagram import Handles, PredictorFactory, make_diagram
 from drake_brake.errors import DrakeBrakeError
+from drake_brake.motion import joint_names
 from drake_brake.recording_hud import with_hud
 from drake_brake.scenario import Scenario
 
@@ -46,6 +47,9 @@ class RunResult:
     effort_limit: np.ndarray  # (n,) N·m
     recording_html: str | None = None
     summary: dict = dataclasses.field(default_factory=dict)
+    # (M,) 0/1, the braking controller's hold latch, logged like `fired` (None: no hold).
+    holding: np.ndarray | None = None
+    joint_names: list[str] = dataclasses.field(default_factory=list)
 
 
 def _log(logger, context) -> tuple[np.ndarray, np.ndarray]:
@@ -195,6 +199,7 @@ def collect(scenario: Scenario, h: Handles, context, *, wall_time: float) -> Run
         resting = np.all(np.abs(v) <= scenario.rest_velocity, axis=1) & (t >= trigger_time)
         if np.any(resting):
             stop_time = float(t[np.argmax(resting)])
+    holding = _log(h.loggers["holding"], context)[1][:, 0] if "holding" in h.loggers else None
     hold_time = _hold_time(h, context, scenario.control_period)
     result = RunResult(
         scenario=scenario,
@@ -214,6 +219,8 @@ def collect(scenario: Scenario, h: Handles, context, *, wall_time: float) -> Run
         wall_time=wall_time,
         velocity_limit=h.robot.limits.velocity,
         effort_limit=h.robot.limits.effort,
+        holding=holding,
+        joint_names=joint_names(h.plant),
     )
     result.summary = summarize(result)
     return result
@@ -275,6 +282,7 @@ def summarize(r: RunResult) -> dict:
         "prediction_overruns": int(np.count_nonzero(compute > s.control_period)),
         "prediction_ticks": int(compute.size),
         "recording": None,
+        "trajectory": None,  # the trajectory log's path (trajectory.py), set by the command
         # Bytes of the self-contained HTML recording (None without one).
         "recording_bytes": len(r.recording_html.encode()) if r.recording_html else None,
         **_io_summary(s),

@@ -26,6 +26,7 @@ from drake_brake.commands.common import ArgumentError, check_writable, guarded
 from drake_brake.diagram import make_diagram
 from drake_brake.runner import RunResult, format_summary, run
 from drake_brake.scenario import load_scenario, scenario_to_yaml
+from drake_brake.trajectory import TRAJECTORY_FILE, write_trajectory
 
 RECORDING_FILE = "recording.html"
 
@@ -85,6 +86,7 @@ def _write_outputs(result: RunResult, folder: Path, *, plots: bool) -> dict:
 
         files["plots"] = [p.name for p in plot_run(result, folder)]
     (folder / "scenario.yaml").write_text(scenario_to_yaml(result.scenario))
+    files["trajectory"] = write_trajectory(result, folder / TRAJECTORY_FILE).name
     return files
 
 
@@ -113,6 +115,7 @@ def _run_one(scenario, sub: str, args, tmp: Path, out: Path) -> dict:
     if "recording" in files:
         summary["recording"] = str(where / files["recording"])
     summary["plots"] = [str(where / name) for name in files.get("plots", [])]
+    summary["trajectory"] = str(where / files["trajectory"])
     print(format_summary(summary), flush=True)
     if args.meshcat:
         _wait_for_viewer(meshcat)
