@@ -27,6 +27,7 @@ import numpy as np
 
 from drake_brake.braking import BrakingParams
 from drake_brake.braking_simulator import BrakingSimulator
+from drake_brake.checks import MIN_PREDICTION_STEP
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.prediction import PREDICTORS, make_predictor
 from drake_brake.prediction.varying_inertia import SCHEMES, VaryingInertiaPredictor
@@ -171,8 +172,11 @@ def check_choice(
 def check_run_args(states: int, step: float, repeats: int) -> None:
     if not (isinstance(states, int | np.integer) and 1 <= states <= MAX_STATES):
         raise DrakeBrakeError(f"states must be an integer in [1, {MAX_STATES}], got {states}")
-    if not (isinstance(step, float | int) and math.isfinite(step) and step > 0):
-        raise DrakeBrakeError(f"step must be > 0 s, got {step}")
+    if not (isinstance(step, float | int) and math.isfinite(step) and step >= MIN_PREDICTION_STEP):
+        raise DrakeBrakeError(
+            f"step must be ≥ {MIN_PREDICTION_STEP:g} s (finer steps make a prediction last "
+            f"hours), got {step}"
+        )
     if not (isinstance(repeats, int | np.integer) and 1 <= repeats <= 1000):
         raise DrakeBrakeError(f"repeats must be an integer in [1, 1000], got {repeats}")
 

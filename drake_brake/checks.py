@@ -10,6 +10,12 @@ import numpy as np
 from drake_brake.errors import DrakeBrakeError
 
 MAX_CONTROL_PERIOD = 0.1  # s
+# s, 10 kHz: below it a run of a few seconds is millions of ticks, each with a prediction (a
+# run that never ends, in practice; 1e-7 s did not finish in hours).
+MIN_CONTROL_PERIOD = 1e-4
+# s, the finest varying-inertia step Δ: 0.14 s per prediction of a 0.16 s stop at 1e-4 (1e-9
+# would be 10⁸ steps per prediction, hours per tick).
+MIN_PREDICTION_STEP = 1e-4
 
 
 def finite(x) -> bool:
@@ -21,10 +27,20 @@ def finite(x) -> bool:
     )
 
 
+def plain(value):
+    """value with numpy scalars and arrays as Python numbers and lists, for messages: numpy 2
+    shows np.float64(0.1) inside a list."""
+    if isinstance(value, np.ndarray | np.generic):
+        return value.tolist()
+    if isinstance(value, list | tuple):
+        return [plain(x) for x in value]
+    return value
+
+
 def require(ok: bool, message: str, value) -> None:
     """Raises DrakeBrakeError(f"{message}, got {value}") unless value is finite and ok holds."""
     if not (finite(value) and ok):
-        raise DrakeBrakeError(f"{message}, got {value}")
+        raise DrakeBrakeError(f"{message}, got {plain(value)}")
 
 
 def check_positive(field: str, x, unit: str) -> float:
@@ -33,10 +49,11 @@ def check_positive(field: str, x, unit: str) -> float:
 
 
 def check_control_period(value, field: str = "control_period") -> float:
-    """The one control period of the loop (controllers, predictor, trigger), in (0, 0.1] s."""
+    """The one control period of the loop (controllers, predictor, trigger), in
+    [MIN_CONTROL_PERIOD, MAX_CONTROL_PERIOD] = [0.0001, 0.1] s."""
     require(
-        finite(value) and 0.0 < value <= MAX_CONTROL_PERIOD,
-        f"{field} must be in (0, {MAX_CONTROL_PERIOD}] s",
+        finite(value) and MIN_CONTROL_PERIOD <= value <= MAX_CONTROL_PERIOD,
+        f"{field} must be in [{MIN_CONTROL_PERIOD:g}, {MAX_CONTROL_PERIOD:g}] s",
         value,
     )
     return float(value)
@@ -49,7 +66,7 @@ def check_vector(field: str, v, size: int = 3) -> np.ndarray:
     except (TypeError, ValueError):
         a = np.zeros(0)
     if a.shape != (size,) or not np.all(np.isfinite(a)):
-        raise DrakeBrakeError(f"{field} must be {size} finite numbers, got {v}")
+        raise DrakeBrakeError(f"{field} must be {size} finite numbers, got {plain(v)}")
     return a
 
 
@@ -61,5 +78,5 @@ def check_non_negative(field: str, value, unit: str) -> float:
 def check_ticks(field: str, value) -> int:
     """A count of control periods: an integer ≥ 0."""
     if not (isinstance(value, int | np.integer) and not isinstance(value, bool) and value >= 0):
-        raise DrakeBrakeError(f"{field} must be an integer ≥ 0, got {value}")
+        raise DrakeBrakeError(f"{field} must be an integer ≥ 0, got {plain(value)}")
     return int(value)

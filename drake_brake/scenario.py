@@ -18,11 +18,20 @@ import typing
 from pathlib import Path
 
 import numpy as np
-from pydrake.common.yaml import yaml_dump_typed, yaml_load_data, yaml_load_typed
+import yaml
+from pydrake.common.yaml import yaml_dump_typed, yaml_load_typed
 from pydrake.systems.analysis import GetIntegrationSchemes, SimulatorConfig
 
 from drake_brake.braking import BrakingParams
-from drake_brake.checks import check_control_period, check_positive, check_vector, require
+from drake_brake.checks import (
+    MIN_CONTROL_PERIOD,
+    MIN_PREDICTION_STEP,
+    check_control_period,
+    check_positive,
+    check_vector,
+    plain,
+    require,
+)
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.prediction import PREDICTOR_CLASSES
 from drake_brake.robot import DEFAULT_MODEL, resolve_model_path
@@ -30,6 +39,7 @@ from drake_brake.scene import Scene, resolve_directives
 
 DIAGRAMS_DIR = Path(__file__).resolve().parents[1] / "diagrams"
 MAX_LATENCY_TICKS = 100
+MIN_SIMULATOR_STEP = 1e-6  # s, simulator.max_step_size: a thousand steps per 1 ms tick
 
 
 def _vec(*values: float):
@@ -64,7 +74,7 @@ class Motion:
 class PredictorConfig:
     # constant_inertia, varying_inertia or exact.
     name: str = "varying_inertia"
-    # Δ, s, > 0: how often the varying-inertia predictor re-evaluates M, C q̇, g.
+    # Δ, s, ≥ 0.0001: how often the varying-inertia predictor re-evaluates M, C q̇, g.
     step: float = 0.01
 
 
@@ -257,7 +267,8 @@ class Scenario:
     predictor: PredictorConfig = dataclasses.field(default_factory=PredictorConfig)
     # ε, m, ≥ 0: brake when the predicted minimum robot–obstacle distance is ≤ ε.
     threshold: float = 0.05
-    # Control period of the nominal controller, predictor, trigger and braking controller, s.
+    # Control period of the nominal controller, predictor, trigger and braking controller, s, in
+    # [0.0001, 0.1], and ≤ 0.5 / motion.frequency, ≤ 0.5 / hold.frequency, ≤ ghost_period.
     control_period: float = 0.001
     # Simulated time, s, > 0 (a braked run ends `settle` s after the arm comes to rest).
     duration: float = 3.0
@@ -289,6 +300,7 @@ class Scenario:
         require(self.threshold >= 0.0, "threshold (ε) must be ≥ 0 m", self.threshold)
         check_control_period(self.control_period)
         require(self.duration > 0.0, "duration must be > 0 s", self.duration)
+        self._validate_period_coupling()
         require(self.settle >= 0.0, "settle must be ≥ 0 s", self.settle)
         require(self.rest_velocity > 0.0, "rest_velocity must be > 0 rad/s", self.rest_velocity)
         self._validate_simulator()
@@ -298,7 +310,12 @@ class Scenario:
                 f"predictor.name: unknown '{self.predictor.name}'; "
                 f"allowed: {', '.join(PREDICTOR_CLASSES)}"
             )
-        require(self.predictor.step > 0.0, "predictor.step must be > 0 s", self.predictor.step)
+        require(
+            self.predictor.step >= MIN_PREDICTION_STEP,
+            f"predictor.step must be ≥ {MIN_PREDICTION_STEP:g} s (finer steps make a prediction "
+            "last hours)",
+            self.predictor.step,
+        )
         self.braking.validate()
         resolve_model_path(self.robot.model)
         if self.truth.model:
@@ -364,6 +381,32 @@ class Scenario:
                 f"known.mass_scale must be [lowest, highest] with 0 < lowest ≤ highest, got {lo_hi}"
             )
 
+    def _validate_period_coupling(self) -> None:
+        """control_period bounds three other fields (a controller's frequency ω ≤ 0.5 / period,
+        the prediction's drawing ≥ once a period): a conflict names them all, and the range
+        control_period may take with their present values."""
+        T, conflicts, longest = self.control_period, [], self.visualization.ghost_period
+        for field, omega in (
+            ("motion.frequency", self.motion.frequency),
+            ("hold.frequency", self.hold.frequency),
+        ):
+            if isinstance(omega, int | float) and omega > 0 and math.isfinite(omega):
+                longest = min(longest, 0.5 / omega)
+                if omega > 0.5 / T:
+                    conflicts.append(
+                        f"{field} = {omega:g} rad/s (must be ≤ 0.5 / control_period = "
+                        f"{0.5 / T:.4g} rad/s)"
+                    )
+        ghost = self.visualization.ghost_period
+        if isinstance(ghost, int | float) and 0 < ghost < T:
+            conflicts.append(f"visualization.ghost_period = {ghost:g} s (must be ≥ control_period)")
+        if conflicts:
+            raise DrakeBrakeError(
+                f"control_period = {T:g} s conflicts with {'; '.join(conflicts)}: with their "
+                f"values, control_period must be in [{MIN_CONTROL_PERIOD:g}, {longest:.4g}] s "
+                "(change them together)"
+            )
+
     def _validate_visualization(self) -> None:
         view = self.visualization
         require(
@@ -400,7 +443,11 @@ class Scenario:
                 f"simulator.integration_scheme: unknown '{sim.integration_scheme}'; "
                 f"allowed: {', '.join(schemes)}"
             )
-        require(sim.max_step_size > 0, "simulator.max_step_size must be > 0 s", sim.max_step_size)
+        require(
+            sim.max_step_size >= MIN_SIMULATOR_STEP,
+            f"simulator.max_step_size must be ≥ {MIN_SIMULATOR_STEP:g} s",
+            sim.max_step_size,
+        )
         require(0.0 < sim.accuracy < 0.1, "simulator.accuracy must be in (0, 0.1)", sim.accuracy)
 
     def _validate_motion(self) -> None:
@@ -438,6 +485,8 @@ def _is_number(data, cast) -> bool:
         return False
     if isinstance(data, int | float):
         return cast is float or isinstance(data, int)
+    if isinstance(data, _QuotedStr):  # threshold: "0.1" is a string, not a number
+        return False
     try:  # YAML 1.1 (PyYAML, under Drake's reader) reads 1e-3 as a string; Drake converts it
         cast(data)
         return isinstance(data, str)
@@ -459,7 +508,9 @@ def _check_tree(where: str, data, schema) -> None:
     if schema in _LEAVES:
         check, what = _LEAVES[schema]
         if not check(data):
-            raise DrakeBrakeError(f"{where}: must be {what}, got {data!r}")
+            quoted = isinstance(data, _QuotedStr)
+            shown, note = (str(data), "; a quoted value is a string") if quoted else (data, "")
+            raise DrakeBrakeError(f"{where}: must be {what}, got {plain(shown)!r}{note}")
         return
     origin = typing.get_origin(schema)
     if origin is list:
@@ -497,11 +548,62 @@ def _check_union(where: str, data, schema) -> None:
     _check_tree(where, {k: v for k, v in data.items() if k != "_tag"}, options[tag])
 
 
-def _load(text: str, source: str, defaults: Scenario | None) -> Scenario:
+class _QuotedStr(str):
+    """A quoted YAML scalar: a string even where it spells a number ("0.1" is not 0.1)."""
+
+
+class _StrictLoader(yaml.loader.SafeLoader):
+    """Drake's YAML loader (pydrake.common.yaml's, as yaml_load_data parses), strict: a key
+    given twice is an error (PyYAML lets the last win), and a quoted scalar stays recognisably
+    a string for the type checks."""
+
+    def construct_variant(self, tag, node):
+        # As Drake's: a tagged mapping (!Sphere {...}) is the mapping plus its "_tag".
+        result = self.construct_mapping(node)
+        result.update({"_tag": tag})
+        return result
+
+    def construct_mapping(self, node, deep=False):
+        seen = {}
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if key in seen:
+                raise DrakeBrakeError(
+                    f"{key}: duplicate key (line {key_node.start_mark.line + 1}, first on line "
+                    f"{seen[key]}); give each key once"
+                )
+            seen[key] = key_node.start_mark.line + 1
+        return super().construct_mapping(node, deep=deep)
+
+    def construct_yaml_str(self, node):
+        value = super().construct_yaml_str(node)
+        return _QuotedStr(value) if node.style in ("'", '"') else value
+
+
+_StrictLoader.add_constructor("tag:yaml.org,2002:str", _StrictLoader.construct_yaml_str)
+_StrictLoader.add_multi_constructor("", _StrictLoader.construct_variant)
+
+
+def _parse(text: str, source: str):
+    """The YAML tree of `text` (as Drake's yaml_load_data: private root keys dropped)."""
     try:
-        tree = yaml_load_data(text)
+        tree = yaml.load(text, Loader=_StrictLoader)
+    except DrakeBrakeError as e:
+        raise DrakeBrakeError(f"{source}: {e}") from None
     except Exception as e:  # noqa: BLE001 — PyYAML's errors have no common base worth naming
         raise DrakeBrakeError(f"{source}: not valid YAML: {e}") from e
+    if isinstance(tree, dict):
+        tree = {k: v for k, v in tree.items() if not (isinstance(k, str) and k.startswith("_"))}
+    return tree
+
+
+def _load(text: str, source: str, defaults: Scenario | None) -> Scenario:
+    tree = _parse(text, source)
+    if tree is None and defaults is None:
+        raise DrakeBrakeError(
+            f"{source}: empty (no keys, only blanks or comments); a scenario needs at least "
+            "motion.initial, motion.waypoints and motion.durations"
+        )
     tree = {} if tree is None else tree
     try:
         _check_tree("", tree, Scenario)
@@ -527,6 +629,8 @@ def resolve_scenario_path(name_or_path: str | Path | None) -> Path:
     path = Path(name_or_path).expanduser()
     if path.is_file():
         return path
+    if path.is_dir():
+        raise DrakeBrakeError(f"scenario: '{name_or_path}' is a folder; give a scenario YAML file")
     shipped = DIAGRAMS_DIR / f"{name_or_path}.yaml"
     if not path.suffix and shipped.is_file():
         return shipped
@@ -544,16 +648,34 @@ def load_scenario(
     if text is None:
         file = resolve_scenario_path(path)
         source = str(file)
-        try:
-            text = file.read_text()
-        except OSError as e:
-            raise DrakeBrakeError(f"scenario: cannot read '{file}': {e}") from e
+        text = _read_text(file)
     else:
         source = "scenario text"
     scenario = _load(text, source, None)
     if override.strip():
         scenario = _load(override, "--scenario-text", scenario)
     return scenario.validate()
+
+
+def _read_text(file: Path) -> str:
+    """The scenario file's text; a binary or non-UTF-8 file is refused, naming it."""
+    try:
+        data = file.read_bytes()
+    except OSError as e:
+        raise DrakeBrakeError(f"scenario: cannot read '{file}': {e.strerror}") from e
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise DrakeBrakeError(
+            f"scenario: '{file}' is not a UTF-8 text file (byte 0x{data[e.start]:02x} at offset "
+            f"{e.start}); give a scenario YAML file"
+        ) from None
+    if "\x00" in text:
+        raise DrakeBrakeError(
+            f"scenario: '{file}' is a binary file (a NUL byte at offset {text.index(chr(0))}); "
+            "give a scenario YAML file"
+        )
+    return text
 
 
 def scenario_to_yaml(scenario: Scenario) -> str:

@@ -77,7 +77,7 @@ def test_path_error_compares_at_common_times_and_holds_the_ends():
 def test_run_rejects_bad_arguments():
     with pytest.raises(DrakeBrakeError, match=r"states must be an integer in \[1, 10000\]"):
         run(states=0)
-    with pytest.raises(DrakeBrakeError, match="step must be > 0 s"):
+    with pytest.raises(DrakeBrakeError, match="step must be ≥ 0.0001 s"):
         run(states=1, step=0.0)
     with pytest.raises(DrakeBrakeError, match="controller: unknown 'pid'"):
         run(states=1, controllers=["pid"])
@@ -106,7 +106,7 @@ def test_validate_cli_writes_json_and_plots(tmp_path, capsys):
         (["--states", "0"], "states must be an integer"),
         (["--controller", "pid"], "--controller: unknown 'pid'; allowed: joint_damping"),
         (["--predictor", "oracle"], "--predictor: unknown 'oracle'; allowed: constant_inertia"),
-        (["--step", "-1"], "step must be > 0 s"),
+        (["--step", "-1"], "step must be ≥ 0.0001 s"),
         (["--repeats", "0"], "repeats must be an integer"),
         (["--scheme", "all"], "--scheme: unknown 'all'; allowed: start, midpoint"),
     ],

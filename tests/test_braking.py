@@ -307,7 +307,8 @@ def test_joint_damping_gains_default_to_the_robots():
 
 @pytest.mark.parametrize("period", [0.0, -0.001, 0.5, float("nan"), float("inf"), "fast"])
 def test_law_rejects_bad_control_period(period):
-    with pytest.raises(DrakeBrakeError, match=r"control_period must be in \(0, 0\.1\] s, got"):
+    match = r"control_period must be in \[0\.0001, 0\.1\] s, got"
+    with pytest.raises(DrakeBrakeError, match=match):
         _law(BrakingParams(), control_period=period)
 
 

@@ -211,7 +211,7 @@ def test_latch_sets_the_held_torque_to_the_tick_at_the_current_time(dut, dynamic
         ({"waypoints": [], "durations": []}, r"motion\.waypoints: needs at least one waypoint"),
         ({"initial": Q0[:6], "waypoints": [Q1[:6]], "durations": [1.0]}, r"needs 7 joint angles"),
         ({"frequency": 1000.0}, r"motion\.frequency must be in \(0, 500\] rad/s"),
-        ({"control_period": 0.0}, r"control_period must be in \(0, 0\.1\] s"),
+        ({"control_period": 0.0}, r"control_period must be in \[0\.0001, 0\.1\] s"),
         ({"damping_ratio": 0.0}, r"motion\.damping_ratio must be > 0"),
         ({"effort_scale": 1.5}, r"motion\.effort_scale must be in \(0, 1\]"),
     ],

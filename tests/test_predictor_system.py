@@ -100,7 +100,7 @@ def test_failure_is_none_with_the_reason(robot, mode, message):
 @pytest.mark.parametrize("period", [0.0, -0.001, math.nan, math.inf])
 def test_bad_period(robot, period):
     with pytest.raises(
-        DrakeBrakeError, match=rf"predictor: period must be in \(0, 0\.1\] s, got {period}"
+        DrakeBrakeError, match=rf"predictor: period must be in \[0\.0001, 0\.1\] s, got {period}"
     ):
         BrakingTrajectoryPredictor(predictor=FakePredictor(robot), period=period)
 

@@ -143,8 +143,8 @@ def test_round_trip_through_yaml():
             r"predictor\.name: unknown 'crystal_ball'; allowed: constant_inertia, varying_inertia, "
             r"exact",
         ),
-        ("predictor: {step: 0}", r"predictor\.step must be > 0 s"),
-        ("control_period: 0", r"control_period must be in \(0, 0\.1\] s"),
+        ("predictor: {step: 0}", r"predictor\.step must be ≥ 0\.0001 s"),
+        ("control_period: 0", r"control_period must be in \[0\.0001, 0\.1\] s"),
         ("duration: -1", r"duration must be > 0 s"),
         ("name: '../x'", r"name must be a non-empty word"),
         ("robot: {model: nowhere.urdf}", r"robot model: no such file 'nowhere\.urdf'"),
@@ -152,8 +152,9 @@ def test_round_trip_through_yaml():
         ("visualization: {publish_period: 0}", r"visualization\.publish_period must be > 0 s"),
         (
             "visualization: {ghost_period: 0.0001}",
-            r"visualization\.ghost_period must be in \[control_period, duration\] = "
-            r"\[0\.001, 2\] s",
+            r"control_period = 0\.001 s conflicts with visualization\.ghost_period = 0\.0001 s "
+            r"\(must be ≥ control_period\): with their values, control_period must be in "
+            r"\[0\.0001, 0\.0001\] s",
         ),
         ("visualization: {ghost: maybe}", r"visualization\.ghost: must be true or false"),
         ("robot: [1, 2]", r"robot: must be a mapping of keys"),

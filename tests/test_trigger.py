@@ -232,7 +232,7 @@ def test_bad_threshold(clearance, threshold):
 
 
 def test_bad_period(clearance):
-    with pytest.raises(DrakeBrakeError, match=r"period must be in \(0, 0\.1\] s, got 0\.0"):
+    with pytest.raises(DrakeBrakeError, match=r"period must be in \[0\.0001, 0\.1\] s, got 0\.0"):
         BrakingTrigger(clearance=clearance, threshold=THRESHOLD, period=0.0)
 
 
