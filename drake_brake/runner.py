@@ -78,6 +78,26 @@ def make_simulator(
     return simulator
 
 
+# s of wall time between two progress reports of a run (run(progress=...)).
+PROGRESS_EVERY_S = 10.0
+
+
+class _Progress:
+    """Simulator monitor: calls progress(t, wall_s) at most every `every` s of wall time, then
+    the monitor it wraps (if any)."""
+
+    def __init__(self, progress, every: float, inner=None):
+        self._progress, self._every, self._inner = progress, every, inner
+        self._start = self._last = time.perf_counter()
+
+    def __call__(self, root_context) -> EventStatus:
+        now = time.perf_counter()
+        if now - self._last >= self._every:
+            self._last = now
+            self._progress(root_context.get_time(), now - self._start)
+        return self._inner(root_context) if self._inner is not None else EventStatus.DidNothing()
+
+
 class _StopAfterRest:
     """Simulator monitor: terminates `settle` s after the arm first rests once braking began."""
 
@@ -106,14 +126,19 @@ def run(
     meshcat: Meshcat | None = None,
     realtime_rate: float = 0.0,
     predictor_factory: PredictorFactory | None = None,
+    progress=None,
+    progress_every: float = PROGRESS_EVERY_S,
 ) -> RunResult:
     """Simulates `scenario`; with `meshcat`, shows it there and keeps a recording of it.
 
     realtime_rate > 0 paces the simulation (1.0: wall clock) for a person watching live;
-    predictor_factory(robot, law), if given, replaces the scenario's predictor.
+    predictor_factory(robot, law), if given, replaces the scenario's predictor;
+    progress(t, wall_s), if given, is called every `progress_every` s of wall time.
     """
     diagram, h = make_diagram(scenario, meshcat=meshcat, predictor_factory=predictor_factory)
     simulator = make_simulator(diagram, h, scenario, realtime_rate=realtime_rate)
+    if progress is not None:
+        simulator.set_monitor(_Progress(progress, progress_every, simulator.get_monitor()))
     if meshcat is not None:
         start_recording(meshcat, scenario)
     simulator.Initialize()

@@ -22,7 +22,7 @@ from pathlib import Path
 
 from pydrake.geometry import Meshcat
 
-from drake_brake.commands.common import ArgumentError, check_writable, guarded
+from drake_brake.commands.common import ArgumentError, check_writable, guarded, path_arg
 from drake_brake.diagram import make_diagram
 from drake_brake.runner import RunResult, format_summary, run
 from drake_brake.scenario import load_scenario, scenario_to_yaml
@@ -43,8 +43,8 @@ def _parser() -> argparse.ArgumentParser:
         help="scenario YAML file, or a name in diagrams/ (default: sphere)",
     )
     p.add_argument("--scenario-text", default="", help="YAML merged on top of the scenario")
-    p.add_argument("--json", type=Path, default=None, help="write the summary as JSON here")
-    p.add_argument("--out", type=Path, default=None, help="output folder (default out/<name>)")
+    p.add_argument("--json", default=None, help="write the summary as JSON here")
+    p.add_argument("--out", default=None, help="output folder (default out/<name>)")
     p.add_argument(
         "--meshcat",
         action="store_true",
@@ -63,15 +63,55 @@ def _parser() -> argparse.ArgumentParser:
 def _parse_sweep(text: str | None) -> list[float] | None:
     if text is None:
         return None
+    entries = [x.strip() for x in text.split(",")]
+    if "" in entries:
+        raise ArgumentError(
+            f"--sweep-threshold: entry {entries.index('') + 1} of '{text}' is empty; give "
+            "comma-separated numbers ≥ 0 (m)"
+        )
     try:
-        values = [float(x) for x in text.split(",") if x.strip()]
+        values = [float(x) for x in entries]
     except ValueError:
         raise ArgumentError(
             f"--sweep-threshold: expected comma-separated numbers ≥ 0 (m), got '{text}'"
         ) from None
-    if not values or not all(math.isfinite(x) and x >= 0.0 for x in values):
+    if not all(math.isfinite(x) and x >= 0.0 for x in values):
         raise ArgumentError(f"--sweep-threshold: every threshold ε must be ≥ 0 m, got '{text}'")
+    folders = [_sweep_folder(x) for x in values]
+    if len(set(folders)) < len(folders):  # each run's outputs go to eps_<ε to the mm>/
+        raise ArgumentError(
+            f"--sweep-threshold: thresholds must differ by at least 1 mm, got '{text}'"
+        )
     return values
+
+
+def _sweep_folder(eps: float) -> str:
+    return f"eps_{eps:.3f}"
+
+
+# What a run writes into --out (plots.py's names): removed from --out before a new run's
+# outputs are moved in, so that none of a previous run's is left beside them (--no-plots).
+OUTPUT_FILES = (
+    RECORDING_FILE,
+    TRAJECTORY_FILE,
+    "summary.json",
+    "scenario.yaml",
+    "distance.png",
+    "ee_path.png",
+    "joints.png",
+    "sweep.png",
+)
+
+
+def _clear_previous(out: Path) -> None:
+    """Removes a previous run's outputs from out (only the files this command writes)."""
+    folders = [out, *sorted(out.glob("eps_*"))] if out.is_dir() else []
+    for folder in folders:
+        if folder.is_dir():
+            for name in OUTPUT_FILES:
+                (folder / name).unlink(missing_ok=True)
+            if folder != out and not any(folder.iterdir()):
+                folder.rmdir()
 
 
 def _write_outputs(result: RunResult, folder: Path, *, plots: bool) -> dict:
@@ -100,16 +140,23 @@ def _move_into(tmp: Path, out: Path) -> None:
             shutil.move(src, dst)  # the temp folder may be on another file system
 
 
-def _run_one(scenario, sub: str, args, tmp: Path, out: Path) -> dict:
+def _run_one(scenario, sub: str, args, tmp, out: Path) -> dict:
     """One run of the command: simulated (live in Meshcat with --meshcat), its files written
-    under tmp/sub, its summary printed and returned with the paths they will have under out."""
+    under tmp()/sub, its summary printed and returned with the paths they will have under out.
+    (tmp() makes the temp folder on its first call: only once a run is done, so that a run
+    killed mid-way leaves none behind.)"""
     meshcat = Meshcat()  # localhost only; it also renders the recording's HTML
     if args.meshcat:
         print(f"Meshcat: {meshcat.web_url()}  (open it to watch the run)", flush=True)
         if sys.stdin.isatty():  # a person is there: let them open the page first
             _wait(f"Press Enter to start '{scenario.name}' {sub}".rstrip())
-    result = run(scenario, meshcat=meshcat, realtime_rate=1.0 if args.meshcat else 0.0)
-    files = _write_outputs(result, tmp / sub if sub else tmp, plots=not args.no_plots)
+    result = run(
+        scenario,
+        meshcat=meshcat,
+        realtime_rate=1.0 if args.meshcat else 0.0,
+        progress=lambda t, wall: _show_progress(scenario, sub, t, wall),
+    )
+    files = _write_outputs(result, tmp() / sub if sub else tmp(), plots=not args.no_plots)
     where = out / sub if sub else out
     summary = dict(result.summary)
     if "recording" in files:
@@ -126,6 +173,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of `drake-brake simulate`."""
     parser = _parser()
     args = parser.parse_args(argv)
+    args.out, args.json = path_arg(args.out, "--out"), path_arg(args.json, "--json")
     # Validate everything before writing anything.
     scenario = load_scenario(args.scenario, override=args.scenario_text)
     sweep = _parse_sweep(args.sweep_threshold)
@@ -135,7 +183,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         check_writable(args.json, "--json", folder=False)
     if sweep is not None:
         scenarios = [
-            (f"eps_{eps:.3f}", dataclasses.replace(scenario, threshold=eps).validate())
+            (_sweep_folder(eps), dataclasses.replace(scenario, threshold=eps).validate())
             for eps in sweep
         ]
     else:
@@ -145,7 +193,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     make_diagram(scenario)
 
     # Outputs go to a temp folder first; nothing appears under --out unless the runs succeed.
-    tmp = Path(tempfile.mkdtemp(prefix=f"drake_brake_{scenario.name}_"))
+    made: list[Path] = []
+
+    def tmp() -> Path:
+        if not made:
+            made.append(Path(tempfile.mkdtemp(prefix=f"drake_brake_{scenario.name}_")))
+        return made[0]
+
     summaries: list[dict] = []
     try:
         for sub, sc in scenarios:
@@ -156,16 +210,31 @@ def main(argv: Sequence[str] | None = None) -> int:
             if not args.no_plots:
                 from drake_brake.plots import plot_sweep
 
-                plot_sweep(summaries, tmp)
-        (tmp / "summary.json").write_text(json.dumps(document, indent=2) + "\n")
-        _move_into(tmp, out)
+                plot_sweep(summaries, tmp())
+        (tmp() / "summary.json").write_text(json.dumps(document, indent=2) + "\n")
+        _clear_previous(out)
+        _move_into(tmp(), out)
         if args.json is not None:
             args.json.parent.mkdir(parents=True, exist_ok=True)
             args.json.write_text(json.dumps(document, indent=2) + "\n")
         print(f"outputs in {out}/")
     finally:
-        shutil.rmtree(tmp, ignore_errors=True)
+        for folder in made:
+            shutil.rmtree(folder, ignore_errors=True)
     return 0
+
+
+def _show_progress(scenario, sub: str, t: float, wall: float) -> None:
+    """The progress line of a long run (every runner.PROGRESS_EVERY_S of wall time), on stderr."""
+    rate = t / wall if wall > 0 else 0.0
+    left = (scenario.duration - t) / rate if rate > 0 else math.inf
+    print(
+        f"  {scenario.name} {sub}".rstrip()
+        + f": {t:.3f} of {scenario.duration:g} s simulated ({100 * t / scenario.duration:.1f} %)"
+        f" in {wall:.0f} s; at most {left:.3g} s to go (a braked run ends sooner)",
+        file=sys.stderr,
+        flush=True,
+    )
 
 
 def format_sweep(summaries: list[dict]) -> str:
