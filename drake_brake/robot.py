@@ -154,6 +154,15 @@ class JointLimits:
     def from_plant(cls, plant: MultibodyPlant) -> "JointLimits":
         effort_lower, effort_upper = plant.GetEffortLowerLimits(), plant.GetEffortUpperLimits()
         velocity_upper = plant.GetVelocityUpperLimits()
+        lower, upper = plant.GetPositionLowerLimits(), plant.GetPositionUpperLimits()
+        unlimited = np.flatnonzero(~(np.isfinite(lower) & np.isfinite(upper)))
+        if unlimited.size:
+            # The nominal motion, the braking tests and the hold check positions against them.
+            raise DrakeBrakeError(
+                f"robot model: every joint needs finite position limits (<limit lower=... "
+                f"upper=...>, not a continuous joint); position {int(unlimited[0])} has "
+                f"[{lower[unlimited[0]]:g}, {upper[unlimited[0]]:g}] rad"
+            )
         if not (np.all(np.isfinite(effort_upper)) and np.all(effort_upper > 0)):
             raise DrakeBrakeError(
                 "robot model: every joint needs a finite, positive effort limit and an actuator "

@@ -50,6 +50,8 @@ class RunResult:
     # (M,) 0/1, the braking controller's hold latch, logged like `fired` (None: no hold).
     holding: np.ndarray | None = None
     joint_names: list[str] = dataclasses.field(default_factory=list)
+    # Robot bodies with collision geometry that no distance measures (README, *Outputs*).
+    unmonitored_bodies: list[str] = dataclasses.field(default_factory=list)
 
 
 def _log(logger, context) -> tuple[np.ndarray, np.ndarray]:
@@ -246,9 +248,25 @@ def collect(scenario: Scenario, h: Handles, context, *, wall_time: float) -> Run
         effort_limit=h.robot.limits.effort,
         holding=holding,
         joint_names=joint_names(h.plant),
+        unmonitored_bodies=unmonitored_bodies(h.clearance),
     )
     result.summary = summarize(result)
     return result
+
+
+def unmonitored_bodies(clearance) -> list[str]:
+    """The robot's bodies with collision geometry in no measured pair: those left out of
+    robot.monitored_bodies, and those the plant's collision filter excludes (geometry welded to
+    the world, the base, is filtered against the anchored obstacles: it cannot brake away)."""
+    plant = clearance.plant
+    measured = {p.robot for p in clearance.pairs}
+    names = []
+    for i in plant.GetBodyIndices(clearance.robot_instance):
+        body = plant.get_body(i)
+        geometries = plant.GetCollisionGeometriesForBody(body)
+        if geometries and not measured.intersection(geometries):
+            names.append(body.name())
+    return sorted(names)
 
 
 def _hold_time(h: Handles, context, period: float) -> float | None:
@@ -292,6 +310,12 @@ def summarize(r: RunResult) -> dict:
         "min_distance_time_s": float(r.t[k]),
         "final_distance_m": _num(float(r.distance[-1])),
         "collided": bool(r.distance[k] < 0.0),
+        # The true distance at t = 0: a scenario that starts in collision, or within ε (the
+        # trigger fires at once), tests nothing of the prediction (warned in the summary).
+        "initial_distance_m": _num(float(r.distance[0])) if len(r.distance) else None,
+        "starts_in_collision": bool(len(r.distance) and r.distance[0] < 0.0),
+        "starts_within_threshold": bool(len(r.distance) and r.distance[0] <= s.threshold),
+        "unmonitored_bodies": list(r.unmonitored_bodies),
         "final_ee_m": [float(c) for c in r.ee[-1]],
         "peak_joint_velocity_ratio": float(np.max(np.abs(r.v) / r.velocity_limit)),
         "peak_joint_velocity_ratio_braking": _peak_after(r, r.trigger_time),
@@ -393,8 +417,19 @@ def _drift_after_rest(r: RunResult) -> dict:
 
 
 def _warnings(summary: dict) -> list[str]:
-    """The printed summary's warnings: runs outside the declared bounds, baselines."""
+    """The printed summary's warnings: degenerate starts, runs outside the declared bounds,
+    baselines."""
     lines = []
+    if summary.get("starts_in_collision"):
+        lines.append(
+            f"  WARNING: the arm starts in collision ({summary['initial_distance_m']:.4f} m): "
+            "check motion.initial and the obstacles"
+        )
+    elif summary.get("starts_within_threshold"):
+        lines.append(
+            f"  WARNING: the arm starts within ε ({summary['initial_distance_m']:.4f} m ≤ "
+            f"{summary['threshold_m']:g} m): the trigger fires at once, the run tests nothing"
+        )
     if summary.get("latency_bound_exceeded"):
         lines.append(
             f"  WARNING: latency beyond the declared bound ({summary['latency_ticks']} ticks, the "
@@ -450,6 +485,11 @@ def format_summary(summary: dict) -> str:
         f"{f('prediction_compute_ms_p99', ' ms', '{:.3f}')} p99, "
         f"{summary['prediction_overruns']} of {summary['prediction_ticks']} ticks over the period",
     ]
+    if summary.get("unmonitored_bodies"):
+        lines.append(
+            f"  not measured: {', '.join(summary['unmonitored_bodies'])} (left out of "
+            "robot.monitored_bodies, or welded to the world: a fixed base cannot brake away)"
+        )
     sensing, actuation = summary.get("sensing"), summary.get("actuation")
     if sensing is not None and actuation is not None:
         lines.append(

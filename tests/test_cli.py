@@ -101,3 +101,166 @@ def test_show_progress_line(capsys):
         "  sphere: 10.000 of 1000 s simulated (1.0 %) in 20 s; at most 1.98e+03 s to go "
         "(a braked run ends sooner)\n"
     )
+
+
+def _inputs(folder):
+    """Bad scenario files, each (name, bytes)."""
+    files = {
+        "binary.yaml": b"\x7fELF\x02\x01\x01\x00\xd0\xff",
+        "latin1.yaml": "name: caf\xe9\n".encode("latin-1"),
+        "nul.yaml": b"name: a\x00b\n",
+        "empty.yaml": b"",
+        "comments.yaml": b"# a scenario\n\n   # nothing else\n",
+        "duplicate.yaml": b"name: one\nthreshold: 0.1\nthreshold: 0.2\n",
+    }
+    for name, data in files.items():
+        (folder / name).write_bytes(data)
+    return folder
+
+
+# Each: the arguments after `simulate` ({inputs}: the bad files' folder), the message.
+BAD_INPUT = [
+    (["{inputs}/binary.yaml"], "is not a UTF-8 text file (byte 0xd0 at offset 8)"),
+    (["{inputs}/latin1.yaml"], "is not a UTF-8 text file (byte 0xe9 at offset 9)"),
+    (["{inputs}/nul.yaml"], "is a binary file (a NUL byte at offset 7)"),
+    (["{inputs}/empty.yaml"], "empty.yaml: empty (no keys, only blanks or comments)"),
+    (["{inputs}/comments.yaml"], "comments.yaml: empty (no keys, only blanks or comments)"),
+    (["{inputs}/duplicate.yaml"], "threshold: duplicate key (line 3, first on line 2)"),
+    (["{inputs}"], "is a folder; give a scenario YAML file"),
+    (
+        ["--scenario-text", "{threshold: 0.1, threshold: 0.2}"],
+        "--scenario-text: threshold: duplicate key",
+    ),
+    (
+        ["--scenario-text", 'threshold: "0.1"'],
+        "threshold: must be a number, got '0.1'; a quoted value is a string",
+    ),
+    (["--scenario-text", "predictor: {step: '1e-3'}"], "predictor.step: must be a number"),
+    (["--out", ""], "--out: must be a path, got ''"),
+    (["--json", " "], "--json: must be a path, got ' '"),
+    (["--sweep-threshold", "0.05,,0.1"], "--sweep-threshold: entry 2 of '0.05,,0.1' is empty"),
+    (["--sweep-threshold", "0.05,0.0501"], "thresholds must differ by at least 1 mm"),
+    (["--scenario-text", "control_period: 1.0e-7"], "control_period must be in [0.0001, 0.1] s"),
+    (
+        ["--scenario-text", "control_period: 0.1"],
+        "control_period = 0.1 s conflicts with motion.frequency = 30 rad/s (must be ≤ 0.5 / "
+        "control_period = 5 rad/s); hold.frequency = 200 rad/s (must be ≤ 0.5 / control_period "
+        "= 5 rad/s); visualization.ghost_period = 0.01 s (must be ≥ control_period): with their "
+        "values, control_period must be in [0.0001, 0.0025] s",
+    ),
+    (
+        ["--scenario-text", "predictor: {step: 1.0e-9}"],
+        "predictor.step must be ≥ 0.0001 s (finer steps make a prediction last hours), got 1e-09",
+    ),
+    (
+        ["--scenario-text", "simulator: {max_step_size: 1.0e-9}"],
+        "simulator.max_step_size must be ≥ 1e-06 s",
+    ),
+    (
+        ["--scenario-text", "robot: {model: {inputs}/continuous.urdf}"],
+        "robot model: every joint needs finite position limits (<limit lower=... upper=...>, "
+        "not a continuous joint); position 6 has [-inf, inf] rad",
+    ),
+]
+
+
+@pytest.mark.parametrize("args, message", BAD_INPUT)
+def test_bad_input_exits_2_names_the_field_and_writes_nothing(
+    args, message, tmp_path_factory, tmp_path, capsys, monkeypatch
+):
+    from pathlib import Path
+
+    inputs = _inputs(tmp_path_factory.mktemp("inputs"))
+    urdf = (Path(__file__).parents[1] / "models" / "lwr4plus.urdf").read_text()
+    urdf = urdf.replace(
+        '<joint name="lwr_a7" type="revolute">', '<joint name="lwr_a7" type="continuous">'
+    )
+    (inputs / "continuous.urdf").write_text(
+        urdf.replace(
+            'lower="-2.9670597284" upper="2.9670597284" velocity="3.2114058237"',
+            'velocity="3.2114058237"',
+        )
+    )
+    models = Path(__file__).parents[1] / "models"
+    (inputs / "continuous.robot.yaml").write_text((models / "lwr4plus.robot.yaml").read_text())
+    monkeypatch.chdir(tmp_path)  # where --out '' would have written
+    argv = [a.replace("{inputs}", str(inputs)) for a in args]
+    flags = [] if "--out" in args or "--json" in args else ["--out", "out", "--json", "s.json"]
+    assert cli.main(["simulate", *argv, *flags]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: ") and message in err, err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_validate_refuses_a_step_that_would_not_finish(capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(["validate", "--step", "1e-7", "--states", "1"]) == 2
+    assert (
+        "error: step must be ≥ 0.0001 s (finer steps make a prediction last hours), got 1e-07"
+        in (capsys.readouterr().err)
+    )
+
+
+def test_messages_show_plain_numbers():
+    import numpy as np
+
+    from drake_brake.checks import check_vector, require
+
+    with pytest.raises(DrakeBrakeError, match=r"got \[0\.5, 1\.0\]$"):
+        check_vector("x", [np.float64(0.5), np.float64(1.0)])
+    with pytest.raises(DrakeBrakeError, match=r"x must be > 0, got -1\.5$"):
+        require(False, "x must be > 0", np.float64(-1.5))
+
+
+def test_a_new_run_leaves_none_of_the_previous_runs_outputs(tmp_path):
+    out = tmp_path / "out"
+    (out / "eps_0.050").mkdir(parents=True)
+    for stale in ("distance.png", "joints.png", "eps_0.050/ee_path.png", "mine.txt"):
+        (out / stale).write_text("from before")
+    argv = ["simulate", "--no-plots", "--scenario-text", "duration: 0.02", "--out", str(out)]
+    assert cli.main(argv) == 0
+    names = sorted(p.name for p in out.iterdir())
+    # The user's own file stays; the previous run's plots and its sweep folder are gone.
+    assert names == [
+        "mine.txt",
+        "recording.html",
+        "scenario.yaml",
+        "summary.json",
+        "trajectory.npz",
+    ]
+
+
+@pytest.mark.parametrize(
+    "override, field, warning",
+    [
+        (
+            "scene: {obstacles: [!Sphere {radius: 0.3, center: [0, 0, 0.8]}]}",
+            "starts_in_collision",
+            "WARNING: the arm starts in collision (-0.0119 m)",
+        ),
+        (
+            "threshold: 0.8",
+            "starts_within_threshold",
+            "WARNING: the arm starts within ε (0.3923 m ≤ 0.8 m): the trigger fires at once",
+        ),
+    ],
+)
+def test_a_degenerate_start_is_warned_and_flagged(override, field, warning):
+    from drake_brake.runner import format_summary, run
+    from drake_brake.scenario import load_scenario
+
+    s = run(load_scenario("sphere", override=f"{{{override}, duration: 0.02}}")).summary
+    assert s[field] and warning in format_summary(s)
+    assert s["starts_within_threshold"]  # in collision is within ε too
+
+
+def test_a_normal_start_is_not_flagged_and_the_unmeasured_base_is_named():
+    from drake_brake.runner import format_summary, run
+    from drake_brake.scenario import load_scenario
+
+    s = run(load_scenario("sphere", override="duration: 0.02")).summary
+    assert not s["starts_in_collision"] and not s["starts_within_threshold"]
+    assert s["initial_distance_m"] == pytest.approx(0.3923, abs=1e-4)
+    # The base is welded to the world: the plant filters it against the anchored obstacles.
+    assert s["unmonitored_bodies"] == ["lwr_link_0"]
+    assert "not measured: lwr_link_0" in format_summary(s) and "WARNING" not in format_summary(s)
