@@ -52,6 +52,8 @@ class RunResult:
     joint_names: list[str] = dataclasses.field(default_factory=list)
     # Robot bodies with collision geometry that no distance measures (README, *Outputs*).
     unmonitored_bodies: list[str] = dataclasses.field(default_factory=list)
+    # {system: {"count", "first"}}: failures the safety layer's fail-safes acted on.
+    safety_failures: dict = dataclasses.field(default_factory=dict)
 
 
 def _log(logger, context) -> tuple[np.ndarray, np.ndarray]:
@@ -249,9 +251,22 @@ def collect(scenario: Scenario, h: Handles, context, *, wall_time: float) -> Run
         holding=holding,
         joint_names=joint_names(h.plant),
         unmonitored_bodies=unmonitored_bodies(h.clearance),
+        safety_failures=safety_failures(h),
     )
     result.summary = summarize(result)
     return result
+
+
+def safety_failures(h: Handles) -> dict:
+    """{name: {"count", "first"}} of the safety systems that failed during the run."""
+    systems = {
+        "state_estimator": h.estimator,
+        "predictor": h.predictor,
+        "trigger": h.trigger,
+        "braking_controller": h.braking,
+    }
+    logs = {name: getattr(s, "failures", None) for name, s in systems.items()}
+    return {name: log.summary() for name, log in logs.items() if log is not None and log.count}
 
 
 def unmonitored_bodies(clearance) -> list[str]:
@@ -337,6 +352,7 @@ def summarize(r: RunResult) -> dict:
         **_io_summary(s),
     }
     summary.update(_drift_after_rest(r))
+    summary["safety_failures"] = dict(r.safety_failures)
     if r.trigger_time is not None and np.any(r.fired > 0.5):
         i = int(np.argmax(r.fired > 0.5))  # the d̂ that fired the trigger
         summary["predicted_distance_at_trigger_m"] = _num(float(r.predicted_distance[i]))
@@ -429,6 +445,11 @@ def _warnings(summary: dict) -> list[str]:
         lines.append(
             f"  WARNING: the arm starts within ε ({summary['initial_distance_m']:.4f} m ≤ "
             f"{summary['threshold_m']:g} m): the trigger fires at once, the run tests nothing"
+        )
+    for name, failure in (summary.get("safety_failures") or {}).items():
+        lines.append(
+            f"  WARNING: the {name.replace('_', ' ')} failed on {failure['count']} ticks, the "
+            f"fail-safe acted (first at {failure['first']})"
         )
     if summary.get("latency_bound_exceeded"):
         lines.append(

@@ -14,6 +14,7 @@ from drake_brake.braking.latch import HoldLatch
 from drake_brake.checks import check_positive
 from drake_brake.dynamics import Dynamics
 from drake_brake.errors import DrakeBrakeError
+from drake_brake.systems.failsafe import SAFETY_ERRORS, FailureLog
 
 # The hold's discrete state: [holding (0/1), done (0/1), q_hold (n)].
 HOLDING, DONE, Q_HOLD = 0, 1, 2
@@ -77,6 +78,7 @@ class BrakingController(LeafSystem):
         uncertain: Sequence[MultibodyPlant] = (),
     ):
         super().__init__()
+        self.failures = FailureLog()  # ticks whose torque could not be computed
         self._n = plant.num_positions()
         if law.n != self._n:
             raise DrakeBrakeError(f"braking: law has {law.n} joints, plant {self._n}")
@@ -139,11 +141,19 @@ class BrakingController(LeafSystem):
         return np.clip(tau, -self.law.tau_limit, self.law.tau_limit)
 
     def _update(self, context, discrete_state) -> EventStatus:
-        x = self._state.Eval(context)
-        if self.rest_velocity is None:
-            tau = self.torque(x)
-        else:
-            tau = self._update_hold(context, x, discrete_state.get_mutable_vector(self._hold))
+        try:
+            x = self._state.Eval(context)
+            if self.rest_velocity is None:
+                tau = self.torque(x)
+            else:
+                tau = self._update_hold(context, x, discrete_state.get_mutable_vector(self._hold))
+            if not np.all(np.isfinite(tau)):
+                raise DrakeBrakeError(f"braking controller: non-finite torque {tau.tolist()}")
+        except SAFETY_ERRORS as e:
+            # No torque from this state (it, or the law, failed): keep sending the last one,
+            # the braking torque of the tick before; the run goes on and reports the failure.
+            self.failures.record(context.get_time(), e)
+            tau = context.get_discrete_state(self._torque).get_value().copy()
         discrete_state.get_mutable_vector(self._torque).SetFromVector(tau)
         return EventStatus.Succeeded()
 

@@ -13,6 +13,7 @@ from pydrake.systems.framework import EventStatus, LeafSystem
 
 from drake_brake.checks import check_control_period
 from drake_brake.prediction.base import Prediction, Predictor
+from drake_brake.systems.failsafe import SAFETY_ERRORS, FailureLog
 
 
 @dataclass(frozen=True)
@@ -95,6 +96,7 @@ class BrakingTrajectoryPredictor(LeafSystem):
         check_control_period(period, "predictor: period")
         self.predictor = predictor
         self.period = float(period)
+        self.failures = FailureLog()  # the predictions that failed (the trigger fired on them)
         self._n = predictor.robot.n
         self._state = self.DeclareVectorInputPort("state", 2 * self._n)
         self._result = self.DeclareAbstractState(AbstractValue.Make(NO_PREDICTION))
@@ -119,7 +121,7 @@ class BrakingTrajectoryPredictor(LeafSystem):
             error = _non_finite(prediction)
             if not error:
                 prediction = _frozen(prediction)
-        except Exception as e:  # noqa: BLE001 — any failure must reach the trigger as "brake"
+        except SAFETY_ERRORS as e:  # any failure must reach the trigger as "brake"
             return PredictionResult(None, f"{type(e).__name__}: {e}", time.perf_counter() - start)
         if error:
             return PredictionResult(None, error, elapsed)
@@ -128,10 +130,12 @@ class BrakingTrajectoryPredictor(LeafSystem):
     def _update(self, context, state) -> EventStatus:
         try:  # the state may come from a system that can fail (the latency compensation)
             x = np.array(self._state.Eval(context), dtype=float)
-        except Exception as e:  # noqa: BLE001 — no state to predict from: the trigger brakes
+        except SAFETY_ERRORS as e:  # no state to predict from: the trigger brakes
             result = PredictionResult(None, f"state: {type(e).__name__}: {e}", 0.0)
         else:
             result = self.predict(x)
+        if result.prediction is None:
+            self.failures.record(context.get_time(), result.error)
         result = dataclasses.replace(result, time=context.get_time())
         state.get_mutable_abstract_state(self._result).set_value(result)
         return EventStatus.Succeeded()

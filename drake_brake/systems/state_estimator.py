@@ -15,6 +15,7 @@ from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
 from drake_brake.checks import check_control_period, check_non_negative, check_positive, check_ticks
 from drake_brake.dynamics import Dynamics
 from drake_brake.errors import DrakeBrakeError
+from drake_brake.systems.failsafe import SAFETY_ERRORS, FailureLog
 
 
 def extrapolate(dynamics: Dynamics, x: np.ndarray, torques, dt: float, bias=None) -> np.ndarray:
@@ -167,6 +168,7 @@ class StateEstimator(LeafSystem):
         initial_state=None,
     ):
         super().__init__()
+        self.failures = FailureLog()  # updates whose estimate could not be computed
         n = plant.num_positions()
         self.n = n
         self.period = check_control_period(period, "state estimator: period")
@@ -242,7 +244,13 @@ class StateEstimator(LeafSystem):
 
     def _update(self, context, discrete_state) -> EventStatus:
         if self._filter is not None:
-            discrete_state.get_mutable_vector(self._filter).SetFromVector(self.filtered(context))
+            try:
+                z = self.filtered(context)
+            except SAFETY_ERRORS as e:
+                # No estimate: NaN, which the predictor cannot predict from (the trigger fires).
+                self.failures.record(context.get_time(), e)
+                z = np.full(discrete_state.get_mutable_vector(self._filter).size(), np.nan)
+            discrete_state.get_mutable_vector(self._filter).SetFromVector(z)
         if self._buffer is not None:
             old = context.get_discrete_state(self._buffer).get_value()
             u = self._command.Eval(context)

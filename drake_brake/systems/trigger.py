@@ -11,6 +11,7 @@ from pydrake.systems.framework import EventStatus, LeafSystem
 from drake_brake.checks import check_control_period
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.scene import Clearance
+from drake_brake.systems.failsafe import SAFETY_ERRORS, FailureLog
 from drake_brake.systems.predictor import NO_PREDICTION, PredictionResult
 
 # Discrete state layout.
@@ -116,6 +117,7 @@ class BrakingTrigger(LeafSystem):
         self.clearance = clearance
         self.threshold = float(threshold)
         self.period = float(period)
+        self.failures = FailureLog()  # d̂ that could not be computed (fired on)
         # s; a prediction made longer ago than this is stale. Half a period by default: only the
         # prediction of the same tick counts (inf: accept any, for a test holding one input).
         self.max_prediction_age = (
@@ -163,7 +165,8 @@ class BrakingTrigger(LeafSystem):
                 prediction.q, prediction.v, prediction.t, prediction.breaks
             )
             return float(d) - self.noise_margin(prediction.stop_time)  # NaN propagates
-        except Exception:  # noqa: BLE001 — whatever went wrong, the answer is "brake"
+        except SAFETY_ERRORS as e:  # whatever went wrong, the answer is "brake"
+            self.failures.record(context.get_time(), e)
             return math.nan
 
     def noise_margin(self, stop_time: float) -> float:
