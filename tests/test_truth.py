@@ -132,7 +132,7 @@ def test_friction_is_wired_to_the_simulated_plant():
         ("truth: {payload: {mass: -1.0}}", "truth.payload.mass must be ≥ 0"),
         ("truth: {mass_scale: 0}", "truth.mass_scale must be > 0"),
         ("known: {payload_mass: [2, 1]}", "known.payload_mass must be"),
-        ("hold: {frequency: 600}", "hold.frequency must be in"),
+        ("hold: {frequency: 600}", r"hold\.frequency = 600 rad/s \(must be ≤ 0\.5 / control_"),
     ],
 )
 def test_errors_name_the_field(text, message):
