@@ -19,6 +19,7 @@ from pydrake.systems.framework import Diagram, EventStatus
 from drake_brake.braking import LAWS
 from drake_brake.diagram import Handles, PredictorFactory, make_diagram
 from drake_brake.errors import DrakeBrakeError
+from drake_brake.motion import joint_names
 from drake_brake.recording_hud import with_hud
 from drake_brake.scenario import Scenario
 
@@ -46,6 +47,13 @@ class RunResult:
     effort_limit: np.ndarray  # (n,) N·m
     recording_html: str | None = None
     summary: dict = dataclasses.field(default_factory=dict)
+    # (M,) 0/1, the braking controller's hold latch, logged like `fired` (None: no hold).
+    holding: np.ndarray | None = None
+    joint_names: list[str] = dataclasses.field(default_factory=list)
+    # Robot bodies with collision geometry that no distance measures (README, *Outputs*).
+    unmonitored_bodies: list[str] = dataclasses.field(default_factory=list)
+    # {system: {"count", "first"}}: failures the safety layer's fail-safes acted on.
+    safety_failures: dict = dataclasses.field(default_factory=dict)
 
 
 def _log(logger, context) -> tuple[np.ndarray, np.ndarray]:
@@ -72,6 +80,26 @@ def make_simulator(
     if h.trigger is not None:
         simulator.set_monitor(_StopAfterRest(diagram, h, scenario, context))
     return simulator
+
+
+# s of wall time between two progress reports of a run (run(progress=...)).
+PROGRESS_EVERY_S = 10.0
+
+
+class _Progress:
+    """Simulator monitor: calls progress(t, wall_s) at most every `every` s of wall time, then
+    the monitor it wraps (if any)."""
+
+    def __init__(self, progress, every: float, inner=None):
+        self._progress, self._every, self._inner = progress, every, inner
+        self._start = self._last = time.perf_counter()
+
+    def __call__(self, root_context) -> EventStatus:
+        now = time.perf_counter()
+        if now - self._last >= self._every:
+            self._last = now
+            self._progress(root_context.get_time(), now - self._start)
+        return self._inner(root_context) if self._inner is not None else EventStatus.DidNothing()
 
 
 class _StopAfterRest:
@@ -102,14 +130,19 @@ def run(
     meshcat: Meshcat | None = None,
     realtime_rate: float = 0.0,
     predictor_factory: PredictorFactory | None = None,
+    progress=None,
+    progress_every: float = PROGRESS_EVERY_S,
 ) -> RunResult:
     """Simulates `scenario`; with `meshcat`, shows it there and keeps a recording of it.
 
     realtime_rate > 0 paces the simulation (1.0: wall clock) for a person watching live;
-    predictor_factory(robot, law), if given, replaces the scenario's predictor.
+    predictor_factory(robot, law), if given, replaces the scenario's predictor;
+    progress(t, wall_s), if given, is called every `progress_every` s of wall time.
     """
     diagram, h = make_diagram(scenario, meshcat=meshcat, predictor_factory=predictor_factory)
     simulator = make_simulator(diagram, h, scenario, realtime_rate=realtime_rate)
+    if progress is not None:
+        simulator.set_monitor(_Progress(progress, progress_every, simulator.get_monitor()))
     if meshcat is not None:
         start_recording(meshcat, scenario)
     simulator.Initialize()
@@ -195,6 +228,7 @@ def collect(scenario: Scenario, h: Handles, context, *, wall_time: float) -> Run
         resting = np.all(np.abs(v) <= scenario.rest_velocity, axis=1) & (t >= trigger_time)
         if np.any(resting):
             stop_time = float(t[np.argmax(resting)])
+    holding = _log(h.loggers["holding"], context)[1][:, 0] if "holding" in h.loggers else None
     hold_time = _hold_time(h, context, scenario.control_period)
     result = RunResult(
         scenario=scenario,
@@ -214,9 +248,40 @@ def collect(scenario: Scenario, h: Handles, context, *, wall_time: float) -> Run
         wall_time=wall_time,
         velocity_limit=h.robot.limits.velocity,
         effort_limit=h.robot.limits.effort,
+        holding=holding,
+        joint_names=joint_names(h.plant),
+        unmonitored_bodies=unmonitored_bodies(h.clearance),
+        safety_failures=safety_failures(h),
     )
     result.summary = summarize(result)
     return result
+
+
+def safety_failures(h: Handles) -> dict:
+    """{name: {"count", "first"}} of the safety systems that failed during the run."""
+    systems = {
+        "state_estimator": h.estimator,
+        "predictor": h.predictor,
+        "trigger": h.trigger,
+        "braking_controller": h.braking,
+    }
+    logs = {name: getattr(s, "failures", None) for name, s in systems.items()}
+    return {name: log.summary() for name, log in logs.items() if log is not None and log.count}
+
+
+def unmonitored_bodies(clearance) -> list[str]:
+    """The robot's bodies with collision geometry in no measured pair: those left out of
+    robot.monitored_bodies, and those the plant's collision filter excludes (geometry welded to
+    the world, the base, is filtered against the anchored obstacles: it cannot brake away)."""
+    plant = clearance.plant
+    measured = {p.robot for p in clearance.pairs}
+    names = []
+    for i in plant.GetBodyIndices(clearance.robot_instance):
+        body = plant.get_body(i)
+        geometries = plant.GetCollisionGeometriesForBody(body)
+        if geometries and not measured.intersection(geometries):
+            names.append(body.name())
+    return sorted(names)
 
 
 def _hold_time(h: Handles, context, period: float) -> float | None:
@@ -260,6 +325,12 @@ def summarize(r: RunResult) -> dict:
         "min_distance_time_s": float(r.t[k]),
         "final_distance_m": _num(float(r.distance[-1])),
         "collided": bool(r.distance[k] < 0.0),
+        # The true distance at t = 0: a scenario that starts in collision, or within ε (the
+        # trigger fires at once), tests nothing of the prediction (warned in the summary).
+        "initial_distance_m": _num(float(r.distance[0])) if len(r.distance) else None,
+        "starts_in_collision": bool(len(r.distance) and r.distance[0] < 0.0),
+        "starts_within_threshold": bool(len(r.distance) and r.distance[0] <= s.threshold),
+        "unmonitored_bodies": list(r.unmonitored_bodies),
         "final_ee_m": [float(c) for c in r.ee[-1]],
         "peak_joint_velocity_ratio": float(np.max(np.abs(r.v) / r.velocity_limit)),
         "peak_joint_velocity_ratio_braking": _peak_after(r, r.trigger_time),
@@ -277,11 +348,13 @@ def summarize(r: RunResult) -> dict:
         # Whether an overrun fired the trigger (predictor.deadline), rather than only being counted.
         "deadline_enforced": s.predictor.deadline,
         "recording": None,
+        "trajectory": None,  # the trajectory log's path (trajectory.py), set by the command
         # Bytes of the self-contained HTML recording (None without one).
         "recording_bytes": len(r.recording_html.encode()) if r.recording_html else None,
         **_io_summary(s),
     }
     summary.update(_drift_after_rest(r))
+    summary["safety_failures"] = dict(r.safety_failures)
     if r.trigger_time is not None and np.any(r.fired > 0.5):
         i = int(np.argmax(r.fired > 0.5))  # the d̂ that fired the trigger
         summary["predicted_distance_at_trigger_m"] = _num(float(r.predicted_distance[i]))
@@ -364,8 +437,24 @@ def _drift_after_rest(r: RunResult) -> dict:
 
 
 def _warnings(summary: dict) -> list[str]:
-    """The printed summary's warnings: runs outside the declared bounds, baselines."""
+    """The printed summary's warnings: degenerate starts, runs outside the declared bounds,
+    baselines."""
     lines = []
+    if summary.get("starts_in_collision"):
+        lines.append(
+            f"  WARNING: the arm starts in collision ({summary['initial_distance_m']:.4f} m): "
+            "check motion.initial and the obstacles"
+        )
+    elif summary.get("starts_within_threshold"):
+        lines.append(
+            f"  WARNING: the arm starts within ε ({summary['initial_distance_m']:.4f} m ≤ "
+            f"{summary['threshold_m']:g} m): the trigger fires at once, the run tests nothing"
+        )
+    for name, failure in (summary.get("safety_failures") or {}).items():
+        lines.append(
+            f"  WARNING: the {name.replace('_', ' ')} failed on {failure['count']} ticks, the "
+            f"fail-safe acted (first at {failure['first']})"
+        )
     if summary.get("latency_bound_exceeded"):
         lines.append(
             f"  WARNING: latency beyond the declared bound ({summary['latency_ticks']} ticks, the "
@@ -426,6 +515,11 @@ def format_summary(summary: dict) -> str:
             else ""
         ),
     ]
+    if summary.get("unmonitored_bodies"):
+        lines.append(
+            f"  not measured: {', '.join(summary['unmonitored_bodies'])} (left out of "
+            "robot.monitored_bodies, or welded to the world: a fixed base cannot brake away)"
+        )
     sensing, actuation = summary.get("sensing"), summary.get("actuation")
     if sensing is not None and actuation is not None:
         lines.append(

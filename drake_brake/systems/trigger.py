@@ -12,6 +12,7 @@ from pydrake.systems.framework import EventStatus, LeafSystem
 from drake_brake.checks import check_control_period
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.scene import Clearance
+from drake_brake.systems.failsafe import SAFETY_ERRORS, FailureLog
 from drake_brake.systems.predictor import NO_PREDICTION, PredictionResult
 
 # Discrete state layout.
@@ -123,6 +124,7 @@ class BrakingTrigger(LeafSystem):
         self.clearance = clearance
         self.threshold = float(threshold)
         self.period = float(period)
+        self.failures = FailureLog()  # d̂ that could not be computed (fired on)
         # s; a prediction made longer ago than this is stale. Half a period by default: only the
         # prediction of the same tick counts (inf: accept any, for a test holding one input).
         self.max_prediction_age = (
@@ -178,7 +180,8 @@ class BrakingTrigger(LeafSystem):
                 if not spent <= self.deadline:  # NaN (not measured) misses it too
                     return math.nan
             return float(d) - self.noise_margin(prediction.stop_time)  # NaN propagates
-        except Exception:  # noqa: BLE001 — whatever went wrong, the answer is "brake"
+        except SAFETY_ERRORS as e:  # whatever went wrong, the answer is "brake"
+            self.failures.record(context.get_time(), e)
             return math.nan
 
     def noise_margin(self, stop_time: float) -> float:
