@@ -304,7 +304,6 @@ def summarize(r: RunResult) -> dict:
     # With no obstacle (braking disabled) every distance is +inf: reported as None.
     k = int(np.argmin(r.distance))
     simulated = float(r.t[-1]) if len(r.t) else 0.0
-    compute = r.compute_time[np.isfinite(r.compute_time)]
     summary = {
         "scenario": s.name,
         "controller": s.braking.controller,
@@ -337,16 +336,7 @@ def summarize(r: RunResult) -> dict:
         "simulated_time_s": simulated,
         "wall_time_s": r.wall_time,
         "real_time_factor": simulated / r.wall_time if r.wall_time > 0 else None,
-        "prediction_compute_ms_median": (float(np.median(compute) * 1e3) if compute.size else None),
-        "prediction_compute_ms_p99": (
-            float(np.percentile(compute, 99) * 1e3) if compute.size else None
-        ),
-        # Ticks whose prediction alone took longer than the control period (on a real-time
-        # controller these would have missed their deadline).
-        "prediction_overruns": int(np.count_nonzero(compute > s.control_period)),
-        "prediction_ticks": int(compute.size),
-        # Whether an overrun fired the trigger (predictor.deadline), rather than only being counted.
-        "deadline_enforced": s.predictor.deadline,
+        **_compute_summary(r),
         "recording": None,
         "trajectory": None,  # the trajectory log's path (trajectory.py), set by the command
         # Bytes of the self-contained HTML recording (None without one).
@@ -359,6 +349,24 @@ def summarize(r: RunResult) -> dict:
         i = int(np.argmax(r.fired > 0.5))  # the d̂ that fired the trigger
         summary["predicted_distance_at_trigger_m"] = _num(float(r.predicted_distance[i]))
     return summary
+
+
+def _compute_summary(r: RunResult) -> dict:
+    """The predictions' wall-clock cost, and how many ticks overran the control period."""
+    s = r.scenario
+    compute = r.compute_time[np.isfinite(r.compute_time)]
+    return {
+        "prediction_compute_ms_median": (float(np.median(compute) * 1e3) if compute.size else None),
+        "prediction_compute_ms_p99": (
+            float(np.percentile(compute, 99) * 1e3) if compute.size else None
+        ),
+        # Ticks whose prediction alone took longer than the control period (on a real-time
+        # controller these would have missed their deadline).
+        "prediction_overruns": int(np.count_nonzero(compute > s.control_period)),
+        "prediction_ticks": int(compute.size),
+        # Whether an overrun fired the trigger (predictor.deadline), rather than only being counted.
+        "deadline_enforced": s.predictor.deadline,
+    }
 
 
 def _peak_after(r: RunResult, t0: float | None) -> float | None:
