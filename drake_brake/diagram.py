@@ -325,10 +325,10 @@ def payload_range_plants(scenario: Scenario) -> list[MultibodyPlant] | None:
 def payload_range(
     scenario: Scenario, prediction: Predictor, ends: Sequence[MultibodyPlant] | None
 ) -> Predictor:
-    """`prediction` (made for the model's midpoint payload) wrapped to predict for the whole
-    payload range (prediction/payload_range.py): the stops of the arms `ends` (the range's lo
-    and hi, payload_range_plants) under the controller of the midpoint model are added to its
-    rows. Unchanged without ends."""
+    """`prediction` (made for the model's midpoints) wrapped to predict for the whole of the
+    declared ranges (prediction/payload_range.py): the stops of the arms `ends` (the corners of
+    payload × mass scale, payload_range_plants) under the controller of the midpoint model are
+    added to its rows. Unchanged without ends."""
     if not ends:
         return prediction
     latch = None
