@@ -260,6 +260,15 @@ def test_params_defaults():
         ({"damping": [1.0, -2.0, 0, 0, 0, 0, 0]}, r"braking\.damping: every gain .* ≥ 0"),
         ({"damping": [1.0, float("nan")] + [0.0] * 5}, r"braking\.damping: every gain"),
         ({"small_region_velocity": 0.0}, r"braking\.small_region_velocity must be > 0"),
+        (
+            {"damping": [1.0, 2.0]},
+            r"braking\.damping: only joint_damping uses gains, and braking\.controller is "
+            r"'simultaneous' \(remove braking\.damping or choose joint_damping\)",
+        ),
+        (
+            {"controller": "hypercube", "damping": [1.0] * 7},
+            r"braking\.damping: only joint_damping uses gains, .* is 'hypercube'",
+        ),
     ],
 )
 def test_params_reject(fields, match):

@@ -88,7 +88,8 @@ def coaxial_model(tmp_path_factory):
 
 def coaxial_params(controller: str) -> BrakingParams:
     # Gains giving time constants near 0.03 s on this arm's modal inertias (~0.1–0.5 kg·m²).
-    return BrakingParams(controller=controller, damping=[12.0, 4.0])
+    damping = [12.0, 4.0] if controller == "joint_damping" else []
+    return BrakingParams(controller=controller, damping=damping)
 
 
 @pytest.mark.parametrize("controller", ["simultaneous", "hypercube", "joint_damping"])

@@ -27,6 +27,7 @@ class JointDamping(BrakingLaw):
 
     name = "joint_damping"
     propagation = Propagation.DAMPING
+    uses_damping = True
 
     def __init__(self, params, *, effort_limit, control_period, default_damping=None):
         super().__init__(

@@ -3,7 +3,7 @@
 import dataclasses
 import math
 
-from drake_brake.braking.registry import law_names
+from drake_brake.braking.registry import LAWS, law_names
 from drake_brake.errors import DrakeBrakeError
 
 SMOOTHINGS = ("none", "small_region", "oscillation_check")
@@ -50,6 +50,12 @@ class BrakingParams:
         if not all(math.isfinite(k) and k >= 0.0 for k in self.damping):
             raise DrakeBrakeError(
                 f"braking.damping: every gain must be finite and ≥ 0 N·m·s/rad, got {self.damping}"
+            )
+        if self.damping and not LAWS[self.controller].uses_damping:
+            users = ", ".join(name for name, law in LAWS.items() if law.uses_damping)
+            raise DrakeBrakeError(
+                f"braking.damping: only {users} uses gains, and braking.controller is "
+                f"'{self.controller}' (remove braking.damping or choose {users})"
             )
         if not (math.isfinite(self.small_region_velocity) and self.small_region_velocity > 0):
             raise DrakeBrakeError(
