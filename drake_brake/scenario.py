@@ -39,6 +39,9 @@ from drake_brake.scene import Scene, resolve_directives
 
 DIAGRAMS_DIR = Path(__file__).resolve().parents[1] / "diagrams"
 MAX_LATENCY_TICKS = 100
+# Control ticks a run may last: every tick is logged (~0.7 KB in memory, 0.23 KB in
+# trajectory.npz), so 1e6 ticks (1000 s at 1 kHz) cost ~0.7 GB.
+MAX_TICKS = 1_000_000
 MIN_SIMULATOR_STEP = 1e-6  # s, simulator.max_step_size: a thousand steps per 1 ms tick
 
 
@@ -274,7 +277,7 @@ class Scenario:
     # Control period of the nominal controller, predictor, trigger and braking controller, s, in
     # [0.0001, 0.1], and ≤ 0.5 / motion.frequency, ≤ 0.5 / hold.frequency, ≤ ghost_period.
     control_period: float = 0.001
-    # Simulated time, s, > 0 (a braked run ends `settle` s after the arm comes to rest).
+    # Simulated time, s, in (0, 1e6 control periods] (a braked run ends `settle` s after rest).
     duration: float = 3.0
     # s, ≥ 0: how long a braked run goes on after rest (every |q̇_i| ≤ rest_velocity).
     settle: float = 0.1
@@ -304,6 +307,12 @@ class Scenario:
         require(self.threshold >= 0.0, "threshold (ε) must be ≥ 0 m", self.threshold)
         check_control_period(self.control_period)
         require(self.duration > 0.0, "duration must be > 0 s", self.duration)
+        require(
+            self.duration <= MAX_TICKS * self.control_period,
+            f"duration must be ≤ {MAX_TICKS:.0e} control periods = "
+            f"{MAX_TICKS * self.control_period:g} s (every tick is logged, ~0.7 KB each)",
+            self.duration,
+        )
         self._validate_period_coupling()
         require(self.settle >= 0.0, "settle must be ≥ 0 s", self.settle)
         require(self.rest_velocity > 0.0, "rest_velocity must be > 0 rad/s", self.rest_velocity)

@@ -147,6 +147,11 @@ def test_round_trip_through_yaml():
         ("control_period: 0", r"control_period must be in \[0\.0001, 0\.1\] s"),
         ("predictor: {deadline: maybe}", r"predictor\.deadline: must be true or false"),
         ("duration: -1", r"duration must be > 0 s"),
+        (
+            "duration: 1.0e6",
+            r"duration must be ≤ 1e\+06 control periods = 1000 s \(every tick is logged, "
+            r"~0\.7 KB each\), got 1000000",
+        ),
         ("name: '../x'", r"name must be a non-empty word"),
         ("robot: {model: nowhere.urdf}", r"robot model: no such file 'nowhere\.urdf'"),
         ("scene: {directives: nowhere.dmd.yaml}", r"scene\.directives: no such file"),
