@@ -9,7 +9,7 @@ from __future__ import annotations
 import sys
 from collections.abc import Sequence
 
-from drake_brake.commands import figures, report, simulate, validate
+from drake_brake.commands import campaign, figures, report, simulate, validate
 from drake_brake.commands.common import EXIT_BAD_INPUT, guarded
 
 COMMANDS = {
@@ -17,6 +17,7 @@ COMMANDS = {
     "validate": (validate.main, "prediction accuracy and compute time campaign"),
     "figures": (figures.main, "draw the thesis' braking figures 3.1, 3.6, 3.7, 3.9"),
     "report": (report.main, "stopping time/distance report vs the time-optimal stop"),
+    "campaign": (campaign.main, "random colliding scenarios over a grid, on Dask"),
 }
 DEFAULT_COMMAND = "simulate"
 
