@@ -28,6 +28,7 @@ def test_unknown_command_exits_2(capsys):
         (["validate", "--states", "1", "--json", f"{UNWRITABLE}.json"], "--json"),
         (["validate", "--states", "1", "--plots", UNWRITABLE], "--plots"),
         (["figures", "--out", UNWRITABLE], "--out"),
+        (["campaign", "--n", "1", "--serial", "--out", UNWRITABLE], "--out"),
     ],
 )
 def test_unwritable_output_exits_2_naming_the_flag(argv, flag, capsys, tmp_path, monkeypatch):
