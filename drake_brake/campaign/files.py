@@ -95,7 +95,7 @@ def plot_final_distance(
     ax.set_xticks(range(1, len(combos) + 1))
     ax.set_xticklabels([c.label.replace(" × ", "\n") for c in combos], fontsize=7)
     ax.set_ylabel("final distance − ε [mm]")
-    ax.set_title("campaign: where each guarded run came to rest (below 0: inside ε)")
+    ax.set_title("final distance − ε per combination (below 0: inside ε)")
     fig.tight_layout()
     path = folder / PLOT_FILE
     fig.savefig(path, dpi=120)
