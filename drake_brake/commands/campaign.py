@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import math
 import shutil
+import signal
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -33,7 +34,13 @@ from drake_brake.campaign.grid import IMPERFECTIONS, make_grid, parse_controller
 from drake_brake.campaign.progress import ProgressBar
 from drake_brake.campaign.store import RunStore
 from drake_brake.campaign.table import combination_rows, format_generation, format_table
-from drake_brake.commands.common import ArgumentError, check_writable, guarded, path_arg
+from drake_brake.commands.common import (
+    ArgumentError,
+    Terminated,
+    check_writable,
+    guarded,
+    path_arg,
+)
 from drake_brake.diagram import make_diagram
 from drake_brake.scenario import load_scenario, scenario_to_yaml
 
@@ -153,16 +160,28 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"(unguarded + {len(combinations)} combinations) → {out}/",
         flush=True,
     )
-    bar = ProgressBar()
-    if args.serial:
-        result = run_campaign(spec, store, SerialBackend(), bar=bar)
-    else:
-        with dask_client(scheduler=args.scheduler, workers=workers) as client:
-            backend = DaskBackend(client)
-            print(f"on {backend.name}", flush=True)
-            result = run_campaign(spec, store, backend, bar=bar)
+    try:
+        result = _execute(args, spec, store, workers)
+    except (Terminated, KeyboardInterrupt) as e:
+        # Unlike a simulate run, a campaign keeps what it did: every finished run is a line.
+        print(
+            f"\ninterrupted: the finished runs are kept in {store.path}; run the same command "
+            "again to resume",
+            file=sys.stderr,
+        )
+        return 128 + (signal.Signals[str(e)].value if isinstance(e, Terminated) else 2)
     _write(out, spec, result)
     return 0
+
+
+def _execute(args, spec: CampaignSpec, store: RunStore, workers: int | None):
+    bar = ProgressBar()
+    if args.serial:
+        return run_campaign(spec, store, SerialBackend(), bar=bar)
+    with dask_client(scheduler=args.scheduler, workers=workers) as client:
+        backend = DaskBackend(client)
+        print(f"on {backend.name}", flush=True)
+        return run_campaign(spec, store, backend, bar=bar)
 
 
 def _write(out: Path, spec: CampaignSpec, result) -> None:
