@@ -219,6 +219,7 @@ def generate(template: Scenario, index: int, params: GeneratorParams) -> Generat
             motion=motion,
             scene=scene,
             duration=round(sum(motion.durations) + params.tail, 6),
+            braking_enabled=True,  # the unguarded row turns it off, the grid's runs keep it
         ).validate()
         reason = reject_reason(candidate, params)
         if reason is None:
