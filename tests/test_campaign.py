@@ -189,3 +189,14 @@ def test_another_campaigns_out_exits_2_and_writes_nothing(serial, tmp_path, caps
     assert "holds runs of campaign" in capsys.readouterr().err
     assert sorted(p.name for p in tmp_path.iterdir()) == [RUNS_FILE]
     assert (tmp_path / RUNS_FILE).read_bytes() == before
+
+
+def test_a_run_that_raises_is_recorded_with_its_error_and_counted(serial):
+    from drake_brake.campaign.tasks import run_task
+
+    record = run_task(serial[1].generated[0].text, "threshold: -1.0")
+    assert record["error"].endswith("DrakeBrakeError: threshold (ε) must be ≥ 0 m, got -1.0")
+    failed = {"index": 0, "combination": GRID[0].label, "guarded": True, **record}
+    rows = combination_rows([failed], GRID, confirmed=[0])
+    assert (rows[1]["runs"], rows[1]["errors"], rows[1]["collisions"]) == (1, 1, 0)
+    assert combination_rows([failed], GRID, confirmed=[])[1]["runs"] == 0  # not confirmed
