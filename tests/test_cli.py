@@ -60,7 +60,7 @@ def test_a_killed_run_leaves_no_temp_folder_and_no_output(tmp_path):
 
     temp, out = tmp_path / "tmp", tmp_path / "out"
     temp.mkdir()
-    argv = ["simulate", "--scenario-text", "{duration: 1.0e6, braking_enabled: false}"]
+    argv = ["simulate", "--scenario-text", "{duration: 1000.0, braking_enabled: false}"]
     process = subprocess.Popen(
         [sys.executable, "-m", "drake_brake.commands.cli", *argv, "--no-plots", "--out", str(out)],
         env={**os.environ, "TMPDIR": str(temp)},
