@@ -40,6 +40,8 @@ from drake_brake.prediction.payload_range import PayloadRangePredictor, end_pred
 from drake_brake.robot import Robot, load_defaults
 from drake_brake.scenario import Scenario
 from drake_brake.scene import Clearance, add_world
+from drake_brake.scene.future import FutureClearance
+from drake_brake.scene.world import MovingObstacles
 from drake_brake.systems import (
     ActuationDelay,
     BrakingController,
@@ -65,6 +67,8 @@ class SafetyModel:
     robot: Robot  # on the model's plant (its own FK context)
     clearance: Clearance  # signed distances robot–obstacles, on the model's SceneGraph
     diagram: Diagram  # owns the model's plant and SceneGraph
+    # The obstacles that move, in the model's SceneGraph (None: all fixed; issue 11).
+    moving: MovingObstacles | None = None
 
 
 @dataclasses.dataclass
@@ -222,7 +226,7 @@ def make_model(scenario: Scenario) -> SafetyModel:
         robot_instance=world.robot_instance,
         bodies=scenario.robot.monitored_bodies or None,
     )
-    return SafetyModel(robot=robot, clearance=clearance, diagram=diagram)
+    return SafetyModel(robot=robot, clearance=clearance, diagram=diagram, moving=world.moving)
 
 
 def add_nominal_controller(
@@ -289,7 +293,10 @@ def add_safety_layer(
         builder, scenario, robot, state, switch.GetOutputPort("actuation"), ends=ends
     )
     trigger = builder.AddNamedSystem(
-        "trigger", make_trigger(scenario, model.clearance, state_error(scenario, estimator))
+        "trigger",
+        make_trigger(
+            scenario, model.clearance, state_error(scenario, estimator), moving=model.moving
+        ),
     )
     estimated = estimator.GetOutputPort("estimated_state")
     builder.Connect(estimated, braking.GetInputPort("state"))
@@ -614,15 +621,41 @@ def add_state_estimator(
     return estimator
 
 
-def make_trigger(scenario: Scenario, clearance: Clearance, error) -> BrakingTrigger:
-    """The scenario's BrakingTrigger: ε, the control period, the state error's margin, and the
-    period as a deadline with predictor.deadline."""
+def make_trigger(
+    scenario: Scenario, clearance: Clearance, error, *, moving: MovingObstacles | None = None
+) -> BrakingTrigger:
+    """The scenario's BrakingTrigger: ε, the control period, the state error's margin, the
+    period as a deadline with predictor.deadline, and the moving obstacles' future."""
     return BrakingTrigger(
         clearance=clearance,
         threshold=scenario.threshold,
         period=scenario.control_period,
         state_error=error,
         deadline=scenario.control_period if scenario.predictor.deadline else None,
+        future=future_clearance(scenario, clearance, moving),
+    )
+
+
+def reaction_times(scenario: Scenario) -> tuple[float, float]:
+    """(latency, reaction time), s: the latency the safety layer compensates (its prediction
+    starts that far ahead), and that plus one control period (scene/future.py)."""
+    latency = scenario.assumed_latency_ticks() * scenario.control_period
+    return latency, latency + scenario.control_period
+
+
+def future_clearance(
+    scenario: Scenario, clearance: Clearance, moving: MovingObstacles | None
+) -> FutureClearance | None:
+    """The trigger's view of the moving obstacles (scene.moving_mode); None when all are fixed."""
+    if moving is None:
+        return None
+    latency, reaction = reaction_times(scenario)
+    return FutureClearance(
+        clearance=clearance,
+        speed_bounds=moving.speed_bounds(),
+        mode=scenario.scene.moving_mode,
+        latency=latency,
+        reaction_time=reaction,
     )
 
 

@@ -237,7 +237,7 @@ def collect(scenario: Scenario, h: Handles, context, *, wall_time: float) -> Run
         v=v,
         tau=tau,
         ee=h.robot.ee_positions(q),
-        distance=h.clearance.distances_along(q),
+        distance=true_distances(h, t, q),
         predicted_t=predicted_t,
         predicted_distance=d_hat,
         fired=fired,
@@ -255,6 +255,17 @@ def collect(scenario: Scenario, h: Handles, context, *, wall_time: float) -> Run
     )
     result.summary = summarize(result)
     return result
+
+
+def true_distances(h: Handles, t: np.ndarray, q: np.ndarray) -> np.ndarray:
+    """(N,) m: the true signed distance at each tick, the moving obstacles posed at its time."""
+    if h.model.moving is None:
+        return h.clearance.distances_along(q)
+    out = np.empty(len(q))
+    for k, (tk, qk) in enumerate(zip(t, q, strict=True)):
+        h.clearance.set_time(float(tk))
+        out[k] = h.clearance.distance(qk)
+    return out
 
 
 def safety_failures(h: Handles) -> dict:

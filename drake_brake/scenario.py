@@ -36,6 +36,7 @@ from drake_brake.errors import DrakeBrakeError
 from drake_brake.prediction import PREDICTOR_CLASSES
 from drake_brake.robot import DEFAULT_MODEL, resolve_model_path
 from drake_brake.scene import Scene, resolve_directives
+from drake_brake.scene.future import MODES as MOVING_MODES
 
 DIAGRAMS_DIR = Path(__file__).resolve().parents[1] / "diagrams"
 MAX_LATENCY_TICKS = 100
@@ -328,6 +329,11 @@ class Scenario:
             obstacle.check(f"scene.obstacles[{i}]")
         if self.scene.directives:
             resolve_directives(self.scene.directives)
+        if self.scene.moving_mode not in MOVING_MODES:
+            raise DrakeBrakeError(
+                f"scene.moving_mode: unknown '{self.scene.moving_mode}'; allowed: "
+                f"{', '.join(MOVING_MODES)}"
+            )
         self._validate_motion()
         self._validate_hold()
         self._validate_imperfections()
@@ -540,7 +546,13 @@ def _check_tree(where: str, data, schema) -> None:
 
 
 def _check_union(where: str, data, schema) -> None:
-    options = {t.__name__: t for t in typing.get_args(schema)}
+    args = typing.get_args(schema)
+    if type(None) in args:  # Optional[T] (an obstacle's motion): absent, or a T
+        (inner,) = (t for t in args if t is not type(None))
+        if data is not None:
+            _check_tree(where, data, inner)
+        return
+    options = {t.__name__: t for t in args}
     if not isinstance(data, dict):
         raise DrakeBrakeError(f"{where}: must be a mapping of keys, got {data!r}")
     # As in Drake's YAML: an untagged value is of the first type (e.g. !Sphere).

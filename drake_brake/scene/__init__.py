@@ -13,6 +13,7 @@ from drake_brake.scene.obstacle import (
 from drake_brake.scene.sphere import Sphere  # isort: skip
 from drake_brake.scene.box import Box  # isort: skip
 from drake_brake.scene.plane import Plane  # isort: skip
+from drake_brake.scene.person import Person  # isort: skip
 from drake_brake.scene.clearance import Clearance, GeometryPair  # noqa: E402
 from drake_brake.scene.world import World, add_world, resolve_directives  # noqa: E402
 
@@ -22,6 +23,7 @@ __all__ = [
     "Clearance",
     "GeometryPair",
     "Obstacle",
+    "Person",
     "Plane",
     "Scene",
     "Sphere",

@@ -25,6 +25,7 @@ lengths (`joint_path_lengths`); the argument and its assumptions are in its docs
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -73,6 +74,12 @@ def distance_request() -> coal.DistanceRequest:
     return request
 
 
+# For a penetration EPA fails to converge on at 1e-9 m (it returns -DBL_MAX; seen on a
+# cylinder–cylinder pair 10 mm deep): its depth to 1e-6 m. Only penetrations: a brake anyway.
+_LOOSE_EPA = distance_request()
+_LOOSE_EPA.epa_tolerance = 1e-6
+
+
 def bounding_radius(shape) -> float:
     """Radius of a sphere about the shape's origin that holds it, m."""
     if isinstance(shape, Sphere):
@@ -109,10 +116,19 @@ class _CoalPair:
     obstacle_shape: object
     robot_radius: float  # m, the robot shape's bounding radius
     obstacle_radius: float  # m, the obstacle's (inf for a half-space)
-    # The obstacle's pose, fixed (world.py refuses obstacles that move with anything): in world,
-    # and as coal wants it.
+    # The obstacle's pose: in world, and as coal wants it; fixed unless `moving` (then the pose
+    # at the context's time is read at every query, _coal_distance).
     X_WO: object
     obstacle_tf: object
+    moving: bool = False
+
+    def at(self, query_object) -> _CoalPair:
+        """This pair with a moving obstacle's pose at the query's time (itself when fixed)."""
+        if not self.moving:
+            return self
+        X_WO = query_object.GetPoseInWorld(self.obstacle)
+        tf = coal.Transform3s(X_WO.rotation().matrix(), X_WO.translation())
+        return dataclasses.replace(self, X_WO=X_WO, obstacle_tf=tf)
 
     def lower_bound(self, p_WR: np.ndarray) -> float:
         """A distance the pair cannot be closer than, from the robot shape's origin p_WR alone:
@@ -295,6 +311,11 @@ class Clearance:
         self._query_port = scene_graph.get_query_output_port()
         inspector = scene_graph.model_inspector()
         self.pairs = self._find_pairs(inspector, self._robot_bodies(bodies))
+        # Obstacles on the plant's bodies are fixed (world.py); any other frame may move.
+        source = plant.get_source_id()
+        self._anchored = {
+            g for g in inspector.GetAllGeometryIds() if inspector.BelongsToSource(g, source)
+        }
         self._coal_pairs = self._make_coal_pairs(inspector)
         coal_ids = {(c.robot, c.obstacle) for c in self._coal_pairs}
         self._drake_pairs = [p for p in self.pairs if (p.robot, p.obstacle) not in coal_ids]
@@ -304,6 +325,11 @@ class Clearance:
         monitored = sorted({p.robot for p in self.pairs}, key=lambda g: g.get_value())
         # m per rad of joint path: see lever_arms and min_over_motion.
         self.lever_arms = lever_arms(plant, robot_instance, inspector, monitored)
+
+    def set_time(self, t: float) -> None:
+        """Poses moving obstacles (scene/world.py's ObstaclePoses) at time t, s, for the queries
+        that follow; fixed obstacles do not depend on it."""
+        self._context.SetTime(t)
 
     def _robot_bodies(self, bodies: Sequence[str] | None) -> list:
         plant, instance = self.plant, self.robot_instance
@@ -354,6 +380,7 @@ class Clearance:
                         bounding_radius(b),
                         X_WO,
                         coal.Transform3s(X_WO.rotation().matrix(), X_WO.translation()),
+                        p.obstacle not in self._anchored,
                     )
                 )
         return coal_pairs
@@ -410,16 +437,37 @@ class Clearance:
     def _coal_distance(self, query_object, pair: _CoalPair, limit: float = math.inf) -> float:
         """coal's signed distance of one pair (inf when its lower bound is ≥ limit)."""
         X_WR = query_object.GetPoseInWorld(pair.robot)
+        pair = pair.at(query_object)
         if pair.lower_bound(X_WR.translation()) >= limit:
             return math.inf
-        return coal.distance(
-            pair.robot_shape,
-            coal.Transform3s(X_WR.rotation().matrix(), X_WR.translation()),
-            pair.obstacle_shape,
-            pair.obstacle_tf,
-            self._coal_request,
-            coal.DistanceResult(),
-        )
+        X = coal.Transform3s(X_WR.rotation().matrix(), X_WR.translation())
+        args = (pair.robot_shape, X, pair.obstacle_shape, pair.obstacle_tf)
+        d = coal.distance(*args, self._coal_request, coal.DistanceResult())
+        if d < -1e300:  # EPA gave up on a penetration at 1e-9 m (seen cylinder–cylinder)
+            d = coal.distance(*args, _LOOSE_EPA, coal.DistanceResult())
+        return d
+
+    def min_with_offsets(self, q, offsets: dict) -> float:
+        """min over the pairs at robot positions q (n,) of (distance − offsets[obstacle]), m:
+        each obstacle geometry grown by its offset (0 where absent; scene/future.py's bounded
+        mode). Nothing culled; NaN kept (q not finite gives NaN)."""
+        q = np.asarray(q, dtype=float)
+        if not np.all(np.isfinite(q)):
+            return math.nan
+        self.plant.SetPositions(self._plant_context, self.robot_instance, q)
+        query_object = self._query_port.Eval(self._sg_context)
+        best = math.inf
+        robot = {p.robot for p in self._drake_pairs}
+        for r in query_object.ComputeSignedDistancePairwiseClosestPoints():
+            obstacle = r.id_B if r.id_A in robot else r.id_A
+            d = r.distance - offsets.get(obstacle, 0.0)
+            if not d >= best:
+                best = d
+        for pair in self._coal_pairs:
+            d = self._coal_distance(query_object, pair) - offsets.get(pair.obstacle, 0.0)
+            if not d >= best:
+                best = d
+        return best
 
     def pair_distances(self, q) -> dict[GeometryPair, float]:
         """Every pair's signed distance at robot positions q (n,), m (for tests and reports)."""
@@ -460,6 +508,7 @@ class Clearance:
                 best = (r.distance, *((p_A, p_B) if r.id_A == p.robot else (p_B, p_A)))
         for c in self._coal_pairs:
             X_WR = query_object.GetPoseInWorld(c.robot)
+            c = c.at(query_object)
             result = coal.DistanceResult()
             d = coal.distance(
                 c.robot_shape,

@@ -6,8 +6,11 @@ to check its fields, the shape the distances are measured against, the shape dra
 its pose, and how to draw itself in the PNG plots. The world builder (world.py), the clearance
 and the plots ask the obstacle; none of them has a list of types.
 
-Poses are functions of time (`X_WO(t)`), so an obstacle that moves needs no other room; the
-obstacles shipped today are fixed (the world welds them at `X_WO(0)`).
+Poses are functions of time. Any obstacle may carry a `motion` (obstacle_motion.py: its frame
+translated along a trajectory); one made of several parts (`parts`, e.g. a person) may also move
+its parts relative to its frame (`X_OG_at(t)`). A fixed single-part obstacle is welded to the
+world (world.py); one that moves, or has several parts, gets a frame per part in SceneGraph,
+posed by the ObstaclePoses system (systems/obstacle_poses.py).
 """
 
 # No `from __future__ import annotations`: yaml_load_typed reads the field types at runtime.
@@ -19,6 +22,7 @@ from pydrake.geometry import Shape
 from pydrake.math import RigidTransform
 
 from drake_brake.errors import DrakeBrakeError
+from drake_brake.scene.obstacle_motion import ObstacleMotion, OffsetPath
 
 OBSTACLE_COLOR = np.array([0.85, 0.1, 0.1, 0.6])  # rgba, Meshcat
 PLOT_STYLE = {"color": "tab:red", "alpha": 0.3}  # matplotlib patches
@@ -28,15 +32,60 @@ PLOT_STYLE = {"color": "tab:red", "alpha": 0.3}  # matplotlib patches
 OBSTACLE_TYPES: dict[str, type] = {}
 
 
+@dataclasses.dataclass
 class Obstacle:
-    """Base of the obstacle dataclasses (each declares a `name: str` field)."""
+    """Base of the obstacle dataclasses (each declares its own `name: str` field first, with its
+    default). Every type inherits the optional `motion`."""
 
-    name: str
+    name: str = ""
+    # How the obstacle moves (obstacle_motion.py); none: fixed.
+    motion: typing.Optional[ObstacleMotion] = None  # noqa: UP045 (yaml_load_typed's Optional)
 
     def check(self, field: str) -> None:
         """Raises DrakeBrakeError naming `field` (e.g. scene.obstacles[0]) and the bad value."""
         if not self.name:
             raise DrakeBrakeError(f"{field}.name must be non-empty")
+        if self.motion is not None:
+            self.motion.check(f"{field}.motion")
+
+    # --- moving and composite obstacles (issue 11) ---
+
+    def moves(self) -> bool:
+        """Whether any part's pose in world changes with time."""
+        return self.motion is not None
+
+    def parts(self) -> list[tuple[str, Shape]]:
+        """(name suffix, shape) of each part, drawn and measured alike; one part by default (the
+        collision shape; a fixed single part keeps its own visual shape, world.add_obstacle)."""
+        return [("", self.collision_shape()[0])]
+
+    def X_OG_at(self, t: float) -> list[RigidTransform]:
+        """Each part's pose in O at time t, s (fixed unless a type moves its parts)."""
+        return [self.collision_shape()[1]]
+
+    def offset(self, t: float) -> np.ndarray:
+        """m, world: the motion's offset of O at time t (zero without a motion)."""
+        if self.motion is None:
+            return np.zeros(3)
+        if getattr(self, "_path", None) is None:  # built once, on first use
+            object.__setattr__(self, "_path", OffsetPath(self.motion))
+        return self._path(t)
+
+    def geometry_poses(self, t: float) -> list[RigidTransform]:
+        """X_WG of each part at time t, s: the motion's offset, then X_WO, then X_OG_at(t)."""
+        X_WO = RigidTransform(self.offset(t)) @ self.X_WO(t)
+        return [X_WO @ X_OG for X_OG in self.X_OG_at(t)]
+
+    def peak_speed(self) -> float:
+        """m/s, the largest speed of any point of the obstacle: the motion's (a translation moves
+        every point alike); a type that moves its parts adds theirs."""
+        return self.motion.peak_speed() if self.motion is not None else 0.0
+
+    def speed_bound(self) -> float:
+        """m/s, the v_max the safety layer is told: motion.speed_bound, or the peak speed."""
+        if self.motion is not None and self.motion.speed_bound >= 0:
+            return float(self.motion.speed_bound)
+        return self.peak_speed()
 
     def X_WO(self, t: float = 0.0) -> RigidTransform:
         """The obstacle frame O in world at time t, s."""
@@ -78,6 +127,10 @@ class Scene:
     # Optional Drake model directives (.dmd.yaml; path or package://drake_brake_models/scenes/...)
     # adding fixed models; every collision geometry they bring counts as an obstacle.
     directives: str = ""
+    # How the safety layer sees obstacles that move (scene/future.py): bounded (only their pose
+    # now and each motion's speed_bound: grown by v_max·(t_i + reaction time)) or known (their
+    # trajectories: each predicted row against the obstacles at its time).
+    moving_mode: str = "bounded"
 
 
 def _refresh_schema() -> None:

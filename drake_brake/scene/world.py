@@ -12,11 +12,17 @@ from collections.abc import Callable, Sequence
 
 from pydrake.geometry import (
     CollisionFilterDeclaration,
+    FrameId,
+    GeometryFrame,
+    GeometryId,
+    GeometryInstance,
     GeometrySet,
+    MakePhongIllustrationProperties,
     ProximityProperties,
     Role,
     SceneGraph,
 )
+from pydrake.math import RigidTransform
 from pydrake.multibody.parsing import LoadModelDirectives, ProcessModelDirectives
 from pydrake.multibody.plant import AddMultibodyPlantSceneGraph, MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex
@@ -35,6 +41,61 @@ class World:
     scene_graph: SceneGraph
     robot_instance: ModelInstanceIndex
     obstacle_geometries: GeometrySet  # every proximity geometry not on the robot
+    # The moving (or composite) obstacles' parts, posed by an ObstaclePoses system (None: none).
+    moving: MovingObstacles | None = None
+
+
+@dataclasses.dataclass
+class MovingObstacles:
+    """The obstacles registered under their own SceneGraph source (moving or several parts)."""
+
+    obstacles: list[Obstacle]
+    frame_ids: list[list[FrameId]]  # per obstacle, per part
+    geometry_ids: list[list[GeometryId]]
+    poses: object  # the ObstaclePoses system feeding their frames
+
+    def speed_bounds(self) -> dict[GeometryId, float]:
+        """m/s, each part's v_max as the safety layer is told it (Obstacle.speed_bound)."""
+        return {
+            g: o.speed_bound()
+            for o, ids in zip(self.obstacles, self.geometry_ids, strict=True)
+            for g in ids
+        }
+
+
+def _is_welded(obstacle: Obstacle) -> bool:
+    """A fixed single-part obstacle is welded to the world body (as before issue 11)."""
+    return not obstacle.moves() and len(obstacle.parts()) == 1
+
+
+def add_moving_obstacles(
+    builder: DiagramBuilder, scene_graph: SceneGraph, obstacles: Sequence[tuple[int, Obstacle]]
+) -> MovingObstacles:
+    """Registers each (index, obstacle)'s parts on frames of a source of their own and adds the
+    ObstaclePoses system that poses them, connected to SceneGraph."""
+    from drake_brake.systems.obstacle_poses import ObstaclePoses  # systems import the scene
+
+    source = scene_graph.RegisterSource("drake_brake_obstacles")
+    frames, geometries = [], []
+    for i, obstacle in obstacles:
+        frames.append([])
+        geometries.append([])
+        for suffix, shape in obstacle.parts():
+            name = f"obstacle_{i}_{obstacle.name}{suffix}"
+            frame = scene_graph.RegisterFrame(source, GeometryFrame(name))
+            g = scene_graph.RegisterGeometry(
+                source, frame, GeometryInstance(RigidTransform(), shape, name)
+            )
+            scene_graph.AssignRole(source, g, ProximityProperties())
+            scene_graph.AssignRole(source, g, MakePhongIllustrationProperties(OBSTACLE_COLOR))
+            frames[-1].append(frame)
+            geometries[-1].append(g)
+    moving = [o for _, o in obstacles]
+    poses = builder.AddNamedSystem(
+        "obstacle_poses", ObstaclePoses(obstacles=moving, frame_ids=frames)
+    )
+    builder.Connect(poses.get_output_port(), scene_graph.get_source_pose_port(source))
+    return MovingObstacles(moving, frames, geometries, poses)
 
 
 def resolve_directives(path: str):
@@ -78,7 +139,10 @@ def add_world(
         except RuntimeError as e:
             raise DrakeBrakeError(f"scene.directives: cannot load '{file}': {e}") from e
     for i, obstacle in enumerate(obstacles):
-        add_obstacle(plant, obstacle, f"obstacle_{i}_{obstacle.name}")
+        if _is_welded(obstacle):
+            add_obstacle(plant, obstacle, f"obstacle_{i}_{obstacle.name}")
+    others = [(i, o) for i, o in enumerate(obstacles) if not _is_welded(o)]
+    moving = add_moving_obstacles(builder, scene_graph, others) if others else None
     if before_finalize is not None:
         before_finalize(plant, instance)
     plant.Finalize()
@@ -88,15 +152,36 @@ def add_world(
     robot_ids = {g for b in robot_bodies for g in plant.GetCollisionGeometriesForBody(b)}
     inspector = scene_graph.model_inspector()
     obstacle_ids = [g for g in inspector.GetAllGeometryIds(Role.kProximity) if g not in robot_ids]
-    _check_obstacles_fixed(plant, inspector, obstacle_ids)
+    moving_ids = {g for ids in (moving.geometry_ids if moving else ()) for g in ids}
+    _check_obstacles_fixed(plant, inspector, [g for g in obstacle_ids if g not in moving_ids])
     obstacles_set = GeometrySet(obstacle_ids)
+    if moving_ids:
+        _filter_base(plant, scene_graph, instance, moving_ids)
+        # Scripted obstacles do not touch each other (a person's arm and trunk): no contact
+        # the plant would have to resolve.
+        scene_graph.collision_filter_manager().Apply(
+            CollisionFilterDeclaration().ExcludeWithin(obstacles_set)
+        )
     if not robot_pushed and obstacle_ids:
         scene_graph.collision_filter_manager().Apply(
             CollisionFilterDeclaration().ExcludeBetween(
                 plant.CollectRegisteredGeometries(robot_bodies), obstacles_set
             )
         )
-    return World(plant, scene_graph, instance, obstacles_set)
+    return World(plant, scene_graph, instance, obstacles_set, moving)
+
+
+def _filter_base(plant, scene_graph, instance, moving_ids) -> None:
+    """Robot bodies welded to the world (the base) against the moving obstacles: filtered, as
+    the plant filters them against anchored geometry; a fixed base cannot brake away."""
+    welded = {b.index() for b in plant.GetBodiesWeldedTo(plant.world_body())}
+    base = [plant.get_body(b) for b in plant.GetBodyIndices(instance) if b in welded]
+    if base:
+        scene_graph.collision_filter_manager().Apply(
+            CollisionFilterDeclaration().ExcludeBetween(
+                plant.CollectRegisteredGeometries(base), GeometrySet(list(moving_ids))
+            )
+        )
 
 
 def _check_models_welded(plant: MultibodyPlant, instance: ModelInstanceIndex) -> None:

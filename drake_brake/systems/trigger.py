@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 
@@ -12,6 +13,7 @@ from pydrake.systems.framework import EventStatus, LeafSystem
 from drake_brake.checks import check_control_period
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.scene import Clearance
+from drake_brake.scene.future import FutureClearance
 from drake_brake.systems.failsafe import SAFETY_ERRORS, FailureLog
 from drake_brake.systems.predictor import NO_PREDICTION, PredictionResult
 
@@ -65,7 +67,9 @@ class BrakingTrigger(LeafSystem):
     t), exact whatever the motion's shape while q̇_j keeps its sign over the segment (then
     ∫|q̇_j| = |Δq_j|); only where a joint reverses between rows does it rest on
     piecewise-constant acceleration, which the closed-form predictors assume (up to modes of M
-    stopping inside a segment); (2) the obstacles are fixed (world.py refuses any other); (3)
+    stopping inside a segment); (2) the obstacles are fixed, or (``future``, scene/future.py)
+    move as known or within their speed bounds, each row then measured against the obstacles at
+    its own time t + t_i (``known``) or their reachable set (``bounded``); (3)
     every monitored geometry lies within its bounding sphere (clearance.bounding_radius). Not
     covered: how far the real arm departs from the prediction (the prediction's own error), and
     the arm's nominal motion between two ticks before the trigger fires (1 ms; 2 mm at 2 m/s).
@@ -114,8 +118,11 @@ class BrakingTrigger(LeafSystem):
         max_prediction_age: float | None = None,
         state_error=None,
         deadline: float | None = None,
+        future: FutureClearance | None = None,
     ):
         super().__init__()
+        # Moving obstacles (issue 11): d̂ against their future poses or reachable sets.
+        self.future = future
         if not (isinstance(threshold, int | float) and math.isfinite(threshold) and threshold >= 0):
             raise DrakeBrakeError(
                 f"trigger: threshold must be a finite number >= 0 m, got {threshold}"
@@ -172,9 +179,11 @@ class BrakingTrigger(LeafSystem):
             if stale or not math.isfinite(prediction.stop_time) or len(prediction.q) == 0:
                 return math.nan
             start = time.perf_counter()
-            d, _ = self.clearance.min_over_motion(
-                prediction.q, prediction.v, prediction.t, prediction.breaks
-            )
+            # Obstacles that move: each row against where they will be (scene/future.py).
+            measure = self.clearance.min_over_motion
+            if self.future is not None:
+                measure = functools.partial(self.future.min_over_motion, now=result.time)
+            d, _ = measure(prediction.q, prediction.v, prediction.t, prediction.breaks)
             if self.deadline is not None:
                 spent = result.compute_time + (time.perf_counter() - start)
                 if not spent <= self.deadline:  # NaN (not measured) misses it too

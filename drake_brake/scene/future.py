@@ -1,0 +1,111 @@
+"""The predicted braking path against obstacles that move (issue 11): where they will be.
+
+Row i of a prediction made at time `now` is the arm at now + latency + t_i (the state estimator
+predicts from the state the torque will meet, `latency` s ahead; t_i from 0, Prediction.t). Two
+modes, the scenario's scene.moving_mode:
+
+- ``known``: the obstacles' trajectories are known to the safety layer; row i is measured against
+  the obstacles posed at now + latency + t_i (Clearance.set_time: the model's ObstaclePoses).
+- ``bounded``: only their pose now and a speed bound v_max per obstacle are known; row i is
+  measured against the obstacles where they are now, each grown by v_max·(t_i + reaction_time),
+  reaction_time = latency + one control period (the pose is the one at the tick, and the arm runs
+  its nominal motion for a tick before the next decision). Growing a convex shape by r lowers
+  every positive distance to it by exactly r, so d_i = min over pairs (d_pair − r_obstacle): the
+  reachable set of a point moving at ≤ v_max, what ISO/TS 15066 calls the human's approach S_h.
+
+Between rows (the lever-arm bound of Clearance.min_over_motion): over segment i no robot point
+travels further than L_i and no obstacle point (or the grown obstacle's surface) further than
+v_max·Δt_i, so the distance is 1-Lipschitz in both and, at any instant of the segment,
+d ≥ (d_i + d_{i+1} − L_i − v_max·Δt_i)/2, v_max the largest of the moving obstacles' bounds.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from drake_brake.errors import DrakeBrakeError
+from drake_brake.scene.clearance import Clearance, joint_path_lengths
+
+MODES = ("known", "bounded")
+
+
+class FutureClearance:
+    """d̂ of a predicted path when obstacles move: each row against the obstacles at its time
+    (``known``) or their reachable set (``bounded``); see the module. ``speed_bounds``: m/s per
+    moving obstacle geometry (world.MovingObstacles.speed_bounds); ``latency`` s, ≥ 0;
+    ``reaction_time`` s, ≥ latency."""
+
+    def __init__(
+        self,
+        *,
+        clearance: Clearance,
+        speed_bounds: dict,
+        mode: str,
+        latency: float,
+        reaction_time: float,
+    ):
+        if mode not in MODES:
+            raise DrakeBrakeError(
+                f"scene.moving_mode: unknown '{mode}'; allowed: {', '.join(MODES)}"
+            )
+        if not (math.isfinite(latency) and latency >= 0 and reaction_time >= latency):
+            raise DrakeBrakeError(
+                f"FutureClearance: need 0 ≤ latency ≤ reaction_time (s), got {latency}, "
+                f"{reaction_time}"
+            )
+        if any(not (math.isfinite(v) and v >= 0) for v in speed_bounds.values()):
+            raise DrakeBrakeError(f"FutureClearance: speed bounds must be ≥ 0 m/s, got {speed_bounds}")
+        self.clearance = clearance
+        self.speed_bounds = dict(speed_bounds)
+        self.mode = mode
+        self.latency = float(latency)
+        self.reaction_time = float(reaction_time)
+        self.v_max = max(self.speed_bounds.values(), default=0.0)  # m/s, between rows
+
+    def row_distance(self, q, now: float, t_i: float) -> float:
+        """m: the signed distance bound of the arm at q, t_i s into a prediction made at `now`."""
+        if self.mode == "known":
+            self.clearance.set_time(now + self.latency + t_i)
+            return self.clearance.distance(q)
+        self.clearance.set_time(now)
+        grow = self.reaction_time + t_i
+        offsets = {g: v * grow for g, v in self.speed_bounds.items()}
+        return self.clearance.min_with_offsets(q, offsets)
+
+    def min_over_motion(
+        self, Q, V, t, breaks: Sequence[int] = (), *, now: float
+    ) -> tuple[float, int]:
+        """(d̂, row) as Clearance.min_over_motion, for obstacles that move (the module's bound);
+        NaN and the first offending row if an entry is not finite."""
+        Q, V, t = (np.asarray(x, dtype=float) for x in (Q, V, t))
+        if Q.ndim != 2 or len(Q) == 0 or V.shape != Q.shape or t.shape != Q.shape[:1]:
+            raise DrakeBrakeError(
+                f"FutureClearance: Q (N ≥ 1, n), V like Q and t (N,), got {Q.shape}, "
+                f"{V.shape}, {t.shape}"
+            )
+        bad = ~(np.isfinite(Q).all(1) & np.isfinite(V).all(1) & np.isfinite(t))
+        if bad.any() or not math.isfinite(now):
+            return math.nan, int(np.flatnonzero(bad)[0]) if bad.any() else 0
+        d = np.array([self.row_distance(q, now, ti) for q, ti in zip(Q, t, strict=True)])
+        if np.isnan(d).any():
+            return math.nan, int(np.flatnonzero(np.isnan(d))[0])
+        best_row = int(np.argmin(d))
+        best = float(d[best_row])
+        if len(Q) > 1:
+            L = joint_path_lengths(Q, V, t) @ self.clearance.lever_arms
+            L = L + self.v_max * np.abs(np.diff(t))
+            segment = 0.5 * (d[:-1] + d[1:] - L)
+            for b in breaks:
+                if not (isinstance(b, int | np.integer) and 0 < b < len(Q)):
+                    raise DrakeBrakeError(
+                        f"FutureClearance: breaks must be row indices in [1, {len(Q) - 1}], "
+                        f"got {b!r}"
+                    )
+                segment[b - 1] = math.inf  # no motion joins a break
+            k = int(np.argmin(segment))
+            if segment[k] < best:
+                best, best_row = float(segment[k]), k
+        return best, best_row
