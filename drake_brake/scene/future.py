@@ -57,7 +57,9 @@ class FutureClearance:
                 f"{reaction_time}"
             )
         if any(not (math.isfinite(v) and v >= 0) for v in speed_bounds.values()):
-            raise DrakeBrakeError(f"FutureClearance: speed bounds must be ≥ 0 m/s, got {speed_bounds}")
+            raise DrakeBrakeError(
+                f"FutureClearance: speed bounds must be ≥ 0 m/s, got {speed_bounds}"
+            )
         self.clearance = clearance
         self.speed_bounds = dict(speed_bounds)
         self.mode = mode

@@ -80,7 +80,9 @@ class Person(Obstacle):
     def check(self, field: str) -> None:
         check_vector(f"{field}.position", self.position, 2)
         if not finite(self.heading):
-            raise DrakeBrakeError(f"{field}.heading must be a finite angle (rad), got {self.heading}")
+            raise DrakeBrakeError(
+                f"{field}.heading must be a finite angle (rad), got {self.heading}"
+            )
         if not (finite(self.reach_angle) and 0 <= self.reach_angle <= math.pi / 2):
             raise DrakeBrakeError(
                 f"{field}.reach_angle must be in [0, π/2] rad, got {self.reach_angle}"
