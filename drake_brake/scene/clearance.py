@@ -130,12 +130,14 @@ class _CoalPair:
         tf = coal.Transform3s(X_WO.rotation().matrix(), X_WO.translation())
         return dataclasses.replace(self, X_WO=X_WO, obstacle_tf=tf)
 
-    def lower_bound(self, p_WR: np.ndarray) -> float:
+    def lower_bound(self, p_WR: np.ndarray, X_WO=None) -> float:
         """A distance the pair cannot be closer than, from the robot shape's origin p_WR alone:
-        its bounding sphere against the obstacle's (or, for a half-space, against the plane)."""
-        p_OR = p_WR - self.X_WO.translation()
+        its bounding sphere against the obstacle's (or, for a half-space, against the plane);
+        X_WO: the obstacle's pose, when not self.X_WO (moving)."""
+        X_WO = self.X_WO if X_WO is None else X_WO
+        p_OR = p_WR - X_WO.translation()
         if math.isinf(self.obstacle_radius):  # a half-space: z ≤ 0 in its frame
-            return float(self.X_WO.rotation().col(2) @ p_OR) - self.robot_radius
+            return float(X_WO.rotation().col(2) @ p_OR) - self.robot_radius
         return float(np.linalg.norm(p_OR)) - self.robot_radius - self.obstacle_radius
 
 
@@ -319,6 +321,7 @@ class Clearance:
         self._coal_pairs = self._make_coal_pairs(inspector)
         coal_ids = {(c.robot, c.obstacle) for c in self._coal_pairs}
         self._drake_pairs = [p for p in self.pairs if (p.robot, p.obstacle) not in coal_ids]
+        self._drake_robot_ids = {p.robot for p in self._drake_pairs}
         self._coal_request = distance_request()
         self._keep_only_pairs()
         self._check_supported(inspector)
@@ -437,9 +440,10 @@ class Clearance:
     def _coal_distance(self, query_object, pair: _CoalPair, limit: float = math.inf) -> float:
         """coal's signed distance of one pair (inf when its lower bound is ≥ limit)."""
         X_WR = query_object.GetPoseInWorld(pair.robot)
-        pair = pair.at(query_object)
-        if pair.lower_bound(X_WR.translation()) >= limit:
+        X_WO = query_object.GetPoseInWorld(pair.obstacle) if pair.moving else None
+        if pair.lower_bound(X_WR.translation(), X_WO) >= limit:
             return math.inf
+        pair = pair.at(query_object)
         X = coal.Transform3s(X_WR.rotation().matrix(), X_WR.translation())
         args = (pair.robot_shape, X, pair.obstacle_shape, pair.obstacle_tf)
         d = coal.distance(*args, self._coal_request, coal.DistanceResult())
@@ -447,26 +451,51 @@ class Clearance:
             d = coal.distance(*args, _LOOSE_EPA, coal.DistanceResult())
         return d
 
-    def min_with_offsets(self, q, offsets: dict) -> float:
+    def min_with_offsets(self, q, offsets: dict, bound: float = math.inf) -> float:
         """min over the pairs at robot positions q (n,) of (distance − offsets[obstacle]), m:
-        each obstacle geometry grown by its offset (0 where absent; scene/future.py's bounded
-        mode). Nothing culled; NaN kept (q not finite gives NaN)."""
+        each obstacle geometry grown by its offset (≥ 0; 0 where absent; scene/future.py's
+        bounded mode), counting only what is below `bound` (inf if nothing is). NaN kept (q not
+        finite gives NaN)."""
         q = np.asarray(q, dtype=float)
         if not np.all(np.isfinite(q)):
             return math.nan
         self.plant.SetPositions(self._plant_context, self.robot_instance, q)
         query_object = self._query_port.Eval(self._sg_context)
         best = math.inf
-        robot = {p.robot for p in self._drake_pairs}
-        for r in query_object.ComputeSignedDistancePairwiseClosestPoints():
-            obstacle = r.id_B if r.id_A in robot else r.id_A
-            d = r.distance - offsets.get(obstacle, 0.0)
-            if not d >= best:
-                best = d
-        for pair in self._coal_pairs:
-            d = self._coal_distance(query_object, pair) - offsets.get(pair.obstacle, 0.0)
-            if not d >= best:
-                best = d
+        robot = self._drake_robot_ids
+        grown = max(offsets.values(), default=0.0)
+        if self._drake_pairs:
+            pairs = query_object.ComputeSignedDistancePairwiseClosestPoints(
+                max_distance=bound + grown
+            )
+            for r in pairs:
+                obstacle = r.id_B if r.id_A in robot else r.id_A
+                d = r.distance - offsets.get(obstacle, 0.0)
+                if not d >= best:
+                    best = d
+        if self._coal_pairs:
+            best = self._coal_min_with_offsets(query_object, offsets, best, bound)
+        return best
+
+    def _coal_min_with_offsets(self, query_object, offsets: dict, best: float, bound: float):
+        """min_with_offsets over the coal pairs: every pair's bounding-sphere lower bound at
+        once (each geometry posed once), coal asked only where it may be below the best."""
+        pairs = self._coal_pairs
+        ids = {g for c in pairs for g in (c.robot, c.obstacle)}
+        where = {g: query_object.GetPoseInWorld(g).translation() for g in ids}
+        offset = np.array([offsets.get(c.obstacle, 0.0) for c in pairs])
+        radii = np.array([c.robot_radius + c.obstacle_radius for c in pairs])
+        gap = np.array([where[c.robot] - where[c.obstacle] for c in pairs])
+        with np.errstate(invalid="ignore"):  # a half-space's inf radius: bounded per pair
+            lower = np.linalg.norm(gap, axis=1) - radii - offset
+        for k in np.argsort(lower):
+            if not lower[k] < min(best, bound):
+                if math.isfinite(lower[k]):
+                    break  # sorted: no later pair can be closer
+                continue
+            d = self._coal_distance(query_object, pairs[k], min(best, bound) + offset[k])
+            if not d - offset[k] >= best:
+                best = d - offset[k]
         return best
 
     def pair_distances(self, q) -> dict[GeometryPair, float]:

@@ -67,21 +67,23 @@ class FutureClearance:
         self.reaction_time = float(reaction_time)
         self.v_max = max(self.speed_bounds.values(), default=0.0)  # m/s, between rows
 
-    def row_distance(self, q, now: float, t_i: float) -> float:
-        """m: the signed distance bound of the arm at q, t_i s into a prediction made at `now`."""
+    def row_distance(self, q, now: float, t_i: float, bound: float = math.inf) -> float:
+        """m: the signed distance bound of the arm at q, t_i s into a prediction made at `now`
+        (only what is below `bound` counts: inf if nothing is)."""
         if self.mode == "known":
             self.clearance.set_time(now + self.latency + t_i)
-            return self.clearance.distance(q)
+            return self.clearance.min_with_offsets(q, {}, bound)
         self.clearance.set_time(now)
         grow = self.reaction_time + t_i
         offsets = {g: v * grow for g, v in self.speed_bounds.items()}
-        return self.clearance.min_with_offsets(q, offsets)
+        return self.clearance.min_with_offsets(q, offsets, bound)
 
     def min_over_motion(
         self, Q, V, t, breaks: Sequence[int] = (), *, now: float
     ) -> tuple[float, int]:
-        """(d̂, row) as Clearance.min_over_motion, for obstacles that move (the module's bound);
-        NaN and the first offending row if an entry is not finite."""
+        """(d̂, row) as Clearance.min_over_motion, for obstacles that move (the module's bound),
+        rows culled as there (Clearance._min_rows' argument, with L_i + v_max·Δt_i); NaN and
+        the first offending row if an entry is not finite."""
         Q, V, t = (np.asarray(x, dtype=float) for x in (Q, V, t))
         if Q.ndim != 2 or len(Q) == 0 or V.shape != Q.shape or t.shape != Q.shape[:1]:
             raise DrakeBrakeError(
@@ -91,23 +93,32 @@ class FutureClearance:
         bad = ~(np.isfinite(Q).all(1) & np.isfinite(V).all(1) & np.isfinite(t))
         if bad.any() or not math.isfinite(now):
             return math.nan, int(np.flatnonzero(bad)[0]) if bad.any() else 0
-        d = np.array([self.row_distance(q, now, ti) for q, ti in zip(Q, t, strict=True)])
-        if np.isnan(d).any():
-            return math.nan, int(np.flatnonzero(np.isnan(d))[0])
-        best_row = int(np.argmin(d))
-        best = float(d[best_row])
-        if len(Q) > 1:
-            L = joint_path_lengths(Q, V, t) @ self.clearance.lever_arms
-            L = L + self.v_max * np.abs(np.diff(t))
-            segment = 0.5 * (d[:-1] + d[1:] - L)
-            for b in breaks:
-                if not (isinstance(b, int | np.integer) and 0 < b < len(Q)):
-                    raise DrakeBrakeError(
-                        f"FutureClearance: breaks must be row indices in [1, {len(Q) - 1}], "
-                        f"got {b!r}"
-                    )
-                segment[b - 1] = math.inf  # no motion joins a break
-            k = int(np.argmin(segment))
-            if segment[k] < best:
-                best, best_row = float(segment[k]), k
+        L = (joint_path_lengths(Q, V, t) @ self.clearance.lever_arms).tolist() if len(Q) > 1 else []
+        L = [x + self.v_max * abs(b - a) for x, a, b in zip(L, t[:-1], t[1:], strict=True)]
+        for b in breaks:
+            if not (isinstance(b, int | np.integer) and 0 < b < len(Q)):
+                raise DrakeBrakeError(
+                    f"FutureClearance: breaks must be row indices in [1, {len(Q) - 1}], got {b!r}"
+                )
+            L[b - 1] = -math.inf  # no motion joins a break
+        return self._min_rows(Q, t, L, now)
+
+    def _min_rows(self, Q, t, L: list[float], now: float) -> tuple[float, int]:
+        """min(min_i d_i, min_i (d_i + d_{i+1} − L_i)/2), each row measured only below the
+        limit past which it cannot change the result (the argument of Clearance._min_rows)."""
+        best, best_row, previous = math.inf, 0, math.inf
+        reach = [-math.inf, *L, -math.inf]
+        for row, (q, t_i) in enumerate(zip(Q, t, strict=True)):
+            back, ahead = reach[row], reach[row + 1]
+            limit = max(best, 2.0 * best + back - previous, best + ahead)
+            d = self.row_distance(q, now, float(t_i), limit)
+            if d != d:
+                return math.nan, row
+            d = min(d, limit)
+            if d < best:
+                best, best_row = d, row
+            segment = 0.5 * (previous + d - back)
+            if segment < best:
+                best, best_row = segment, row - 1
+            previous = d
         return best, best_row

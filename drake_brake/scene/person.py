@@ -6,8 +6,8 @@ height 1.630, shoulder height 1.450, elbow height 1.100, body depth 0.285, elbow
 height to the stature (centre 1.630, radius 0.120). Assumed (not in the standard's table used):
 the limbs' radii (upper arm 0.050, forearm 0.040) and the hand with its cup, a sphere of radius
 0.070 at the grip axis. Trunk and legs are one vertical cylinder from the floor to the shoulders,
-of radius half the body depth (0.1425), the shoulders beside it (the bideltoid breadth this
-implies, 0.485 m, is near the standard's 0.46–0.49 m range for men).
+of radius half the body depth (0.1425; in three stacked pieces), the shoulders beside it (the
+shoulder breadth this implies, 0.485 m over the upper arms, is not checked against a source).
 
 Shapes are spheres and cylinders only: Drake measures every pair with a sphere analytically, coal
 the cylinder–cylinder pairs against the arm's cylinders (tests/test_person.py checks both against
@@ -47,6 +47,9 @@ UPPER_ARM_RADIUS = 0.050  # assumed
 FOREARM_RADIUS = 0.040  # assumed
 HAND_RADIUS = 0.070  # assumed: the hand with its cup
 SHOULDER_Y = TRUNK_RADIUS + UPPER_ARM_RADIUS  # m, the shoulder joints beside the trunk
+# The trunk's cylinder in this many stacked pieces (the same volume): their bounding spheres,
+# which cull the pairs before coal measures them, are 2.6× tighter than the whole trunk's.
+TRUNK_SEGMENTS = 3
 
 
 def _phase(t: float, start: float, end: float) -> tuple[float, float]:
@@ -105,8 +108,9 @@ class Person(Obstacle):
         return self.parts()[0][1], self.X_OG_at(0.0)[0]
 
     def parts(self):
+        trunk = SHOULDER_HEIGHT / TRUNK_SEGMENTS
         return [
-            ("_trunk", Cylinder(TRUNK_RADIUS, SHOULDER_HEIGHT)),
+            *((f"_trunk_{k}", Cylinder(TRUNK_RADIUS, trunk)) for k in range(TRUNK_SEGMENTS)),
             ("_head", Sphere(HEAD_RADIUS)),
             ("_left_upper_arm", Cylinder(UPPER_ARM_RADIUS, UPPER_ARM)),
             ("_left_forearm", Cylinder(FOREARM_RADIUS, FOREARM)),
@@ -129,8 +133,9 @@ class Person(Obstacle):
         elbow = right + _limb(right, shoulder, UPPER_ARM).rotation().col(2) * UPPER_ARM
         grip = elbow + _limb(elbow, forearm, FOREARM).rotation().col(2) * FOREARM
         left_elbow = left + np.array([0.0, 0.0, -UPPER_ARM])
+        trunk = SHOULDER_HEIGHT / TRUNK_SEGMENTS
         return [
-            RigidTransform([0.0, 0.0, SHOULDER_HEIGHT / 2]),
+            *(RigidTransform([0.0, 0.0, (k + 0.5) * trunk]) for k in range(TRUNK_SEGMENTS)),
             RigidTransform([0.0, 0.0, EYE_HEIGHT]),
             _limb(left, 0.0, UPPER_ARM),
             _limb(left_elbow, 0.0, FOREARM),
