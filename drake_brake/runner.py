@@ -22,6 +22,7 @@ from drake_brake.errors import DrakeBrakeError
 from drake_brake.motion import joint_names
 from drake_brake.recording_hud import with_hud
 from drake_brake.scenario import Scenario
+from drake_brake.separation import format_separation, separation_summary
 
 
 @dataclasses.dataclass
@@ -54,6 +55,8 @@ class RunResult:
     unmonitored_bodies: list[str] = dataclasses.field(default_factory=list)
     # {system: {"count", "first"}}: failures the safety layer's fail-safes acted on.
     safety_failures: dict = dataclasses.field(default_factory=dict)
+    # {"separation": {...}} with moving obstacles: the ISO/TS 15066 terms (separation.py).
+    separation: dict = dataclasses.field(default_factory=dict)
 
 
 def _log(logger, context) -> tuple[np.ndarray, np.ndarray]:
@@ -253,8 +256,22 @@ def collect(scenario: Scenario, h: Handles, context, *, wall_time: float) -> Run
         unmonitored_bodies=unmonitored_bodies(h.clearance),
         safety_failures=safety_failures(h),
     )
+    result.separation = _separation(result, h)
     result.summary = summarize(result)
     return result
+
+
+def _separation(r: RunResult, h: Handles) -> dict:
+    braking = (r.stop_time - r.trigger_time) if r.stop_time is not None else 0.0
+    return separation_summary(
+        r.scenario,
+        t=r.t,
+        ee=r.ee,
+        distance=r.distance,
+        trigger_time=r.trigger_time,
+        stop_time=r.stop_time,
+        noise_margin=h.trigger.noise_margin(braking) if h.trigger is not None else 0.0,
+    )
 
 
 def true_distances(h: Handles, t: np.ndarray, q: np.ndarray) -> np.ndarray:
@@ -355,6 +372,7 @@ def summarize(r: RunResult) -> dict:
         **_io_summary(s),
     }
     summary.update(_drift_after_rest(r))
+    summary.update(r.separation)
     summary["safety_failures"] = dict(r.safety_failures)
     if r.trigger_time is not None and np.any(r.fired > 0.5):
         i = int(np.argmax(r.fired > 0.5))  # the d̂ that fired the trigger
@@ -550,6 +568,7 @@ def format_summary(summary: dict) -> str:
             f"actuation: latency {actuation['latency_ticks']} "
             f"ticks (compensated {actuation['assumed_latency_ticks']})"
         )
+    lines.extend(format_separation(summary))
     lines.extend(_warnings(summary))
     if summary.get("recording"):
         size = summary.get("recording_bytes")

@@ -93,7 +93,7 @@ class ObstacleMotion:
         if self.profile == "linear":
             return PiecewisePolynomial.FirstOrderHold(times, points.T)
         profile = minimum_jerk_trajectory(
-            initial=points[0], waypoints=points[1:], durations=np.diff(times)
+            initial=points[0], waypoints=list(points[1:]), durations=list(np.diff(times))
         )
         profile.shiftRight(times[0])
         return profile

@@ -249,8 +249,10 @@ class PredictionVisualizer(LeafSystem):
         return self._publish(context)
 
     def _draw_shell(self) -> None:
-        """The obstacles grown by ε, once: they are fixed in the world (scene/world.py)."""
+        """The obstacles grown by ε, once: the fixed ones (scene/world.py; a moving obstacle's
+        shell would stay where it was at t = 0, so it has none)."""
         inspector = self.clearance.scene_graph.model_inspector()
+        fixed = self.clearance.plant.get_source_id()
         query = self.clearance.scene_graph.get_query_output_port().Eval(
             self.clearance.scene_graph.GetMyContextFromRoot(
                 self.clearance.diagram.CreateDefaultContext()
@@ -259,6 +261,8 @@ class PredictionVisualizer(LeafSystem):
         for k, g in enumerate(
             sorted({p.obstacle for p in self.clearance.pairs}, key=lambda g: g.get_value())
         ):
+            if not inspector.BelongsToSource(g, fixed):
+                continue
             original = inspector.GetShape(g)
             shape = inflated(original, self.threshold, extent=drawn_extent(inspector, g))
             if shape is None:
@@ -290,6 +294,7 @@ class PredictionVisualizer(LeafSystem):
         points = resample(prediction.ee[:end], PATH_SEGMENTS)
         for i in range(PATH_SEGMENTS):
             self._segment(self._path("path", str(i)), points[i], points[i + 1], t)
+        self.clearance.set_time(t)  # moving obstacles: the pair drawn is to where they are now
         d, p_R, p_O = self.closest_pair(prediction.q)
         found = math.isfinite(d)
         m.SetProperty(self._path("closest"), "visible", found, t)
