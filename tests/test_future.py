@@ -1,0 +1,174 @@
+"""The trigger against the future (issue 11): a predicted configuration at t_i is measured
+against the obstacles at t + t_i (`known`) or their reachable set (`bounded`); the bound between
+rows covers the obstacle's motion; in a closed loop an obstacle moving away does not fire it and
+one moving in from outside the static check's reach fires it in time, `bounded` before `known`."""
+
+import math
+
+import numpy as np
+import pytest
+from pydrake.systems.framework import DiagramBuilder
+
+from drake_brake.diagram import make_diagram
+from drake_brake.errors import DrakeBrakeError
+from drake_brake.prediction.base import Prediction
+from drake_brake.robot import DEFAULT_MODEL
+from drake_brake.runner import run
+from drake_brake.scenario import load_scenario
+from drake_brake.scene import Clearance, Sphere, add_world
+from drake_brake.scene.future import FutureClearance
+from drake_brake.scene.obstacle_motion import ObstacleMotion
+from drake_brake.systems.predictor import PredictionResult
+from drake_brake.systems.trigger import BrakingTrigger
+
+UPRIGHT = np.zeros(7)
+SPEED = 0.4  # m/s, the sphere's, along −z: it comes down onto the upright arm
+START = [0.0, 0.0, 1.9]  # m: 0.7 m above the flange's top (≈ 1.2 m high)
+
+
+@pytest.fixture(scope="module")
+def falling():
+    """The upright LWR and a sphere coming down on it at SPEED (constant velocity)."""
+    sphere = Sphere(center=START, radius=0.1, motion=ObstacleMotion(velocity=[0, 0, -SPEED]))
+    builder = DiagramBuilder()
+    w = add_world(
+        builder, model=DEFAULT_MODEL, base_frame="", obstacles=[sphere], robot_pushed=True
+    )
+    clearance = Clearance(
+        diagram=builder.Build(),
+        plant=w.plant,
+        scene_graph=w.scene_graph,
+        robot_instance=w.robot_instance,
+    )
+    return clearance, w.moving.speed_bounds()
+
+
+def at(clearance, q, t):
+    clearance.set_time(t)
+    return clearance.distance(q)
+
+
+def two_rows(t1):
+    """A prediction of two unjoined rows (a break: no motion between them), both upright."""
+    Q = np.stack([UPRIGHT, UPRIGHT])
+    return Prediction(
+        t=np.array([0.0, t1]), q=Q, v=np.zeros_like(Q), stop_time=t1, ee=np.zeros((2, 3)),
+        breaks=(1,),
+    )  # fmt: skip
+
+
+def trigger_d_hat(clearance, future, prediction, now):
+    dut = BrakingTrigger(
+        clearance=clearance, threshold=0.05, period=0.001, max_prediction_age=math.inf,
+        future=future,
+    )  # fmt: skip
+    context = dut.CreateDefaultContext()
+    context.SetTime(now)
+    dut.GetInputPort("prediction").FixValue(context, PredictionResult(prediction, "", 0.0, now))
+    return dut.predicted_distance(context)
+
+
+def test_a_row_at_t_i_is_measured_against_the_pose_at_t_plus_t_i(falling):
+    clearance, speeds = falling
+    future = FutureClearance(
+        clearance=clearance, speed_bounds=speeds, mode="known", latency=0.0, reaction_time=0.001
+    )
+    now, t1 = 0.5, 0.8
+    d_now, d_later = at(clearance, UPRIGHT, now), at(clearance, UPRIGHT, now + t1)
+    assert d_now - d_later == pytest.approx(SPEED * t1, abs=1e-9)  # it came down 0.32 m
+    assert trigger_d_hat(clearance, future, two_rows(t1), now) == pytest.approx(d_later, abs=1e-9)
+    # The latency shifts every row: the prediction starts from the state `latency` s ahead.
+    ahead = FutureClearance(
+        clearance=clearance, speed_bounds=speeds, mode="known", latency=0.1, reaction_time=0.101
+    )
+    d = ahead.min_over_motion(*_rows(two_rows(t1)), now=now)[0]
+    assert d == pytest.approx(at(clearance, UPRIGHT, now + 0.1 + t1), abs=1e-9)
+
+
+def _rows(p):
+    return p.q, p.v, p.t, p.breaks
+
+
+def test_bounded_grows_the_obstacle_by_its_reach(falling):
+    clearance, speeds = falling
+    future = FutureClearance(
+        clearance=clearance, speed_bounds=speeds, mode="bounded", latency=0.0, reaction_time=0.003
+    )
+    now, t1 = 0.5, 0.8
+    d_now = at(clearance, UPRIGHT, now)
+    expected = d_now - SPEED * (t1 + 0.003)
+    assert trigger_d_hat(clearance, future, two_rows(t1), now) == pytest.approx(expected, abs=1e-9)
+
+
+def test_between_rows_the_obstacle_motion_is_subtracted(falling):
+    clearance, speeds = falling
+    future = FutureClearance(
+        clearance=clearance, speed_bounds=speeds, mode="known", latency=0.0, reaction_time=0.001
+    )
+    p = two_rows(0.8)
+    joined = (p.q, p.v, p.t, ())
+    now = 0.5
+    d0, d1 = at(clearance, UPRIGHT, now), at(clearance, UPRIGHT, now + 0.8)
+    # The arm does not move (L = 0); the sphere comes 0.32 m closer: the segment's bound is
+    # (d0 + d1 − v·Δt)/2 = d1 exactly for a straight approach at v: conservative, not optimistic.
+    assert future.min_over_motion(*joined, now=now)[0] == pytest.approx(
+        min(d1, 0.5 * (d0 + d1 - SPEED * 0.8)), abs=1e-9
+    )
+    with pytest.raises(DrakeBrakeError, match="moving_mode: unknown 'psychic'"):
+        FutureClearance(
+            clearance=clearance, speed_bounds=speeds, mode="psychic", latency=0, reaction_time=0
+        )
+
+
+# --- closed loop: the sphere scenario's arm and a sphere that moves ------------------------
+
+# The sphere scenario's sphere, arriving at its place (−0.4, 0, 0.7) m at 0.75 s from 0.9 m
+# along −y at 1.2 m/s (linear profile), or leaving it along −y from t = 0.
+ARRIVING = (
+    "scene: {moving_mode: %s, obstacles: [!Sphere {center: [-0.4, 0.0, 0.7], radius: 0.1, "
+    "motion: {times: [0.0, 0.75], offsets: [[0, -0.9, 0], [0, 0, 0]], profile: linear}}]}\n"
+    "duration: 1.2"
+)
+LEAVING = (
+    "scene: {obstacles: [!Sphere {center: [-0.4, 0.0, 0.7], radius: 0.1, "
+    "motion: {velocity: [0, -1.2, 0]}}]}\nduration: 1.2"
+)
+
+
+def test_an_obstacle_moving_away_does_not_fire():
+    result = run(load_scenario("sphere", override=LEAVING))
+    assert not result.summary["braked"]
+    assert not result.summary["collided"]
+
+
+@pytest.fixture(scope="module")
+def arriving():
+    return {
+        mode: run(load_scenario("sphere", override=ARRIVING % mode))
+        for mode in ("known", "bounded")
+    }
+
+
+def test_an_obstacle_moving_in_fires_in_time_in_both_modes_bounded_first(arriving):
+    known, bounded = arriving["known"].summary, arriving["bounded"].summary
+    for s in (known, bounded):
+        assert s["braked"] and not s["collided"]
+        assert s["min_distance_m"] > 0.0
+    assert bounded["trigger_time_s"] < known["trigger_time_s"]
+    assert bounded["min_distance_m"] > known["min_distance_m"]
+    # ε kept against the trajectory known (one tick's approach, as for fixed obstacles).
+    assert known["min_distance_m"] == pytest.approx(0.05, abs=3e-3)
+    assert bounded["separation"]["S_p_m"] > 0.0
+
+
+def test_it_came_in_from_outside_the_static_checks_reach(arriving):
+    """At the tick the `known` trigger fired, the same predicted path against the sphere where
+    it was then (the static check) was still clear of ε: a static trigger would not have fired."""
+    s = load_scenario("sphere", override=ARRIVING % "known")
+    r = arriving["known"]
+    k = int(np.searchsorted(r.t, r.trigger_time - 1e-9))
+    _, h = make_diagram(s)
+    prediction = h.predictor.predictor.predict(r.q[k], r.v[k])
+    h.clearance.set_time(r.t[k])
+    static, _ = h.clearance.min_over_motion(prediction.q, prediction.v, prediction.t)
+    assert static > 0.05 + 0.02

@@ -1,0 +1,113 @@
+"""!Person: its parts, and every shape pair it meets the arm with against an independent oracle
+(closed forms for the pairs with a sphere, a convex program for cylinder–cylinder)."""
+
+import math
+
+import numpy as np
+import pytest
+from pydrake.geometry import Cylinder, Sphere
+from pydrake.systems.framework import DiagramBuilder
+from scipy.optimize import minimize
+
+from drake_brake.robot import DEFAULT_MODEL
+from drake_brake.scene import Clearance, Person, add_world
+from drake_brake.scene.person import SHOULDER_HEIGHT, STATURE
+
+# Arm configurations leaning towards −x, where the person stands.
+CONFIGURATIONS = [
+    np.array([0.0, 0.9, 0.0, -0.5, 0.0, 0.6, 0.0]),
+    np.array([0.3, 1.1, 0.4, -0.9, 0.2, 0.8, 0.0]),
+    np.array([-0.2, 0.6, 0.0, -0.3, 0.0, 0.3, 0.0]),
+]
+
+
+@pytest.fixture(scope="module")
+def person_clearance():
+    person = Person(position=[-0.95, 0.05], heading=0.1, reach_times=[0.0, 1.0], reach_angle=1.0)
+    builder = DiagramBuilder()
+    w = add_world(
+        builder, model=DEFAULT_MODEL, base_frame="", obstacles=[person], robot_pushed=True
+    )
+    clearance = Clearance(
+        diagram=builder.Build(),
+        plant=w.plant,
+        scene_graph=w.scene_graph,
+        robot_instance=w.robot_instance,
+    )
+    return person, clearance
+
+
+def test_its_parts_are_spheres_and_cylinders_of_the_stated_sizes():
+    person = Person(position=[0.0, 0.0])
+    shapes = [s for _, s in person.parts()]
+    assert all(isinstance(s, Sphere | Cylinder) for s in shapes)  # no capsules (Drake 1.51)
+    poses = person.geometry_poses(0.0)
+    head = [X for (n, _), X in zip(person.parts(), poses, strict=True) if n == "_head"][0]
+    assert head.translation()[2] + 0.12 == pytest.approx(STATURE)
+    trunk_top = max(
+        X.translation()[2] + s.length() / 2
+        for (n, s), X in zip(person.parts(), poses, strict=True)
+        if n.startswith("_trunk")
+    )
+    assert trunk_top == pytest.approx(SHOULDER_HEIGHT)
+    assert person.moves() is False and Person(reach_times=[0, 1]).moves()
+
+
+def _inside(shape, offset):
+    """SLSQP inequality constraints (≥ 0) keeping x[offset:offset + 3] inside the cylinder."""
+    r, h = shape.radius(), 0.5 * shape.length()
+    return [
+        {"type": "ineq", "fun": lambda x: r**2 - x[offset] ** 2 - x[offset + 1] ** 2},
+        {"type": "ineq", "fun": lambda x: h**2 - x[offset + 2] ** 2},
+    ]
+
+
+def oracle(a, X_a, b, X_b) -> float:
+    """The distance between two separated convex solids: for cylinder–cylinder the convex
+    program min |p − q|², p in one, q in the other (SLSQP, as tests/test_scene.py's box oracle);
+    with a sphere, the closed form: the centre's distance to the solid less the radius."""
+    if isinstance(a, Sphere) or isinstance(b, Sphere):
+        sphere, X_s, other, X_o = (a, X_a, b, X_b) if isinstance(a, Sphere) else (b, X_b, a, X_a)
+        p = X_o.inverse() @ X_s.translation()
+        if isinstance(other, Sphere):
+            return float(np.linalg.norm(p)) - sphere.radius() - other.radius()
+        radial = max(math.hypot(p[0], p[1]) - other.radius(), 0.0)
+        axial = max(abs(p[2]) - 0.5 * other.length(), 0.0)
+        return math.hypot(radial, axial) - sphere.radius()
+    Ra, pa = X_a.rotation().matrix(), X_a.translation()
+    Rb, pb = X_b.rotation().matrix(), X_b.translation()
+
+    def squared(x):
+        gap = Ra @ x[:3] + pa - Rb @ x[3:] - pb
+        return float(gap @ gap)
+
+    constraints = _inside(a, 0) + _inside(b, 3)
+    starts = [np.zeros(6), np.concatenate([Ra.T @ (pb - pa), Rb.T @ (pa - pb)]) * 0.1]
+    return min(
+        math.sqrt(minimize(squared, x0, constraints=constraints, method="SLSQP", tol=1e-14).fun)
+        for x0 in starts
+    )
+
+
+def test_every_pair_with_the_arm_matches_the_oracle(person_clearance):
+    person, clearance = person_clearance
+    inspector = clearance.scene_graph.model_inspector()
+    checked = set()
+    for t in (0.0, 0.5, 1.0):
+        clearance.set_time(t)
+        query = clearance.scene_graph.get_query_output_port().Eval(
+            clearance.scene_graph.GetMyContextFromRoot(clearance._context)
+        )
+        for q in CONFIGURATIONS:
+            for pair, d in clearance.pair_distances(q).items():
+                if not 0.0 < d < 0.4:  # the near, separated pairs: where the trigger decides
+                    continue
+                a, b = inspector.GetShape(pair.robot), inspector.GetShape(pair.obstacle)
+                X_a, X_b = query.GetPoseInWorld(pair.robot), query.GetPoseInWorld(pair.obstacle)
+                assert d == pytest.approx(oracle(a, X_a, b, X_b), abs=2e-6), (
+                    inspector.GetName(pair.robot),
+                    inspector.GetName(pair.obstacle),
+                )
+                checked.add((type(a).__name__, type(b).__name__))
+    # The arm's cylinders and spheres against the person's cylinders and spheres.
+    assert {("Cylinder", "Cylinder"), ("Sphere", "Cylinder"), ("Cylinder", "Sphere")} <= checked
