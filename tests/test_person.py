@@ -111,3 +111,37 @@ def test_every_pair_with_the_arm_matches_the_oracle(person_clearance):
                 checked.add((type(a).__name__, type(b).__name__))
     # The arm's cylinders and spheres against the person's cylinders and spheres.
     assert {("Cylinder", "Cylinder"), ("Sphere", "Cylinder"), ("Cylinder", "Sphere")} <= checked
+
+
+def _support(n, X, shape):
+    """The solid cylinder's support function h(n) = max over its points of p·n, for rows n."""
+    u = X.rotation().matrix()[:, 2]
+    un = n @ u
+    radial = np.sqrt(np.maximum(1.0 - un**2, 0.0))
+    return n @ X.translation() + 0.5 * shape.length() * np.abs(un) + shape.radius() * radial
+
+
+def test_a_penetration_depth_matches_the_support_functions(person_clearance):
+    """Two cylinders overlapping (an unguarded arm through the person): coal's depth against
+    min over directions n of h_B(n) + h_A(−n), the least translation separating them
+    (200 000 directions: the oracle over-estimates by at most ~1e-4 m)."""
+    _, clearance = person_clearance
+    inspector = clearance.scene_graph.model_inspector()
+    k = np.arange(200_000) + 0.5
+    phi, theta = np.arccos(1 - 2 * k / len(k)), np.pi * (1 + 5**0.5) * k
+    n = np.stack([np.cos(theta) * np.sin(phi), np.sin(theta) * np.sin(phi), np.cos(phi)], 1)
+    found = 0
+    clearance.set_time(1.0)
+    query = clearance.scene_graph.get_query_output_port().Eval(
+        clearance.scene_graph.GetMyContextFromRoot(clearance._context)
+    )
+    for q in (np.array([0.0, 1.2, 0.0, -0.2, 0.0, 0.3, 0.0]), np.array([0.1, 1.3, 0, 0, 0, 0, 0])):
+        for pair, d in clearance.pair_distances(q).items():
+            a, b = inspector.GetShape(pair.robot), inspector.GetShape(pair.obstacle)
+            if d >= -0.005 or not (isinstance(a, Cylinder) and isinstance(b, Cylinder)):
+                continue
+            X_a, X_b = query.GetPoseInWorld(pair.robot), query.GetPoseInWorld(pair.obstacle)
+            depth = np.min(_support(-n, X_a, a) + _support(n, X_b, b))
+            assert -d == pytest.approx(depth, abs=3e-4)
+            found += 1
+    assert found >= 2

@@ -74,8 +74,9 @@ def distance_request() -> coal.DistanceRequest:
     return request
 
 
-# For a penetration EPA fails to converge on at 1e-9 m (it returns -DBL_MAX; seen on a
-# cylinder–cylinder pair 10 mm deep): its depth to 1e-6 m. Only penetrations: a brake anyway.
+# Penetrations are measured with EPA at 1e-6 m: at 1e-9 coal's EPA returned -DBL_MAX, or a
+# depth ten times too deep (0.434 m for 0.044 m: a support-function oracle and coal at 1e-7 m
+# agree, tests/test_person.py) on cylinder–cylinder pairs. Only the depth: a brake anyway.
 _LOOSE_EPA = distance_request()
 _LOOSE_EPA.epa_tolerance = 1e-6
 
@@ -447,7 +448,7 @@ class Clearance:
         X = coal.Transform3s(X_WR.rotation().matrix(), X_WR.translation())
         args = (pair.robot_shape, X, pair.obstacle_shape, pair.obstacle_tf)
         d = coal.distance(*args, self._coal_request, coal.DistanceResult())
-        if d < -1e300:  # EPA gave up on a penetration at 1e-9 m (seen cylinder–cylinder)
+        if d < 0.0:  # a penetration: EPA at 1e-6 m (at 1e-9 it may fail, _LOOSE_EPA)
             d = coal.distance(*args, _LOOSE_EPA, coal.DistanceResult())
         return d
 
