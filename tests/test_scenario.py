@@ -96,7 +96,7 @@ def test_round_trip_through_yaml():
         ),
         (
             "scene: {obstacles: [!Sphere {center: [0, 0, 0], radius: 0.1, colour: red}]}",
-            r"scene\.obstacles\[0\]\.colour: unknown key; allowed: name, center, radius",
+            r"scene\.obstacles\[0\]\.colour: unknown key; allowed: name, motion, center, radius",
         ),
         (
             "scene: {obstacles: [!Cone {radius: 0.1}]}",
@@ -104,7 +104,7 @@ def test_round_trip_through_yaml():
         ),
         (
             "scene: {obstacles: [{radius: 0.1, size: [1, 1, 1]}]}",  # untagged: a Sphere
-            r"scene\.obstacles\[0\]\.size: unknown key; allowed: name, center, radius",
+            r"scene\.obstacles\[0\]\.size: unknown key; allowed: name, motion, center, radius",
         ),
         (
             "scene: {obstacles: [!Sphere {radius: -0.1}]}",

@@ -540,14 +540,16 @@ class Clearance:
             X_WR = query_object.GetPoseInWorld(c.robot)
             c = c.at(query_object)
             result = coal.DistanceResult()
-            d = coal.distance(
+            args = (
                 c.robot_shape,
                 coal.Transform3s(X_WR.rotation().matrix(), X_WR.translation()),
                 c.obstacle_shape,
                 c.obstacle_tf,
-                self._coal_request,
-                result,
             )
+            d = coal.distance(*args, self._coal_request, result)
+            if d < 0.0:  # as _coal_distance: a penetration's depth with EPA at 1e-6 m
+                result = coal.DistanceResult()
+                d = coal.distance(*args, _LOOSE_EPA, result)
             if d < best[0]:
                 best = (d, np.array(result.getNearestPoint1()), np.array(result.getNearestPoint2()))
         return float(best[0]), np.asarray(best[1], float), np.asarray(best[2], float)
