@@ -25,7 +25,7 @@ import dataclasses
 import math
 
 import numpy as np
-from matplotlib.patches import Circle
+from matplotlib.patches import Circle, Rectangle
 from pydrake.geometry import Cylinder, Sphere
 from pydrake.math import RigidTransform, RollPitchYaw
 
@@ -164,7 +164,22 @@ class Person(Obstacle):
         return max(walk, reach) if start >= walking_until else walk + reach
 
     def draw(self, ax, axes, *, center, reach) -> None:
+        """The trunk where the person starts and where their walk ends (waypoints), fainter."""
         i, j = axes
-        for X_WG in self.geometry_poses(0.0)[:1]:
-            p = X_WG.translation()
-            ax.add_patch(Circle((p[i], p[j]), TRUNK_RADIUS, **PLOT_STYLE))
+        times = [0.0]
+        if self.motion is not None and self.motion.times:
+            times.append(self.motion.times[-1])
+        for k, t in enumerate(times):
+            p = self.geometry_poses(t)[0].translation()
+            style = dict(PLOT_STYLE, alpha=PLOT_STYLE["alpha"] * (0.5 if k == 0 else 1.0))
+            if 2 not in axes:  # seen from above: the trunk's circle
+                ax.add_patch(Circle((p[i], p[j]), TRUNK_RADIUS, **style))
+                continue
+            h = 0 if j == 2 else 1  # seen from the side: the trunk up to the shoulders
+            lo = [p[i] - TRUNK_RADIUS, 0.0] if h == 0 else [0.0, p[j] - TRUNK_RADIUS]
+            size = (
+                (2 * TRUNK_RADIUS, SHOULDER_HEIGHT)
+                if h == 0
+                else (SHOULDER_HEIGHT, 2 * TRUNK_RADIUS)
+            )
+            ax.add_patch(Rectangle(lo, *size, **style))
