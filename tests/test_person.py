@@ -145,3 +145,20 @@ def test_a_penetration_depth_matches_the_support_functions(person_clearance):
             assert -d == pytest.approx(depth, abs=3e-4)
             found += 1
     assert found >= 2
+
+
+def test_the_grown_minimum_culls_exactly(person_clearance):
+    """Clearance.min_with_offsets (the bounded mode's row distance, coal pairs culled by their
+    axis segments) against every pair measured, grown by its offset."""
+    _, clearance = person_clearance
+    rng = np.random.default_rng(3)
+    for t in (0.0, 0.6):
+        clearance.set_time(t)
+        for q in [*CONFIGURATIONS, *rng.uniform(-1.5, 1.5, (6, 7))]:
+            pairs = clearance.pair_distances(q)
+            grown = {p.obstacle: float(rng.uniform(0.0, 0.3)) for p in pairs}
+            brute = min(d - grown[p.obstacle] for p, d in pairs.items())
+            assert clearance.min_with_offsets(q, grown) == pytest.approx(brute, abs=1e-12)
+            bound = brute + 0.05
+            assert clearance.min_with_offsets(q, grown, bound) == pytest.approx(brute, abs=1e-12)
+            assert clearance.min_with_offsets(q, grown, brute - 0.01) >= brute - 0.01

@@ -53,6 +53,7 @@ from pydrake.multibody.tree import ModelInstanceIndex
 from pydrake.systems.framework import Diagram
 
 from drake_brake.errors import DrakeBrakeError
+from drake_brake.scene.segments import axis_of, segment_distances
 
 # Drake shapes coal measures, as coal geometry (full lengths, like Drake's).
 _COAL_SHAPES = {
@@ -479,16 +480,36 @@ class Clearance:
         return best
 
     def _coal_min_with_offsets(self, query_object, offsets: dict, best: float, bound: float):
-        """min_with_offsets over the coal pairs: every pair's bounding-sphere lower bound at
-        once (each geometry posed once), coal asked only where it may be below the best."""
+        """min_with_offsets over the coal pairs: every pair's lower bound at once (its shapes'
+        axis segments less their radii, segments.py; each geometry posed once), coal asked only
+        where it may be below the best, closest bound first."""
         pairs = self._coal_pairs
-        ids = {g for c in pairs for g in (c.robot, c.obstacle)}
-        where = {g: query_object.GetPoseInWorld(g).translation() for g in ids}
+        if getattr(self, "_coal_axes", None) is None:  # (half length, radius) per side, once
+            inspector = self.scene_graph.model_inspector()
+            self._coal_axes = np.array(
+                [
+                    (*axis_of(inspector.GetShape(c.robot), c.robot_radius),
+                     *axis_of(inspector.GetShape(c.obstacle), c.obstacle_radius))
+                    for c in pairs
+                ]
+            )  # fmt: skip
+        poses = {
+            g: query_object.GetPoseInWorld(g)
+            for g in {x for c in pairs for x in (c.robot, c.obstacle)}
+        }
+        ends = []
+        for c in pairs:
+            for g in (c.robot, c.obstacle):
+                X = poses[g]
+                ends.append((X.translation(), X.rotation().col(2)))
+        centre = np.array([e[0] for e in ends]).reshape(len(pairs), 2, 3)
+        axis = np.array([e[1] for e in ends]).reshape(len(pairs), 2, 3)
+        h_a, r_a, h_b, r_b = self._coal_axes.T
+        a0, a1 = centre[:, 0] - axis[:, 0] * h_a[:, None], centre[:, 0] + axis[:, 0] * h_a[:, None]
+        b0, b1 = centre[:, 1] - axis[:, 1] * h_b[:, None], centre[:, 1] + axis[:, 1] * h_b[:, None]
         offset = np.array([offsets.get(c.obstacle, 0.0) for c in pairs])
-        radii = np.array([c.robot_radius + c.obstacle_radius for c in pairs])
-        gap = np.array([where[c.robot] - where[c.obstacle] for c in pairs])
         with np.errstate(invalid="ignore"):  # a half-space's inf radius: bounded per pair
-            lower = np.linalg.norm(gap, axis=1) - radii - offset
+            lower = segment_distances(a0, a1, b0, b1) - r_a - r_b - offset
         for k in np.argsort(lower):
             if not lower[k] < min(best, bound):
                 if math.isfinite(lower[k]):

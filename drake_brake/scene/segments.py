@@ -1,0 +1,48 @@
+"""Lower bounds on shape distances from their axes: a cylinder (or capsule) of radius r lies
+within r of its axis segment, so the distance between two such shapes is at least the distance
+between their axis segments less both radii (any other bounded shape: its origin and bounding
+radius, a segment of length 0). Used to cull pairs before coal measures them exactly."""
+
+from __future__ import annotations
+
+import numpy as np
+from pydrake.geometry import Capsule, Cylinder
+
+_EPS = 1e-12
+
+
+def axis_of(shape, bounding: float) -> tuple[float, float]:
+    """(half length along the shape's z, radius about that segment), m."""
+    if isinstance(shape, Cylinder | Capsule):
+        return 0.5 * shape.length(), shape.radius()
+    return 0.0, bounding
+
+
+def segment_distances(p1, q1, p2, q2) -> np.ndarray:
+    """(N,) distances between the segments [p1, q1] and [p2, q2] (rows of (N, 3) arrays),
+    degenerate segments (points) included: Ericson, Real-Time Collision Detection §5.1.9,
+    vectorised."""
+    d1, d2, r = q1 - p1, q2 - p2, p1 - p2
+    a, e = np.einsum("ij,ij->i", d1, d1), np.einsum("ij,ij->i", d2, d2)
+    b, c, f = (np.einsum("ij,ij->i", x, y) for x, y in ((d1, d2), (d1, r), (d2, r)))
+    denom = a * e - b * b
+    safe_a, safe_e = np.where(a > _EPS, a, 1.0), np.where(e > _EPS, e, 1.0)
+    s = np.where(
+        denom > _EPS * np.maximum(a * e, 1.0),
+        (b * f - c * e) / np.where(denom > 0, denom, 1.0),
+        0.0,
+    )
+    s = np.clip(s, 0.0, 1.0)
+    t = (b * s + f) / safe_e
+    # t outside [0, 1]: clamp it and recompute s for the clamped t.
+    low, high = t < 0.0, t > 1.0
+    s = np.where(low, np.clip(-c / safe_a, 0.0, 1.0), s)
+    s = np.where(high, np.clip((b - c) / safe_a, 0.0, 1.0), s)
+    t = np.clip(t, 0.0, 1.0)
+    # Degenerate segments: a point has s = 0 (or t = 0).
+    s = np.where(a <= _EPS, 0.0, s)
+    t = np.where(e <= _EPS, np.where(a <= _EPS, 0.0, t), t)
+    t = np.where((a <= _EPS) & (e > _EPS), np.clip(f / safe_e, 0.0, 1.0), t)
+    s = np.where((e <= _EPS) & (a > _EPS), np.clip(-c / safe_a, 0.0, 1.0), s)
+    gap = (p1 + d1 * s[:, None]) - (p2 + d2 * t[:, None])
+    return np.linalg.norm(gap, axis=1)
