@@ -262,14 +262,17 @@ def collect(scenario: Scenario, h: Handles, context, *, wall_time: float) -> Run
 
 
 def _separation(r: RunResult, h: Handles) -> dict:
-    braking = (r.stop_time - r.trigger_time) if r.stop_time is not None else 0.0
+    # The stop: at rest, or held (with noise the held arm dithers above rest_velocity).
+    stops = [x for x in (r.stop_time, r.hold_time) if x is not None]
+    stop = min(stops) if stops else None
+    braking = (stop - r.trigger_time) if stop is not None else 0.0
     return separation_summary(
         r.scenario,
         t=r.t,
         ee=r.ee,
         distance=r.distance,
         trigger_time=r.trigger_time,
-        stop_time=r.stop_time,
+        stop_time=stop,
         noise_margin=h.trigger.noise_margin(braking) if h.trigger is not None else 0.0,
     )
 
