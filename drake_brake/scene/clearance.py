@@ -25,6 +25,7 @@ lengths (`joint_path_lengths`); the argument and its assumptions are in its docs
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -52,6 +53,7 @@ from pydrake.multibody.tree import ModelInstanceIndex
 from pydrake.systems.framework import Diagram
 
 from drake_brake.errors import DrakeBrakeError
+from drake_brake.scene.segments import axis_of, segment_distances
 
 # Drake shapes coal measures, as coal geometry (full lengths, like Drake's).
 _COAL_SHAPES = {
@@ -71,6 +73,13 @@ def distance_request() -> coal.DistanceRequest:
     request.gjk_tolerance = 1e-9
     request.epa_tolerance = 1e-9
     return request
+
+
+# Penetrations are measured with EPA at 1e-6 m: at 1e-9 coal's EPA returned -DBL_MAX, or a
+# depth ten times too deep (0.434 m for 0.044 m: a support-function oracle and coal at 1e-7 m
+# agree, tests/test_person.py) on cylinder–cylinder pairs. Only the depth: a brake anyway.
+_LOOSE_EPA = distance_request()
+_LOOSE_EPA.epa_tolerance = 1e-6
 
 
 def bounding_radius(shape) -> float:
@@ -109,17 +118,28 @@ class _CoalPair:
     obstacle_shape: object
     robot_radius: float  # m, the robot shape's bounding radius
     obstacle_radius: float  # m, the obstacle's (inf for a half-space)
-    # The obstacle's pose, fixed (world.py refuses obstacles that move with anything): in world,
-    # and as coal wants it.
+    # The obstacle's pose: in world, and as coal wants it; fixed unless `moving` (then the pose
+    # at the context's time is read at every query, _coal_distance).
     X_WO: object
     obstacle_tf: object
+    moving: bool = False
 
-    def lower_bound(self, p_WR: np.ndarray) -> float:
+    def at(self, query_object) -> _CoalPair:
+        """This pair with a moving obstacle's pose at the query's time (itself when fixed)."""
+        if not self.moving:
+            return self
+        X_WO = query_object.GetPoseInWorld(self.obstacle)
+        tf = coal.Transform3s(X_WO.rotation().matrix(), X_WO.translation())
+        return dataclasses.replace(self, X_WO=X_WO, obstacle_tf=tf)
+
+    def lower_bound(self, p_WR: np.ndarray, X_WO=None) -> float:
         """A distance the pair cannot be closer than, from the robot shape's origin p_WR alone:
-        its bounding sphere against the obstacle's (or, for a half-space, against the plane)."""
-        p_OR = p_WR - self.X_WO.translation()
+        its bounding sphere against the obstacle's (or, for a half-space, against the plane);
+        X_WO: the obstacle's pose, when not self.X_WO (moving)."""
+        X_WO = self.X_WO if X_WO is None else X_WO
+        p_OR = p_WR - X_WO.translation()
         if math.isinf(self.obstacle_radius):  # a half-space: z ≤ 0 in its frame
-            return float(self.X_WO.rotation().col(2) @ p_OR) - self.robot_radius
+            return float(X_WO.rotation().col(2) @ p_OR) - self.robot_radius
         return float(np.linalg.norm(p_OR)) - self.robot_radius - self.obstacle_radius
 
 
@@ -295,15 +315,26 @@ class Clearance:
         self._query_port = scene_graph.get_query_output_port()
         inspector = scene_graph.model_inspector()
         self.pairs = self._find_pairs(inspector, self._robot_bodies(bodies))
+        # Obstacles on the plant's bodies are fixed (world.py); any other frame may move.
+        source = plant.get_source_id()
+        self._anchored = {
+            g for g in inspector.GetAllGeometryIds() if inspector.BelongsToSource(g, source)
+        }
         self._coal_pairs = self._make_coal_pairs(inspector)
         coal_ids = {(c.robot, c.obstacle) for c in self._coal_pairs}
         self._drake_pairs = [p for p in self.pairs if (p.robot, p.obstacle) not in coal_ids]
+        self._drake_robot_ids = {p.robot for p in self._drake_pairs}
         self._coal_request = distance_request()
         self._keep_only_pairs()
         self._check_supported(inspector)
         monitored = sorted({p.robot for p in self.pairs}, key=lambda g: g.get_value())
         # m per rad of joint path: see lever_arms and min_over_motion.
         self.lever_arms = lever_arms(plant, robot_instance, inspector, monitored)
+
+    def set_time(self, t: float) -> None:
+        """Poses moving obstacles (scene/world.py's ObstaclePoses) at time t, s, for the queries
+        that follow; fixed obstacles do not depend on it."""
+        self._context.SetTime(t)
 
     def _robot_bodies(self, bodies: Sequence[str] | None) -> list:
         plant, instance = self.plant, self.robot_instance
@@ -354,6 +385,7 @@ class Clearance:
                         bounding_radius(b),
                         X_WO,
                         coal.Transform3s(X_WO.rotation().matrix(), X_WO.translation()),
+                        p.obstacle not in self._anchored,
                     )
                 )
         return coal_pairs
@@ -410,16 +442,83 @@ class Clearance:
     def _coal_distance(self, query_object, pair: _CoalPair, limit: float = math.inf) -> float:
         """coal's signed distance of one pair (inf when its lower bound is ≥ limit)."""
         X_WR = query_object.GetPoseInWorld(pair.robot)
-        if pair.lower_bound(X_WR.translation()) >= limit:
+        X_WO = query_object.GetPoseInWorld(pair.obstacle) if pair.moving else None
+        if pair.lower_bound(X_WR.translation(), X_WO) >= limit:
             return math.inf
-        return coal.distance(
-            pair.robot_shape,
-            coal.Transform3s(X_WR.rotation().matrix(), X_WR.translation()),
-            pair.obstacle_shape,
-            pair.obstacle_tf,
-            self._coal_request,
-            coal.DistanceResult(),
-        )
+        pair = pair.at(query_object)
+        X = coal.Transform3s(X_WR.rotation().matrix(), X_WR.translation())
+        args = (pair.robot_shape, X, pair.obstacle_shape, pair.obstacle_tf)
+        d = coal.distance(*args, self._coal_request, coal.DistanceResult())
+        if d < 0.0:  # a penetration: EPA at 1e-6 m (at 1e-9 it may fail, _LOOSE_EPA)
+            d = coal.distance(*args, _LOOSE_EPA, coal.DistanceResult())
+        return d
+
+    def min_with_offsets(self, q, offsets: dict, bound: float = math.inf) -> float:
+        """min over the pairs at robot positions q (n,) of (distance − offsets[obstacle]), m:
+        each obstacle geometry grown by its offset (≥ 0; 0 where absent; scene/future.py's
+        bounded mode), counting only what is below `bound` (inf if nothing is). NaN kept (q not
+        finite gives NaN)."""
+        q = np.asarray(q, dtype=float)
+        if not np.all(np.isfinite(q)):
+            return math.nan
+        self.plant.SetPositions(self._plant_context, self.robot_instance, q)
+        query_object = self._query_port.Eval(self._sg_context)
+        best = math.inf
+        robot = self._drake_robot_ids
+        grown = max(offsets.values(), default=0.0)
+        if self._drake_pairs:
+            pairs = query_object.ComputeSignedDistancePairwiseClosestPoints(
+                max_distance=bound + grown
+            )
+            for r in pairs:
+                obstacle = r.id_B if r.id_A in robot else r.id_A
+                d = r.distance - offsets.get(obstacle, 0.0)
+                if not d >= best:
+                    best = d
+        if self._coal_pairs:
+            best = self._coal_min_with_offsets(query_object, offsets, best, bound)
+        return best
+
+    def _coal_min_with_offsets(self, query_object, offsets: dict, best: float, bound: float):
+        """min_with_offsets over the coal pairs: every pair's lower bound at once (its shapes'
+        axis segments less their radii, segments.py; each geometry posed once), coal asked only
+        where it may be below the best, closest bound first."""
+        pairs = self._coal_pairs
+        if getattr(self, "_coal_axes", None) is None:  # (half length, radius) per side, once
+            inspector = self.scene_graph.model_inspector()
+            self._coal_axes = np.array(
+                [
+                    (*axis_of(inspector.GetShape(c.robot), c.robot_radius),
+                     *axis_of(inspector.GetShape(c.obstacle), c.obstacle_radius))
+                    for c in pairs
+                ]
+            )  # fmt: skip
+        poses = {
+            g: query_object.GetPoseInWorld(g)
+            for g in {x for c in pairs for x in (c.robot, c.obstacle)}
+        }
+        ends = []
+        for c in pairs:
+            for g in (c.robot, c.obstacle):
+                X = poses[g]
+                ends.append((X.translation(), X.rotation().col(2)))
+        centre = np.array([e[0] for e in ends]).reshape(len(pairs), 2, 3)
+        axis = np.array([e[1] for e in ends]).reshape(len(pairs), 2, 3)
+        h_a, r_a, h_b, r_b = self._coal_axes.T
+        a0, a1 = centre[:, 0] - axis[:, 0] * h_a[:, None], centre[:, 0] + axis[:, 0] * h_a[:, None]
+        b0, b1 = centre[:, 1] - axis[:, 1] * h_b[:, None], centre[:, 1] + axis[:, 1] * h_b[:, None]
+        offset = np.array([offsets.get(c.obstacle, 0.0) for c in pairs])
+        with np.errstate(invalid="ignore"):  # a half-space's inf radius: bounded per pair
+            lower = segment_distances(a0, a1, b0, b1) - r_a - r_b - offset
+        for k in np.argsort(lower):
+            if not lower[k] < min(best, bound):
+                if math.isfinite(lower[k]):
+                    break  # sorted: no later pair can be closer
+                continue
+            d = self._coal_distance(query_object, pairs[k], min(best, bound) + offset[k])
+            if not d - offset[k] >= best:
+                best = d - offset[k]
+        return best
 
     def pair_distances(self, q) -> dict[GeometryPair, float]:
         """Every pair's signed distance at robot positions q (n,), m (for tests and reports)."""
@@ -460,15 +559,18 @@ class Clearance:
                 best = (r.distance, *((p_A, p_B) if r.id_A == p.robot else (p_B, p_A)))
         for c in self._coal_pairs:
             X_WR = query_object.GetPoseInWorld(c.robot)
+            c = c.at(query_object)
             result = coal.DistanceResult()
-            d = coal.distance(
+            args = (
                 c.robot_shape,
                 coal.Transform3s(X_WR.rotation().matrix(), X_WR.translation()),
                 c.obstacle_shape,
                 c.obstacle_tf,
-                self._coal_request,
-                result,
             )
+            d = coal.distance(*args, self._coal_request, result)
+            if d < 0.0:  # as _coal_distance: a penetration's depth with EPA at 1e-6 m
+                result = coal.DistanceResult()
+                d = coal.distance(*args, _LOOSE_EPA, result)
             if d < best[0]:
                 best = (d, np.array(result.getNearestPoint1()), np.array(result.getNearestPoint2()))
         return float(best[0]), np.asarray(best[1], float), np.asarray(best[2], float)
