@@ -1,75 +1,187 @@
-"""Per-tick latency of the safety path on the shipped scenarios: predict + distance check.
+"""Per-tick latency of the safety path on the shipped scenarios, and what part of it is overhead.
 
-    python benchmarks/latency.py [--scenarios sphere,sphere_constant,sphere_fast,plane] [--every 10]
-                                 [--repeats 3] [--json PATH]
+    python benchmarks/latency.py [--scenarios sphere,sphere_constant,sphere_fast,sphere_real,plane]
+                                 [--every 10] [--repeats 3] [--json PATH]
 
-Each scenario is run once (drake_brake.runner.run) to get the states the arm really passes
-through before the trigger fires; at every --every-th tick of that stretch the scenario's own
-predictor and Clearance (as built by make_diagram) are timed: the prediction, the trigger's
-distance bound over the predicted path (Clearance.min_over_motion, as the trigger calls it),
-and the two together (what the 1 kHz tick must fit in 1 ms).
-Wall clock medians and p99 over all timed calls, repeated --repeats times per state. The
-scenario's real-time factor (simulated s per wall s) comes from the same run.
+Each scenario is run once (drake_brake.runner.run, no recording) for the states the arm really
+passes through before the trigger fires, and for the whole run's real-time factor (simulated s
+per wall s). At every --every-th tick of that stretch the tick of the scenario's own diagram is
+timed, --repeats times: BrakingTrajectoryPredictor.predict (the prediction, frozen as the
+diagram holds it) and BrakingTrigger.bound (d̂ over the predicted path, as the trigger computes
+it); their sum is what the 1 kHz tick must fit in the control period.
+
+The kernel of the same tick: once per state, the calls the tick made are recorded, K model
+evaluations (Dynamics.terms: positions and velocities set, mass matrix, bias term, gravity) with
+the eigendecompositions of M it made (dynamics.decouple), and S distance configurations
+(Clearance._min_at: positions set, SceneGraph's query object, its pairwise signed distances with
+the tick's max_distance, coal's distance of every coal pair); those bare pydrake, LAPACK and
+coal calls are then replayed and timed in the same process. overhead = tick / kernel, per state
+(median of its repeats each), so the figure is about the code, not the machine's speed.
+
+Overruns: timed ticks longer than the control period.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 import time
 from pathlib import Path
 
+import coal
 import numpy as np
 
+import drake_brake.dynamics as dynamics
 from drake_brake.diagram import make_diagram
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.runner import run
 from drake_brake.scenario import load_scenario
+from drake_brake.scene.clearance import Clearance
 
 DEFAULT_JSON = Path(__file__).resolve().parent / "results" / "latency.json"
+DEFAULT_SCENARIOS = "sphere,sphere_constant,sphere_fast,sphere_real,plane"
+
+
+class Recorder:
+    """Records, while active, the kernel calls a tick makes: (plant, q, v) per model
+    evaluation, M per eigendecomposition, (clearance, q, bound) per distance configuration."""
+
+    def __init__(self):
+        self.models, self.eighs, self.distances = [], [], []
+
+    def __enter__(self):
+        terms, eigh, min_at = dynamics.Dynamics.terms, dynamics._eigh, Clearance._min_at
+        self._saved = terms, eigh, min_at
+
+        def rec_terms(dyn, q, v):
+            self.models.append((dyn._plant, dyn._context, np.array(q), np.array(v)))
+            return terms(dyn, q, v)
+
+        def rec_eigh(M):
+            self.eighs.append(np.array(M))
+            return eigh(M)
+
+        def rec_min_at(clearance, q, bound=math.inf):
+            self.distances.append((clearance, np.array(q), bound))
+            return min_at(clearance, q, bound)
+
+        dynamics.Dynamics.terms, dynamics._eigh, Clearance._min_at = rec_terms, rec_eigh, rec_min_at
+        return self
+
+    def __exit__(self, *exc):
+        dynamics.Dynamics.terms, dynamics._eigh, Clearance._min_at = self._saved
+
+
+def kernel_time(rec: Recorder) -> float:
+    """s: the recorded calls replayed as bare pydrake / LAPACK / coal calls."""
+    start = time.perf_counter()
+    for plant, context, q, v in rec.models:
+        plant.SetPositions(context, q)
+        plant.SetVelocities(context, v)
+        plant.CalcMassMatrix(context)
+        plant.CalcBiasTerm(context)
+        plant.CalcGravityGeneralizedForces(context)
+    for M in rec.eighs:
+        dynamics._eigh(M)
+    for c, q, bound in rec.distances:
+        c.plant.SetPositions(c._plant_context, c.robot_instance, q)
+        query = c._query_port.Eval(c._sg_context)
+        if c._drake_pairs:
+            query.ComputeSignedDistancePairwiseClosestPoints(max_distance=bound)
+        for pair in c._coal_pairs:
+            X = query.GetPoseInWorld(pair.robot)
+            coal.distance(
+                pair.robot_shape,
+                coal.Transform3s(X.rotation().matrix(), X.translation()),
+                pair.obstacle_shape,
+                pair.obstacle_tf,
+                c._coal_request,
+                coal.DistanceResult(),
+            )
+    return time.perf_counter() - start
+
+
+def time_tick(predictor, trigger, x) -> tuple[float, float, object]:
+    start = time.perf_counter()
+    result = predictor.predict(x)
+    middle = time.perf_counter()
+    if result.prediction is not None:
+        trigger.bound(result.prediction)
+    return middle - start, time.perf_counter() - middle, result
 
 
 def measure(name: str, every: int, repeats: int) -> dict:
     scenario = load_scenario(name)
     result = run(scenario)
     _, handles = make_diagram(scenario)
-    predictor, clearance = handles.predictor.predictor, handles.clearance
+    predictor, trigger = handles.predictor, handles.trigger
     end = np.searchsorted(result.t, result.trigger_time) if result.trigger_time else len(result.t)
     ticks = range(0, end, every)
-    predict, distance, rows = [], [], []
+    predict, distance, ratio, K, S = [], [], [], [], []
     for k in ticks:
-        for _ in range(repeats):
-            start = time.perf_counter()
-            prediction = predictor.predict(result.q[k], result.v[k])
-            middle = time.perf_counter()
-            clearance.min_over_motion(prediction.q, prediction.v, prediction.t, prediction.breaks)
-            stop = time.perf_counter()
-            predict.append(middle - start)
-            distance.append(stop - middle)
-            rows.append(len(prediction.q))
+        x = np.concatenate([result.q[k], result.v[k]])
+        with Recorder() as rec:
+            time_tick(predictor, trigger, x)
+        times = [time_tick(predictor, trigger, x)[:2] for _ in range(repeats)]
+        kernel = np.median([kernel_time(rec) for _ in range(repeats)])
+        predict += [p for p, _ in times]
+        distance += [d for _, d in times]
+        ratio.append(np.median([p + d for p, d in times]) / kernel)
+        K.append(len(rec.models))
+        S.append(len(rec.distances))
     predict, distance = 1e3 * np.array(predict), 1e3 * np.array(distance)
-    total = predict + distance
+    tick = predict + distance
+    stats = {}
+    for key, x in (("predict", predict), ("distance", distance), ("tick", tick)):
+        stats[f"{key}_ms_median"] = float(np.median(x))
+        stats[f"{key}_ms_p99"] = float(np.percentile(x, 99))
+        stats[f"{key}_ms_max"] = float(np.max(x))
     return {
         "scenario": name,
         "controller": scenario.braking.controller,
         "predictor": scenario.predictor.name,
         "states": len(ticks),
-        "samples_median": float(np.median(rows)),
-        "obstacle_pairs": len(clearance.pairs),
-        "predict_ms_median": float(np.median(predict)),
-        "predict_ms_p99": float(np.percentile(predict, 99)),
-        "distance_ms_median": float(np.median(distance)),
-        "distance_ms_p99": float(np.percentile(distance, 99)),
-        "tick_ms_median": float(np.median(total)),
-        "tick_ms_p99": float(np.percentile(total, 99)),
+        "timed_ticks": int(tick.size),
+        "model_evaluations_median": float(np.median(K)),
+        "distance_configurations_median": float(np.median(S)),
+        **stats,
+        "overruns": int(np.count_nonzero(tick > 1e3 * scenario.control_period)),
+        "overhead_median": float(np.median(ratio)),
+        "overhead_p99": float(np.percentile(ratio, 99)),
         "real_time_factor": result.summary.get("real_time_factor"),
     }
 
 
+def print_table(rows: list[dict]) -> None:
+    print(
+        "wall clock per tick (predict + d̂), ms median / p99 / max; K model evaluations and S "
+        "distance configurations per tick (median); overhead = tick / its bare kernel (median); "
+        "RTF = simulated s per wall s of the whole run"
+    )
+    head = (
+        f"{'scenario':16s} {'predictor':16s} {'K':>4s} {'S':>4s} {'predict ms':>14s} "
+        f"{'distance ms':>14s} {'tick ms (med/p99/max)':>23s} {'overruns':>10s} {'overhead':>8s} "
+        f"{'RTF':>5s}"
+    )
+    print(head)
+    print("-" * len(head))
+    for r in rows:
+        print(
+            f"{r['scenario']:16s} {r['predictor']:16s} {r['model_evaluations_median']:4.0f} "
+            f"{r['distance_configurations_median']:4.0f} "
+            f"{r['predict_ms_median']:6.3f}/{r['predict_ms_p99']:6.3f} "
+            f"{r['distance_ms_median']:6.3f}/{r['distance_ms_p99']:6.3f} "
+            f"{r['tick_ms_median']:6.3f}/{r['tick_ms_p99']:6.3f}/{r['tick_ms_max']:7.3f} "
+            f"{r['overruns']:4d}/{r['timed_ticks']:<5d} {r['overhead_median']:8.2f} "
+            f"{r['real_time_factor']:5.2f}"
+        )
+
+
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--scenarios", default="sphere,sphere_constant,sphere_fast,plane")
+    p.add_argument("--scenarios", default=DEFAULT_SCENARIOS)
     p.add_argument("--every", type=int, default=10, help="time every N-th tick (default 10)")
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--json", type=Path, default=DEFAULT_JSON)
@@ -84,21 +196,7 @@ def main(argv=None) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 2
     rows = [measure(name, args.every, args.repeats) for name in names]
-    head = (
-        f"{'scenario':16s} {'controller':14s} {'predictor':17s} {'states':>6s} {'samples':>7s} "
-        f"{'predict ms':>15s} {'distance ms':>15s} {'tick ms':>15s} {'RTF':>5s}"
-    )
-    print("wall clock per tick, median / p99; RTF = simulated s per wall s of the whole run")
-    print(head)
-    print("-" * len(head))
-    for r in rows:
-        print(
-            f"{r['scenario']:16s} {r['controller']:14s} {r['predictor']:17s} {r['states']:6d} "
-            f"{r['samples_median']:7.0f} "
-            f"{r['predict_ms_median']:7.3f}/{r['predict_ms_p99']:7.3f} "
-            f"{r['distance_ms_median']:7.3f}/{r['distance_ms_p99']:7.3f} "
-            f"{r['tick_ms_median']:7.3f}/{r['tick_ms_p99']:7.3f} {r['real_time_factor']:5.2f}"
-        )
+    print_table(rows)
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps({"rows": rows}, indent=1) + "\n")
     print(f"wrote {args.json}")

@@ -81,9 +81,14 @@ def check_finite_state(q: np.ndarray, v: np.ndarray) -> None:
         raise DrakeBrakeError(f"dynamics: the state must be finite, got q = {q}, v = {v}")
 
 
+def _eigh(M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """numpy's eigh (looked up per call: benchmarks/latency.py counts the calls)."""
+    return np.linalg.eigh(M)
+
+
 def decouple(M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(m_Q, Q) with M = Q diag(m_Q) Qᵀ, Q orthogonal (§2.3); modal coordinates q_Q = Qᵀ q."""
-    m_Q, Q = np.linalg.eigh(M)
+    m_Q, Q = _eigh(M)
     return m_Q, Q
 
 

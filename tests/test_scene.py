@@ -515,6 +515,52 @@ def test_min_over_motion_culls_exactly(sphere_world, plane_world):
             assert got == pytest.approx(brute_force(clearance, Q, V, t[:, 0], breaks), abs=1e-12)
 
 
+def test_min_over_motion_above_skips_only_what_stays_above(sphere_world, plane_world):
+    """With `above` (the trigger's ε + margin) rows whose motion bound from the last measured
+    row stays above it are not measured: the result is never above every-row's (conservative,
+    also against the motion sampled densely), equals it whenever that is ≤ `above`, and is
+    > `above` otherwise; and on paths far from the obstacles it measures fewer rows."""
+    rng = np.random.default_rng(10)
+    skipped = exact = 0
+    for clearance in (sphere_world, plane_world):
+        for k in range(60):
+            q0, v0 = rng.uniform(-1.5, 1.5, 7), rng.uniform(-2, 2, 7)
+            t = np.linspace(0.0, rng.uniform(0.02, 0.3), int(rng.integers(2, 25)))[:, None]
+            a = -v0 / t[-1]
+            Q, V = q0 + v0 * t + 0.5 * a * t * t, v0 + a * t
+            breaks = () if k % 3 else tuple(sorted({int(b) for b in rng.integers(1, len(t), 2)}))
+            full = brute_force(clearance, Q, V, t[:, 0], breaks)
+            above = float(rng.uniform(0.0, 0.3))
+            calls = []
+            measure = clearance._min_at
+            clearance._min_at = lambda q, bound=math.inf: calls.append(1) or measure(q, bound)
+            try:
+                got, _ = clearance.min_over_motion(Q, V, t[:, 0], breaks, above=above)
+            finally:
+                del clearance._min_at
+            assert got <= full + 1e-12
+            if full <= above:
+                assert got == pytest.approx(full, abs=1e-12)
+                exact += 1
+            else:
+                assert got > above
+            skipped += len(calls) < len(Q)
+    assert exact >= 10 and skipped >= 20
+    # Braking from upright towards the sphere, against the motion sampled densely.
+    c = sphere_world
+    s = np.linspace(0.0, 0.2, 201)[:, None]
+    v0 = 0.5 * INTO_SPHERE / 0.1  # to rest half way into the sphere in 0.2 s
+    Q, V = UPRIGHT + v0 * s - 0.5 * (v0 / 0.2) * s * s, v0 - (v0 / 0.2) * s
+    along = c.distances_along(Q)
+    assert along[0] > 0.2 and 0.0 < along.min() < 0.1  # it does approach
+    rows = np.arange(0, 201, 20)
+    full = brute_force(c, Q[rows], V[rows], s[rows, 0])
+    for above in (0.0, 0.02, 0.05, 0.1, 0.2, 0.3):
+        got, _ = c.min_over_motion(Q[rows], V[rows], s[rows, 0], above=above)
+        assert got <= along.min()
+        assert got == pytest.approx(full, abs=1e-12) if full <= above else got > above
+
+
 def test_min_over_motion_breaks_and_bad_input(sphere_world):
     c = sphere_world
     Q = np.array([UPRIGHT, INTO_SPHERE, UPRIGHT])

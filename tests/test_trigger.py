@@ -59,10 +59,11 @@ def result(Q, V=None, breaks=()):
     return PredictionResult(prediction, "", 1e-4, time=0.0)
 
 
-def bound(clearance, res):
-    """The trigger's d̂ for a PredictionResult, straight from the Clearance."""
+def bound(clearance, res, above=None):
+    """The trigger's d̂ for a PredictionResult, straight from the Clearance (every row measured
+    unless `above`, the trigger's ε + margin, is given)."""
     p = res.prediction
-    return clearance.min_over_motion(p.q, p.v, p.t, p.breaks)[0]
+    return clearance.min_over_motion(p.q, p.v, p.t, p.breaks, above=above)[0]
 
 
 FAR = [UPRIGHT, tilted(-0.1), tilted(-0.2)]  # tilting away from the sphere
@@ -105,10 +106,12 @@ def test_far_prediction_does_not_fire(clearance):
     simulator.AdvanceTo(0.0035)
     fired, time_fired, d = outputs(dut, context)
     assert fired == 0.0 and math.isnan(time_fired)
-    assert d == pytest.approx(bound(clearance, result(FAR)), abs=1e-12)
+    assert d == pytest.approx(bound(clearance, result(FAR), above=THRESHOLD), abs=1e-12)
     # Tilting away, the rows' closest is row 0; the motion bound is below it (0.1 rad of joint
-    # 2 between rows may move a point by 0.093 m), and still far from ε.
-    assert THRESHOLD < d < clearance.min_along(FAR)[0] == clearance.distance(UPRIGHT)
+    # 2 between rows may move a point by 0.093 m), and still far from ε. Far from ε the rows
+    # the motion bound clears are not measured: d̂ is then a lower bound of every row's.
+    exact = bound(clearance, result(FAR))
+    assert THRESHOLD < d <= exact < clearance.min_along(FAR)[0] == clearance.distance(UPRIGHT)
 
 
 def test_near_prediction_fires(clearance):
@@ -152,7 +155,7 @@ def test_latches(clearance):
     simulator.AdvanceTo(0.0105)
     fired, time_fired, d = outputs(dut, context)
     assert fired == 1.0 and time_fired == pytest.approx(0.003, abs=1e-12)
-    assert d > 0.2  # the distance grew again; the trigger stays fired
+    assert d > 0.1  # the distance grew again (a lower bound far from ε); the trigger stays fired
 
 
 def test_the_first_row_counts(clearance):
@@ -285,7 +288,9 @@ def test_a_declared_state_error_lowers_d_hat_by_its_margin(clearance):
     stop = far.prediction.stop_time
     margin = 3.0 * np.linalg.norm(clearance.lever_arms * (sigma_q + sigma_v * stop))
     assert noisy.noise_margin(stop) == pytest.approx(margin, rel=1e-12) and margin > 1e-3
-    assert outputs(noisy, context)[2] == pytest.approx(bound(clearance, far) - margin, abs=1e-12)
+    assert outputs(noisy, context)[2] == pytest.approx(
+        bound(clearance, far, above=THRESHOLD + margin) - margin, abs=1e-12
+    )
     # A prediction that clears ε by less than the margin fires only with it.
     threshold = bound(clearance, far) - 0.5 * margin
     for state_error, fires in ((None, 0.0), ((sigma_q, sigma_v), 1.0)):

@@ -491,7 +491,9 @@ class Clearance:
         Q = self._check_rows(Q)
         return self._min_rows(Q, [-math.inf] * max(len(Q) - 1, 0))
 
-    def min_over_motion(self, Q, V, t, breaks: Sequence[int] = ()) -> tuple[float, int]:
+    def min_over_motion(
+        self, Q, V, t, breaks: Sequence[int] = (), above: float | None = None
+    ) -> tuple[float, int]:
         """A lower bound on the signed distance over the whole motion through the rows (t, Q, V)
         (N ≥ 1; s, rad, rad/s), not only at them; and the row (or segment's first row) where it
         is attained. NaN, with the offending row, if any entry is not finite.
@@ -505,6 +507,10 @@ class Clearance:
         d ≥ max(d_i − λ, d_{i+1} − (L_i − λ)) ≥ (d_i + d_{i+1} − L_i)/2. The result is
         min(min_i d_i, min_i (d_i + d_{i+1} − L_i)/2) over the joined segments, exactly: rows
         are culled as in min_along, only as far as they cannot change it (_min_rows).
+
+        `above` (m, the trigger's ε plus its margin): only whether the bound exceeds it is
+        needed. A row is then measured only where the bound could reach it (_sparse_bound):
+        the result is the exact one when that is ≤ `above`, else a lower bound > `above`.
 
         (For penetration the Lipschitz argument holds for convex pairs; where the bound is
         positive the robot is clear, which is what the trigger needs.)"""
@@ -531,9 +537,45 @@ class Clearance:
             backwards[b - 1] = False
         if backwards.any():
             raise DrakeBrakeError("Clearance: t must not decrease within a path")
-        return self._min_rows(Q, L)
+        known: dict[int, float] = {}
+        if above is not None and math.isfinite(above):
+            bound = self._sparse_bound(Q, L, float(above), known)
+            if not bound[0] <= above:  # NaN returns too
+                return bound
+        return self._min_rows(Q, L, known)
 
-    def _min_rows(self, Q, L: list[float]) -> tuple[float, int]:
+    def _sparse_bound(
+        self, Q, L: list[float], above: float, known: dict[int, float]
+    ) -> tuple[float, int]:
+        """A lower bound G ≤ _min_rows' result F, from the rows the motion bound cannot clear.
+
+        Along a joined path no monitored point travels further than L_a + … + L_{i−1} from row a
+        to row i, so d_i ≥ d_a − that travel (1-Lipschitz, min_over_motion). A row whose bound
+        from the last measured row a is > `above` is not measured and takes that bound; every
+        term of F's formula is then taken no larger than it is, so G ≤ F, and the terms of the
+        skipped rows (and of the segments between them) are > `above`. Measured rows' exact
+        distances go into `known` for _min_rows."""
+        best, best_row, previous, anchor = math.inf, 0, math.inf, math.nan
+        for row, q in enumerate(Q):
+            back = L[row - 1] if row else -math.inf
+            anchor = anchor - back if back > -math.inf else math.nan  # NaN: measure
+            if anchor > above:
+                d = anchor
+            else:
+                d = anchor = known[row] = self._min_at(q)
+                if d != d:
+                    return math.nan, row
+            if d < best:
+                best, best_row = d, row
+            segment = 0.5 * (previous + d - back)  # +inf when not joined
+            if segment < best:
+                best, best_row = segment, row - 1
+            previous = d
+        return best, best_row
+
+    def _min_rows(
+        self, Q, L: list[float], known: dict[int, float] | None = None
+    ) -> tuple[float, int]:
         """min(min_i d_i, min_i (d_i + d_{i+1} − L_i)/2) (L_i = −inf: rows i, i+1 not joined),
         measuring row i only below a limit ℓ_i, past which it cannot change the result.
 
@@ -541,7 +583,8 @@ class Clearance:
         term so far (B ≥ F, the final result) and ℓ_i = max(B, 2B + L_{i−1} − d_{i−1},
         B + L_i): row i's term is ≥ B; the segment before it, ≥ (ℓ_i + d_{i−1} − L_{i−1})/2
         ≥ B; the one after, ≥ (B + L_i + d_{i+1} − L_i)/2 ≥ F as every d ≥ F. So a culled row
-        only enters terms ≥ F, each taken no larger than it is: the minimum is F exactly."""
+        only enters terms ≥ F, each taken no larger than it is: the minimum is F exactly.
+        `known`: rows already measured (row -> exact distance), not measured again."""
         if len(Q) == 0:
             raise DrakeBrakeError("Clearance: Q must have at least one row")
         if not np.isfinite(Q).all():
@@ -552,7 +595,7 @@ class Clearance:
             back, ahead = reach[row], reach[row + 1]
             # max() keeps `best` over a NaN (inf − inf: nothing measured yet, nothing culled).
             limit = max(best, 2.0 * best + back - previous, best + ahead)
-            d = self._min_at(q, limit)
+            d = known[row] if known and row in known else self._min_at(q, limit)
             if d != d:
                 return math.nan, row
             d = min(d, limit)  # culled: d ≥ limit is all that is known

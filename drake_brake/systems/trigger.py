@@ -172,17 +172,29 @@ class BrakingTrigger(LeafSystem):
             if stale or not math.isfinite(prediction.stop_time) or len(prediction.q) == 0:
                 return math.nan
             start = time.perf_counter()
-            d, _ = self.clearance.min_over_motion(
-                prediction.q, prediction.v, prediction.t, prediction.breaks
-            )
+            d = self.bound(prediction)
             if self.deadline is not None:
                 spent = result.compute_time + (time.perf_counter() - start)
                 if not spent <= self.deadline:  # NaN (not measured) misses it too
                     return math.nan
-            return float(d) - self.noise_margin(prediction.stop_time)  # NaN propagates
+            return d
         except SAFETY_ERRORS as e:  # whatever went wrong, the answer is "brake"
             self.failures.record(context.get_time(), e)
             return math.nan
+
+    def bound(self, prediction) -> float:
+        """d̂ of a prediction, m: the motion bound less the noise margin. Rows are measured only
+        where d̂ could reach ε (min_over_motion's `above`): d̂ is exact when ≤ ε, and a lower
+        bound above ε otherwise, so the decision is the one every row measured would give."""
+        margin = self.noise_margin(prediction.stop_time)
+        d, _ = self.clearance.min_over_motion(
+            prediction.q,
+            prediction.v,
+            prediction.t,
+            prediction.breaks,
+            above=self.threshold + margin,
+        )
+        return float(d) - margin  # NaN propagates
 
     def noise_margin(self, stop_time: float) -> float:
         """m: MARGIN_SIGMAS × the σ of the predicted path's displacement that the state
