@@ -533,7 +533,9 @@ def test_min_over_motion_above_skips_only_what_stays_above(sphere_world, plane_w
             above = float(rng.uniform(0.0, 0.3))
             calls = []
             measure = clearance._min_at
-            clearance._min_at = lambda q, bound=math.inf: calls.append(1) or measure(q, bound)
+            clearance._min_at = lambda q, bound=math.inf, calls=calls, measure=measure: (
+                calls.append(1) or measure(q, bound)
+            )
             try:
                 got, _ = clearance.min_over_motion(Q, V, t[:, 0], breaks, above=above)
             finally:
