@@ -32,6 +32,7 @@ from pathlib import Path
 
 import coal
 import numpy as np
+from numpy.linalg._umath_linalg import eigh_lo
 
 import drake_brake.dynamics as dynamics
 from drake_brake.diagram import make_diagram
@@ -84,7 +85,7 @@ def kernel_time(rec: Recorder) -> float:
         plant.CalcBiasTerm(context)
         plant.CalcGravityGeneralizedForces(context)
     for M in rec.eighs:
-        dynamics._eigh(M)
+        eigh_lo(M, signature="d->dd")  # LAPACK's dsyevd through numpy, no Python wrapper
     for c, q, bound in rec.distances:
         c.plant.SetPositions(c._plant_context, c.robot_instance, q)
         query = c._query_port.Eval(c._sg_context)

@@ -14,6 +14,8 @@ in here so that the braking laws and the predictors see the arm the plant simula
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from pydrake.multibody.plant import MultibodyPlant
 
@@ -43,14 +45,18 @@ class Dynamics:
         DrakeBrakeError for a non-finite state: Drake's SetPositions would end the process
         (pydrake turns its failed assertion into SystemExit, which no fail-safe catches)."""
         plant, context = self._plant, self._context
-        check_finite_state(q, v)
+        # One reduction for the hot path: a sum is finite only if every entry is (an overflow
+        # to inf of finite entries refuses too: conservative).
+        if not math.isfinite(float(np.add.reduce(q)) + float(np.add.reduce(v))):
+            check_finite_state(q, v)
         plant.SetPositions(context, q)
         plant.SetVelocities(context, v)
         M = plant.CalcMassMatrix(context)
         Cv = plant.CalcBiasTerm(context)
         if self._has_damping:
-            Cv = Cv + self.damping * v
-        g = -plant.CalcGravityGeneralizedForces(context)
+            Cv += self.damping * v
+        g = plant.CalcGravityGeneralizedForces(context)
+        np.negative(g, out=g)
         return M, Cv, g
 
     def state_derivative(self, x: np.ndarray, tau: np.ndarray) -> np.ndarray:
@@ -81,8 +87,19 @@ def check_finite_state(q: np.ndarray, v: np.ndarray) -> None:
         raise DrakeBrakeError(f"dynamics: the state must be finite, got q = {q}, v = {v}")
 
 
+try:  # numpy's own eigh kernel, without the ~4 µs of np.linalg.eigh's Python wrapper
+    from numpy.linalg._umath_linalg import eigh_lo as _eigh_lo
+except ImportError:  # pragma: no cover - another numpy layout: the public function
+    _eigh_lo = None
+
+
 def _eigh(M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """numpy's eigh (looked up per call: benchmarks/latency.py counts the calls)."""
+    """np.linalg.eigh(M) of a real symmetric M (looked up per call: benchmarks/latency.py counts
+    the calls). The gufunc returns NaN where np.linalg.eigh raises; then it is asked again."""
+    if _eigh_lo is not None:
+        w, Q = _eigh_lo(M, signature="d->dd")
+        if math.isfinite(float(np.add.reduce(w))):
+            return w, Q
     return np.linalg.eigh(M)
 
 

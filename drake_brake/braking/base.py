@@ -64,9 +64,13 @@ class BrakingLaw(abc.ABC):
         self.tau_limit = params.limit_scale * effort_limit
         self._effort_limit = effort_limit
         self._modal = self.needs_modes or params.smoothing == "oscillation_check"
+        torque_box(effort_limit, effort_limit, effort_limit, params.limit_scale)  # checks scale
+        self._box_limit = params.limit_scale * effort_limit
 
     def box(self, Cv: np.ndarray, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        return torque_box(self._effort_limit, Cv, g, self.params.limit_scale)
+        """torque_box(effort_limit, Cv, g, limit_scale), its limit computed once."""
+        bias = Cv + g
+        return -self._box_limit - bias, self._box_limit - bias
 
     def modes(
         self, M: np.ndarray, decomposition: tuple[np.ndarray, np.ndarray] | None
@@ -104,7 +108,8 @@ class BrakingLaw(abc.ABC):
             u = oscillation_check(u, *modes, v, self.control_period)
         # The oscillation check can turn a joint-damping ũ out of the box (by up to 28 % of the
         # limit on the LWR); clipped here, ũ is what __call__ sends, so predictors integrate that.
-        return np.clip(u, u_min, u_max)
+        # (np.clip's own result, without its Python wrapper: u_min < u_max.)
+        return np.minimum(np.maximum(u, u_min), u_max)
 
     def __call__(self, M: np.ndarray, Cv: np.ndarray, g: np.ndarray, v: np.ndarray) -> np.ndarray:
         """The joint torque τ to send, clipped to ±limit_scale·τ_max against rounding."""

@@ -21,8 +21,12 @@ def oscillation_check(
     torque −m_Q,i q̇_Q,i / period, which brings it to rest exactly at the period's end."""
     u_Q = Q.T @ u
     p_Q = m_Q * (Q.T @ v)  # modal momentum
-    u_Q = np.where(arrives_within(p_Q, u_Q, period), -p_Q / period, u_Q)
-    return Q @ u_Q
+    # arrives_within per coordinate, in scalar Python (n = 7: cheaper than numpy's masks).
+    checked = [
+        -p / period if abs(p) <= period * abs(x) else x
+        for p, x in zip(p_Q.tolist(), u_Q.tolist(), strict=True)
+    ]
+    return Q @ np.array(checked)
 
 
 def arrives_within(p_Q: np.ndarray, u_Q: np.ndarray, period: float) -> np.ndarray:

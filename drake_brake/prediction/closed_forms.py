@@ -10,6 +10,8 @@ constant- and varying-inertia predictors.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from drake_brake.braking import BrakingLaw
@@ -22,11 +24,11 @@ from drake_brake.errors import DrakeBrakeError
 def modal_stop_times(v_Q: np.ndarray, a_Q: np.ndarray) -> np.ndarray:
     """Per modal coordinate, the time its uniform deceleration brings it to rest: 0 if already at
     rest, inf if its acceleration does not oppose its velocity (it never stops)."""
-    t = np.full(len(v_Q), np.inf)
-    braking = v_Q * a_Q < 0.0
-    t[braking] = -v_Q[braking] / a_Q[braking]
-    t[v_Q == 0.0] = 0.0
-    return t
+    # Scalar Python: for n = 7 cheaper than numpy's masked operations.
+    t = []
+    for v, a in zip(v_Q.tolist(), a_Q.tolist(), strict=True):
+        t.append(0.0 if v == 0.0 else (-v / a if v * a < 0.0 else math.inf))
+    return np.array(t)
 
 
 def uniform_modal_motion(

@@ -138,7 +138,7 @@ class VaryingInertiaPredictor(Predictor):
         advance = self._damping_step if self._is_damping else self._bang_bang_step
         ts, dqs, vs = [np.zeros(1)], [np.zeros((1, len(q)))], [v[None, :]]
         q0, t = q, 0.0
-        stop = 0.0 if np.max(np.abs(v)) <= self.v_stop else np.inf
+        stop = 0.0 if float(np.abs(v).max()) <= self.v_stop else np.inf
         while stop == np.inf and t < self.max_time - 1e-12:
             dt = min(self._window, self.max_time - t)
             t_rel, dq, V, at_rest = advance(q, v, dt)
@@ -163,7 +163,9 @@ class VaryingInertiaPredictor(Predictor):
         lever arms × the joints' travel): denser samples keep that bound tight on a short stop,
         which a step would otherwise cover with just its start and rest pose."""
         k = max(MIN_SAMPLES_PER_STEP, int(round(2.0 * span / self.step)))
-        return np.linspace(span / k, span, k)
+        times = (span / k) * np.arange(1.0, k + 1.0)  # np.linspace(span / k, span, k), cheaper
+        times[-1] = span
+        return times
 
     def _acceleration(self, q, v) -> tuple[np.ndarray, np.ndarray]:
         """(Q, q̈): M's modal basis at q and the braking law's joint acceleration M⁻¹ũ there;
@@ -192,7 +194,7 @@ class VaryingInertiaPredictor(Predictor):
             return self._period_steps(q, v, dt, Q, a)
         v_Q, a_Q = Q.T @ v, Q.T @ a
         t_stop = modal_stop_times(v_Q, a_Q)
-        last = float(np.max(t_stop))
+        last = float(t_stop.max())
         if self.scheme == "midpoint":
             t_mid = 0.5 * min(dt, last)
             dq, v_mid = uniform_modal_step(Q, v_Q, a_Q, t_stop, t_mid)
@@ -205,7 +207,7 @@ class VaryingInertiaPredictor(Predictor):
             a_Qm[settling] = (Q_mid.T @ a)[settling]
             a_Q = np.where(t_stop <= t_mid, a_Q, Q.T @ (Q_mid @ a_Qm))
             t_stop = modal_stop_times(v_Q, a_Q)
-            last = float(np.max(t_stop))
+            last = float(t_stop.max())
         if last <= dt:  # every mode reaches rest within the step
             times = self._sample_times(last)
             dq, V = uniform_modal_motion(Q, v_Q, a_Q, t_stop, times)
@@ -213,7 +215,7 @@ class VaryingInertiaPredictor(Predictor):
             return times, dq, V, True
         times = self._sample_times(dt)
         dq, V = uniform_modal_motion(Q, v_Q, a_Q, t_stop, times)
-        return times, dq, V, bool(np.max(np.abs(V[-1])) <= self.v_stop)
+        return times, dq, V, bool(np.abs(V[-1]).max() <= self.v_stop)
 
     def _period_steps(self, q, v, dt, Q, a):
         """The step in control periods, the acceleration re-evaluated at each (a world far
