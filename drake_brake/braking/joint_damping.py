@@ -11,13 +11,16 @@ def joint_damping(
     v: np.ndarray, damping: np.ndarray, u_min: np.ndarray, u_max: np.ndarray
 ) -> np.ndarray:
     """ũ = clip(−K_d v, ũ_min, ũ_max), with K_d = diag(damping)."""
-    return np.clip(-damping * v, u_min, u_max)
+    return np.minimum(np.maximum(-damping * v, u_min), u_max)  # np.clip without its wrapper
 
 
 def saturates(v: np.ndarray, damping: np.ndarray, u_min: np.ndarray, u_max: np.ndarray) -> bool:
     """Whether −K_d v leaves the box, so that joint_damping clips it."""
-    u = -damping * v
-    return not bool(np.all((u >= u_min) & (u <= u_max)))
+    # Scalar Python (n = 7: cheaper than numpy's masks); NaN fails the test: saturates.
+    for u, lo, hi in zip((-damping * v).tolist(), u_min.tolist(), u_max.tolist(), strict=True):
+        if not lo <= u <= hi:
+            return True
+    return False
 
 
 @register_law
