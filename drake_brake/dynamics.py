@@ -17,7 +17,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import scipy.linalg
 from pydrake.multibody.plant import MultibodyPlant
+from scipy.linalg import lapack
 
 from drake_brake.errors import DrakeBrakeError
 
@@ -65,7 +67,7 @@ class Dynamics:
         with a SceneGraph would want geometry, and contact, for those."""
         n = self.n
         M, Cv, g = self.terms(x[:n], x[n:])
-        return np.concatenate([x[n:], np.linalg.solve(M, tau - Cv - g)])
+        return np.concatenate([x[n:], solve(M, tau - Cv - g)])
 
     def rk4_step(self, x: np.ndarray, tau: np.ndarray, h: float) -> np.ndarray:
         """x after h s under the constant torque tau: one classical Runge–Kutta 4 step."""
@@ -87,10 +89,31 @@ def check_finite_state(q: np.ndarray, v: np.ndarray) -> None:
         raise DrakeBrakeError(f"dynamics: the state must be finite, got q = {q}, v = {v}")
 
 
-try:  # numpy's own eigh kernel, without the ~4 µs of np.linalg.eigh's Python wrapper
+try:  # numpy's own kernels, without the ~3–4 µs of np.linalg's Python wrappers per call
     from numpy.linalg._umath_linalg import eigh_lo as _eigh_lo
-except ImportError:  # pragma: no cover - another numpy layout: the public function
-    _eigh_lo = None
+    from numpy.linalg._umath_linalg import solve1 as _solve1
+except ImportError:  # pragma: no cover - another numpy layout: the public functions
+    _eigh_lo = _solve1 = None
+
+
+def solve(M: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """np.linalg.solve(M, b) for a square M and a vector b, the same result. The gufunc returns
+    NaN where np.linalg.solve raises (singular M); then np.linalg.solve is asked, and raises."""
+    if _solve1 is not None:
+        x = _solve1(M, b, signature="dd->d")
+        if math.isfinite(float(np.add.reduce(x))):
+            return x
+    return np.linalg.solve(M, b)
+
+
+def largest_generalized_eigenvalue(A: np.ndarray, B: np.ndarray) -> float:
+    """λ_max of A x = λ B x (A symmetric, B symmetric positive definite): LAPACK's dsygvd, as
+    scipy.linalg.eigh(A, B, eigvals_only=True)[-1] (the same result) without its ~18 µs of
+    checks; scipy's own call, which raises, when LAPACK reports a failure."""
+    w, _, info = lapack.dsygvd(A, B, jobz="N")
+    if info == 0:
+        return float(w[-1])
+    return float(scipy.linalg.eigh(A, B, eigvals_only=True)[-1])
 
 
 def _eigh(M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

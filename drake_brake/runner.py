@@ -54,6 +54,10 @@ class RunResult:
     unmonitored_bodies: list[str] = dataclasses.field(default_factory=list)
     # {system: {"count", "first"}}: failures the safety layer's fail-safes acted on.
     safety_failures: dict = dataclasses.field(default_factory=dict)
+    # Ticks whose prediction and d̂ together took longer than the control period (wall clock),
+    # and the simulated time of the first (None without one).
+    tick_overruns: int = 0
+    first_overrun_time: float | None = None
 
 
 def _log(logger, context) -> tuple[np.ndarray, np.ndarray]:
@@ -252,6 +256,8 @@ def collect(scenario: Scenario, h: Handles, context, *, wall_time: float) -> Run
         joint_names=joint_names(h.plant),
         unmonitored_bodies=unmonitored_bodies(h.clearance),
         safety_failures=safety_failures(h),
+        tick_overruns=h.trigger.overruns.count if h.trigger is not None else 0,
+        first_overrun_time=h.trigger.overruns.first_time if h.trigger is not None else None,
     )
     result.summary = summarize(result)
     return result
@@ -366,6 +372,15 @@ def _compute_summary(r: RunResult) -> dict:
         "prediction_ticks": int(compute.size),
         # Whether an overrun fired the trigger (predictor.deadline), rather than only being counted.
         "deadline_enforced": s.predictor.deadline,
+        # Ticks whose prediction and d̂ together overran the period; with the deadline the first
+        # of them fires the trigger: then the stop is the overrun's, not the prediction's.
+        "tick_overruns": r.tick_overruns,
+        "stopped_by_overrun": bool(
+            s.predictor.deadline
+            and r.trigger_time is not None
+            and r.first_overrun_time is not None
+            and abs(r.first_overrun_time - r.trigger_time) < 0.5 * s.control_period
+        ),
     }
 
 
@@ -517,8 +532,10 @@ def format_summary(summary: dict) -> str:
         f"{f('prediction_compute_ms_median', ' ms', '{:.3f}')} median, "
         f"{f('prediction_compute_ms_p99', ' ms', '{:.3f}')} p99, "
         f"{summary['prediction_overruns']} of {summary['prediction_ticks']} ticks over the period"
+        f" ({summary['tick_overruns']} with d̂)"
         + (
-            " (deadline enforced: an overrun fires the trigger)"
+            " (deadline enforced: an overrun fires the trigger"
+            + ("; this stop was an overrun's)" if summary.get("stopped_by_overrun") else ")")
             if summary.get("deadline_enforced")
             else ""
         ),

@@ -423,3 +423,6 @@ def test_with_a_deadline_an_overrunning_prediction_brakes_at_once():
         assert summary["deadline_enforced"] is deadline
         assert summary["trigger_time_s"] == fired_at
         assert summary["prediction_overruns"] == summary["prediction_ticks"]
+        assert summary["tick_overruns"] == summary["prediction_ticks"]
+        # With the deadline the stop is the overrun's; without, nothing fired.
+        assert summary["stopped_by_overrun"] is deadline

@@ -8,7 +8,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from drake_brake.braking.base import BrakingLaw, Propagation
-from drake_brake.dynamics import Dynamics
+from drake_brake.dynamics import Dynamics, solve
 from drake_brake.errors import DrakeBrakeError
 
 
@@ -46,7 +46,7 @@ class HoldLatch:
         self._damping = law.damping if damping else None
 
     def done(self, v, M, Cv, g, tau) -> bool:
-        v_next = v + self.law.control_period * np.linalg.solve(M, tau - Cv - g)
+        v_next = v + self.law.control_period * solve(M, tau - Cv - g)
         return bool(np.max(np.abs(v_next)) <= self.rest_velocity)
 
     def creeping(self, q, v, Cv, g) -> bool:

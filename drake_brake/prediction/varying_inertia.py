@@ -22,11 +22,10 @@ is DAMPING or MODAL_BANG_BANG.
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg
 
 from drake_brake.braking import BrakingLaw, Propagation
 from drake_brake.braking.latch import HoldLatch
-from drake_brake.dynamics import Dynamics, decouple
+from drake_brake.dynamics import Dynamics, decouple, largest_generalized_eigenvalue, solve
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.prediction.base import (
     DEFAULT_MAX_TIME,
@@ -180,8 +179,8 @@ class VaryingInertiaPredictor(Predictor):
         if self.latch is not None:
             self._done = self.latch(q, v, M, Cv, g, u + Cv + g)
         M_w, Cv_w, g_w = self.world.terms(q, v)
-        self._ratio = float(scipy.linalg.eigh(M, M_w, eigvals_only=True)[-1])
-        return Q, np.linalg.solve(M_w, u + (Cv - Cv_w) + (g - g_w))
+        self._ratio = largest_generalized_eigenvalue(M, M_w)
+        return Q, solve(M_w, u + (Cv - Cv_w) + (g - g_w))
 
     def _bang_bang_step(self, q, v, dt):
         """Constant braking acceleration over the step; each mode of M stops at its own zero

@@ -16,12 +16,14 @@ class FailureLog:
     def __init__(self):
         self.count = 0
         self.first: str | None = None
+        self.first_time: float | None = None  # s, simulated
 
     def record(self, t: float, error) -> None:
         self.count += 1
         if self.first is None:
             text = error if isinstance(error, str) else f"{type(error).__name__}: {error}"
             self.first = f"t = {t:.4f} s: {text}"
+            self.first_time = float(t)
 
     def summary(self) -> dict | None:
         """{"count", "first"} (None without a failure)."""

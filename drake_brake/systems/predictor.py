@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 from dataclasses import dataclass
@@ -136,7 +135,10 @@ class BrakingTrajectoryPredictor(LeafSystem):
             result = self.predict(x)
         if result.prediction is None:
             self.failures.record(context.get_time(), result.error)
-        result = dataclasses.replace(result, time=context.get_time())
+        # (Built directly: dataclasses.replace costs ~5 µs a tick.)
+        result = PredictionResult(
+            result.prediction, result.error, result.compute_time, context.get_time()
+        )
         state.get_mutable_abstract_state(self._result).set_value(result)
         return EventStatus.Succeeded()
 

@@ -82,6 +82,7 @@ class BrakingTrigger(LeafSystem):
     whose prediction (PredictionResult.compute_time) and distance check together took longer
     than that, in wall-clock time, has no d̂ (NaN) and fires, as on a real-time controller the
     result would not be there in time. Without it, simulated time waits for the computation.
+    Either way the ticks longer than the period are counted (``overruns``, for the summary).
 
     Discrete state [fired (0/1), time_fired (s, NaN until fired), predicted_distance (m)],
     updated at initialization and every ``period`` s; the outputs are this state. Once fired it
@@ -125,6 +126,9 @@ class BrakingTrigger(LeafSystem):
         self.threshold = float(threshold)
         self.period = float(period)
         self.failures = FailureLog()  # d̂ that could not be computed (fired on)
+        # Ticks whose prediction and d̂ together took longer than the period (wall clock); with
+        # a deadline each of them fired.
+        self.overruns = FailureLog()
         # s; a prediction made longer ago than this is stale. Half a period by default: only the
         # prediction of the same tick counts (inf: accept any, for a test holding one input).
         self.max_prediction_age = (
@@ -173,10 +177,11 @@ class BrakingTrigger(LeafSystem):
                 return math.nan
             start = time.perf_counter()
             d = self.bound(prediction)
-            if self.deadline is not None:
-                spent = result.compute_time + (time.perf_counter() - start)
-                if not spent <= self.deadline:  # NaN (not measured) misses it too
-                    return math.nan
+            spent = result.compute_time + (time.perf_counter() - start)
+            if not spent <= self.period:  # NaN (not measured) counts too
+                self.overruns.record(context.get_time(), f"the tick took {1e3 * spent:.3f} ms")
+            if self.deadline is not None and not spent <= self.deadline:
+                return math.nan
             return d
         except SAFETY_ERRORS as e:  # whatever went wrong, the answer is "brake"
             self.failures.record(context.get_time(), e)
