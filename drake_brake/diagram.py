@@ -282,7 +282,8 @@ def add_safety_layer(
     braking = _add_braking_controller(builder, scenario, robot, law, ends or ())
     prediction = payload_range(scenario, _predictor(scenario, robot, law, predictor_factory), ends)
     predictor = builder.AddNamedSystem(
-        "predictor", BrakingTrajectoryPredictor(predictor=prediction, period=period)
+        "predictor",
+        BrakingTrajectoryPredictor(predictor=prediction, period=period),
     )
     switch = builder.AddNamedSystem("torque_switch", TorqueSwitch(n=robot.n))
     estimator = add_state_estimator(
@@ -406,6 +407,7 @@ def add_to_builder(
         law, braking, predictor, trigger, switch, estimator = add_safety_layer(
             builder, scenario, model, state, actuation, predictor_factory=predictor_factory
         )
+        predictor.predictor.track_end_effector(meshcat is not None)  # Prediction.ee: drawn only
         actuation = switch.GetOutputPort("actuation")
         loggers.update(_safety_loggers(builder, scenario, trigger, predictor, braking))
     actuation_delay, actuation = _actuation(builder, scenario, model.robot, actuation, bypass_io)

@@ -90,7 +90,7 @@ def test_perfect_sensing_and_actuation_change_nothing(sphere):
     simulator = make_simulator(diagram, h, sphere)
     simulator.AdvanceTo(sphere.duration)
     bypassed = collect(sphere, h, simulator.get_context(), wall_time=0.0).summary
-    timing = {"wall_time_s", "real_time_factor", "recording"} | {
+    timing = {"wall_time_s", "real_time_factor", "recording", "tick_overruns"} | {
         k for k in bypassed if k.startswith("prediction_")
     }
     assert {k: v for k, v in with_io.items() if k not in timing} == {

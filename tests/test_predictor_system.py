@@ -156,3 +156,26 @@ def test_a_state_that_cannot_be_evaluated_is_no_prediction(robot):
     assert result.prediction is None
     assert result.error == "state: RuntimeError: no measurement"
     assert result.time == pytest.approx(0.002)
+
+
+def test_the_end_effector_path_only_where_drawn():
+    """Without Meshcat the diagram's predictions leave out Prediction.ee ((0, 3): nothing reads
+    it); the rest is the same as with it, for a payload range's paths too."""
+    from drake_brake.diagram import make_diagram
+    from drake_brake.scenario import load_scenario
+
+    for name in ("sphere", "sphere_real"):  # sphere_real: a payload range
+        _, h = make_diagram(load_scenario(name))
+        predictor = h.predictor.predictor
+        q = np.array([-0.5, -0.6, 0.0, -1.0, 0.0, 1.0, 0.0])
+        v = np.array([1.0, 1.0, 0.0, -1.2, 0.0, 0.0, 0.0])
+        lean = predictor.predict(q, v)
+        predictor.track_end_effector(True)
+        full = predictor.predict(q, v)
+        assert lean.ee.shape == (0, 3) and full.ee.shape == (len(full.q), 3)
+        np.testing.assert_array_equal(lean.q, full.q)
+        np.testing.assert_array_equal(lean.t, full.t)
+        assert lean.breaks == full.breaks and (name == "sphere") == (not full.breaks)
+        np.testing.assert_allclose(full.ee, h.robot.ee_positions(full.q))
+        result = h.predictor.predict(np.concatenate([q, v]))  # a valid result either way
+        assert result.prediction is not None

@@ -67,7 +67,9 @@ class Prediction:
     q: np.ndarray  # (N, n) rad
     v: np.ndarray  # (N, n) rad/s
     stop_time: float  # s, predicted time to rest
-    ee: np.ndarray  # (N, 3) m, p_WE: end-effector path in world
+    # (N, 3) m, p_WE: end-effector path in world; (0, 3) from a predictor told that no one
+    # reads it (Predictor.track_end_effector(False): a diagram without Meshcat).
+    ee: np.ndarray
     breaks: tuple[int, ...] = ()  # row indices in [1, N−1], increasing
 
     @property
@@ -106,6 +108,9 @@ class Predictor(abc.ABC):
     name: str = ""
     supports: frozenset[Propagation] = frozenset()
     takes_step: bool = False  # whether the constructor takes make_predictor's `step`
+    # Whether predict fills Prediction.ee: one forward kinematics a row (~3 µs), ~10 % of a
+    # varying-inertia tick, for a drawing only (track_end_effector).
+    end_effector: bool = True
 
     def __init__(self, *, robot: Robot, law: BrakingLaw):
         if law is not None and law.propagation not in self.supports:
@@ -118,6 +123,14 @@ class Predictor(abc.ABC):
             raise DrakeBrakeError(f"prediction: law has {law.n} joints, robot {robot.n}")
         self.robot = robot
         self.law = law
+
+    def track_end_effector(self, on: bool) -> None:
+        """Whether the predictions carry their end-effector path (Prediction.ee), or (0, 3)."""
+        self.end_effector = bool(on)
+
+    def end_effector_path(self, Q: np.ndarray) -> np.ndarray:
+        """Prediction.ee for the rows Q: p_WE per row, or (0, 3) when not tracked."""
+        return self.robot.ee_positions(Q) if self.end_effector else np.zeros((0, 3))
 
     @abc.abstractmethod
     def predict(self, q: np.ndarray, v: np.ndarray) -> Prediction:

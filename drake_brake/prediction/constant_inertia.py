@@ -83,7 +83,7 @@ class ConstantInertiaPredictor(Predictor):
                 q=q[None, :],
                 v=v[None, :],
                 stop_time=0.0,
-                ee=self.robot.ee_positions(q[None, :]),
+                ee=self.end_effector_path(q[None, :]),
             )
         M, Cv, g = self._dynamics.terms(q, v)
         u_min, u_max = self.law.box(Cv, g)
@@ -93,7 +93,7 @@ class ConstantInertiaPredictor(Predictor):
             t, dq, V, stop = self._bang_bang_path(M, u_min, u_max, v)
         dq[0], V[0] = 0.0, v  # row 0 is the state itself, not its modal round trip
         Qs = q + dq
-        return Prediction(t=t, q=Qs, v=V, stop_time=stop, ee=self.robot.ee_positions(Qs))
+        return Prediction(t=t, q=Qs, v=V, stop_time=stop, ee=self.end_effector_path(Qs))
 
     def _bang_bang_path(self, M, u_min, u_max, v):
         m_Q, Q = decouple(M)

@@ -97,5 +97,5 @@ class ExactPredictor(Predictor):
             q=Qs.copy(),
             v=X[: k + 1, n:].copy(),
             stop_time=float(period * stop_index) if stop_index is not None else np.inf,
-            ee=self.robot.ee_positions(Qs),
+            ee=self.end_effector_path(Qs),
         )

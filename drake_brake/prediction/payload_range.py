@@ -86,6 +86,11 @@ class PayloadRangePredictor(Predictor):
         self.inner = inner
         self.ends = tuple(ends)
 
+    def track_end_effector(self, on: bool) -> None:
+        super().track_end_effector(on)
+        for predictor in (self.inner, *self.ends):
+            predictor.track_end_effector(on)
+
     def predict(self, q, v) -> Prediction:
         inner = self.inner.predict(q, v)
         q, v = inner.q[0], inner.v[0]  # checked by the inner predictor

@@ -153,7 +153,7 @@ class VaryingInertiaPredictor(Predictor):
             q=Qs,
             v=np.concatenate(vs),
             stop_time=stop,
-            ee=self.robot.ee_positions(Qs),
+            ee=self.end_effector_path(Qs),
         )
 
     def _sample_times(self, span: float) -> np.ndarray:

@@ -90,10 +90,11 @@ class BrakingTrajectoryPredictor(LeafSystem):
     BrakingTrigger) sees the prediction made from the state at the same instant.
     """
 
-    def __init__(self, *, predictor: Predictor, period: float):
+    def __init__(self, *, predictor: Predictor, period: float, end_effector: bool = True):
         super().__init__()
         check_control_period(period, "predictor: period")
         self.predictor = predictor
+        predictor.track_end_effector(end_effector)  # off: Prediction.ee is (0, 3)
         self.period = float(period)
         self.failures = FailureLog()  # the predictions that failed (the trigger fired on them)
         self._n = predictor.robot.n
