@@ -1,7 +1,7 @@
 """Per-tick latency of the safety path on the shipped scenarios, and what part of it is overhead.
 
     python benchmarks/latency.py [--scenarios sphere,sphere_constant,sphere_fast,sphere_real,plane]
-                                 [--every 10] [--repeats 3] [--json PATH]
+                                 [--every 10] [--repeats 3] [--clock wall|thread] [--json PATH]
 
 Each scenario is run once (drake_brake.runner.run, no recording) for the states the arm really
 passes through before the trigger fires, and for the whole run's real-time factor (simulated s
@@ -19,6 +19,10 @@ coal calls are then replayed and timed in the same process. overhead = tick / ke
 (median of its repeats each), so the figure is about the code, not the machine's speed.
 
 Overruns: timed ticks longer than the control period.
+
+--clock thread times with this thread's CPU time instead of the wall clock: on a machine shared
+with other work it leaves out the time the thread waited for a core (what an idle machine's wall
+clock would show, roughly); the real-time factor is always wall clock.
 """
 
 from __future__ import annotations
@@ -75,9 +79,12 @@ class Recorder:
         dynamics.Dynamics.terms, dynamics._eigh, Clearance._min_at = self._saved
 
 
-def kernel_time(rec: Recorder) -> float:
+CLOCKS = {"wall": time.perf_counter, "thread": time.thread_time}
+
+
+def kernel_time(rec: Recorder, clock=time.perf_counter) -> float:
     """s: the recorded calls replayed as bare pydrake / LAPACK / coal calls."""
-    start = time.perf_counter()
+    start = clock()
     for plant, context, q, v in rec.models:
         plant.SetPositions(context, q)
         plant.SetVelocities(context, v)
@@ -101,19 +108,19 @@ def kernel_time(rec: Recorder) -> float:
                 c._coal_request,
                 coal.DistanceResult(),
             )
-    return time.perf_counter() - start
+    return clock() - start
 
 
-def time_tick(predictor, trigger, x) -> tuple[float, float, object]:
-    start = time.perf_counter()
+def time_tick(predictor, trigger, x, clock=time.perf_counter) -> tuple[float, float, object]:
+    start = clock()
     result = predictor.predict(x)
-    middle = time.perf_counter()
+    middle = clock()
     if result.prediction is not None:
         trigger.bound(result.prediction)
-    return middle - start, time.perf_counter() - middle, result
+    return middle - start, clock() - middle, result
 
 
-def measure(name: str, every: int, repeats: int) -> dict:
+def measure(name: str, every: int, repeats: int, clock=time.perf_counter) -> dict:
     scenario = load_scenario(name)
     result = run(scenario)
     _, handles = make_diagram(scenario)
@@ -125,8 +132,8 @@ def measure(name: str, every: int, repeats: int) -> dict:
         x = np.concatenate([result.q[k], result.v[k]])
         with Recorder() as rec:
             time_tick(predictor, trigger, x)
-        times = [time_tick(predictor, trigger, x)[:2] for _ in range(repeats)]
-        kernel = np.median([kernel_time(rec) for _ in range(repeats)])
+        times = [time_tick(predictor, trigger, x, clock)[:2] for _ in range(repeats)]
+        kernel = np.median([kernel_time(rec, clock) for _ in range(repeats)])
         predict += [p for p, _ in times]
         distance += [d for _, d in times]
         ratio.append(np.median([p + d for p, d in times]) / kernel)
@@ -155,10 +162,11 @@ def measure(name: str, every: int, repeats: int) -> dict:
     }
 
 
-def print_table(rows: list[dict]) -> None:
+def print_table(rows: list[dict], clock_name: str) -> None:
     print(
-        "wall clock per tick (predict + d̂), ms median / p99 / max; K model evaluations and S "
-        "distance configurations per tick (median); overhead = tick / its bare kernel (median); "
+        f"{clock_name} clock per tick (predict + d̂), ms median / p99 / max; K model evaluations "
+        "and S distance configurations per tick (median); overhead = tick / its bare kernel "
+        "(median); "
         "RTF = simulated s per wall s of the whole run"
     )
     head = (
@@ -185,6 +193,7 @@ def main(argv=None) -> int:
     p.add_argument("--scenarios", default=DEFAULT_SCENARIOS)
     p.add_argument("--every", type=int, default=10, help="time every N-th tick (default 10)")
     p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--clock", choices=sorted(CLOCKS), default="wall")
     p.add_argument("--json", type=Path, default=DEFAULT_JSON)
     args = p.parse_args(argv)
     try:
@@ -196,10 +205,10 @@ def main(argv=None) -> int:
     except DrakeBrakeError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    rows = [measure(name, args.every, args.repeats) for name in names]
-    print_table(rows)
+    rows = [measure(name, args.every, args.repeats, CLOCKS[args.clock]) for name in names]
+    print_table(rows, args.clock)
     args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(json.dumps({"rows": rows}, indent=1) + "\n")
+    args.json.write_text(json.dumps({"clock": args.clock, "rows": rows}, indent=1) + "\n")
     print(f"wrote {args.json}")
     return 0
 
