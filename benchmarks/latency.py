@@ -16,7 +16,8 @@ the eigendecompositions of M it made (dynamics.decouple), and S distance configu
 (Clearance._min_at: positions set, SceneGraph's query object, its pairwise signed distances with
 the tick's max_distance, coal's distance of every coal pair); those bare pydrake, LAPACK and
 coal calls are then replayed and timed in the same process. overhead = tick / kernel, per state
-(median of its repeats each), so the figure is about the code, not the machine's speed.
+(median of its repeats each), so the figure is about the code, not the machine's speed; and
+the prediction's alone, predict / its model evaluations' kernel.
 
 Overruns: timed ticks longer than the control period.
 
@@ -82,8 +83,9 @@ class Recorder:
 CLOCKS = {"wall": time.perf_counter, "thread": time.thread_time}
 
 
-def kernel_time(rec: Recorder, clock=time.perf_counter) -> float:
-    """s: the recorded calls replayed as bare pydrake / LAPACK / coal calls."""
+def kernel_time(rec: Recorder, clock=time.perf_counter) -> tuple[float, float]:
+    """s: the recorded calls replayed as bare pydrake / LAPACK / coal calls: (the model
+    evaluations with their eigendecompositions, the distance configurations)."""
     start = clock()
     for plant, context, q, v in rec.models:
         plant.SetPositions(context, q)
@@ -93,6 +95,7 @@ def kernel_time(rec: Recorder, clock=time.perf_counter) -> float:
         plant.CalcGravityGeneralizedForces(context)
     for M in rec.eighs:
         eigh_lo(M, signature="d->dd")  # LAPACK's dsyevd through numpy, no Python wrapper
+    middle = clock()
     for c, q, bound in rec.distances:
         c.plant.SetPositions(c._plant_context, c.robot_instance, q)
         query = c._query_port.Eval(c._sg_context)
@@ -108,7 +111,7 @@ def kernel_time(rec: Recorder, clock=time.perf_counter) -> float:
                 c._coal_request,
                 coal.DistanceResult(),
             )
-    return clock() - start
+    return middle - start, clock() - middle
 
 
 def time_tick(predictor, trigger, x, clock=time.perf_counter) -> tuple[float, float, object]:
@@ -127,18 +130,21 @@ def measure(name: str, every: int, repeats: int, clock=time.perf_counter) -> dic
     predictor, trigger = handles.predictor, handles.trigger
     end = np.searchsorted(result.t, result.trigger_time) if result.trigger_time else len(result.t)
     ticks = range(0, end, every)
-    predict, distance, ratio, K, S = [], [], [], [], []
+    predict, distance, ratio, kernels, K, S = [], [], [], [], [], []
     for k in ticks:
         x = np.concatenate([result.q[k], result.v[k]])
         with Recorder() as rec:
             time_tick(predictor, trigger, x)
         times = [time_tick(predictor, trigger, x, clock)[:2] for _ in range(repeats)]
-        kernel = np.median([kernel_time(rec, clock) for _ in range(repeats)])
+        kernel = np.median([kernel_time(rec, clock) for _ in range(repeats)], axis=0)
         predict += [p for p, _ in times]
         distance += [d for _, d in times]
-        ratio.append(np.median([p + d for p, d in times]) / kernel)
+        tick = np.median([p + d for p, d in times])
+        ratio.append((tick / kernel.sum(), np.median([p for p, _ in times]) / kernel[0]))
+        kernels.append(kernel)
         K.append(len(rec.models))
         S.append(len(rec.distances))
+    ratio, kernels = np.array(ratio), 1e3 * np.array(kernels)
     predict, distance = 1e3 * np.array(predict), 1e3 * np.array(distance)
     tick = predict + distance
     stats = {}
@@ -156,8 +162,12 @@ def measure(name: str, every: int, repeats: int, clock=time.perf_counter) -> dic
         "distance_configurations_median": float(np.median(S)),
         **stats,
         "overruns": int(np.count_nonzero(tick > 1e3 * scenario.control_period)),
-        "overhead_median": float(np.median(ratio)),
-        "overhead_p99": float(np.percentile(ratio, 99)),
+        "kernel_model_ms_median": float(np.median(kernels[:, 0])),
+        "kernel_distance_ms_median": float(np.median(kernels[:, 1])),
+        "overhead_median": float(np.median(ratio[:, 0])),
+        "overhead_p99": float(np.percentile(ratio[:, 0], 99)),
+        # The prediction alone against its model evaluations.
+        "predict_overhead_median": float(np.median(ratio[:, 1])),
         "real_time_factor": result.summary.get("real_time_factor"),
     }
 
@@ -165,14 +175,14 @@ def measure(name: str, every: int, repeats: int, clock=time.perf_counter) -> dic
 def print_table(rows: list[dict], clock_name: str) -> None:
     print(
         f"{clock_name} clock per tick (predict + d̂), ms median / p99 / max; K model evaluations "
-        "and S distance configurations per tick (median); overhead = tick / its bare kernel "
-        "(median); "
+        "and S distance configurations per tick (median); kernel = their bare calls, model + "
+        "distance (median); overhead = tick / kernel, predict = predict / model kernel (median); "
         "RTF = simulated s per wall s of the whole run"
     )
     head = (
         f"{'scenario':16s} {'predictor':16s} {'K':>4s} {'S':>4s} {'predict ms':>14s} "
-        f"{'distance ms':>14s} {'tick ms (med/p99/max)':>23s} {'overruns':>10s} {'overhead':>8s} "
-        f"{'RTF':>5s}"
+        f"{'distance ms':>14s} {'tick ms (med/p99/max)':>23s} {'overruns':>10s} "
+        f"{'kernel ms':>11s} {'overhead':>8s} {'predict':>7s} {'RTF':>5s}"
     )
     print(head)
     print("-" * len(head))
@@ -183,8 +193,9 @@ def print_table(rows: list[dict], clock_name: str) -> None:
             f"{r['predict_ms_median']:6.3f}/{r['predict_ms_p99']:6.3f} "
             f"{r['distance_ms_median']:6.3f}/{r['distance_ms_p99']:6.3f} "
             f"{r['tick_ms_median']:6.3f}/{r['tick_ms_p99']:6.3f}/{r['tick_ms_max']:7.3f} "
-            f"{r['overruns']:4d}/{r['timed_ticks']:<5d} {r['overhead_median']:8.2f} "
-            f"{r['real_time_factor']:5.2f}"
+            f"{r['overruns']:4d}/{r['timed_ticks']:<5d} {r['kernel_model_ms_median']:5.3f}+"
+            f"{r['kernel_distance_ms_median']:5.3f} {r['overhead_median']:8.2f} "
+            f"{r['predict_overhead_median']:7.2f} {r['real_time_factor']:5.2f}"
         )
 
 
