@@ -193,3 +193,37 @@ def test_torque_box():
 def test_torque_box_rejects_scale(scale):
     with pytest.raises(DrakeBrakeError, match=r"limit_scale must be in \(0, 1\]"):
         torque_box(np.ones(7), np.zeros(7), np.zeros(7), scale)
+
+
+def test_the_fast_kernels_are_numpys_and_scipys_and_refuse_what_they_refuse(dynamics, samples):
+    """dynamics' eigh, solve and generalized eigenvalue skip the public wrappers: the same
+    results, and a non-finite state, a non-finite or singular matrix still raise (the
+    fail-safes turn that into "brake"), never a NaN passed on."""
+    import scipy.linalg
+
+    from drake_brake.dynamics import largest_generalized_eigenvalue, solve
+
+    for q, v in samples[:5]:
+        M, Cv, g = dynamics.terms(q, v)
+        M_w = dynamics.terms(q[::-1].copy(), v)[0]
+        w, Q = decouple(M)
+        w_np, Q_np = np.linalg.eigh(M)
+        np.testing.assert_array_equal(w, w_np)
+        np.testing.assert_array_equal(Q, Q_np)
+        np.testing.assert_array_equal(solve(M, Cv + g), np.linalg.solve(M, Cv + g))
+        assert largest_generalized_eigenvalue(M, M_w) == float(
+            scipy.linalg.eigh(M, M_w, eigvals_only=True)[-1]
+        )
+    q, v = samples[0]
+    for bad in (np.nan, np.inf, -np.inf):
+        with pytest.raises(DrakeBrakeError, match="the state must be finite"):
+            dynamics.terms(np.where(np.arange(7) == 3, bad, q), v)
+        with pytest.raises(DrakeBrakeError, match="the state must be finite"):
+            dynamics.terms(q, np.where(np.arange(7) == 5, bad, v))
+    M = dynamics.terms(q, v)[0]
+    with np.errstate(invalid="ignore"), pytest.raises(np.linalg.LinAlgError):
+        decouple(np.full((7, 7), np.nan))
+    with np.errstate(invalid="ignore"), pytest.raises(np.linalg.LinAlgError):
+        solve(np.zeros((7, 7)), np.ones(7))
+    with pytest.raises((np.linalg.LinAlgError, ValueError)):
+        largest_generalized_eigenvalue(M, -M)  # B not positive definite
