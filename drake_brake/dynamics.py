@@ -14,8 +14,12 @@ in here so that the braking laws and the predictors see the arm the plant simula
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+import scipy.linalg
 from pydrake.multibody.plant import MultibodyPlant
+from scipy.linalg import lapack
 
 from drake_brake.errors import DrakeBrakeError
 
@@ -43,14 +47,18 @@ class Dynamics:
         DrakeBrakeError for a non-finite state: Drake's SetPositions would end the process
         (pydrake turns its failed assertion into SystemExit, which no fail-safe catches)."""
         plant, context = self._plant, self._context
-        check_finite_state(q, v)
+        # One reduction for the hot path: a sum is finite only if every entry is (an overflow
+        # to inf of finite entries refuses too: conservative).
+        if not math.isfinite(float(np.add.reduce(q)) + float(np.add.reduce(v))):
+            check_finite_state(q, v)
         plant.SetPositions(context, q)
         plant.SetVelocities(context, v)
         M = plant.CalcMassMatrix(context)
         Cv = plant.CalcBiasTerm(context)
         if self._has_damping:
-            Cv = Cv + self.damping * v
-        g = -plant.CalcGravityGeneralizedForces(context)
+            Cv += self.damping * v
+        g = plant.CalcGravityGeneralizedForces(context)
+        np.negative(g, out=g)
         return M, Cv, g
 
     def state_derivative(self, x: np.ndarray, tau: np.ndarray) -> np.ndarray:
@@ -59,7 +67,7 @@ class Dynamics:
         with a SceneGraph would want geometry, and contact, for those."""
         n = self.n
         M, Cv, g = self.terms(x[:n], x[n:])
-        return np.concatenate([x[n:], np.linalg.solve(M, tau - Cv - g)])
+        return np.concatenate([x[n:], solve(M, tau - Cv - g)])
 
     def rk4_step(self, x: np.ndarray, tau: np.ndarray, h: float) -> np.ndarray:
         """x after h s under the constant torque tau: one classical Runge–Kutta 4 step."""
@@ -81,9 +89,46 @@ def check_finite_state(q: np.ndarray, v: np.ndarray) -> None:
         raise DrakeBrakeError(f"dynamics: the state must be finite, got q = {q}, v = {v}")
 
 
+try:  # numpy's own kernels, without the ~3–4 µs of np.linalg's Python wrappers per call
+    from numpy.linalg._umath_linalg import eigh_lo as _eigh_lo
+    from numpy.linalg._umath_linalg import solve1 as _solve1
+except ImportError:  # pragma: no cover - another numpy layout: the public functions
+    _eigh_lo = _solve1 = None
+
+
+def solve(M: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """np.linalg.solve(M, b) for a square M and a vector b, the same result. The gufunc returns
+    NaN where np.linalg.solve raises (singular M); then np.linalg.solve is asked, and raises."""
+    if _solve1 is not None:
+        x = _solve1(M, b, signature="dd->d")
+        if math.isfinite(float(np.add.reduce(x))):
+            return x
+    return np.linalg.solve(M, b)
+
+
+def largest_generalized_eigenvalue(A: np.ndarray, B: np.ndarray) -> float:
+    """λ_max of A x = λ B x (A symmetric, B symmetric positive definite): LAPACK's dsygvd, as
+    scipy.linalg.eigh(A, B, eigvals_only=True)[-1] (the same result) without its ~18 µs of
+    checks; scipy's own call, which raises, when LAPACK reports a failure."""
+    w, _, info = lapack.dsygvd(A, B, jobz="N")
+    if info == 0:
+        return float(w[-1])
+    return float(scipy.linalg.eigh(A, B, eigvals_only=True)[-1])
+
+
+def _eigh(M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """np.linalg.eigh(M) of a real symmetric M (looked up per call: benchmarks/latency.py counts
+    the calls). The gufunc returns NaN where np.linalg.eigh raises; then it is asked again."""
+    if _eigh_lo is not None:
+        w, Q = _eigh_lo(M, signature="d->dd")
+        if math.isfinite(float(np.add.reduce(w))):
+            return w, Q
+    return np.linalg.eigh(M)
+
+
 def decouple(M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(m_Q, Q) with M = Q diag(m_Q) Qᵀ, Q orthogonal (§2.3); modal coordinates q_Q = Qᵀ q."""
-    m_Q, Q = np.linalg.eigh(M)
+    m_Q, Q = _eigh(M)
     return m_Q, Q
 
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import time
 from dataclasses import dataclass
@@ -91,10 +90,11 @@ class BrakingTrajectoryPredictor(LeafSystem):
     BrakingTrigger) sees the prediction made from the state at the same instant.
     """
 
-    def __init__(self, *, predictor: Predictor, period: float):
+    def __init__(self, *, predictor: Predictor, period: float, end_effector: bool = True):
         super().__init__()
         check_control_period(period, "predictor: period")
         self.predictor = predictor
+        predictor.track_end_effector(end_effector)  # off: Prediction.ee is (0, 3)
         self.period = float(period)
         self.failures = FailureLog()  # the predictions that failed (the trigger fired on them)
         self._n = predictor.robot.n
@@ -136,7 +136,10 @@ class BrakingTrajectoryPredictor(LeafSystem):
             result = self.predict(x)
         if result.prediction is None:
             self.failures.record(context.get_time(), result.error)
-        result = dataclasses.replace(result, time=context.get_time())
+        # (Built directly: dataclasses.replace costs ~5 µs a tick.)
+        result = PredictionResult(
+            result.prediction, result.error, result.compute_time, context.get_time()
+        )
         state.get_mutable_abstract_state(self._result).set_value(result)
         return EventStatus.Succeeded()
 

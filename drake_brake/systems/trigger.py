@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import functools
 import math
 import time
 
@@ -86,6 +85,7 @@ class BrakingTrigger(LeafSystem):
     whose prediction (PredictionResult.compute_time) and distance check together took longer
     than that, in wall-clock time, has no d̂ (NaN) and fires, as on a real-time controller the
     result would not be there in time. Without it, simulated time waits for the computation.
+    Either way the ticks longer than the period are counted (``overruns``, for the summary).
 
     Discrete state [fired (0/1), time_fired (s, NaN until fired), predicted_distance (m)],
     updated at initialization and every ``period`` s; the outputs are this state. Once fired it
@@ -132,6 +132,9 @@ class BrakingTrigger(LeafSystem):
         self.threshold = float(threshold)
         self.period = float(period)
         self.failures = FailureLog()  # d̂ that could not be computed (fired on)
+        # Ticks whose prediction and d̂ together took longer than the period (wall clock); with
+        # a deadline each of them fired.
+        self.overruns = FailureLog()
         # s; a prediction made longer ago than this is stale. Half a period by default: only the
         # prediction of the same tick counts (inf: accept any, for a test holding one input).
         self.max_prediction_age = (
@@ -179,19 +182,36 @@ class BrakingTrigger(LeafSystem):
             if stale or not math.isfinite(prediction.stop_time) or len(prediction.q) == 0:
                 return math.nan
             start = time.perf_counter()
-            # Obstacles that move: each row against where they will be (scene/future.py).
-            measure = self.clearance.min_over_motion
-            if self.future is not None:
-                measure = functools.partial(self.future.min_over_motion, now=result.time)
-            d, _ = measure(prediction.q, prediction.v, prediction.t, prediction.breaks)
-            if self.deadline is not None:
-                spent = result.compute_time + (time.perf_counter() - start)
-                if not spent <= self.deadline:  # NaN (not measured) misses it too
-                    return math.nan
-            return float(d) - self.noise_margin(prediction.stop_time)  # NaN propagates
+            d = self.bound(prediction, now=result.time)
+            spent = result.compute_time + (time.perf_counter() - start)
+            if not spent <= self.period:  # NaN (not measured) counts too
+                self.overruns.record(context.get_time(), f"the tick took {1e3 * spent:.3f} ms")
+            if self.deadline is not None and not spent <= self.deadline:
+                return math.nan
+            return d
         except SAFETY_ERRORS as e:  # whatever went wrong, the answer is "brake"
             self.failures.record(context.get_time(), e)
             return math.nan
+
+    def bound(self, prediction, *, now: float) -> float:
+        """d̂ of a prediction made at `now`, m: the motion bound less the noise margin. Rows are
+        measured only where d̂ could reach ε (min_over_motion's `above`): d̂ is exact when ≤ ε,
+        and a lower bound above ε otherwise, so the decision is the one every row measured would
+        give. Obstacles that move: each row against where they will be (scene/future.py)."""
+        margin = self.noise_margin(prediction.stop_time)
+        if self.future is not None:
+            d, _ = self.future.min_over_motion(
+                prediction.q, prediction.v, prediction.t, prediction.breaks, now=now
+            )
+            return float(d) - margin  # NaN propagates
+        d, _ = self.clearance.min_over_motion(
+            prediction.q,
+            prediction.v,
+            prediction.t,
+            prediction.breaks,
+            above=self.threshold + margin,
+        )
+        return float(d) - margin  # NaN propagates
 
     def noise_margin(self, stop_time: float) -> float:
         """m: MARGIN_SIGMAS × the σ of the predicted path's displacement that the state
