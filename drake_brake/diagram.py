@@ -270,12 +270,7 @@ def add_safety_layer(
     predictor (the scenario's, or `predictor_factory`'s) is wrapped to predict for the whole
     payload range when known.payload_mass has lo < hi (payload_range)."""
     robot, period = model.robot, scenario.control_period
-    if not model.clearance.pairs:
-        raise DrakeBrakeError(
-            "scene: nothing to brake for: no obstacle geometry (scene.obstacles and "
-            "scene.directives are empty), or robot.monitored_bodies have no collision geometry; "
-            "set braking_enabled: false to run the motion alone"
-        )
+    _check_something_to_brake_for(model)
     ends = payload_range_plants(scenario)
     law = make_law(
         scenario.braking,
@@ -309,6 +304,15 @@ def add_safety_layer(
     if scenario.hold.enabled:
         builder.Connect(trigger.GetOutputPort("fired"), braking.GetInputPort("fired"))
     return law, braking, predictor, trigger, switch, estimator
+
+
+def _check_something_to_brake_for(model: SafetyModel) -> None:
+    if not model.clearance.pairs:
+        raise DrakeBrakeError(
+            "scene: nothing to brake for: no obstacle geometry (scene.obstacles and "
+            "scene.directives are empty), or robot.monitored_bodies have no collision geometry; "
+            "set braking_enabled: false to run the motion alone"
+        )
 
 
 def _predictor(scenario, robot, law, predictor_factory) -> Predictor:
