@@ -18,6 +18,7 @@ from pydrake.systems.framework import Diagram, EventStatus
 
 from drake_brake.braking import LAWS
 from drake_brake.diagram import Handles, PredictorFactory, make_diagram
+from drake_brake.dynamics import Dynamics
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.motion import joint_names
 from drake_brake.recording_hud import with_hud
@@ -61,6 +62,9 @@ class RunResult:
     # and the simulated time of the first (None without one).
     tick_overruns: int = 0
     first_overrun_time: float | None = None
+    # max over the run's poses of max_i |g_i(q)| / (limit_scale·τ_max,i), the model's gravity
+    # against the braking torque; > 1: braking there cannot hold the arm up (None: no braking).
+    gravity_ratio: float | None = None
 
 
 def _log(logger, context) -> tuple[np.ndarray, np.ndarray]:
@@ -263,8 +267,20 @@ def collect(scenario: Scenario, h: Handles, context, *, wall_time: float) -> Run
         first_overrun_time=h.trigger.overruns.first_time if h.trigger is not None else None,
     )
     result.separation = _separation(result, h)
+    result.gravity_ratio = _gravity_ratio(h, q)
     result.summary = summarize(result)
     return result
+
+
+def _gravity_ratio(h: Handles, q: np.ndarray) -> float | None:
+    """The model's gravity torque against the braking law's torque limit, at most every 10th
+    tick's pose: a law whose limit is below gravity lets the arm sink while it brakes."""
+    if h.law is None or len(q) == 0:
+        return None
+    dynamics = Dynamics(h.robot.plant)
+    zero = np.zeros(q.shape[1])
+    g = np.array([dynamics.terms(qk, zero)[2] for qk in q[::10]])
+    return float(np.max(np.abs(g) / h.law.tau_limit))
 
 
 def _separation(r: RunResult, h: Handles) -> dict:
@@ -366,6 +382,7 @@ def summarize(r: RunResult) -> dict:
         "initial_distance_m": _num(float(r.distance[0])) if len(r.distance) else None,
         "starts_in_collision": bool(len(r.distance) and r.distance[0] < 0.0),
         "starts_within_threshold": bool(len(r.distance) and r.distance[0] <= s.threshold),
+        "braking_gravity_ratio": _num(r.gravity_ratio),
         "unmonitored_bodies": list(r.unmonitored_bodies),
         "final_ee_m": [float(c) for c in r.ee[-1]],
         "peak_joint_velocity_ratio": float(np.max(np.abs(r.v) / r.velocity_limit)),
@@ -504,6 +521,12 @@ def _warnings(summary: dict) -> list[str]:
         lines.append(
             f"  WARNING: the arm starts within ε ({summary['initial_distance_m']:.4f} m ≤ "
             f"{summary['threshold_m']:g} m): the trigger fires at once, the run tests nothing"
+        )
+    if (summary.get("braking_gravity_ratio") or 0.0) > 1.0:
+        lines.append(
+            f"  WARNING: gravity needs {summary['braking_gravity_ratio']:.2f}× the braking torque "
+            "limit (braking.limit_scale·τ_max) at some pose of the run: braking there cannot "
+            "hold the arm up"
         )
     for name, failure in (summary.get("safety_failures") or {}).items():
         lines.append(

@@ -426,3 +426,15 @@ def test_with_a_deadline_an_overrunning_prediction_brakes_at_once():
         assert summary["tick_overruns"] == summary["prediction_ticks"]
         # With the deadline the stop is the overrun's; without, nothing fired.
         assert summary["stopped_by_overrun"] is deadline
+
+
+def test_a_braking_limit_below_gravity_is_warned(sphere):
+    """limit_scale 0.05 cannot hold the LWR's shoulder up: the arm sinks while it brakes."""
+    weak = _run_sphere("braking: {limit_scale: 0.05}", "predictor: {name: constant_inertia}")
+    ratio = sphere.summary["braking_gravity_ratio"]
+    assert 0.0 < ratio < 1.0
+    assert not any("gravity needs" in line for line in format_summary(sphere.summary).splitlines())
+    assert weak.summary["braking_gravity_ratio"] > 1.0
+    assert "WARNING: gravity needs" in format_summary(weak.summary)
+    # Measured: the weak law lets the arm sink into ε (0.033 m against 0.050 m).
+    assert weak.summary["min_distance_m"] < sphere.summary["min_distance_m"]
