@@ -228,6 +228,30 @@ def test_without_an_observer_it_is_the_extrapolated_measurement_bit_for_bit(robo
     np.testing.assert_array_equal(dut.GetOutputPort("filtered_state").Eval(context), x)
 
 
+def test_the_filter_steps_once_a_tick_for_the_output_and_the_update(robot, monkeypatch):
+    dut = StateEstimator(
+        plant=robot.plant,
+        period=DT,
+        latency_ticks=1,
+        observer=bounds(),
+        initial_state=np.concatenate([Q0, V0]),
+    )
+    steps = []
+    step = StateEstimator._filter_step
+    monkeypatch.setattr(
+        StateEstimator, "_filter_step", lambda self, c: steps.append(1) or step(self, c)
+    )
+    context = dut.CreateDefaultContext()
+    dut.GetInputPort("measured_state").FixValue(context, np.concatenate([Q0, V0 + 0.01]))
+    dut.GetInputPort("command").FixValue(context, np.full(7, 5.0))
+    estimated = dut.GetOutputPort("estimated_state").Eval(context).copy()
+    filtered = dut.GetOutputPort("filtered_state").Eval(context).copy()
+    updated = dut.EvalUniquePeriodicDiscreteUpdate(context).get_vector(1).get_value()
+    assert len(steps) == 1  # the output, the filtered output and the update share z_k
+    np.testing.assert_array_equal(updated[:14], filtered)
+    assert not np.array_equal(estimated, filtered)  # extrapolated over the latency from z_k
+
+
 @pytest.mark.parametrize(
     "changes, field",
     [

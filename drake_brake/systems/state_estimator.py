@@ -9,8 +9,9 @@ import dataclasses
 
 import numpy as np
 import scipy.linalg
+from pydrake.common.value import AbstractValue
 from pydrake.multibody.plant import MultibodyPlant
-from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem
+from pydrake.systems.framework import BasicVector, EventStatus, LeafSystem, ValueProducer
 
 from drake_brake.checks import check_control_period, check_non_negative, check_positive, check_ticks
 from drake_brake.dynamics import Dynamics
@@ -188,6 +189,14 @@ class StateEstimator(LeafSystem):
             self.gain, self.sigma = observer_gains(self.period, observer)
             x0 = _finite_vector("initial_state", initial_state, 2 * n)
             self._filter = self.DeclareDiscreteState(np.concatenate([x0, np.zeros(n)]))
+            # z_k once a tick: the output and the update both need it (one RK4 step each).
+            self._filtered = self.DeclareCacheEntry(
+                "filtered z_k",
+                ValueProducer(
+                    allocate=lambda: AbstractValue.Make(np.zeros(3 * n)),
+                    calc=lambda context, value: value.set_value(self._filter_step(context)),
+                ),
+            )
         if self._buffer is not None or self._filter is not None:
             self.DeclarePeriodicDiscreteUpdateEvent(
                 period_sec=self.period, offset_sec=0.0, update=self._update
@@ -215,9 +224,13 @@ class StateEstimator(LeafSystem):
 
     def filtered(self, context) -> np.ndarray:
         """z_k = [q; q̇; b] (3n), the measurement y_k filtered (without an observer: [y_k; 0])."""
-        n, y = self.n, np.asarray(self._measured.Eval(context), dtype=float)
         if self._filter is None:
-            return np.concatenate([y, np.zeros(n)])
+            y = np.asarray(self._measured.Eval(context), dtype=float)
+            return np.concatenate([y, np.zeros(self.n)])
+        return self._filtered.Eval(context)
+
+    def _filter_step(self, context) -> np.ndarray:
+        n, y = self.n, np.asarray(self._measured.Eval(context), dtype=float)
         z = context.get_discrete_state(self._filter).get_value()
         L = self.latency_ticks
         applied = self._older(context)[L - 1] if L else self._command.Eval(context)
