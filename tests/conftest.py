@@ -108,3 +108,26 @@ def lwr6():
     """A second robot for the tests: `lwr6(folder)` writes the LWR with its last joint welded
     (6 joints) and its defaults file there, and returns the model's path."""
     return _six_joint_lwr
+
+
+@pytest.fixture(scope="session")
+def obstacle_clearance():
+    """A function: obstacles -> (World, Clearance) of the data-sheet LWR among them."""
+    from pydrake.systems.framework import DiagramBuilder
+
+    from drake_brake.scene import Clearance, add_world
+
+    def build(obstacles):
+        builder = DiagramBuilder()
+        w = add_world(
+            builder, model=DEFAULT_MODEL, base_frame="", obstacles=obstacles, robot_pushed=True
+        )
+        clearance = Clearance(
+            diagram=builder.Build(),
+            plant=w.plant,
+            scene_graph=w.scene_graph,
+            robot_instance=w.robot_instance,
+        )
+        return w, clearance
+
+    return build

@@ -7,15 +7,13 @@ import math
 
 import numpy as np
 import pytest
-from pydrake.systems.framework import DiagramBuilder
 
 from drake_brake.diagram import make_diagram
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.prediction.base import Prediction
-from drake_brake.robot import DEFAULT_MODEL
 from drake_brake.runner import run
 from drake_brake.scenario import load_scenario
-from drake_brake.scene import Clearance, Sphere, add_world
+from drake_brake.scene import Sphere
 from drake_brake.scene.future import FutureClearance
 from drake_brake.scene.obstacle_motion import ObstacleMotion
 from drake_brake.systems.predictor import PredictionResult
@@ -27,19 +25,10 @@ START = [0.0, 0.0, 1.9]  # m: 0.7 m above the flange's top (≈ 1.2 m high)
 
 
 @pytest.fixture(scope="module")
-def falling():
+def falling(obstacle_clearance):
     """The upright LWR and a sphere coming down on it at SPEED (constant velocity)."""
     sphere = Sphere(center=START, radius=0.1, motion=ObstacleMotion(velocity=[0, 0, -SPEED]))
-    builder = DiagramBuilder()
-    w = add_world(
-        builder, model=DEFAULT_MODEL, base_frame="", obstacles=[sphere], robot_pushed=True
-    )
-    clearance = Clearance(
-        diagram=builder.Build(),
-        plant=w.plant,
-        scene_graph=w.scene_graph,
-        robot_instance=w.robot_instance,
-    )
+    w, clearance = obstacle_clearance([sphere])
     return clearance, w.moving.speed_bounds()
 
 

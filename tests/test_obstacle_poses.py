@@ -6,32 +6,15 @@ import math
 import numpy as np
 import pytest
 from pydrake.geometry import FrameId, FramePoseVector
-from pydrake.systems.framework import DiagramBuilder
 
 from drake_brake.errors import DrakeBrakeError
-from drake_brake.robot import DEFAULT_MODEL
 from drake_brake.scenario import load_scenario
-from drake_brake.scene import Box, Clearance, Person, Sphere, add_world
+from drake_brake.scene import Box, Person, Sphere
 from drake_brake.scene.obstacle_motion import ObstacleMotion
 from drake_brake.systems.obstacle_poses import ObstaclePoses
 
 UPRIGHT = np.zeros(7)
 TILT = np.array([0.0, 0.9, 0.0, 0.0, 0.0, 0.0, 0.0])  # the arm leaning towards −x
-
-
-def world(obstacles):
-    builder = DiagramBuilder()
-    w = add_world(
-        builder, model=DEFAULT_MODEL, base_frame="", obstacles=obstacles, robot_pushed=True
-    )
-    diagram = builder.Build()
-    clearance = Clearance(
-        diagram=diagram,
-        plant=w.plant,
-        scene_graph=w.scene_graph,
-        robot_instance=w.robot_instance,
-    )
-    return w, clearance
 
 
 def walking(**kwargs):
@@ -128,7 +111,7 @@ def test_obstacle_poses_ports_and_poses_at_given_times():
         ObstaclePoses(obstacles=[moving], frame_ids=[[FrameId.get_new_id()] * 2])
 
 
-def test_the_clearance_sees_the_obstacle_where_it_is_at_its_time():
+def test_the_clearance_sees_the_obstacle_where_it_is_at_its_time(obstacle_clearance):
     """A moving sphere and a moving box (coal's pairs) measure as the same obstacles fixed at
     their pose of that time."""
     motion = walking(times=[0.0, 1.0], offsets=[[0, 0, 0], [0.0, 0.3, -0.2]], profile="linear")
@@ -136,7 +119,7 @@ def test_the_clearance_sees_the_obstacle_where_it_is_at_its_time():
         Sphere(center=[-0.5, -0.3, 0.6], radius=0.1, motion=motion),
         Box(center=[-0.6, 0.2, 0.5], size=[0.2, 0.1, 0.3], motion=motion),
     ]
-    w, clearance = world(moving)
+    w, clearance = obstacle_clearance(moving)
     assert w.moving is not None and len(w.moving.geometry_ids) == 2
     for t in (0.0, 0.4, 1.0, 3.0):
         offset = np.array(moving[0].offset(t))
@@ -144,7 +127,7 @@ def test_the_clearance_sees_the_obstacle_where_it_is_at_its_time():
             Sphere(center=list(moving[0].center + offset), radius=0.1),
             Box(center=list(moving[1].center + offset), size=[0.2, 0.1, 0.3]),
         ]
-        _, oracle = world(fixed)
+        _, oracle = obstacle_clearance(fixed)
         clearance.set_time(t)
         for q in (UPRIGHT, TILT):
             mine = sorted(clearance.pair_distances(q).values())

@@ -6,11 +6,9 @@ import math
 import numpy as np
 import pytest
 from pydrake.geometry import Cylinder, Sphere
-from pydrake.systems.framework import DiagramBuilder
 from scipy.optimize import minimize
 
-from drake_brake.robot import DEFAULT_MODEL
-from drake_brake.scene import Clearance, Person, add_world
+from drake_brake.scene import Person
 from drake_brake.scene.person import SHOULDER_HEIGHT, STATURE
 
 # Arm configurations leaning towards −x, where the person stands.
@@ -22,18 +20,9 @@ CONFIGURATIONS = [
 
 
 @pytest.fixture(scope="module")
-def person_clearance():
+def person_clearance(obstacle_clearance):
     person = Person(position=[-0.95, 0.05], heading=0.1, reach_times=[0.0, 1.0], reach_angle=1.0)
-    builder = DiagramBuilder()
-    w = add_world(
-        builder, model=DEFAULT_MODEL, base_frame="", obstacles=[person], robot_pushed=True
-    )
-    clearance = Clearance(
-        diagram=builder.Build(),
-        plant=w.plant,
-        scene_graph=w.scene_graph,
-        robot_instance=w.robot_instance,
-    )
+    _, clearance = obstacle_clearance([person])
     return person, clearance
 
 
