@@ -116,6 +116,16 @@ def largest_generalized_eigenvalue(A: np.ndarray, B: np.ndarray) -> float:
     return float(scipy.linalg.eigh(A, B, eigvals_only=True)[-1])
 
 
+def generalized_eigh(A: np.ndarray, B: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(λ, Φ) of A φ = λ B φ (A symmetric, B symmetric positive definite), Φᵀ B Φ = I, λ
+    ascending: LAPACK's dsygvd as scipy.linalg.eigh(A, B) (the same result) without its checks;
+    scipy's own call, which raises, when LAPACK reports a failure."""
+    w, V, info = lapack.dsygvd(A, B, jobz="V")
+    if info == 0:
+        return w, V
+    return scipy.linalg.eigh(A, B)
+
+
 def _eigh(M: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """np.linalg.eigh(M) of a real symmetric M (looked up per call: benchmarks/latency.py counts
     the calls). The gufunc returns NaN where np.linalg.eigh raises; then it is asked again."""

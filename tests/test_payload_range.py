@@ -16,7 +16,13 @@ from drake_brake.diagram import (
     payload_range_plants,
 )
 from drake_brake.dynamics import Dynamics
-from drake_brake.prediction import ExactPredictor, Prediction, Predictor, VaryingInertiaPredictor
+from drake_brake.prediction import (
+    ConstantInertiaPredictor,
+    ExactPredictor,
+    Prediction,
+    Predictor,
+    VaryingInertiaPredictor,
+)
 from drake_brake.prediction.payload_range import PayloadRangePredictor, end_predictor
 from drake_brake.runner import format_summary, run
 from drake_brake.scenario import load_scenario
@@ -75,13 +81,19 @@ def test_the_ends_are_predicted_by_the_inner_kind_where_it_can_follow_another_ar
     _, _, _, _, wrapped = _parts(scenario)
     assert all(isinstance(end, VaryingInertiaPredictor) for end in wrapped.ends)
     assert all(end.world is not None for end in wrapped.ends)
-    # Joint damping's closed form is of M q̈ = −K_d q̇ only: its ends are integrated (exact).
+    # Smoothed joint damping (oscillation_check, its default) is not linear for frozen terms: its
+    # ends are integrated (exact). Unsmoothed, they are world_damping.py's closed form.
     damping = BrakingParams(controller="joint_damping")
     _, _, _, _, wrapped = _parts(scenario, braking=damping)
     assert all(isinstance(end, ExactPredictor) for end in wrapped.ends)
     model, law, _, ends, _ = _parts(scenario, braking=damping)
-    with pytest.raises(Exception, match="bang-bang laws only"):
+    with pytest.raises(Exception, match="needs braking.smoothing none"):
         VaryingInertiaPredictor(robot=model.robot, law=law, world=Dynamics(ends[0]))
+    plain = BrakingParams(controller="joint_damping", smoothing="none")
+    for predictor in (VaryingInertiaPredictor, ConstantInertiaPredictor):
+        _, _, _, _, wrapped = _parts(scenario, predictor=predictor, braking=plain)
+        assert all(isinstance(end, VaryingInertiaPredictor) for end in wrapped.ends)
+        assert all(end.world is not None and end.latch is not None for end in wrapped.ends)
 
 
 @pytest.mark.parametrize("end", [0, 1])
@@ -98,6 +110,49 @@ def test_an_end_against_its_exact_integration(end):
     p_exact, p_end = exact.predict(Q, V), wrapped.ends[end].predict(Q, V)
     assert np.isfinite(p_exact.stop_time) and np.isfinite(p_end.stop_time)
     np.testing.assert_allclose(p_end.final_ee, p_exact.final_ee, rtol=0, atol=2e-3)
+
+
+def _plane_ends():
+    """plane (drive arm, unsmoothed joint damping, constant-inertia inner) with [0, 3] kg."""
+    scenario = _scenario(3.0, name="plane")
+    model, law, _, _, wrapped = _parts(scenario, predictor=ConstantInertiaPredictor)
+    return model, law, wrapped.ends
+
+
+def test_joint_damping_ends_against_their_exact_integration():
+    """world_damping.py's closed form (terms frozen for Δ = 0.01 s, the controller's hold period
+    by period) against RK4 of the same closed loop every period, with the same latch: 20 random
+    drive-arm states, both ends of [0, 3] kg. Measured: ≤ 1.5 mm at the flange along the path,
+    stop times within 3 ms (the latch's creep bound is frozen per step)."""
+    model, law, ends = _plane_ends()
+    limits = model.robot.limits
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        q = rng.uniform(0.8 * limits.position_lower, 0.8 * limits.position_upper)
+        v = rng.uniform(-0.9, 0.9, 7) * limits.velocity
+        for end in ends:
+            exact = ExactPredictor(robot=model.robot, law=law, world=end.world, latch=end.latch)
+            p_exact, p_end = exact.predict(q, v), end.predict(q, v)
+            assert np.isfinite(p_exact.stop_time) and np.isfinite(p_end.stop_time)
+            assert abs(p_end.stop_time - p_exact.stop_time) <= 5e-3
+            rows = np.rint(p_end.t / law.control_period).astype(int)  # whole periods
+            rows = np.minimum(rows, len(p_exact.t) - 1)
+            gap = np.linalg.norm(p_end.ee - p_exact.ee[rows], axis=1)
+            assert gap.max() <= 2e-3
+            np.testing.assert_allclose(p_end.final_ee, p_exact.final_ee, rtol=0, atol=2e-3)
+
+
+def test_joint_damping_end_fails_safe():
+    """Not at rest within max_time: stop_time inf (the trigger brakes); a non-finite state
+    raises (the BrakingTrajectoryPredictor turns it into "brake")."""
+    model, law, ends = _plane_ends()
+    world, latch = ends[1].world, ends[1].latch
+    short = VaryingInertiaPredictor(
+        robot=model.robot, law=law, world=world, latch=latch, max_time=0.02
+    )
+    assert short.predict(Q, V).stop_time == np.inf
+    with pytest.raises(Exception, match="finite"):
+        ends[1].predict(Q, np.full(7, np.nan))
 
 
 def test_heavy_end_against_a_continuous_simulation():

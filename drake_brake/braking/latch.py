@@ -49,9 +49,11 @@ class HoldLatch:
         v_next = v + self.law.control_period * solve(M, tau - Cv - g)
         return bool(np.max(np.abs(v_next)) <= self.rest_velocity)
 
-    def creeping(self, q, v, Cv, g) -> bool:
+    def creep_bound(self, q, v, Cv, g) -> np.ndarray | None:
+        """rest_velocity + δ_i/K_d,i per joint at the state (inf for a joint without gain that
+        the models disagree on: any creep of it is allowed); None without `uncertain` models."""
         if not self.uncertain:
-            return False
+            return None
         bias = Cv + g
         delta = np.zeros_like(bias)
         for model in self.uncertain:
@@ -60,7 +62,11 @@ class HoldLatch:
         k = self._damping
         # A joint without damping gain gets no braking torque: any creep of it is allowed.
         creep = np.divide(delta, k, out=np.where(delta > 0, np.inf, 0.0), where=k > 0)
-        return bool(np.all(np.abs(v) <= self.rest_velocity + creep))
+        return self.rest_velocity + creep
+
+    def creeping(self, q, v, Cv, g) -> bool:
+        bound = self.creep_bound(q, v, Cv, g)
+        return bound is not None and bool(np.all(np.abs(v) <= bound))
 
     def __call__(self, q, v, M, Cv, g, tau) -> bool:
         """Whether the hold may latch at (q, v), where the model's terms are M, C q̇, g and the

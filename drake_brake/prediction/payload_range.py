@@ -38,19 +38,34 @@ from drake_brake.braking import Propagation
 from drake_brake.braking.latch import HoldLatch
 from drake_brake.dynamics import Dynamics
 from drake_brake.errors import DrakeBrakeError
-from drake_brake.prediction.base import Prediction, Predictor
+from drake_brake.prediction.base import (
+    DEFAULT_MAX_TIME,
+    DEFAULT_STOP_VELOCITY,
+    Prediction,
+    Predictor,
+)
 from drake_brake.prediction.exact import ExactPredictor
 from drake_brake.prediction.varying_inertia import VaryingInertiaPredictor
 
 
 def end_predictor(inner: Predictor, world: Dynamics, *, latch: HoldLatch | None) -> Predictor:
     """A predictor of the arm `world` braking under the law computed on inner's model: the
-    inner's kind where it can follow another arm (varying inertia, bang-bang laws), else exact.
+    varying-inertia one where it can follow another arm (the bang-bang laws when the inner one is
+    varying-inertia; unsmoothed joint damping whatever the inner kind: world_damping.py), else
+    exact.
 
     latch: the braking controller's hold latch (None without a hold). An end arm does not come
     to rest under the law of another model — it creeps — but the controller latches its hold
     (braking/latch.py), and the hold then stops it within ~|q̇|/ω. The end path ends there."""
     law = inner.law
+    if law.propagation is Propagation.DAMPING and law.params.smoothing == "none":
+        # The exact predictor's rest rule (v_stop, the latch), the rows of the controller's hold.
+        options = {"v_stop": DEFAULT_STOP_VELOCITY, "max_time": DEFAULT_MAX_TIME}
+        if isinstance(inner, VaryingInertiaPredictor):
+            options = {"v_stop": inner.v_stop, "max_time": inner.max_time, "step": inner.step}
+        return VaryingInertiaPredictor(
+            robot=inner.robot, law=law, scheme="start", world=world, latch=latch, **options
+        )
     if isinstance(inner, VaryingInertiaPredictor) and law.propagation is not Propagation.DAMPING:
         v_stop = inner.v_stop if latch is None else max(inner.v_stop, latch.rest_velocity)
         return VaryingInertiaPredictor(

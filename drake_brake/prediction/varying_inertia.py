@@ -43,6 +43,7 @@ from drake_brake.prediction.closed_forms import (
     uniform_modal_motion,
     uniform_modal_step,
 )
+from drake_brake.prediction.world_damping import WorldDamping, freeze
 from drake_brake.robot import Robot
 
 # Where each step's torque and inertia are evaluated: at its start (the thesis, first order in Δ)
@@ -117,12 +118,7 @@ class VaryingInertiaPredictor(Predictor):
         self._lock = law.params.smoothing == "oscillation_check"
         # The arm the motion happens on, when it is not the model the law computes with (an end
         # of a declared payload range): the law's torque from the model, the arm's response from
-        # the world. Only for the bang-bang laws: joint damping's closed form is of M q̈ = −K_d q̇.
-        if world is not None and self._is_damping:
-            raise DrakeBrakeError(
-                "varying_inertia: predicting another arm than the model (a payload range) is "
-                f"supported for the bang-bang laws only, not '{law.name}'; use exact"
-            )
+        # the world (for joint damping: world_damping.py).
         if world is not None and world.n != robot.n:
             raise DrakeBrakeError(f"varying_inertia: world has {world.n} joints, robot {robot.n}")
         self.world = world
@@ -130,11 +126,16 @@ class VaryingInertiaPredictor(Predictor):
         # latch its hold (braking/latch.py); the world arm itself creeps on.
         self.latch = latch if world is not None else None
         self._done = False
+        self._world_damping = None
+        if world is not None and self._is_damping:  # refuses a smoothed law
+            self._world_damping = WorldDamping(law=law, latch=self.latch, v_stop=self.v_stop)
 
     def predict(self, q, v) -> Prediction:
         q, v = self._check(q, v)
         self._done = False
         advance = self._damping_step if self._is_damping else self._bang_bang_step
+        if self._world_damping is not None:
+            advance = self._world_damping_step
         ts, dqs, vs = [np.zeros(1)], [np.zeros((1, len(q)))], [v[None, :]]
         q0, t = q, 0.0
         stop = 0.0 if float(np.abs(v).max()) <= self.v_stop else np.inf
@@ -274,3 +275,17 @@ class VaryingInertiaPredictor(Predictor):
             np.concatenate([v_sat[1:], V]),
             bool(np.isfinite(motion.stop_time)),
         )
+
+    def _world_damping_step(self, q, v, dt):
+        """Joint damping on the world arm (world_damping.py): the terms frozen at the step's
+        start, or with "midpoint" at its predicted middle; rows every Δ/2 and the last."""
+        law, world, latch = self.law, self.world, self.latch
+        count = max(1, int(round(dt / self._period)))
+        frozen = freeze(law, self._dynamics, world, latch, q, v)
+        if self.scheme == "midpoint":
+            t, dq, V, _ = self._world_damping.periods(frozen, v, max(1, count // 2))
+            frozen = freeze(law, self._dynamics, world, latch, q + dq[-1], V[-1])
+        t, dq, V, end = self._world_damping.periods(frozen, v, count)
+        every = max(1, int(round(0.5 * self.step / self._period)))
+        rows = list(range(every - 1, len(t) - 1, every)) + [len(t) - 1]
+        return t[rows], dq[rows], V[rows], end or bool(np.max(np.abs(V[-1])) <= self.v_stop)
