@@ -9,13 +9,20 @@ M_true q̈ = τ − C q̇_true − g_true. A heavier arm than the model gets les
 law's torque box counted on a smaller g and M) and stops later and further.
 
 PayloadRangePredictor adds the stops of the range's ends to the inner prediction: one predictor
-per end, of the same kind as the inner one where it can follow another arm than its model (the
-varying-inertia predictor for the bang-bang laws: the law's torque from the model, the end arm's
-acceleration from its own M, C q̇, g, re-evaluated every step), else the exact one (RK4 of the
-end arm under the law's held torque, every control period). The returned Prediction holds the
-inner rows, then each end's; `breaks` marks where each end's path starts (a segment across a
-break is no motion). The trigger's minimum distance over the rows then covers the midpoint and
-both ends.
+per end (end_predictor), the varying-inertia one where it can follow another arm than its model:
+- the bang-bang laws, when the inner predictor is varying-inertia: the law's torque from the
+  model, the end arm's acceleration from its own M, C q̇, g, re-evaluated every step;
+- unsmoothed joint damping, whatever the inner kind (plane's constant inertia included):
+  world_damping.py, the controller's hold period by period in closed form over steps of frozen
+  terms (M_w q̈ = ũ + δ, linear in q̇ per clipping pattern). Against the exact one over 20
+  random drive-arm states, both ends of [0, 3] kg: ≤ 1.5 mm at the flange, stops within 3 ms, at
+  a seventh of its cost (tests/test_payload_range.py; README);
+else the exact one (RK4 of the end arm under the law's held torque, every control period):
+smoothed joint damping (oscillation_check's dead-beat is not linear, and frozen terms follow it
+badly, world_damping.UNSMOOTHED_ONLY), the bang-bang laws under another inner kind.
+The returned Prediction holds the inner rows, then each end's; `breaks` marks where each end's
+path starts (a segment across a break is no motion). The trigger's minimum distance over the
+rows then covers the midpoint and both ends.
 
 Why the ends: M, C q̇ and g are affine in the payload mass (truth.model_payload: the payload's
 spatial inertia is proportional to it), so the torque mismatch the law does not know is largest
