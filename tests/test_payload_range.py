@@ -120,10 +120,10 @@ def _plane_ends():
 
 
 def test_joint_damping_ends_against_their_exact_integration():
-    """world_damping.py's closed form (terms frozen for Δ = 0.01 s, the controller's hold period
-    by period) against RK4 of the same closed loop every period, with the same latch: 20 random
-    drive-arm states, both ends of [0, 3] kg. Measured: ≤ 1.5 mm at the flange along the path,
-    stop times within 3 ms (the latch's creep bound is frozen per step)."""
+    """world_damping.py's closed form (the controller's hold period by period, terms frozen over
+    midpoint steps of 2 × 0.02 s) against RK4 of the same closed loop every period, with the same
+    latch: 20 random drive-arm states, both ends of [0, 3] kg. Measured: ≤ 0.51 mm at the flange
+    along the path, stop times within 1 ms (one period: the latch's creep bound is frozen)."""
     model, law, ends = _plane_ends()
     limits = model.robot.limits
     rng = np.random.default_rng(1)
@@ -134,12 +134,12 @@ def test_joint_damping_ends_against_their_exact_integration():
             exact = ExactPredictor(robot=model.robot, law=law, world=end.world, latch=end.latch)
             p_exact, p_end = exact.predict(q, v), end.predict(q, v)
             assert np.isfinite(p_exact.stop_time) and np.isfinite(p_end.stop_time)
-            assert abs(p_end.stop_time - p_exact.stop_time) <= 5e-3
+            assert abs(p_end.stop_time - p_exact.stop_time) <= 2e-3
             rows = np.rint(p_end.t / law.control_period).astype(int)  # whole periods
             rows = np.minimum(rows, len(p_exact.t) - 1)
             gap = np.linalg.norm(p_end.ee - p_exact.ee[rows], axis=1)
-            assert gap.max() <= 2e-3
-            np.testing.assert_allclose(p_end.final_ee, p_exact.final_ee, rtol=0, atol=2e-3)
+            assert gap.max() <= 1e-3
+            np.testing.assert_allclose(p_end.final_ee, p_exact.final_ee, rtol=0, atol=1e-3)
 
 
 def test_joint_damping_end_fails_safe():

@@ -15,8 +15,8 @@ per end (end_predictor), the varying-inertia one where it can follow another arm
 - unsmoothed joint damping, whatever the inner kind (plane's constant inertia included):
   world_damping.py, the controller's hold period by period in closed form over steps of frozen
   terms (M_w q̈ = ũ + δ, linear in q̇ per clipping pattern). Against the exact one over 20
-  random drive-arm states, both ends of [0, 3] kg: ≤ 1.5 mm at the flange, stops within 3 ms, at
-  a seventh of its cost (tests/test_payload_range.py; README);
+  random drive-arm states, both ends of [0, 3] kg: ≤ 0.51 mm at the flange, stops within one
+  control period, at about a tenth of its cost (DAMPING_END_STEP, tests/test_payload_range.py);
 else the exact one (RK4 of the end arm under the law's held torque, every control period):
 smoothed joint damping (oscillation_check's dead-beat is not linear, and frozen terms follow it
 badly, world_damping.UNSMOOTHED_ONLY), the bang-bang laws under another inner kind.
@@ -54,6 +54,12 @@ from drake_brake.prediction.base import (
 from drake_brake.prediction.exact import ExactPredictor
 from drake_brake.prediction.varying_inertia import VaryingInertiaPredictor
 
+# s: joint damping's end paths take midpoint steps of 2Δ with Δ = 0.02 s (frozen terms, two
+# evaluations a step). Measured against exact over 20 random drive-arm states, both ends of
+# [0, 3] kg, the flange's largest gap along the path: start Δ = 0.01 s 1.47 mm; midpoint
+# Δ = 0.01 s 0.12 mm, 0.02 s 0.51 mm (half the evaluations), 0.03 s 1.04 mm, 0.05 s 3.4 mm.
+DAMPING_END_STEP = 0.02
+
 
 def end_predictor(inner: Predictor, world: Dynamics, *, latch: HoldLatch | None) -> Predictor:
     """A predictor of the arm `world` braking under the law computed on inner's model: the
@@ -67,11 +73,15 @@ def end_predictor(inner: Predictor, world: Dynamics, *, latch: HoldLatch | None)
     law = inner.law
     if law.propagation is Propagation.DAMPING and law.params.smoothing == "none":
         # The exact predictor's rest rule (v_stop, the latch), the rows of the controller's hold.
-        options = {"v_stop": DEFAULT_STOP_VELOCITY, "max_time": DEFAULT_MAX_TIME}
-        if isinstance(inner, VaryingInertiaPredictor):
-            options = {"v_stop": inner.v_stop, "max_time": inner.max_time, "step": inner.step}
         return VaryingInertiaPredictor(
-            robot=inner.robot, law=law, scheme="start", world=world, latch=latch, **options
+            robot=inner.robot,
+            law=law,
+            step=DAMPING_END_STEP,
+            v_stop=getattr(inner, "v_stop", DEFAULT_STOP_VELOCITY),
+            max_time=getattr(inner, "max_time", DEFAULT_MAX_TIME),
+            scheme="midpoint",
+            world=world,
+            latch=latch,
         )
     if isinstance(inner, VaryingInertiaPredictor) and law.propagation is not Propagation.DAMPING:
         v_stop = inner.v_stop if latch is None else max(inner.v_stop, latch.rest_velocity)

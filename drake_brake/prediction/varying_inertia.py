@@ -17,6 +17,10 @@ For the bang-bang laws each modal coordinate stops at its own zero crossing insi
 of overshooting rest (modes already at rest at the middle keep the start's deceleration); for joint
 damping the step ends where every |q̇_i| reaches v_stop. Works for every law whose propagation
 is DAMPING or MODAL_BANG_BANG.
+
+With a `world` (another arm than the model: an end of a payload range) the law's torque comes
+from the model and the motion from the world arm; for joint damping each step is then
+world_damping.py's period-by-period closed form (unsmoothed laws only).
 """
 
 from __future__ import annotations
