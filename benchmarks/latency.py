@@ -2,6 +2,7 @@
 
     python benchmarks/latency.py [--scenarios sphere,sphere_constant,sphere_fast,sphere_real,plane]
                                  [--every 10] [--repeats 3] [--clock wall|thread] [--json PATH]
+                                 [--scenario-text YAML]
 
 Each scenario is run once (drake_brake.runner.run, no recording) for the states the arm really
 passes through before the trigger fires, and for the whole run's real-time factor (simulated s
@@ -123,8 +124,10 @@ def time_tick(predictor, trigger, x, clock=time.perf_counter) -> tuple[float, fl
     return middle - start, clock() - middle, result
 
 
-def measure(name: str, every: int, repeats: int, clock=time.perf_counter) -> dict:
-    scenario = load_scenario(name)
+def measure(
+    name: str, every: int, repeats: int, clock=time.perf_counter, override: str = ""
+) -> dict:
+    scenario = load_scenario(name, override=override)
     result = run(scenario)
     _, handles = make_diagram(scenario)
     predictor, trigger = handles.predictor, handles.trigger
@@ -206,17 +209,19 @@ def main(argv=None) -> int:
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--clock", choices=sorted(CLOCKS), default="wall")
     p.add_argument("--json", type=Path, default=DEFAULT_JSON)
+    p.add_argument("--scenario-text", default="", help="YAML merged on top of each scenario")
     args = p.parse_args(argv)
     try:
         if args.every < 1 or args.repeats < 1:
             raise DrakeBrakeError("--every and --repeats must be ≥ 1")
         names = [s for s in args.scenarios.split(",") if s]
         for name in names:
-            load_scenario(name)  # validates before any run
+            load_scenario(name, override=args.scenario_text)  # validates before any run
     except DrakeBrakeError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
-    rows = [measure(name, args.every, args.repeats, CLOCKS[args.clock]) for name in names]
+    clock, text = CLOCKS[args.clock], args.scenario_text
+    rows = [measure(name, args.every, args.repeats, clock, text) for name in names]
     print_table(rows, args.clock)
     args.json.parent.mkdir(parents=True, exist_ok=True)
     args.json.write_text(json.dumps({"clock": args.clock, "rows": rows}, indent=1) + "\n")
