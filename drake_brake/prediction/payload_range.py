@@ -9,13 +9,20 @@ M_true q̈ = τ − C q̇_true − g_true. A heavier arm than the model gets les
 law's torque box counted on a smaller g and M) and stops later and further.
 
 PayloadRangePredictor adds the stops of the range's ends to the inner prediction: one predictor
-per end, of the same kind as the inner one where it can follow another arm than its model (the
-varying-inertia predictor for the bang-bang laws: the law's torque from the model, the end arm's
-acceleration from its own M, C q̇, g, re-evaluated every step), else the exact one (RK4 of the
-end arm under the law's held torque, every control period). The returned Prediction holds the
-inner rows, then each end's; `breaks` marks where each end's path starts (a segment across a
-break is no motion). The trigger's minimum distance over the rows then covers the midpoint and
-both ends.
+per end (end_predictor), the varying-inertia one where it can follow another arm than its model:
+- the bang-bang laws, when the inner predictor is varying-inertia: the law's torque from the
+  model, the end arm's acceleration from its own M, C q̇, g, re-evaluated every step;
+- unsmoothed joint damping, whatever the inner kind (plane's constant inertia included):
+  world_damping.py, the controller's hold period by period in closed form over steps of frozen
+  terms (M_w q̈ = ũ + δ, linear in q̇ per clipping pattern). Against the exact one over 20
+  random drive-arm states, both ends of [0, 3] kg: ≤ 0.51 mm at the flange, stops within one
+  control period, at about a tenth of its cost (DAMPING_END_STEP, tests/test_payload_range.py);
+else the exact one (RK4 of the end arm under the law's held torque, every control period):
+smoothed joint damping (oscillation_check's dead-beat is not linear, and frozen terms follow it
+badly, world_damping.UNSMOOTHED_ONLY), the bang-bang laws under another inner kind.
+The returned Prediction holds the inner rows, then each end's; `breaks` marks where each end's
+path starts (a segment across a break is no motion). The trigger's minimum distance over the
+rows then covers the midpoint and both ends.
 
 Why the ends: M, C q̇ and g are affine in the payload mass (truth.model_payload: the payload's
 spatial inertia is proportional to it), so the torque mismatch the law does not know is largest
@@ -38,19 +45,44 @@ from drake_brake.braking import Propagation
 from drake_brake.braking.latch import HoldLatch
 from drake_brake.dynamics import Dynamics
 from drake_brake.errors import DrakeBrakeError
-from drake_brake.prediction.base import Prediction, Predictor
+from drake_brake.prediction.base import (
+    DEFAULT_MAX_TIME,
+    DEFAULT_STOP_VELOCITY,
+    Prediction,
+    Predictor,
+)
 from drake_brake.prediction.exact import ExactPredictor
 from drake_brake.prediction.varying_inertia import VaryingInertiaPredictor
+
+# s: joint damping's end paths take midpoint steps of 2Δ with Δ = 0.02 s (frozen terms, two
+# evaluations a step). Measured against exact over 20 random drive-arm states, both ends of
+# [0, 3] kg, the flange's largest gap along the path: start Δ = 0.01 s 1.47 mm; midpoint
+# Δ = 0.01 s 0.12 mm, 0.02 s 0.51 mm (half the evaluations), 0.03 s 1.04 mm, 0.05 s 3.4 mm.
+DAMPING_END_STEP = 0.02
 
 
 def end_predictor(inner: Predictor, world: Dynamics, *, latch: HoldLatch | None) -> Predictor:
     """A predictor of the arm `world` braking under the law computed on inner's model: the
-    inner's kind where it can follow another arm (varying inertia, bang-bang laws), else exact.
+    varying-inertia one where it can follow another arm (the bang-bang laws when the inner one is
+    varying-inertia; unsmoothed joint damping whatever the inner kind: world_damping.py), else
+    exact.
 
     latch: the braking controller's hold latch (None without a hold). An end arm does not come
     to rest under the law of another model — it creeps — but the controller latches its hold
     (braking/latch.py), and the hold then stops it within ~|q̇|/ω. The end path ends there."""
     law = inner.law
+    if law.propagation is Propagation.DAMPING and law.params.smoothing == "none":
+        # The exact predictor's rest rule (v_stop, the latch), the rows of the controller's hold.
+        return VaryingInertiaPredictor(
+            robot=inner.robot,
+            law=law,
+            step=DAMPING_END_STEP,
+            v_stop=getattr(inner, "v_stop", DEFAULT_STOP_VELOCITY),
+            max_time=getattr(inner, "max_time", DEFAULT_MAX_TIME),
+            scheme="midpoint",
+            world=world,
+            latch=latch,
+        )
     if isinstance(inner, VaryingInertiaPredictor) and law.propagation is not Propagation.DAMPING:
         v_stop = inner.v_stop if latch is None else max(inner.v_stop, latch.rest_velocity)
         return VaryingInertiaPredictor(
