@@ -301,6 +301,8 @@ def add_safety_layer(
     builder.Connect(nominal_actuation, switch.GetInputPort("nominal_actuation"))
     builder.Connect(braking.GetOutputPort("actuation"), switch.GetInputPort("braking_actuation"))
     builder.Connect(trigger.GetOutputPort("fired"), switch.GetInputPort("fired"))
+    if not scenario.predictor.after_trigger:
+        builder.Connect(trigger.GetOutputPort("fired"), predictor.GetInputPort("fired"))
     if scenario.hold.enabled:
         builder.Connect(trigger.GetOutputPort("fired"), braking.GetInputPort("fired"))
     return law, braking, predictor, trigger, switch, estimator

@@ -84,6 +84,10 @@ class PredictorConfig:
     # period fires the trigger, as a real-time controller that missed its deadline would have no
     # fresh prediction; false: simulated time waits for the computation (the default).
     deadline: bool = False
+    # true: go on predicting after the trigger fired (d̂ logged while braking, a diagnostic of
+    # the prediction's consistency); false: stop, as on the robot, and hold the prediction the
+    # trigger fired on (the default: a third of a braked run's ticks spared).
+    after_trigger: bool = False
 
 
 @dataclasses.dataclass

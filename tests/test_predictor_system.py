@@ -42,11 +42,29 @@ def make(robot, mode="ok"):
 
 def test_ports(robot):
     dut, _ = make(robot)
-    assert dut.num_input_ports() == 1 and dut.num_output_ports() == 2
+    assert dut.num_input_ports() == 2 and dut.num_output_ports() == 2
     assert dut.get_input_port(0).get_name() == "state"
     assert dut.GetInputPort("state").size() == 14
+    assert dut.GetInputPort("fired").size() == 1
     assert dut.GetOutputPort("compute_time").size() == 1
     assert dut.GetOutputPort("prediction").get_name() == "prediction"
+
+
+def test_once_fired_it_stops_predicting_and_holds_the_last_prediction(robot):
+    dut, context = make(robot)
+    x1 = np.concatenate([np.full(7, 0.1), np.full(7, 1.0)])
+    dut.GetInputPort("state").FixValue(context, x1)
+    dut.GetInputPort("fired").FixValue(context, [0.0])
+    simulator = Simulator(dut, context)
+    simulator.AdvanceTo(2.5 * PERIOD)
+    calls, before = dut.predictor.calls, dut.GetOutputPort("prediction").Eval(context)
+    dut.GetInputPort("state").FixValue(context, -x1)
+    dut.GetInputPort("fired").FixValue(context, [1.0])
+    simulator.AdvanceTo(5.5 * PERIOD)
+    after = dut.GetOutputPort("prediction").Eval(context)
+    assert dut.predictor.calls == calls  # no prediction once the trigger has latched
+    assert after.prediction is before.prediction and after.time == before.time
+    assert math.isnan(dut.GetOutputPort("compute_time").Eval(context)[0])  # none made
 
 
 def test_nothing_before_the_first_update(robot):

@@ -135,4 +135,6 @@ def test_the_sphere_recording_shows_the_ghost_and_its_colour_on_firing(tmp_path)
         k = np.flatnonzero(result.predicted_t[::step] <= t + 1e-9)[-1]
         d = result.predicted_distance[::step][k]
         text = page_title(html, SEEK % {"t": t} + HUD_TEXT % {"t": t}, budget_ms=3000)
-        assert f"trigger {state}" in text and f"d\u0302 {d:.3f} m" in text, text
+        # After the latch no prediction is made (predictor.after_trigger): d̂ is "none".
+        shown = "none" if np.isnan(d) else f"{d:.3f} m"
+        assert f"trigger {state}" in text and f"d\u0302 {shown}" in text, text

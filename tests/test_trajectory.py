@@ -41,9 +41,11 @@ def test_the_log_reloads_and_matches_the_summary(sphere_run):
     assert log["predicted_distance"][fired[0] - 1] > float(log["threshold"])
     holding = np.flatnonzero(log["holding"] > 0.5)
     assert t[holding[0]] == pytest.approx(s["hold_time_s"])
-    # Every tick but the last (its decision is not logged) has a prediction and its timing.
-    assert np.all(np.isfinite(log["predicted_distance"][:-1]))
-    assert np.all(log["compute_time"][:-1] > 0) and np.isnan(log["compute_time"][-1])
+    # Every tick until the trigger has a prediction and its timing; once it has latched the
+    # predictor stops (predictor.after_trigger: false), and both are NaN.
+    d_hat, compute = log["predicted_distance"], log["compute_time"]
+    assert np.all(np.isfinite(d_hat[: fired[0] + 1])) and np.all(np.isnan(d_hat[fired[0] + 1 :]))
+    assert np.all(compute[: fired[0] + 1] > 0) and np.all(np.isnan(compute[fired[0] + 1 :]))
     assert np.all(np.isfinite(log["q"])) and np.all(np.isfinite(log["tau"]))
 
 

@@ -326,8 +326,10 @@ def test_a_missed_deadline_fires(clearance):
         dut, context, _ = make(clearance, prediction=prediction, deadline=deadline)
         fired, _, d = outputs(dut, context)
         assert fired == fires and math.isnan(d) == (fires == 1.0)
-        # Overruns are counted whether or not a deadline enforces them.
-        assert (dut.overruns.count > 0) == (prediction is not fast)
-        assert dut.overruns.first_time == (None if prediction is fast else 0.0)
+        # Overruns are counted whether or not a deadline enforces them; an unmeasured compute
+        # time (a prediction held after the latch, none made this tick) misses the deadline but
+        # is no overrun.
+        assert (dut.overruns.count > 0) == (prediction is slow)
+        assert dut.overruns.first_time == (0.0 if prediction is slow else None)
     with pytest.raises(DrakeBrakeError, match="deadline must be > 0 s"):
         BrakingTrigger(clearance=clearance, threshold=THRESHOLD, period=PERIOD, deadline=0.0)

@@ -74,12 +74,16 @@ class BrakingTrajectoryPredictor(LeafSystem):
         name: BrakingTrajectoryPredictor
         input_ports:
         - state
+        - fired (optional)
         output_ports:
         - prediction
         - compute_time
 
-    ``state`` is the plant's [q; v] (2n). ``prediction`` is a :class:`PredictionResult`: the
-    :class:`Prediction` made at the latest update, or ``None`` with the reason if the predictor
+    ``state`` is the plant's [q; v] (2n). ``fired`` (optional, the trigger's latch): once it is
+    1 the predictor stops predicting and holds the prediction the trigger fired on, as on the
+    robot, where nothing needs a braking prediction once braking has begun (its compute time
+    then NaN: none made). ``prediction`` is a :class:`PredictionResult`: the :class:`Prediction`
+    made at the latest update, or ``None`` with the reason if the predictor
     raised or returned non-finite numbers. ``compute_time`` is the wall time of that predict
     call, s (NaN before the first); it is measured in the update event and held in the state, so
     the output's Calc has no side effects.
@@ -99,6 +103,7 @@ class BrakingTrajectoryPredictor(LeafSystem):
         self.failures = FailureLog()  # the predictions that failed (the trigger fired on them)
         self._n = predictor.robot.n
         self._state = self.DeclareVectorInputPort("state", 2 * self._n)
+        self._fired = self.DeclareVectorInputPort("fired", 1)
         self._result = self.DeclareAbstractState(AbstractValue.Make(NO_PREDICTION))
         self.DeclareStateOutputPort("prediction", self._result)
         self.DeclareVectorOutputPort(
@@ -128,6 +133,13 @@ class BrakingTrajectoryPredictor(LeafSystem):
         return PredictionResult(prediction, "", elapsed)
 
     def _update(self, context, state) -> EventStatus:
+        if self._fired.HasValue(context) and self._fired.Eval(context)[0] > 0.5:
+            # Latched: the prediction it fired on stays (no new one: compute time NaN).
+            held = context.get_abstract_state(self._result).get_value()
+            if held.compute_time == held.compute_time:
+                held = PredictionResult(held.prediction, held.error, math.nan, held.time)
+                state.get_mutable_abstract_state(self._result).set_value(held)
+            return EventStatus.Succeeded()
         try:  # the state may come from a system that can fail (the latency compensation)
             x = np.array(self._state.Eval(context), dtype=float)
         except SAFETY_ERRORS as e:  # no state to predict from: the trigger brakes

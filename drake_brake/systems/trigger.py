@@ -184,7 +184,7 @@ class BrakingTrigger(LeafSystem):
             start = time.perf_counter()
             d = self.bound(prediction, now=result.time)
             spent = result.compute_time + (time.perf_counter() - start)
-            if not spent <= self.period:  # NaN (not measured) counts too
+            if spent > self.period:  # NaN: no prediction made this tick (held after the latch)
                 self.overruns.record(context.get_time(), f"the tick took {1e3 * spent:.3f} ms")
             if self.deadline is not None and not spent <= self.deadline:
                 return math.nan
