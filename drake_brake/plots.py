@@ -26,7 +26,7 @@ def plot_distance(result, path: Path) -> Path:
         ax.plot(
             result.predicted_t,
             result.predicted_distance,
-            label=r"predicted minimum distance $\hat{d}$",
+            label=r"predicted minimum distance $\hat{d}$ (above $\varepsilon$: a lower bound)",
         )
     ax.plot(result.t, result.distance, color="k", lw=1, label="true distance")
     ax.axhline(result.scenario.threshold, color="tab:orange", lw=1, label="threshold ε")
