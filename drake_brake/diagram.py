@@ -641,6 +641,7 @@ def make_trigger(
         state_error=error,
         deadline=scenario.control_period if scenario.predictor.deadline else None,
         future=future_clearance(scenario, clearance, moving),
+        exact=scenario.predictor.exact_distance,
     )
 
 

@@ -88,6 +88,10 @@ class PredictorConfig:
     # the prediction's consistency); false: stop, as on the robot, and hold the prediction the
     # trigger fired on (the default: a third of a braked run's ticks spared).
     after_trigger: bool = False
+    # true: the trigger's d̂ is the exact bound at every tick (for studies of the prediction
+    # against the true distance; every needed row measured, ~0.1–0.3 ms more a tick); false:
+    # above ε + margin d̂ is a lower bound (the rows that decide only: the same decisions).
+    exact_distance: bool = False
 
 
 @dataclasses.dataclass

@@ -147,6 +147,7 @@ def test_round_trip_through_yaml():
         ("control_period: 0", r"control_period must be in \[0\.0001, 0\.1\] s"),
         ("predictor: {deadline: maybe}", r"predictor\.deadline: must be true or false"),
         ("predictor: {after_trigger: 1}", r"predictor\.after_trigger: must be true or false"),
+        ("predictor: {exact_distance: x}", r"predictor\.exact_distance: must be true or false"),
         ("duration: -1", r"duration must be > 0 s"),
         (
             "duration: 1.0e6",

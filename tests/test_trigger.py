@@ -114,6 +114,18 @@ def test_far_prediction_does_not_fire(clearance):
     assert THRESHOLD < d <= exact < clearance.min_along(FAR)[0] == clearance.distance(UPRIGHT)
 
 
+def test_exact_gives_every_row_d_hat_and_the_same_decisions(clearance):
+    d_hat = {}
+    for path, fires in ((FAR, 0.0), (NEAR, 1.0)):
+        for exact in (False, True):
+            dut, context, _ = make(clearance, prediction=result(path), exact=exact)
+            fired, _, d_hat[len(d_hat)] = outputs(dut, context)
+            assert fired == fires
+        assert d_hat[len(d_hat) - 1] == pytest.approx(bound(clearance, result(path)), abs=1e-12)
+    # Far from ε the sparse d̂ is a lower bound of the exact one; near it they are the same.
+    assert THRESHOLD < d_hat[0] < d_hat[1] and d_hat[2] == pytest.approx(d_hat[3], abs=1e-12)
+
+
 def test_near_prediction_fires(clearance):
     dut, context, _ = make(clearance, prediction=result(NEAR))
     fired, time_fired, d = outputs(dut, context)

@@ -37,6 +37,20 @@ def _check_state_error(state_error, n: int):
     return (sigma_q, sigma_v) if (np.any(sigma_q) or np.any(sigma_v)) else None
 
 
+def _check_threshold(threshold) -> None:
+    if not (isinstance(threshold, int | float) and math.isfinite(threshold) and threshold >= 0):
+        raise DrakeBrakeError(f"trigger: threshold must be a finite number >= 0 m, got {threshold}")
+
+
+def _prediction_age(max_prediction_age: float | None, period: float) -> float:
+    age = 0.5 * period if max_prediction_age is None else float(max_prediction_age)
+    if not age >= 0:
+        raise DrakeBrakeError(
+            f"trigger: max_prediction_age must be ≥ 0 s, got {max_prediction_age}"
+        )
+    return age
+
+
 class BrakingTrigger(LeafSystem):
     """Fires, and stays fired, when the predicted minimum distance to the obstacles is ≤ ε.
 
@@ -119,14 +133,15 @@ class BrakingTrigger(LeafSystem):
         state_error=None,
         deadline: float | None = None,
         future: FutureClearance | None = None,
+        exact: bool = False,
     ):
         super().__init__()
+        # True: d̂ is the exact bound at every tick (every row measured that can change it), for
+        # logs that study the prediction; False: only the rows that decide (bound()).
+        self.exact = bool(exact)
         # Moving obstacles (issue 11): d̂ against their future poses or reachable sets.
         self.future = future
-        if not (isinstance(threshold, int | float) and math.isfinite(threshold) and threshold >= 0):
-            raise DrakeBrakeError(
-                f"trigger: threshold must be a finite number >= 0 m, got {threshold}"
-            )
+        _check_threshold(threshold)
         check_control_period(period, "trigger: period")
         self.clearance = clearance
         self.threshold = float(threshold)
@@ -137,13 +152,7 @@ class BrakingTrigger(LeafSystem):
         self.overruns = FailureLog()
         # s; a prediction made longer ago than this is stale. Half a period by default: only the
         # prediction of the same tick counts (inf: accept any, for a test holding one input).
-        self.max_prediction_age = (
-            0.5 * self.period if max_prediction_age is None else float(max_prediction_age)
-        )
-        if not self.max_prediction_age >= 0:
-            raise DrakeBrakeError(
-                f"trigger: max_prediction_age must be ≥ 0 s, got {max_prediction_age}"
-            )
+        self.max_prediction_age = _prediction_age(max_prediction_age, self.period)
         self._state_error = _check_state_error(state_error, len(clearance.lever_arms))
         if deadline is not None and not (math.isfinite(deadline) and deadline > 0):
             raise DrakeBrakeError(f"trigger: deadline must be > 0 s, got {deadline}")
@@ -195,9 +204,10 @@ class BrakingTrigger(LeafSystem):
 
     def bound(self, prediction, *, now: float) -> float:
         """d̂ of a prediction made at `now`, m: the motion bound less the noise margin. Rows are
-        measured only where d̂ could reach ε (min_over_motion's `above`): d̂ is exact when ≤ ε,
-        and a lower bound above ε otherwise, so the decision is the one every row measured would
-        give. Obstacles that move: each row against where they will be (scene/future.py)."""
+        measured only where d̂ could reach ε (min_over_motion's `above`; all of them with
+        `exact`): d̂ is exact when ≤ ε, and a lower bound above ε otherwise, so the decision is
+        the one every row measured would give. Obstacles that move: each row against where
+        they will be (scene/future.py)."""
         margin = self.noise_margin(prediction.stop_time)
         if self.future is not None:
             d, _ = self.future.min_over_motion(
@@ -209,7 +219,7 @@ class BrakingTrigger(LeafSystem):
             prediction.v,
             prediction.t,
             prediction.breaks,
-            above=self.threshold + margin,
+            above=None if self.exact else self.threshold + margin,
         )
         return float(d) - margin  # NaN propagates
 
