@@ -79,11 +79,6 @@ def _check_joints(plant: MultibodyPlant) -> list:
     """The plant's joints, every one a weld or a 1-dof revolute joint (else KernelUnsupported)."""
     if not plant.is_finalized():
         raise KernelUnsupported("chain kernel: the plant must be finalized")
-    if plant.num_positions() != plant.num_velocities():
-        raise KernelUnsupported(
-            f"chain kernel: needs num_positions = num_velocities, got {plant.num_positions()} "
-            f"and {plant.num_velocities()}"
-        )
     joints = [plant.get_joint(index) for index in plant.GetJointIndices()]
     for joint in joints:
         revolute = isinstance(joint, RevoluteJoint) and joint.num_velocities() == 1
@@ -93,6 +88,11 @@ def _check_joints(plant: MultibodyPlant) -> list:
                 f"({joint.num_positions()} positions, {joint.num_velocities()} velocities); "
                 "only revolute (1 dof) and weld joints are supported"
             )
+    if plant.num_positions() != plant.num_velocities():
+        raise KernelUnsupported(
+            f"chain kernel: needs num_positions = num_velocities, got {plant.num_positions()} "
+            f"and {plant.num_velocities()}"
+        )
     return joints
 
 
@@ -162,6 +162,25 @@ def _reflected_inertia(plant: MultibodyPlant, context) -> np.ndarray:
     return reflected
 
 
+def _body(plant, context, moved_by: dict, k: int, parent: int, members: list) -> tuple:
+    """(X_PF, axis, X_MC, mass, p_CoCcm_C, I_CCcm_C) of body k, whose parent body is moved by
+    the joint of velocity `parent` (−1: the world)."""
+    joint = moved_by[k]
+    if parent >= k:
+        raise KernelUnsupported(
+            f"chain kernel: joint '{joint.name()}' (velocity {k}) hangs on the body of the "
+            f"joint of velocity {parent}: the parents must come first"
+        )
+    frame_P = plant.world_frame() if parent < 0 else moved_by[parent].child_body().body_frame()
+    # Both constant: F is welded to P's body, M to C (the default context's q is any).
+    X_PF = plant.CalcRelativeTransform(context, frame_P, joint.frame_on_parent())
+    X_CM = plant.CalcRelativeTransform(
+        context, joint.child_body().body_frame(), joint.frame_on_child()
+    )
+    inertia = _body_inertia(plant, context, joint, members)
+    return (_pose(X_PF), joint.revolute_axis(), _pose(X_CM.inverse()), *inertia)
+
+
 def chain_from_plant(plant: MultibodyPlant) -> Chain:
     """The Chain of a finalized float plant of revolute and weld joints (its default context's
     parameters); KernelUnsupported for any other joint, naming it."""
@@ -174,42 +193,24 @@ def chain_from_plant(plant: MultibodyPlant) -> Chain:
             "velocities (a body not connected to the world?)"
         )
     context = plant.CreateDefaultContext()
-    members = {k: [b for b, g in group.items() if g == k] for k in range(-1, n)}
-    arrays = {key: [] for key in ("parent", "X_PF", "axis", "X_MC", "mass", "com", "I")}
-    for k in range(n):
-        joint = moved_by[k]
-        parent = group[joint.parent_body().index()]
-        if parent >= k:
-            raise KernelUnsupported(
-                f"chain kernel: joint '{joint.name()}' (velocity {k}) has its parent body's "
-                f"joint at velocity {parent}: the parents must come first"
-            )
-        frame_P = plant.world_frame() if parent < 0 else moved_by[parent].child_body().body_frame()
-        X_PF = plant.CalcRelativeTransform(context, frame_P, joint.frame_on_parent())
-        X_CM = plant.CalcRelativeTransform(
-            context, joint.child_body().body_frame(), joint.frame_on_child()
-        )
-        mass, p_CoCcm_C, I_CCcm_C = _body_inertia(plant, context, joint, members[k])
-        for key, value in zip(
-            arrays,
-            (parent, _pose(X_PF), joint.revolute_axis(), _pose(X_CM.inverse()), mass),
-            strict=False,
-        ):
-            arrays[key].append(value)
-        arrays["com"].append(p_CoCcm_C)
-        arrays["I"].append(I_CCcm_C)
+    parent = [group[moved_by[k].parent_body().index()] for k in range(n)]
+    members = [[b for b, owner in group.items() if owner == k] for k in range(n)]
+    rows = [_body(plant, context, moved_by, k, parent[k], members[k]) for k in range(n)]
+    X_PF, axis, X_MC, mass, p_CoCcm_C, I_CCcm_C = (
+        np.ascontiguousarray(column, dtype=float) for column in zip(*rows, strict=True)
+    )
     damping = [moved_by[k].GetDampingVector(context)[0] for k in range(n)]
     return Chain(
         n=n,
         names=tuple(moved_by[k].name() for k in range(n)),
-        parent=np.array(arrays["parent"], dtype=np.int64),
-        X_PF=np.ascontiguousarray(arrays["X_PF"], dtype=float),
-        axis=np.ascontiguousarray(arrays["axis"], dtype=float),
-        X_MC=np.ascontiguousarray(arrays["X_MC"], dtype=float),
-        mass=np.ascontiguousarray(arrays["mass"], dtype=float),
-        p_CoCcm_C=np.ascontiguousarray(arrays["com"], dtype=float),
-        I_CCcm_C=np.ascontiguousarray(arrays["I"], dtype=float),
-        reflected=np.ascontiguousarray(_reflected_inertia(plant, context)),
+        parent=np.array(parent, dtype=np.int64),
+        X_PF=X_PF,
+        axis=axis,
+        X_MC=X_MC,
+        mass=mass,
+        p_CoCcm_C=p_CoCcm_C,
+        I_CCcm_C=I_CCcm_C,
+        reflected=_reflected_inertia(plant, context),
         damping=np.ascontiguousarray(damping, dtype=float),
         gravity=np.ascontiguousarray(plant.gravity_field().gravity_vector(), dtype=float),
     )
@@ -244,12 +245,12 @@ def _place(k, p, X_PF, axis, X_MC, q_k, w):
     for i in range(3):
         f0 = f1 = f2 = 0.0  # row i of R_WF = R_WP R_PF
         o = 0.0 if p < 0 else w[p, _P, i]  # p_WoFo_W[i]
-        for l in range(3):
-            r = (1.0 if i == l else 0.0) if p < 0 else w[p, i, l]  # R_WP[i, l]
-            f0 += r * X_PF[k, l, 0]
-            f1 += r * X_PF[k, l, 1]
-            f2 += r * X_PF[k, l, 2]
-            o += r * X_PF[k, l, 3]
+        for d in range(3):
+            r = (1.0 if i == d else 0.0) if p < 0 else w[p, i, d]  # R_WP[i, d]
+            f0 += r * X_PF[k, d, 0]
+            f1 += r * X_PF[k, d, 1]
+            f2 += r * X_PF[k, d, 2]
+            o += r * X_PF[k, d, 3]
         w[k, _A, i] = f0 * x + f1 * y + f2 * z
         m0 = f0 * r00 + f1 * r10 + f2 * r20  # row i of R_WM = R_WF R_FM
         m1 = f0 * r01 + f1 * r11 + f2 * r21
@@ -271,18 +272,18 @@ def _inertia(k, mass, p_CoCcm_C, I_CCcm_C, w, s):
     m = mass[k]
     for i in range(3):  # s = p_WoCcm_W
         s[i] = w[k, _P, i]
-        for l in range(3):
-            s[i] += w[k, i, l] * p_CoCcm_C[k, l]
+        for d in range(3):
+            s[i] += w[k, i, d] * p_CoCcm_C[k, d]
         w[k, _H, i] = m * s[i]
     cc = s[0] * s[0] + s[1] * s[1] + s[2] * s[2]
     for i in range(3):
         for j in range(i, 3):
             e = 0.0  # (R_WC I_CCcm_C R_WCᵀ)[i, j]
-            for l in range(3):
+            for d in range(3):
                 r = 0.0
                 for n in range(3):
-                    r += I_CCcm_C[k, l, n] * w[k, j, n]
-                e += w[k, i, l] * r
+                    r += I_CCcm_C[k, d, n] * w[k, j, n]
+                e += w[k, i, d] * r
             e += m * ((cc if i == j else 0.0) - s[i] * s[j])  # parallel axes: to W_o
             w[k, _I + i, j] = e
             w[k, _I + j, i] = e
@@ -290,11 +291,11 @@ def _inertia(k, mass, p_CoCcm_C, I_CCcm_C, w, s):
 
 
 @numba.njit(cache=True)
-def _cross_into(w, k, row, a0, a1, a2, b0, b1, b2, scale):
-    """w[k, row] += scale · (a × b)."""
-    w[k, row, 0] += scale * (a1 * b2 - a2 * b1)
-    w[k, row, 1] += scale * (a2 * b0 - a0 * b2)
-    w[k, row, 2] += scale * (a0 * b1 - a1 * b0)
+def _cross_into(w, k, row, a0, a1, a2, b0, b1, b2):
+    """w[k, row] += a × b."""
+    w[k, row, 0] += a1 * b2 - a2 * b1
+    w[k, row, 1] += a2 * b0 - a0 * b2
+    w[k, row, 2] += a0 * b1 - a1 * b0
 
 
 @numba.njit(cache=True)
@@ -309,9 +310,9 @@ def _motion(k, p, v_k, w):
     u0, u1, u2 = w[k, _V + 1, 0], w[k, _V + 1, 1], w[k, _V + 1, 2]
     a0, a1, a2 = w[k, _A, 0] * v_k, w[k, _A, 1] * v_k, w[k, _A, 2] * v_k
     b0, b1, b2 = w[k, _B, 0] * v_k, w[k, _B, 1] * v_k, w[k, _B, 2] * v_k
-    _cross_into(w, k, _AC, o0, o1, o2, a0, a1, a2, 1.0)
-    _cross_into(w, k, _AC + 1, o0, o1, o2, b0, b1, b2, 1.0)
-    _cross_into(w, k, _AC + 1, u0, u1, u2, a0, a1, a2, 1.0)
+    _cross_into(w, k, _AC, o0, o1, o2, a0, a1, a2)
+    _cross_into(w, k, _AC + 1, o0, o1, o2, b0, b1, b2)
+    _cross_into(w, k, _AC + 1, u0, u1, u2, a0, a1, a2)
 
 
 @numba.njit(cache=True)
@@ -340,9 +341,9 @@ def _force(k, w, s):
         w[k, _F + i // 3, i % 3] = s[i]
     o0, o1, o2 = w[k, _V, 0], w[k, _V, 1], w[k, _V, 2]
     u0, u1, u2 = w[k, _V + 1, 0], w[k, _V + 1, 1], w[k, _V + 1, 2]
-    _cross_into(w, k, _F, o0, o1, o2, L0, L1, L2, 1.0)
-    _cross_into(w, k, _F, u0, u1, u2, p0, p1, p2, 1.0)
-    _cross_into(w, k, _F + 1, o0, o1, o2, p0, p1, p2, 1.0)
+    _cross_into(w, k, _F, o0, o1, o2, L0, L1, L2)
+    _cross_into(w, k, _F, u0, u1, u2, p0, p1, p2)
+    _cross_into(w, k, _F + 1, o0, o1, o2, p0, p1, p2)
 
 
 @numba.njit(cache=True)
@@ -402,3 +403,63 @@ def chain_terms(
         _motion(k, p, v[k], w)
         _force(k, w, s)
     _backward(parent, reflected, damping, gravity, v, w, M, Cv, g, s)
+
+
+# ---------------------------------------------------------------- the Python face
+
+
+def validate(chain: Chain, plant: MultibodyPlant, rng_seed: int = 0, states: int = 8) -> None:
+    """KernelUnsupported, naming the term and its error, unless chain_terms matches Drake's
+    Dynamics.terms to VALIDATION_TOLERANCE at `states` random states (q uniform within the
+    position limits, infinite ones clipped to ±π; v uniform in ±VALIDATION_SPEED)."""
+    reference = Dynamics(plant)
+    lower = np.clip(plant.GetPositionLowerLimits(), -math.pi, math.pi)
+    upper = np.clip(plant.GetPositionUpperLimits(), -math.pi, math.pi)
+    rng = np.random.default_rng(rng_seed)
+    n = chain.n
+    M, Cv, g = np.empty((n, n)), np.empty(n), np.empty(n)
+    for _ in range(states):
+        q = rng.uniform(lower, upper)
+        v = rng.uniform(-VALIDATION_SPEED, VALIDATION_SPEED, n)
+        chain_terms(*chain.arrays, q, v, M, Cv, g)
+        terms = zip(("M", "Cv", "g"), (M, Cv, g), reference.terms(q, v), strict=True)
+        for name, ours, drakes in terms:
+            error = float(np.max(np.abs(ours - drakes)))
+            tolerance = VALIDATION_TOLERANCE * (1.0 + float(np.max(np.abs(drakes))))
+            if not error <= tolerance:  # NaN fails too
+                raise KernelUnsupported(
+                    f"chain kernel: {name} differs from Drake's by {error:.3g} (tolerance "
+                    f"{tolerance:.3g}) at q = {np.array2string(q, precision=3)} rad, "
+                    f"v = {np.array2string(v, precision=3)} rad/s; the model is not one the "
+                    "kernel reads right"
+                )
+
+
+class ChainDynamics:
+    """Dynamics.terms through the compiled kernel: the same contract, checked against Drake
+    when built (validate), so it can stand in for Dynamics where only the terms are used."""
+
+    def __init__(self, plant: MultibodyPlant, *, rng_seed: int = 0, states: int = 8):
+        self.chain = chain_from_plant(plant)
+        validate(self.chain, plant, rng_seed=rng_seed, states=states)
+        self.n = self.chain.n
+        # N·m·s/rad per velocity, as Dynamics.damping.
+        self.damping = self.chain.damping.copy()
+        self.damping.flags.writeable = False
+        self._arrays = self.chain.arrays
+
+    def terms(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(M(q), C(q, v) v + D v, g(q)) in new arrays, as Dynamics.terms; DrakeBrakeError for a
+        non-finite state (as there, though the kernel itself would only return NaN)."""
+        q = np.ascontiguousarray(q, dtype=float)
+        v = np.ascontiguousarray(v, dtype=float)
+        if not math.isfinite(float(np.add.reduce(q)) + float(np.add.reduce(v))):
+            check_finite_state(q, v)
+        n = self.n
+        if q.shape != (n,) or v.shape != (n,):
+            raise DrakeBrakeError(
+                f"dynamics: q and v must have shape ({n},), got {q.shape} and {v.shape}"
+            )
+        M, Cv, g = np.empty((n, n)), np.empty(n), np.empty(n)
+        chain_terms(*self._arrays, q, v, M, Cv, g)
+        return M, Cv, g
