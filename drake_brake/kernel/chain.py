@@ -405,6 +405,22 @@ def chain_terms(
     _backward(parent, reflected, damping, gravity, v, w, M, Cv, g, s)
 
 
+@numba.njit(cache=True)
+def _finite_terms(
+    parent, X_PF, axis, X_MC, mass, p_CoCcm_C, I_CCcm_C, reflected, damping, gravity, q, v, M, Cv, g
+):
+    """chain_terms if q and v are finite (True), else False and nothing filled: the check here
+    costs ~10 ns, np.isfinite's from Python ~1 µs."""
+    for k in range(q.shape[0]):
+        if not (math.isfinite(q[k]) and math.isfinite(v[k])):
+            return False
+    chain_terms(
+        parent, X_PF, axis, X_MC, mass, p_CoCcm_C, I_CCcm_C, reflected, damping, gravity, q, v,
+        M, Cv, g,
+    )  # fmt: skip
+    return True
+
+
 # ---------------------------------------------------------------- the Python face
 
 
@@ -447,19 +463,19 @@ class ChainDynamics:
         self.damping = self.chain.damping.copy()
         self.damping.flags.writeable = False
         self._arrays = self.chain.arrays
+        self._shape = (self.n,)
 
     def terms(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(M(q), C(q, v) v + D v, g(q)) in new arrays, as Dynamics.terms; DrakeBrakeError for a
         non-finite state (as there, though the kernel itself would only return NaN)."""
         q = np.ascontiguousarray(q, dtype=float)
         v = np.ascontiguousarray(v, dtype=float)
-        if not math.isfinite(float(np.add.reduce(q)) + float(np.add.reduce(v))):
-            check_finite_state(q, v)
-        n = self.n
-        if q.shape != (n,) or v.shape != (n,):
+        if q.shape != self._shape or v.shape != self._shape:  # the kernel reads n of each
             raise DrakeBrakeError(
-                f"dynamics: q and v must have shape ({n},), got {q.shape} and {v.shape}"
+                f"dynamics: q and v must have shape {self._shape}, got {q.shape} and {v.shape}"
             )
+        n = self.n
         M, Cv, g = np.empty((n, n)), np.empty(n), np.empty(n)
-        chain_terms(*self._arrays, q, v, M, Cv, g)
+        if not _finite_terms(*self._arrays, q, v, M, Cv, g):
+            check_finite_state(q, v)
         return M, Cv, g
