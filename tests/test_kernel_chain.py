@@ -15,7 +15,7 @@ from drake_brake.kernel.chain import (
     chain_terms,
     validate,
 )
-from drake_brake.robot import DEFAULT_MODEL, Robot, add_robot
+from drake_brake.robot import DEFAULT_MODEL, Robot, add_robot, make_parser
 from drake_brake.scenario import Payload
 from drake_brake.truth import add_payload, scale_link_masses
 
@@ -35,10 +35,56 @@ def _payload_plant() -> MultibodyPlant:
     return plant
 
 
+def _link(name: str, mass: float, xyz: str, rpy: str) -> str:
+    """A URDF link with an offset, rotated inertia (products of inertia nonzero)."""
+    return (
+        f'<link name="{name}"><inertial><origin xyz="{xyz}" rpy="{rpy}"/>'
+        f'<mass value="{mass}"/><inertia ixx="0.03" iyy="0.02" izz="0.01" ixy="0.002" '
+        f'ixz="-0.001" iyz="0.003"/></inertial></link>'
+    )
+
+
+def _joint(name: str, kind: str, parent: str, child: str, xyz: str, rpy: str, axis: str) -> str:
+    limit = '<limit lower="-2" upper="2" effort="10" velocity="3"/>' if kind != "fixed" else ""
+    return (
+        f'<joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/>'
+        f'<origin xyz="{xyz}" rpy="{rpy}"/><axis xyz="{axis}"/>{limit}'
+        '<dynamics damping="0.05"/></joint>'
+    )
+
+
+# A tree (a trunk that forks into two branches, one of them welded to a further body in its
+# middle), with skewed axes, rotated joint frames and offset centres of mass: what the LWR's
+# serial chain of axis-aligned joints would not exercise.
+TREE = (
+    '<?xml version="1.0"?><robot name="tree"><link name="base"/>'
+    + _link("trunk", 2.0, "0.01 0.02 0.1", "0.1 0.2 0.3")
+    + _link("left", 1.0, "0.1 0 0", "0 0.4 0")
+    + _link("left_tool", 0.5, "0 0.05 0.02", "0.3 0 0.1")
+    + _link("left_tip", 0.3, "0.02 0 0.01", "0 0 0.5")
+    + _link("right", 1.5, "0 -0.1 0.05", "-0.2 0 0")
+    + _joint("j_trunk", "revolute", "base", "trunk", "0 0 0.2", "0.1 0 0", "0 0 1")
+    + _joint("j_left", "revolute", "trunk", "left", "0.1 0.2 0.3", "0.3 -0.2 0.1", "0.6 0 0.8")
+    + _joint("w_tool", "fixed", "left", "left_tool", "0.2 0 0", "0 0.5 0", "1 0 0")
+    + _joint("j_tip", "revolute", "left_tool", "left_tip", "0 0.1 0", "0 0 0.7", "0 1 0")
+    + _joint("j_right", "revolute", "trunk", "right", "-0.1 0 0.3", "0 0.3 0", "1 0 0")
+    + "</robot>"
+)
+
+
+def _tree_plant() -> MultibodyPlant:
+    plant = MultibodyPlant(time_step=0.0)
+    (instance,) = make_parser(plant).AddModelsFromString(TREE, "urdf")
+    plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base", instance))
+    plant.Finalize()
+    return plant
+
+
 PLANTS = {
     "lwr4plus": lambda: Robot.load(model=DEFAULT_MODEL).plant,
     "lwr4plus_drive": lambda: Robot.load(model=DRIVE_MODEL).plant,
     "drive_with_payload": _payload_plant,
+    "tree": _tree_plant,
 }
 
 
@@ -74,6 +120,19 @@ def test_the_models_have_what_the_kernel_must_get_right():
     assert np.all(chain.damping > 0) and np.all(chain.reflected > 1.0)
     bare = chain_from_plant(Robot.load(model=DRIVE_MODEL).plant)
     assert chain.mass[-1] == pytest.approx(0.9 * bare.mass[-1] + PAYLOAD.mass)
+
+
+def test_the_tree_is_read_as_a_tree():
+    chain = chain_from_plant(_tree_plant())
+    by_name = dict(zip(chain.names, chain.parent, strict=True))
+    index = {name: k for k, name in enumerate(chain.names)}
+    assert by_name == {
+        "j_trunk": -1,
+        "j_left": index["j_trunk"],
+        "j_right": index["j_trunk"],
+        "j_tip": index["j_left"],
+    }
+    assert chain.mass[index["j_left"]] == pytest.approx(1.5)  # left with its welded tool
 
 
 def test_chain_dynamics_stands_in_for_dynamics():
@@ -127,8 +186,6 @@ PRISMATIC = """<?xml version="1.0"?>
 
 def test_a_prismatic_joint_is_refused_by_name():
     plant = MultibodyPlant(time_step=0.0)
-    from drake_brake.robot import make_parser
-
     (instance,) = make_parser(plant).AddModelsFromString(PRISMATIC, "urdf")
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("base", instance))
     plant.Finalize()
@@ -141,8 +198,6 @@ def test_a_prismatic_joint_is_refused_by_name():
 def test_a_free_body_is_refused():
     """A body on no joint floats: Drake gives it a floating joint, which the kernel refuses."""
     plant = MultibodyPlant(time_step=0.0)
-    from drake_brake.robot import make_parser
-
     make_parser(plant).AddModelsFromString(PRISMATIC.replace("prismatic", "revolute"), "urdf")
     plant.Finalize()
     with pytest.raises(KernelUnsupported, match=r"joint '.*' is a quaternion_floating joint"):

@@ -218,6 +218,9 @@ def chain_from_plant(plant: MultibodyPlant) -> Chain:
 
 # ---------------------------------------------------------------- kernels (numba)
 
+# The helpers are inlined into chain_terms (numba IR): one function to compile and optimize,
+# which compiles faster (~3 s, not ~4.5 s) and runs a little faster than calls between them.
+
 # Rows of chain_terms' workspace w[k, row, :], body k's world-frame quantities (3-vectors).
 _R = 0  # rows 0–2: R_WC
 _P = 3  # p_WoCo_W (m)
@@ -232,7 +235,7 @@ _M = 16  # [mass (kg), 0, 0], body's then subtree's
 _ROWS = 17
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _place(k, p, X_PF, axis, X_MC, q_k, w):
     """R_WC, p_WoCo_W and S_k of body k from its parent p's pose (−1: the world)."""
     c, s = math.cos(q_k), math.sin(q_k)
@@ -266,7 +269,7 @@ def _place(k, p, X_PF, axis, X_MC, q_k, w):
     w[k, _B, 2] = o0 * a1 - o1 * a0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _inertia(k, mass, p_CoCcm_C, I_CCcm_C, w, s):
     """Body k's mass, first moment and rotational inertia about W_o, in world; s: scratch."""
     m = mass[k]
@@ -290,7 +293,7 @@ def _inertia(k, mass, p_CoCcm_C, I_CCcm_C, w, s):
     w[k, _M, 0] = m
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _cross_into(w, k, row, a0, a1, a2, b0, b1, b2):
     """w[k, row] += a × b."""
     w[k, row, 0] += a1 * b2 - a2 * b1
@@ -298,7 +301,7 @@ def _cross_into(w, k, row, a0, a1, a2, b0, b1, b2):
     w[k, row, 2] += a0 * b1 - a1 * b0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _motion(k, p, v_k, w):
     """Body k's spatial velocity V_k = V_p + S_k v_k and acceleration at q̈ = 0,
     A_k = A_p + V_k × S_k v_k (motion cross product)."""
@@ -315,7 +318,7 @@ def _motion(k, p, v_k, w):
     _cross_into(w, k, _AC + 1, u0, u1, u2, a0, a1, a2)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _apply(w, k, ang, lin, out):
     """out = I_k (ang; lin) of body k's (or its subtree's) spatial inertia in w, about W_o:
     (I ω + h × u; m u − h × ω)."""
@@ -331,7 +334,7 @@ def _apply(w, k, ang, lin, out):
     out[5] -= h0 * ang[1] - h1 * ang[0]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _force(k, w, s):
     """Body k's f_k = I_k A_k + V_k ×* (I_k V_k) (the force cross product), s: 6 scratch."""
     _apply(w, k, w[k, _V], w[k, _V + 1], s)  # momentum: L about W_o; linear p
@@ -346,7 +349,7 @@ def _force(k, w, s):
     _cross_into(w, k, _F + 1, o0, o1, o2, p0, p1, p2)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _backward(parent, reflected, damping, gravity, v, w, M, Cv, g, s):
     """Leaves to root: the subtrees' inertias and forces, then per joint k the bias torque
     S_kᵀ f_k, g_k = −S_kᵀ (h × g_W; m g_W) and M's column k, S_jᵀ I_k S_k for j = k and each
