@@ -8,7 +8,8 @@ pydrake calls and their glue), the compiled kernel from Python (ChainDynamics.te
 argument checks, three new arrays and the dispatch into numba), and the kernel called from an
 njit loop (what a compiled prediction loop pays). The Python rows time each call and report the
 median; the njit row times whole loops of --calls calls, --repeats times, and reports the
-median loop's time per call. Times are wall clock, machine dependent; the JSON (default
+median loop's time per call (and the fastest loop's, the least disturbed by other work on the
+machine). Times are wall clock, machine dependent; the JSON (default
 benchmarks/results/kernel_terms.json) holds the same figures.
 """
 
@@ -62,15 +63,15 @@ def per_call_us(terms, qs, vs, calls: int) -> float:
     return float(np.median(times)) / 1e3
 
 
-def njit_loop_us(arrays, qs, vs, calls: int, repeats: int) -> float:
-    """µs per call: the median over `repeats` loops of `calls` calls inside njit code."""
+def njit_loop_us(arrays, qs, vs, calls: int, repeats: int) -> tuple[float, float]:
+    """µs per call: (median, fastest) of `repeats` loops of `calls` calls inside njit code."""
     _loop(*arrays, qs, vs, 10)  # compile (or load the cache) outside the timing
     times = []
     for _ in range(repeats):
         start = time.perf_counter_ns()
         _loop(*arrays, qs, vs, calls)
         times.append(time.perf_counter_ns() - start)
-    return float(np.median(times)) / calls / 1e3
+    return float(np.median(times)) / calls / 1e3, float(np.min(times)) / calls / 1e3
 
 
 def main() -> None:
@@ -90,22 +91,23 @@ def main() -> None:
         for ours, drakes in zip(chain.terms(q, v), drake.terms(q, v), strict=True):
             np.testing.assert_allclose(ours, drakes, rtol=1e-10, atol=1e-10)
     chain.terms(qs[0], vs[0])
+    loop_median, loop_best = njit_loop_us(chain.chain.arrays, qs, vs, args.calls, args.repeats)
     rows = {
         "Dynamics.terms (pydrake, from Python)": per_call_us(drake.terms, qs, vs, args.calls),
         "ChainDynamics.terms (numba, from Python)": per_call_us(chain.terms, qs, vs, args.calls),
-        "chain_terms in an njit loop": njit_loop_us(
-            chain.chain.arrays, qs, vs, args.calls, args.repeats
-        ),
+        "chain_terms in an njit loop": loop_median,
     }
     print(f"{args.model}: {chain.n} dof, median µs per call over {args.calls} calls")
     for name, us in rows.items():
         print(f"  {name:<42} {us:8.3f} µs")
+    print(f"  {'(the fastest njit loop of ' + str(args.repeats) + ')':<42} {loop_best:8.3f} µs")
     result = {
         "model": args.model,
         "n": chain.n,
         "calls": args.calls,
         "repeats": args.repeats,
         "us_per_call": rows,
+        "njit_loop_fastest_us_per_call": loop_best,
         "versions": {"numba": numba.__version__, "drake": importlib.metadata.version("drake")},
         "machine": {"platform": platform.platform(), "load_average": os.getloadavg()},
     }
