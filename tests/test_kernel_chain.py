@@ -214,3 +214,10 @@ def test_a_non_finite_state_is_refused():
     q[0] = np.inf
     with pytest.raises(DrakeBrakeError, match="the state must be finite"):
         dynamics.terms(q, np.zeros(7))
+
+
+def test_a_wrong_shape_is_refused():
+    """The kernel reads n entries of q and v unchecked: a short one must not reach it."""
+    dynamics = ChainDynamics(Robot.load(model=DRIVE_MODEL).plant)
+    with pytest.raises(DrakeBrakeError, match=r"must have shape \(7,\)"):
+        dynamics.terms(np.zeros(6), np.zeros(7))

@@ -187,6 +187,8 @@ def chain_from_plant(plant: MultibodyPlant) -> Chain:
     joints = _check_joints(plant)
     group, moved_by = _groups(plant, joints)
     n = plant.num_velocities()
+    if n == 0:
+        raise KernelUnsupported("chain kernel: the plant has no revolute joint")
     if sorted(moved_by) != list(range(n)) or len(group) != plant.num_bodies():
         raise KernelUnsupported(
             f"chain kernel: the revolute joints must move every body and hold all {n} "
@@ -291,6 +293,7 @@ def _inertia(k, mass, p_CoCcm_C, I_CCcm_C, w, s):
             w[k, _I + i, j] = e
             w[k, _I + j, i] = e
     w[k, _M, 0] = m
+    w[k, _M, 1] = w[k, _M, 2] = 0.0  # summed into the parent's too
 
 
 @numba.njit(cache=True, inline="always")
