@@ -321,7 +321,11 @@ def _predictor(scenario, robot, law, predictor_factory) -> Predictor:
     if predictor_factory is not None:
         return predictor_factory(robot, law)
     return make_predictor(
-        scenario.predictor.name, robot=robot, law=law, step=scenario.predictor.step
+        scenario.predictor.name,
+        robot=robot,
+        law=law,
+        step=scenario.predictor.step,
+        compiled=scenario.compiled,
     )
 
 
@@ -388,6 +392,7 @@ def _add_braking_controller(
             hold_frequency=hold.frequency,
             hold_damping_ratio=hold.damping_ratio,
             uncertain=uncertain,
+            compiled=scenario.compiled,
         ),
     )
 
@@ -398,13 +403,18 @@ def add_to_builder(
     *,
     meshcat: Meshcat | None = None,
     predictor_factory: PredictorFactory | None = None,
-    bypass_io: bool = False,
+    bypass_io: bool | None = None,
 ) -> Handles:
     """Adds the whole closed loop for `scenario` to `builder` (Meshcat only when given one), for
     a caller who adds systems of their own before building. `predictor_factory(robot, law)`
-    replaces the scenario's predictor with one of the caller's. `bypass_io` (a reference, for
-    perfect sensing and actuation only) leaves out MeasuredState and ActuationDelay."""
+    replaces the scenario's predictor with one of the caller's. `bypass_io`: True leaves out
+    MeasuredState and ActuationDelay (refused unless sensing and actuation are perfect); None,
+    the default, leaves them out where they would do nothing (perfect: the same run to the
+    digit, without their two Python calls at every integrator stage, ~50 µs a tick); False
+    keeps them always (the reference the default is tested against)."""
     scenario.validate()
+    if bypass_io is None:
+        bypass_io = io_is_perfect(scenario)
     period = scenario.control_period
     model = make_model(scenario)
     world, friction = _add_truth(builder, scenario, model)
@@ -513,7 +523,7 @@ def make_diagram(
     *,
     meshcat: Meshcat | None = None,
     predictor_factory: PredictorFactory | None = None,
-    bypass_io: bool = False,
+    bypass_io: bool | None = None,
 ) -> tuple[Diagram, Handles]:
     """Builds the whole closed loop for `scenario`; Meshcat only when given one (`bypass_io`:
     see add_to_builder)."""
@@ -681,15 +691,16 @@ def state_error(scenario: Scenario, estimator: StateEstimator):
     return np.full(n, sigma_q), np.full(n, float(s.velocity_noise))
 
 
+def io_is_perfect(scenario: Scenario) -> bool:
+    """Whether sensing and actuation do nothing: every latency, resolution and noise 0."""
+    s, a = scenario.sensing, scenario.actuation
+    sensing = (s.latency_ticks, s.position_resolution, s.position_noise, s.velocity_noise)
+    return sensing == (0, 0, 0, 0) and a.latency_ticks == 0
+
+
 def check_perfect_io(scenario: Scenario) -> None:
     """bypass_io stands for systems that do nothing: refused unless sensing and actuation are."""
-    s, a = scenario.sensing, scenario.actuation
-    if (s.latency_ticks, s.position_resolution, s.position_noise, s.velocity_noise) != (
-        0,
-        0,
-        0,
-        0,
-    ) or a.latency_ticks != 0:
+    if not io_is_perfect(scenario):
         raise DrakeBrakeError(
             "bypass_io: only for perfect sensing and actuation (every latency, resolution and "
             "noise 0)"

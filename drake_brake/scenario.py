@@ -281,6 +281,11 @@ class Scenario:
     # After the stop: the position hold the braking controller switches to at rest.
     hold: Hold = dataclasses.field(default_factory=Hold)
     predictor: PredictorConfig = dataclasses.field(default_factory=PredictorConfig)
+    # true: the safety layer's hot loops (the prediction, the braking law's torque) run in the
+    # compiled kernels (drake_brake/kernel/, numba) where those cover the law and the model: the
+    # same results to rounding, several times faster; Python elsewhere (the summary's `kernels`
+    # says which ran, and why not). false: Python only (the reference).
+    compiled: bool = True
     # ε, m, ≥ 0: brake when the predicted minimum robot–obstacle distance is ≤ ε.
     threshold: float = 0.05
     # Control period of the nominal controller, predictor, trigger and braking controller, s, in

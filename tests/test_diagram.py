@@ -33,7 +33,7 @@ def sphere():
 
 @pytest.fixture(scope="module")
 def built(sphere):
-    return make_diagram(sphere)
+    return make_diagram(sphere, bypass_io=False)  # with the sensing and actuation systems
 
 
 def test_systems_and_wiring(built):
@@ -80,16 +80,26 @@ def test_systems_and_wiring(built):
     assert h.loggers["state"].get_input_port().size() == 14  # the true state is logged
 
 
+def test_perfect_io_is_wired_without_its_systems(sphere):
+    diagram, h = make_diagram(sphere)
+    connections = _connections(diagram)
+    plant_name = h.plant.get_name()
+    assert connections[(plant_name, "actuation")] == ("torque_switch", "actuation")
+    assert connections[("nominal_controller", "state")] == (plant_name, "state")
+    assert connections[("state_estimator", "measured_state")] == (plant_name, "state")
+
+
 def test_perfect_sensing_and_actuation_change_nothing(sphere):
     """With every latency, resolution and noise 0 the run is the run without those systems,
     to the digit (Drake's event ordering: consumers at t_k see x(t_k) and the command of t_k
-    reaches the plant at t_k, as before)."""
-    with_io = run(sphere).summary
-    diagram, h = make_diagram(sphere, bypass_io=True)
-    assert h.measured_state is None and h.actuation_delay is None
+    reaches the plant at t_k, as before); so the default leaves them out."""
+    bypassed = run(sphere).summary  # the default: left out
+    diagram, h = make_diagram(sphere, bypass_io=False)
+    assert h.measured_state is not None and h.actuation_delay is not None
     simulator = make_simulator(diagram, h, sphere)
     simulator.AdvanceTo(sphere.duration)
-    bypassed = collect(sphere, h, simulator.get_context(), wall_time=0.0).summary
+    with_io = collect(sphere, h, simulator.get_context(), wall_time=0.0).summary
+    assert make_diagram(sphere)[1].measured_state is None
     timing = {"wall_time_s", "real_time_factor", "recording", "tick_overruns"} | {
         k for k in bypassed if k.startswith("prediction_")
     }
@@ -121,11 +131,7 @@ def test_braking_disabled_leaves_the_nominal_controller_alone(sphere):
     diagram, h = make_diagram(s)
     assert h.trigger is None and h.predictor is None and h.braking is None and h.switch is None
     connections = _connections(diagram)
-    assert connections[(h.plant.get_name(), "actuation")] == (
-        "actuation_delay",
-        "delayed_actuation",
-    )
-    assert connections[("actuation_delay", "actuation")] == ("nominal_controller", "actuation")
+    assert connections[(h.plant.get_name(), "actuation")] == ("nominal_controller", "actuation")
     assert h.estimator is None
 
 

@@ -2,5 +2,61 @@
 
 The Python implementations (dynamics.py, braking/, prediction/) stay the reference and the
 fallback: every kernel here is tested against them, and a model or law a kernel does not cover
-runs in Python. numba is imported only when a kernel is used.
+runs in Python. numba is imported only when a kernel is used (importing this package).
+
+Compiled code is cached on disk (`cache=True`) under $XDG_CACHE_HOME/drake_brake/numba/<key>,
+<key> a hash of every kernel module's source and numba's version: numba's own cache checks only
+the file that defines a function, not the kernels it inlines from other files, so an edit to
+chain.py would otherwise leave bang_bang.py's cached code stale.
 """
+
+from __future__ import annotations
+
+import hashlib
+import os
+from pathlib import Path
+
+import numba
+from numba.core import caching
+
+_HERE = Path(__file__).resolve().parent
+
+
+def cache_dir() -> Path:
+    """Where this source's compiled kernels are cached."""
+    digest = hashlib.sha256(numba.__version__.encode())
+    for path in sorted(_HERE.glob("*.py")):
+        digest.update(path.name.encode() + path.read_bytes())
+    base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
+    return base / "drake_brake" / "numba" / digest.hexdigest()[:16]
+
+
+class _KernelCacheLocator(caching._SourceFileBackedLocatorMixin, caching._CacheLocator):
+    """numba's cache locator for this package's functions only: cache_dir()."""
+
+    _path = None
+
+    def __init__(self, py_func, py_file):
+        self._py_file = py_file
+        self._lineno = py_func.__code__.co_firstlineno
+        self._cache_path = str(self._path / Path(py_file).stem)
+
+    def get_cache_path(self):
+        return self._cache_path
+
+    @classmethod
+    def from_function(cls, py_func, py_file):
+        if Path(py_file).resolve().parent != _HERE:
+            return None
+        if cls._path is None:
+            cls._path = cache_dir()
+        self = cls(py_func, py_file)
+        try:
+            self.ensure_cache_path()
+        except OSError:
+            return None  # not writable: numba's own locators (or no cache)
+        return self
+
+
+if _KernelCacheLocator not in caching.CacheImpl._locator_classes:
+    caching.CacheImpl._locator_classes.insert(0, _KernelCacheLocator)

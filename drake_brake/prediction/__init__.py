@@ -21,7 +21,9 @@ for _cls in (ConstantInertiaPredictor, VaryingInertiaPredictor, ExactPredictor):
 PREDICTORS = tuple(PREDICTOR_CLASSES)  # the shipped ones
 
 
-def make_predictor(name: str, *, robot: Robot, law: BrakingLaw, step: float = 0.01) -> Predictor:
+def make_predictor(
+    name: str, *, robot: Robot, law: BrakingLaw, step: float = 0.01, compiled: bool = False
+) -> Predictor:
     """The predictor called `name` (one of PREDICTORS) for `law` on `robot`, built once.
 
     `step` is the varying-inertia update interval Δ, s, > 0 (the others ignore it). A predictor
@@ -33,9 +35,10 @@ def make_predictor(name: str, *, robot: Robot, law: BrakingLaw, step: float = 0.
         )
     step = check_step(step)
     cls = PREDICTOR_CLASSES[name]
-    if cls.takes_step:
-        return cls(robot=robot, law=law, step=step)
-    return cls(robot=robot, law=law)
+    options = {"step": step} if cls.takes_step else {}
+    if cls.compiles:
+        options["compiled"] = compiled
+    return cls(robot=robot, law=law, **options)
 
 
 __all__ = [

@@ -108,6 +108,10 @@ class Predictor(abc.ABC):
     name: str = ""
     supports: frozenset[Propagation] = frozenset()
     takes_step: bool = False  # whether the constructor takes make_predictor's `step`
+    # Whether the constructor takes `compiled` (kernel/: a compiled path where it covers the law)
+    # and reports in `kernel_note` which path runs ("compiled", or "python: why").
+    compiles: bool = False
+    kernel_note: str = "python"
     # Whether predict fills Prediction.ee: one forward kinematics a row (~3 µs), ~10 % of a
     # varying-inertia tick, for a drawing only (track_end_effector).
     end_effector: bool = True

@@ -94,6 +94,7 @@ def end_predictor(inner: Predictor, world: Dynamics, *, latch: HoldLatch | None)
             scheme=inner.scheme,
             world=world,
             latch=latch,
+            compiled=inner.compiled,
         )
     return ExactPredictor(robot=inner.robot, law=law, world=world, latch=latch)
 

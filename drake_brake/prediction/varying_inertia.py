@@ -60,6 +60,10 @@ MIN_SAMPLES_PER_STEP = 4
 # control period: the step is then taken in control periods. 2: where a dead-beat step of the
 # model starts to overshoot on the world (BrakingLaw).
 MAX_INERTIA_RATIO = 2.0
+# Relative: a mode the oscillation check brings to rest within the period has |a|·period = |q̇|
+# to rounding; without a tolerance rounding decided whether it counted as settling (the same
+# state gave predictions 0.7 mrad/s apart with Drake's terms and with kernel/chain.py's).
+SETTLING_TOLERANCE = 1e-9
 
 
 def check_step(step) -> float:
@@ -87,6 +91,7 @@ class VaryingInertiaPredictor(Predictor):
     name = "varying_inertia"
     supports = frozenset({Propagation.DAMPING, Propagation.MODAL_BANG_BANG})
     takes_step = True
+    compiles = True
 
     def __init__(
         self,
@@ -99,6 +104,7 @@ class VaryingInertiaPredictor(Predictor):
         scheme: str | None = None,
         world: Dynamics | None = None,
         latch: HoldLatch | None = None,
+        compiled: bool = False,
     ):
         super().__init__(robot=robot, law=law)
         check_predictor_options(2, v_stop, max_time)
@@ -133,9 +139,40 @@ class VaryingInertiaPredictor(Predictor):
         self._world_damping = None
         if world is not None and self._is_damping:  # refuses a smoothed law
             self._world_damping = WorldDamping(law=law, latch=self.latch, v_stop=self.v_stop)
+        self.compiled = bool(compiled)
+        self._kernel, self.kernel_note = None, "python"
+        if self.compiled and not self._is_damping:
+            self._kernel, self.kernel_note = self._compiled_bang_bang()
+
+    def _compiled_bang_bang(self):
+        """(the compiled bang-bang loop, "compiled"), or (None, why not) where it does not
+        cover the law or the model (kernel/bang_bang.py covers; chain.py's checks)."""
+        from drake_brake.kernel import bang_bang
+        from drake_brake.kernel.chain import KernelUnsupported
+
+        why = bang_bang.covers(self.law)
+        if why:
+            return None, f"python: {why}"
+        try:
+            kernel = bang_bang.CompiledBangBang(
+                robot=self.robot,
+                law=self.law,
+                step=self.step,
+                midpoint=self.scheme == "midpoint",
+                v_stop=self.v_stop,
+                max_time=self.max_time,
+                world=None if self.world is None else self.world._plant,
+                latch=self.latch,
+            )
+        except KernelUnsupported as e:
+            return None, f"python: {e}"
+        return kernel, "compiled"
 
     def predict(self, q, v) -> Prediction:
         q, v = self._check(q, v)
+        if self._kernel is not None:
+            t, Qs, V, stop = self._kernel(q, v)
+            return Prediction(t=t, q=Qs, v=V, stop_time=stop, ee=self.end_effector_path(Qs))
         self._done = False
         advance = self._damping_step if self._is_damping else self._bang_bang_step
         if self._world_damping is not None:
@@ -205,9 +242,10 @@ class VaryingInertiaPredictor(Predictor):
             Q_mid, a_mid = self._acceleration(q + dq, v_mid)
             # A mode that the law brings to rest within one control period (Algorithm 3's
             # dead-beat, −q̇/period) is at rest at the middle: its huge one-period deceleration
-            # must not be held over the step; it keeps the start's.
+            # must not be held over the step; it keeps the start's. The dead-beat gives
+            # |a|·period = |q̇| exactly, so the test allows for rounding (SETTLING_TOLERANCE).
             a_Qm, v_Qm = Q_mid.T @ a_mid, Q_mid.T @ v_mid
-            settling = np.abs(a_Qm) * self._period >= np.abs(v_Qm)
+            settling = np.abs(a_Qm) * self._period >= np.abs(v_Qm) * (1.0 - SETTLING_TOLERANCE)
             a_Qm[settling] = (Q_mid.T @ a)[settling]
             a_Q = np.where(t_stop <= t_mid, a_Q, Q.T @ (Q_mid @ a_Qm))
             t_stop = modal_stop_times(v_Q, a_Q)

@@ -20,6 +20,21 @@ from drake_brake.systems.failsafe import SAFETY_ERRORS, FailureLog
 HOLDING, DONE, Q_HOLD = 0, 1, 2
 
 
+def compiled_law(plant: MultibodyPlant, law: BrakingLaw):
+    """(the law's compiled torque, "compiled") where kernel/bang_bang.py covers the law and
+    kernel/chain.py the plant, else (None, "python: why")."""
+    from drake_brake.kernel import bang_bang
+    from drake_brake.kernel.chain import KernelUnsupported
+
+    why = bang_bang.covers(law)
+    if why:
+        return None, f"python: {why}"
+    try:
+        return bang_bang.CompiledLaw(plant=plant, law=law), "compiled"
+    except KernelUnsupported as e:
+        return None, f"python: {e}"
+
+
 class BrakingController(LeafSystem):
     """Evaluates a braking law on the measured state every control period and holds the torque
     (zero-order hold, as the real robot's 1 kHz loop does); with a hold (rest_velocity given),
@@ -76,6 +91,7 @@ class BrakingController(LeafSystem):
         hold_frequency: float = 200.0,
         hold_damping_ratio: float = 1.0,
         uncertain: Sequence[MultibodyPlant] = (),
+        compiled: bool = False,
     ):
         super().__init__()
         self.failures = FailureLog()  # ticks whose torque could not be computed
@@ -84,6 +100,9 @@ class BrakingController(LeafSystem):
             raise DrakeBrakeError(f"braking: law has {law.n} joints, plant {self._n}")
         self.law = law
         self._dynamics = Dynamics(plant)
+        self._compiled, self.kernel_note = (
+            compiled_law(plant, law) if compiled else (None, "python")
+        )
         self._state = self.DeclareVectorInputPort("state", 2 * self._n)
         self._torque = self.DeclareDiscreteState(self._n)
         self.DeclareStateOutputPort("actuation", self._torque)
@@ -126,8 +145,11 @@ class BrakingController(LeafSystem):
         hold may latch (HoldLatch: done, or joint damping's creep); False otherwise, without
         evaluating the latch (it may cost a model evaluation per declared corner)."""
         q, v = x[: self._n], x[self._n :]
-        M, Cv, g = self._dynamics.terms(q, v)
-        tau = self.law(M, Cv, g, v)
+        if self._compiled is not None:
+            tau, M, Cv, g = self._compiled(q, v)
+        else:
+            M, Cv, g = self._dynamics.terms(q, v)
+            tau = self.law(M, Cv, g, v)
         if self.rest_velocity is None or not latching:
             return tau, False
         return tau, self.latch(q, v, M, Cv, g, tau)

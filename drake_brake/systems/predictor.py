@@ -57,7 +57,10 @@ def _frozen(p: Prediction) -> Prediction:
 
 def _non_finite(prediction: Prediction) -> str:
     for name in ("t", "q", "v", "ee"):
-        if not np.all(np.isfinite(np.asarray(getattr(prediction, name), dtype=float))):
+        x = np.asarray(getattr(prediction, name), dtype=float)
+        # One reduction (~1 µs): a sum is finite only if every entry is (an overflow to inf of
+        # finite entries is refused too: conservative, the trigger brakes).
+        if not math.isfinite(float(np.add.reduce(x, axis=None))):
             return f"prediction.{name} is not finite"
     if not math.isfinite(prediction.stop_time):
         return "prediction.stop_time is not finite"

@@ -1,0 +1,372 @@
+"""The varying-inertia prediction of a modal bang-bang law (simultaneous braking, Algorithm 2) as
+one compiled loop: the Python reference is VaryingInertiaPredictor's `_bang_bang_step` path
+(prediction/varying_inertia.py), with its rigid-body terms from kernel/chain.py instead of pydrake.
+
+Every operation follows the reference's order, so the two agree to rounding (LAPACK's eigh from
+numba's bindings, the terms from the chain's recursions instead of Drake's): tests/
+test_kernel_bang_bang.py holds them to 1e-9. What the kernel covers is decided by `covers`; any
+other law, smoothing or a world arm (a payload range's end) runs in Python.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from drake_brake.kernel.chain import chain_terms
+
+SMOOTHINGS = ("none", "small_region", "oscillation_check")  # their index is the kernel's code
+LAWS = ("simultaneous",)  # the laws whose ũ is compiled here
+AT_REST = 1e-290  # N·m, as braking/simultaneous.py
+MIN_SAMPLES_PER_STEP = 4  # as prediction/varying_inertia.py
+MAX_INERTIA_RATIO = 2.0  # as prediction/varying_inertia.py
+SETTLING_TOLERANCE = 1e-9  # as prediction/varying_inertia.py
+
+
+@numba.njit(cache=True)
+def mv(A, x):
+    """A @ x for a small square A: a loop, cheaper than a BLAS call at n = 7."""
+    n = x.shape[0]
+    y = np.empty(n)
+    for i in range(n):
+        s = 0.0
+        for j in range(n):
+            s += A[i, j] * x[j]
+        y[i] = s
+    return y
+
+
+@numba.njit(cache=True)
+def mtv(A, x):
+    """A.T @ x for a small square A."""
+    n = x.shape[0]
+    y = np.zeros(n)
+    for j in range(n):
+        xj = x[j]
+        for i in range(n):
+            y[i] += A[j, i] * xj
+    return y
+
+
+@numba.njit(cache=True)
+def simultaneous_u(M, v, u_min, u_max):
+    """braking/simultaneous.py simultaneous_braking: r·(−M q̇) clipped to the box."""
+    n = v.shape[0]
+    tau = np.empty(n)
+    for i in range(n):
+        s = 0.0
+        for j in range(n):
+            s += M[i, j] * v[j]
+        tau[i] = -s
+    r = math.inf
+    for i in range(n):
+        t = tau[i]
+        if t > AT_REST:
+            x = u_max[i] / t
+        elif t < -AT_REST:
+            x = u_min[i] / t
+        else:
+            continue
+        if 0.0 < x < r:
+            r = x
+    if r == math.inf:
+        r = 0.0
+    u = np.empty(n)
+    for i in range(n):
+        u[i] = min(max(r * tau[i], u_min[i]), u_max[i])
+    return u
+
+
+@numba.njit(cache=True)
+def smooth(u, v, m_Q, Q, smoothing, region_velocity, period):
+    """BrakingLaw.compensated's smoothing (braking/smoothing.py); the caller clips."""
+    if smoothing == 1:  # small_region
+        return u * min(1.0, np.max(np.abs(v)) / region_velocity)
+    if smoothing == 2:  # oscillation_check (Algorithm 3)
+        u_Q = mtv(Q, u)
+        p_Q = m_Q * mtv(Q, v)
+        for i in range(u_Q.shape[0]):
+            if abs(p_Q[i]) <= period * abs(u_Q[i]):
+                u_Q[i] = -p_Q[i] / period
+        return mv(Q, u_Q)
+    return u
+
+
+@numba.njit(cache=True)
+def compensated(M, Cv, g, v, m_Q, Q, box_limit, smoothing, region_velocity, period):
+    """BrakingLaw.compensated of simultaneous braking: ũ in the box of (C q̇, g)."""
+    bias = Cv + g
+    u_min, u_max = -box_limit - bias, box_limit - bias
+    u = simultaneous_u(M, v, u_min, u_max)
+    return np.minimum(
+        np.maximum(smooth(u, v, m_Q, Q, smoothing, region_velocity, period), u_min), u_max
+    )
+
+
+@numba.njit(cache=True)
+def largest_generalized_eigenvalue(A, B):
+    """λ_max of A x = λ B x (A symmetric, B symmetric positive definite), as dynamics.py's
+    dsygvd: by B's Cholesky factor, λ(L⁻¹ A L⁻ᵀ)."""
+    L_inv = np.linalg.inv(np.linalg.cholesky(B))
+    C = L_inv @ A @ L_inv.T
+    return np.linalg.eigvalsh(0.5 * (C + C.T))[-1]
+
+
+@numba.njit(cache=True)
+def acceleration(chain, world, opts, q, v):
+    """VaryingInertiaPredictor._acceleration: (Q, q̈, done, ρ). M's modal basis at q and the
+    law's M⁻¹ũ there; with a world arm (opts' has_world) its q̈ = M_w⁻¹(ũ + C q̇ + g − C_w q̇ −
+    g_w) under the model's ũ, the hold latch's "done" (braking/latch.py, opts' has_latch) and
+    ρ = λ_max(M_w⁻¹M)."""
+    box_limit, smoothing, region_velocity, period = opts[0], opts[1], opts[2], opts[3]
+    has_world, has_latch, rest_velocity = opts[7], opts[8], opts[9]
+    n = q.shape[0]
+    M, Cv, g = np.empty((n, n)), np.empty(n), np.empty(n)
+    chain_terms(*chain, q, v, M, Cv, g)
+    m_Q, Q = np.linalg.eigh(M)
+    u = compensated(M, Cv, g, v, m_Q, Q, box_limit, smoothing, region_velocity, period)
+    if not has_world:
+        return Q, mv(Q, mtv(Q, u) / m_Q), False, 1.0
+    done = False
+    if has_latch:
+        tau = u + Cv + g
+        v_next = v + period * np.linalg.solve(M, tau - Cv - g)
+        done = np.max(np.abs(v_next)) <= rest_velocity
+    M_w, Cv_w, g_w = np.empty((n, n)), np.empty(n), np.empty(n)
+    chain_terms(*world, q, v, M_w, Cv_w, g_w)
+    ratio = largest_generalized_eigenvalue(M, M_w)
+    return Q, np.linalg.solve(M_w, u + (Cv - Cv_w) + (g - g_w)), done, ratio
+
+
+@numba.njit(cache=True)
+def law_torque(chain, box_limit, smoothing, region_velocity, period, q, v):
+    """BrakingLaw.__call__ at (q, v) with the chain's terms: (τ, M, C q̇, g)."""
+    n = q.shape[0]
+    M, Cv, g = np.empty((n, n)), np.empty(n), np.empty(n)
+    chain_terms(*chain, q, v, M, Cv, g)
+    if smoothing == 2:  # the oscillation check works in M's modes
+        m_Q, Q = np.linalg.eigh(M)
+    else:
+        m_Q, Q = np.empty(0), np.empty((0, 0))
+    u = compensated(M, Cv, g, v, m_Q, Q, box_limit, smoothing, region_velocity, period)
+    tau = np.minimum(np.maximum(u + Cv + g, -box_limit), box_limit)
+    return tau, M, Cv, g
+
+
+@numba.njit(cache=True)
+def modal_stop_times(v_Q, a_Q):
+    t = np.empty(v_Q.shape[0])
+    for i in range(v_Q.shape[0]):
+        v, a = v_Q[i], a_Q[i]
+        t[i] = 0.0 if v == 0.0 else (-v / a if v * a < 0.0 else math.inf)
+    return t
+
+
+@numba.njit(cache=True)
+def uniform_modal_motion(Q, v_Q, a_Q, t_stop, times):
+    """closed_forms.uniform_modal_motion: rows (K, n) of Δq and q̇."""
+    K, n = times.shape[0], v_Q.shape[0]
+    dq_Q, v_Qt = np.empty((K, n)), np.empty((K, n))
+    for k in range(K):
+        for i in range(n):
+            tau = min(times[k], t_stop[i])
+            dq_Q[k, i] = v_Q[i] * tau + 0.5 * a_Q[i] * tau * tau
+            v_Qt[k, i] = (v_Q[i] + a_Q[i] * tau) if times[k] < t_stop[i] else 0.0
+    return dq_Q @ Q.T, v_Qt @ Q.T
+
+
+@numba.njit(cache=True)
+def uniform_modal_step(Q, v_Q, a_Q, t_stop, t):
+    tau = np.minimum(t_stop, t)
+    moving = np.where(t_stop > t, 1.0, 0.0)
+    return mv(Q, tau * (v_Q + 0.5 * a_Q * tau)), mv(Q, (v_Q + a_Q * tau) * moving)
+
+
+@numba.njit(cache=True)
+def sample_times(span, step):
+    """VaryingInertiaPredictor._sample_times (Python's round, half to even: np.rint)."""
+    k = max(MIN_SAMPLES_PER_STEP, int(np.rint(2.0 * span / step)))
+    times = (span / k) * np.arange(1.0, k + 1.0)
+    times[-1] = span
+    return times
+
+
+@numba.njit(cache=True)
+def midpoint_deceleration(chain, world, opts, q, v, Q, v_Q, a_Q, a, t_stop, dt):
+    """_bang_bang_step's midpoint rule: a_Q re-evaluated at the step's predicted middle, except
+    for the modes at rest by then; modes the law settles within a period keep the start's."""
+    t_mid = 0.5 * min(dt, np.max(t_stop))
+    dq, v_mid = uniform_modal_step(Q, v_Q, a_Q, t_stop, t_mid)
+    Q_mid, a_mid, _, _ = acceleration(chain, world, opts, q + dq, v_mid)
+    a_Qm, v_Qm = mtv(Q_mid, a_mid), mtv(Q_mid, v_mid)
+    a_start = mtv(Q_mid, a)
+    for i in range(a_Qm.shape[0]):
+        if abs(a_Qm[i]) * opts[3] >= abs(v_Qm[i]) * (1.0 - SETTLING_TOLERANCE):
+            a_Qm[i] = a_start[i]
+    a_mixed = mtv(Q, mv(Q_mid, a_Qm))
+    for i in range(a_Q.shape[0]):
+        if not t_stop[i] <= t_mid:
+            a_Q[i] = a_mixed[i]
+    return a_Q
+
+
+@numba.njit(cache=True)
+def at_rest_now(v):
+    """No motion: one row, the state itself (the controller latches its hold here)."""
+    V = np.empty((1, v.shape[0]))
+    V[0, :] = v
+    return np.zeros(1), np.zeros((1, v.shape[0])), V, True
+
+
+@numba.njit(cache=True)
+def bang_bang_step(chain, world, opts, q, v, dt):
+    """VaryingInertiaPredictor._bang_bang_step: (t, Δq, q̇) rows after the step's start and
+    whether at rest. opts = (box_limit, smoothing, region_velocity, period, step, midpoint,
+    v_stop, has_world, has_latch, rest_velocity)."""
+    Q, a, done, ratio = acceleration(chain, world, opts, q, v)
+    if done:
+        return at_rest_now(v)
+    if opts[7] and ratio > MAX_INERTIA_RATIO:
+        return period_steps(chain, world, opts, q, v, dt, Q, a)
+    v_Q, a_Q = mtv(Q, v), mtv(Q, a)
+    t_stop = modal_stop_times(v_Q, a_Q)
+    if opts[5]:
+        a_Q = midpoint_deceleration(chain, world, opts, q, v, Q, v_Q, a_Q, a, t_stop, dt)
+        t_stop = modal_stop_times(v_Q, a_Q)
+    last = np.max(t_stop)
+    if last <= dt:
+        times = sample_times(last, opts[4])
+        dq, V = uniform_modal_motion(Q, v_Q, a_Q, t_stop, times)
+        V[-1, :] = 0.0
+        return times, dq, V, True
+    times = sample_times(dt, opts[4])
+    dq, V = uniform_modal_motion(Q, v_Q, a_Q, t_stop, times)
+    return times, dq, V, np.max(np.abs(V[-1])) <= opts[6]
+
+
+@numba.njit(cache=True)
+def period_steps(chain, world, opts, q, v, dt, Q, a):
+    """VaryingInertiaPredictor._period_steps: the step in control periods (a world far lighter
+    than the model), the acceleration re-evaluated at each; rows every Δ/2, and the last."""
+    T, n = opts[3], q.shape[0]
+    count = int(math.ceil(dt / T - 1e-9)) + 1
+    ts, dqs, vs = np.empty(count), np.empty((count, n)), np.empty((count, n))
+    every = max(1, int(np.rint(0.5 * opts[4] / T)))
+    t, dq, k, at_rest, done = 0.0, np.zeros(n), 0, False, False
+    while t < dt - 1e-12 and not at_rest:
+        if k:
+            Q, a, done, _ = acceleration(chain, world, opts, q + dq, v)
+            if done:
+                break
+        v_Q, a_Q = mtv(Q, v), mtv(Q, a)
+        t_stop = modal_stop_times(v_Q, a_Q)
+        last = np.max(t_stop)
+        h = min(T, dt - t, last)
+        at_rest = last <= min(T, dt - t)
+        d, v = uniform_modal_step(Q, v_Q, a_Q, t_stop, h)
+        t, dq = t + h, dq + d
+        if at_rest:
+            v = np.zeros(n)
+        ts[k], dqs[k], vs[k] = t, dq, v
+        k += 1
+    if k == 0:
+        return at_rest_now(v)
+    at_rest = at_rest or done or np.max(np.abs(vs[k - 1])) <= opts[6]
+    rows = list(range(every - 1, k - 1, every)) + [k - 1]
+    index = np.array(rows)
+    return ts[index], dqs[index], vs[index], at_rest
+
+
+@numba.njit(cache=True)
+def predict(chain, world, opts, window, max_time, q, v):
+    """VaryingInertiaPredictor.predict's loop: rows (t, q, q̇) and the stop time (inf if still
+    moving at max_time)."""
+    v_stop, n = opts[6], q.shape[0]
+    steps = int(math.ceil(max_time / window)) + 1
+    periods = int(math.ceil(window / opts[3])) + 1  # period_steps' rows at most
+    per_step = max(MIN_SAMPLES_PER_STEP, int(math.ceil(2.0 * window / opts[4])) + 1, periods)
+    cap = 1 + steps * per_step
+    T, Dq, Vs = np.empty(cap), np.empty((cap, n)), np.empty((cap, n))
+    T[0], Dq[0, :], Vs[0, :] = 0.0, 0.0, v
+    rows, q0, t = 1, q.copy(), 0.0
+    stop = 0.0 if np.max(np.abs(v)) <= v_stop else math.inf
+    while stop == math.inf and t < max_time - 1e-12:
+        dt = min(window, max_time - t)
+        t_rel, dq, V, at_rest = bang_bang_step(chain, world, opts, q, v, dt)
+        k = t_rel.shape[0]
+        T[rows : rows + k] = t + t_rel
+        Dq[rows : rows + k] = (q - q0) + dq
+        Vs[rows : rows + k] = V
+        rows += k
+        q, v, t = q + dq[-1], V[-1].copy(), t + t_rel[-1]
+        if at_rest:
+            stop = t
+    return T[:rows], q0 + Dq[:rows], Vs[:rows].copy(), stop
+
+
+def covers(law) -> str:
+    """Why the kernel cannot predict this law ('' if it can)."""
+    if law.name not in LAWS:
+        return f"braking law '{law.name}' runs in Python (compiled: {', '.join(LAWS)})"
+    if law.params.smoothing not in SMOOTHINGS:
+        return f"smoothing '{law.params.smoothing}' runs in Python"
+    return ""
+
+
+def law_options(law) -> tuple:
+    """The law as the kernels take it: (box limit, smoothing code, small-region velocity,
+    control period)."""
+    p = law.params
+    return (
+        np.ascontiguousarray(law._box_limit, dtype=float),
+        SMOOTHINGS.index(p.smoothing),
+        float(p.small_region_velocity),
+        float(law.control_period),
+    )
+
+
+class CompiledLaw:
+    """BrakingLaw.__call__ with the chain's terms, compiled: torque(q, v) -> (τ, M, C q̇, g)."""
+
+    def __init__(self, *, plant, law):
+        from drake_brake.kernel.chain import ChainDynamics
+
+        self._chain = ChainDynamics(plant).chain.arrays
+        self._law = law_options(law)
+        self.n = law.n
+
+    def __call__(self, q: np.ndarray, v: np.ndarray):
+        return law_torque(self._chain, *self._law, q, v)
+
+
+class CompiledBangBang:
+    """VaryingInertiaPredictor's bang-bang path for one (robot, law, options), compiled: built
+    once (the chains extracted and checked against Drake, kernel/chain.py), called every tick.
+    `world`: the plant of the arm the motion happens on (a payload range's end), with `latch`
+    the hold latch the path ends at (braking/latch.py)."""
+
+    def __init__(self, *, robot, law, step, midpoint, v_stop, max_time, world=None, latch=None):
+        from drake_brake.kernel.chain import ChainDynamics
+
+        self._chain = ChainDynamics(robot.plant).chain.arrays
+        self._world = self._chain if world is None else ChainDynamics(world).chain.arrays
+        self._opts = (
+            *law_options(law),
+            float(step),
+            bool(midpoint),
+            float(v_stop),
+            world is not None,
+            latch is not None,
+            float(latch.rest_velocity) if latch is not None else 0.0,
+        )
+        self._window = (2.0 if midpoint else 1.0) * float(step)
+        self._max_time = float(max_time)
+
+    def __call__(self, q: np.ndarray, v: np.ndarray):
+        """(t, q, q̇ rows, stop time) from a checked state."""
+        t, Q, V, stop = predict(
+            self._chain, self._world, self._opts, self._window, self._max_time, q, v
+        )
+        return t, Q, V, float(stop)
