@@ -28,6 +28,7 @@ import numpy as np
 
 from drake_brake.braking import BrakingLaw, Propagation
 from drake_brake.dynamics import Dynamics, decouple
+from drake_brake.errors import DrakeBrakeError
 from drake_brake.prediction.base import (
     DEFAULT_MAX_TIME,
     DEFAULT_SAMPLES,
@@ -61,8 +62,11 @@ class ConstantInertiaPredictor(Predictor):
         samples: int = DEFAULT_SAMPLES,
         v_stop: float = DEFAULT_STOP_VELOCITY,
         max_time: float = DEFAULT_MAX_TIME,
+        compiled: bool = False,
     ):
         super().__init__(robot=robot, law=law)
+        # Joint damping's path by the numba kernel (kernel/damping.py), same result.
+        self.compiled = bool(compiled)
         check_predictor_options(samples, v_stop, max_time)
         self.samples = int(samples)
         self.v_stop = float(v_stop)
@@ -108,6 +112,8 @@ class ConstantInertiaPredictor(Predictor):
         return t, dq, V, (stop if stop <= self.max_time else np.inf)
 
     def _damping_path(self, M, u_min, u_max, v):
+        if self.compiled:
+            return self._compiled_damping_path(M, u_min, u_max, v)
         t_sat, dq_sat, v_sat = damping_saturated_phase(self.law, M, u_min, u_max, v, self.max_time)
         t0, dq0, v0 = t_sat[-1], dq_sat[-1], v_sat[-1]
         motion = DampingMotion(M, self._damping, self._period, self._lock)
@@ -121,3 +127,29 @@ class ConstantInertiaPredictor(Predictor):
         dq = np.concatenate([dq_sat[keep], dq0 + dq_tail])
         V = np.concatenate([v_sat[keep], v_tail])
         return t, dq, V, float(t0 + motion.stop_time)
+
+    def _compiled_damping_path(self, M, u_min, u_max, v):
+        """_damping_path by kernel.damping.damping_path (imported here: a Python-only run does
+        not import numba)."""
+        from drake_brake.kernel.damping import OK, damping_path, smoothing_code
+
+        law = self.law
+        t, dq, V, stop, status = damping_path(
+            M,
+            u_min,
+            u_max,
+            v,
+            self.max_time,
+            self._damping,
+            self._period,
+            self.v_stop,
+            smoothing_code(law),
+            law.params.small_region_velocity,
+            self.samples,
+        )
+        if status != OK:  # the diverging hold: the reference raises its error
+            DampingMotion(M, self._damping, self._period, self._lock).solve(
+                v, self.max_time, self.v_stop
+            )
+            raise DrakeBrakeError("prediction: joint damping kernel and reference disagree")
+        return t, dq, V, float(stop)

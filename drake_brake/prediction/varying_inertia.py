@@ -99,8 +99,11 @@ class VaryingInertiaPredictor(Predictor):
         scheme: str | None = None,
         world: Dynamics | None = None,
         latch: HoldLatch | None = None,
+        compiled: bool = False,
     ):
         super().__init__(robot=robot, law=law)
+        # Joint damping's frozen-M motion by the numba kernel (kernel/damping.py), same result.
+        self.compiled = bool(compiled)
         check_predictor_options(2, v_stop, max_time)
         if scheme is None:
             scheme = default_scheme(law)
@@ -264,6 +267,8 @@ class VaryingInertiaPredictor(Predictor):
     def _damping_motion(self, M, box, v, dt):
         """Saturated part held per control period, then the closed form of M q̈ = −K_d q̇; cut
         where every |q̇_i| ≤ v_stop. Rows (t, Δq, q̇) after the step's start, and whether at rest."""
+        if self.compiled:
+            return self._compiled_damping_motion(M, box, v, dt)
         u_min, u_max = box
         t_sat, dq_sat, v_sat = damping_saturated_phase(self.law, M, u_min, u_max, v, dt)
         t0, dq0, v0 = float(t_sat[-1]), dq_sat[-1], v_sat[-1]
@@ -279,6 +284,29 @@ class VaryingInertiaPredictor(Predictor):
             np.concatenate([v_sat[1:], V]),
             bool(np.isfinite(motion.stop_time)),
         )
+
+    def _compiled_damping_motion(self, M, box, v, dt):
+        """_damping_motion by kernel.damping.damping_motion (imported here: a Python-only run
+        does not import numba)."""
+        from drake_brake.kernel.damping import OK, damping_motion, smoothing_code
+
+        law = self.law
+        t, dq, V, at_rest, status = damping_motion(
+            M,
+            *box,
+            v,
+            dt,
+            self._damping,
+            self._period,
+            self.v_stop,
+            smoothing_code(law),
+            law.params.small_region_velocity,
+            self.step,
+        )
+        if status != OK:  # the diverging hold: the reference raises its error
+            DampingMotion(M, self._damping, self._period, self._lock).solve(v, dt, self.v_stop)
+            raise DrakeBrakeError("prediction: joint damping kernel and reference disagree")
+        return t, dq, V, bool(at_rest)
 
     def _world_damping_step(self, q, v, dt):
         """Joint damping on the world arm (world_damping.py): the terms frozen at the step's

@@ -1,0 +1,417 @@
+"""Compiled joint-damping motion with M frozen: prediction/closed_forms.py's
+damping_saturated_phase then DampingMotion, sampled as the predictors sample them.
+
+damping_motion is VaryingInertiaPredictor._damping_motion, damping_path
+ConstantInertiaPredictor._damping_path; both take plain arrays and scalars only, so a fused
+(njit) prediction loop can call them. The Python code is the reference: every step here mirrors
+one there, in the same order of floating-point operations where that is cheap, so that the
+discrete decisions (saturation, the oscillation check's locks, the grid index of rest) agree.
+numba cannot raise a formatted error: the diverging hold comes back as status DIVERGING_HOLD,
+and the caller raises the reference's DrakeBrakeError.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+# braking.smoothing as integers (BrakingParams.smoothing: "none", "small_region",
+# "oscillation_check").
+SMOOTHING_NONE = 0
+SMOOTHING_SMALL_REGION = 1
+SMOOTHING_OSCILLATION_CHECK = 2
+SMOOTHING_CODES = {
+    "none": SMOOTHING_NONE,
+    "small_region": SMOOTHING_SMALL_REGION,
+    "oscillation_check": SMOOTHING_OSCILLATION_CHECK,
+}
+# Status of a kernel call: OK, or the hold the reference refuses (DampingMotion._segment:
+# not lock and λ_max·period ≥ 2).
+OK = 0
+DIVERGING_HOLD = 1
+GRID = 48  # DampingMotion.solve's default grid
+MIN_SAMPLES_PER_STEP = 4  # varying_inertia.MIN_SAMPLES_PER_STEP
+
+
+def smoothing_code(law) -> int:
+    """The integer code of the law's braking.smoothing."""
+    return SMOOTHING_CODES[law.params.smoothing]
+
+
+@njit(cache=True)
+def _mv(A, x):
+    """A @ x."""
+    n, m = A.shape
+    out = np.zeros(n)
+    for i in range(n):
+        s = 0.0
+        for j in range(m):
+            s += A[i, j] * x[j]
+        out[i] = s
+    return out
+
+
+@njit(cache=True)
+def _mtv(A, x):
+    """A.T @ x."""
+    n, m = A.shape
+    out = np.zeros(m)
+    for j in range(m):
+        s = 0.0
+        for i in range(n):
+            s += A[i, j] * x[i]
+        out[j] = s
+    return out
+
+
+@njit(cache=True)
+def _linspace(start, stop, num):
+    """np.linspace(start, stop, num) by numpy's own formula (numba's differs in rounding)."""
+    y = np.empty(num)
+    div = num - 1
+    if div <= 0:
+        for i in range(num):
+            y[i] = start
+        return y
+    delta = stop - start
+    step = delta / div
+    for i in range(num):
+        y[i] = (i / div * delta if step == 0.0 else i * step) + start
+    y[num - 1] = stop
+    return y
+
+
+@njit(cache=True)
+def compensated(m_Q, Q, v, damping, u_min, u_max, smoothing, small_region_velocity, period):
+    """JointDamping.compensated: clip(−K_d q̇) to the box, the smoothing, then the clip again."""
+    n = v.size
+    u = np.empty(n)
+    for i in range(n):
+        u[i] = min(max(-damping[i] * v[i], u_min[i]), u_max[i])
+    if smoothing == SMOOTHING_SMALL_REGION:
+        speed = 0.0
+        for i in range(n):
+            speed = max(speed, abs(v[i]))
+        u = u * min(1.0, speed / small_region_velocity)
+    elif smoothing == SMOOTHING_OSCILLATION_CHECK:
+        u_Q = _mtv(Q, u)
+        p_Q = m_Q * _mtv(Q, v)
+        for i in range(n):
+            if abs(p_Q[i]) <= period * abs(u_Q[i]):
+                u_Q[i] = -p_Q[i] / period
+        u = _mv(Q, u_Q)
+    for i in range(n):
+        u[i] = min(max(u[i], u_min[i]), u_max[i])
+    return u
+
+
+@njit(cache=True)
+def saturates(v, damping, u_min, u_max):
+    """joint_damping.saturates: whether −K_d q̇ leaves the box (NaN does)."""
+    for i in range(v.size):
+        u = -damping[i] * v[i]
+        if not (u_min[i] <= u <= u_max[i]):
+            return True
+    return False
+
+
+@njit(cache=True)
+def saturated_phase(m_Q, Q, u_min, u_max, v0, t_limit, damping, period, smoothing, eps):
+    """damping_saturated_phase: rows (t, Δq, q̇) at the period ends, row 0 at t = 0, and the
+    row count (the arrays are longer)."""
+    n = v0.size
+    h = period
+    # The loop runs while t < t_limit − 1e-12, t += h: at most ceil(t_limit/h) + 1 periods.
+    size = int(math.ceil(max(t_limit, 0.0) / h)) + 3
+    ts, dqs, vs = np.zeros(size), np.zeros((size, n)), np.zeros((size, n))
+    vs[0] = v0
+    if not saturates(v0, damping, u_min, u_max):
+        return ts, dqs, vs, 1
+    dq, v, t, rows = np.zeros(n), v0.copy(), 0.0, 1
+    while t < t_limit - 1e-12 and rows < size:
+        u = compensated(m_Q, Q, v, damping, u_min, u_max, smoothing, eps, period)
+        a = _mv(Q, _mtv(Q, u) / m_Q)
+        dq = dq + h * v + (0.5 * h * h) * a
+        v = v + h * a
+        t += h
+        ts[rows], dqs[rows], vs[rows] = t, dq, v
+        rows += 1
+        if not saturates(v, damping, u_min, u_max):
+            break
+    return ts, dqs, vs, rows
+
+
+@njit(cache=True)
+def _locks(v_Q, free, m_Q, K_Q, period):
+    """DampingMotion._locks for one modal velocity: the free modes the check brings to rest."""
+    n = v_Q.size
+    out = np.zeros(n, dtype=np.bool_)
+    for b in range(n):
+        if free[b]:
+            u = 0.0
+            for a in range(n):
+                u += v_Q[a] * K_Q[a, b]
+            out[b] = abs(m_Q[b] * v_Q[b]) <= period * abs(-u)
+    return out
+
+
+@njit(cache=True)
+def _segment(m_Q, Q, K_Q, v_Q, free, period, lock):
+    """DampingMotion._segment: (Φ (n, |F|), Λ, z0, U, D_F^-½, status)."""
+    n = v_Q.size
+    idx = np.flatnonzero(free)
+    nf = idx.size
+    sF = np.empty(nf)
+    for j in range(nf):
+        sF[j] = 1.0 / math.sqrt(m_Q[idx[j]])
+    S = np.empty((nf, nf))
+    for j in range(nf):
+        for k in range(nf):
+            S[j, k] = sF[j] * K_Q[idx[j], idx[k]] * sF[k]
+    if nf == 0:  # every mode locked: no motion left
+        return np.zeros((n, 0)), np.zeros(0), np.zeros(0), np.zeros((0, 0)), sF, OK
+    lam, U = np.linalg.eigh(S)
+    U = np.ascontiguousarray(U)
+    lam = np.maximum(lam, 0.0)  # K_d ≥ 0: rounding only
+    status = OK
+    if not lock and lam[nf - 1] * period >= 2.0:
+        status = DIVERGING_HOLD
+    phi = np.zeros((n, nf))
+    z0 = np.zeros(nf)
+    for k in range(nf):
+        for i in range(n):
+            s = 0.0
+            for j in range(nf):
+                s += Q[i, idx[j]] * sF[j] * U[j, k]
+            phi[i, k] = s
+        s = 0.0
+        for j in range(nf):
+            s += U[j, k] * (v_Q[idx[j]] / sF[j])
+        z0[k] = s
+    return phi, lam, z0, U, sF, status
+
+
+@njit(cache=True)
+def _segment_at(t0, dq0, phi, lam, z0, t):
+    """DampingMotion._segment_at at one time t: (Δq, q̇)."""
+    n, nf = phi.shape
+    tau = t - t0
+    wd = np.empty(nf)  # (∫0^τ e^{−λs} ds) z0
+    wv = np.empty(nf)  # e^{−λτ} z0
+    for k in range(nf):
+        lt = tau * lam[k]
+        wd[k] = (-math.expm1(-lt) / lam[k] if lt > 1e-12 else tau) * z0[k]
+        wv[k] = math.exp(-lt) * z0[k]
+    return dq0 + _mv(phi, wd), _mv(phi, wv)
+
+
+@njit(cache=True)
+def _horizon(phi, lam, z0, time_left, v_stop):
+    """DampingMotion._horizon."""
+    n, nf = phi.shape
+    bound = 0.0
+    for i in range(n):
+        s = 0.0
+        for k in range(nf):
+            s += abs(phi[i, k]) * abs(z0[k])
+        bound = max(bound, s)
+    horizon = time_left
+    if nf and lam[0] > 0.0:
+        horizon = min(horizon, math.log(max(bound / v_stop, 1.0)) / lam[0])
+    return horizon
+
+
+@njit(cache=True)
+def _events(phi, lam, z0, U, sF, free, m_Q, K_Q, period, lock, horizon, v_stop, grid):
+    """DampingMotion._events: (τ, max_i |q̇_i|, first grid index at rest, first one where the
+    check locks a mode), `grid` for never; the scan stops at the first of the two (the only one
+    solve uses: at rest wins a tie)."""
+    n, nf = phi.shape
+    idx = np.flatnonzero(free)
+    tau = _linspace(0.0, horizon, grid)
+    speed = np.zeros(grid)
+    zt = np.empty(nf)
+    for k in range(grid):
+        for j in range(nf):
+            zt[j] = math.exp(-tau[k] * lam[j]) * z0[j]
+        s = 0.0
+        for i in range(n):
+            vi = 0.0
+            for j in range(nf):
+                vi += zt[j] * phi[i, j]
+            s = max(s, abs(vi))
+        speed[k] = s
+        if s <= v_stop:
+            return tau, speed, k, grid
+        if lock:
+            vQt = np.zeros(n)
+            for j in range(nf):
+                w = 0.0
+                for m in range(nf):
+                    w += zt[m] * U[j, m]
+                vQt[idx[j]] = w * sF[j]
+            if _locks(vQt, free, m_Q, K_Q, period).any():
+                return tau, speed, grid, k
+    return tau, speed, grid, grid
+
+
+@njit(cache=True)
+def _crossing(t, tau, speed, stop_k, v_stop):
+    """DampingMotion._crossing."""
+    if stop_k == 0:
+        return t
+    s0, s1 = speed[stop_k - 1], speed[stop_k]
+    frac = (s0 - v_stop) / max(s0 - s1, 1e-300)
+    return t + tau[stop_k - 1] + frac * (tau[stop_k] - tau[stop_k - 1])
+
+
+@njit(cache=True)
+def damping_solve(m_Q, Q, v0, t_end, damping, period, v_stop, lock):
+    """DampingMotion(M, damping, period, lock).solve(v0, t_end, v_stop), (m_Q, Q) = decouple(M).
+
+    Returns (segments, count, stop_time, t_final, status); segments = (starts (n+1,), Δq0
+    (n+1, n), Φ (n+1, n, n), Λ (n+1, n), z0 (n+1, n), |F| (n+1,)), the first `count` used
+    (Φ's columns, Λ and z0 beyond |F| unused)."""
+    n = v0.size
+    K_Q = np.empty((n, n))  # Qᵀ K_d Q
+    for a in range(n):
+        for b in range(n):
+            k = 0.0
+            for i in range(n):
+                k += Q[i, a] * (damping[i] * Q[i, b])
+            K_Q[a, b] = k
+    starts, dq0s, nfs = np.zeros(n + 1), np.zeros((n + 1, n)), np.zeros(n + 1, dtype=np.int64)
+    phis, lams, z0s = np.zeros((n + 1, n, n)), np.zeros((n + 1, n)), np.zeros((n + 1, n))
+    segments = (starts, dq0s, phis, lams, z0s, nfs)
+    free = np.ones(n, dtype=np.bool_)
+    t, dq, v_Q = 0.0, np.zeros(n), _mtv(Q, v0)
+    for s in range(n + 1):
+        if lock:
+            free = free & ~_locks(v_Q, free, m_Q, K_Q, period)
+        v_Q = np.where(free, v_Q, 0.0)
+        phi, lam, z0, U, sF, status = _segment(m_Q, Q, K_Q, v_Q, free, period, lock)
+        if status != OK:
+            return segments, s, np.inf, 0.0, status
+        nf = lam.size
+        starts[s], dq0s[s], nfs[s] = t, dq, nf
+        phis[s, :, :nf], lams[s, :nf], z0s[s, :nf] = phi, lam, z0
+        if np.max(np.abs(_mv(Q, v_Q))) <= v_stop:
+            return segments, s + 1, t, t, OK
+        horizon = _horizon(phi, lam, z0, t_end - t, v_stop)
+        tau, speed, stop_k, lock_k = _events(
+            phi, lam, z0, U, sF, free, m_Q, K_Q, period, lock, horizon, v_stop, GRID
+        )
+        if stop_k < GRID and stop_k <= lock_k:
+            t_stop = _crossing(t, tau, speed, stop_k, v_stop)
+            return segments, s + 1, t_stop, t_stop, OK
+        if lock_k < GRID:
+            t_lock = t + tau[max(lock_k, 1)]
+            dq, v = _segment_at(t, dq, phi, lam, z0, t_lock)
+            t, v_Q = t_lock, _mtv(Q, v)
+            continue
+        if horizon >= t_end - t - 1e-12:  # reached t_end still moving
+            return segments, s + 1, np.inf, t_end, OK
+        return segments, s + 1, t + horizon, t + horizon, OK
+    return segments, n + 1, np.inf, t, OK
+
+
+@njit(cache=True)
+def motion_at(segments, count, times):
+    """DampingMotion.at: (Δq, q̇) rows at times (K,), each in the last segment started by then."""
+    starts, dq0s, phis, lams, z0s, nfs = segments
+    n = dq0s.shape[1]
+    dq, V = np.empty((times.size, n)), np.empty((times.size, n))
+    for r in range(times.size):
+        s = 0
+        while s + 1 < count and starts[s + 1] <= times[r]:
+            s += 1
+        nf = nfs[s]
+        dq[r], V[r] = _segment_at(
+            starts[s], dq0s[s], phis[s, :, :nf], lams[s, :nf], z0s[s, :nf], times[r]
+        )
+    return dq, V
+
+
+@njit(cache=True)
+def sample_times(span, step):
+    """VaryingInertiaPredictor._sample_times: every Δ/2 and at least 4, the end included."""
+    k = max(MIN_SAMPLES_PER_STEP, int(round(2.0 * span / step)))
+    times = (span / k) * np.arange(1.0, k + 1.0)
+    times[-1] = span
+    return times
+
+
+@njit(cache=True)
+def damping_motion(M, u_min, u_max, v0, dt, damping, period, v_stop, smoothing, eps, step):
+    """VaryingInertiaPredictor._damping_motion(M, (u_min, u_max), v0, dt): rows (t, Δq, q̇)
+    after the step's start, whether at rest, and the status (DIVERGING_HOLD: no rows)."""
+    n = v0.size
+    m_Q, Q = np.linalg.eigh(np.ascontiguousarray(M))
+    ts, dqs, vs, rows = saturated_phase(
+        m_Q, Q, u_min, u_max, v0, dt, damping, period, smoothing, eps
+    )
+    t0, dq0, v_end = ts[rows - 1], dqs[rows - 1], vs[rows - 1]
+    if t0 >= dt:
+        at_rest = np.max(np.abs(v_end)) <= v_stop
+        return ts[1:rows].copy(), dqs[1:rows].copy(), vs[1:rows].copy(), at_rest, OK
+    lock = smoothing == SMOOTHING_OSCILLATION_CHECK
+    segments, count, stop_time, t_final, status = damping_solve(
+        m_Q, Q, v_end, dt - t0, damping, period, v_stop, lock
+    )
+    if status != OK:
+        return np.zeros(0), np.zeros((0, n)), np.zeros((0, n)), False, status
+    times = sample_times(t_final, step) if t_final > 0 else np.zeros(1)
+    dq, V = motion_at(segments, count, times)
+    k = rows - 1
+    t_out, dq_out, v_out = (
+        np.empty(k + times.size),
+        np.empty((k + times.size, n)),
+        np.empty((k + times.size, n)),
+    )
+    t_out[:k], dq_out[:k], v_out[:k] = ts[1:rows], dqs[1:rows], vs[1:rows]
+    t_out[k:], dq_out[k:], v_out[k:] = t0 + times, dq0 + dq, V
+    return t_out, dq_out, v_out, bool(np.isfinite(stop_time)), OK
+
+
+@njit(cache=True)
+def _kept_rows(rows, samples):
+    """ConstantInertiaPredictor._damping_path's saturated rows kept: at most `samples`, spread
+    as np.unique(np.linspace(0, rows − 1, min(rows, samples)).astype(int)), the last dropped."""
+    picks = _linspace(0.0, rows - 1.0, min(rows, samples))
+    keep = np.empty(picks.size, dtype=np.int64)
+    count = 0
+    for p in picks:
+        i = int(p)
+        if count == 0 or keep[count - 1] != i:
+            keep[count] = i
+            count += 1
+    return keep[: count - 1]
+
+
+@njit(cache=True)
+def damping_path(M, u_min, u_max, v0, t_limit, damping, period, v_stop, smoothing, eps, samples):
+    """ConstantInertiaPredictor._damping_path(M, u_min, u_max, v0) with max_time t_limit: rows
+    (t, Δq, q̇) from t = 0, the stop time (inf: moving at t_limit) and the status."""
+    n = v0.size
+    m_Q, Q = np.linalg.eigh(np.ascontiguousarray(M))
+    ts, dqs, vs, rows = saturated_phase(
+        m_Q, Q, u_min, u_max, v0, t_limit, damping, period, smoothing, eps
+    )
+    t0, dq0, v_end = ts[rows - 1], dqs[rows - 1], vs[rows - 1]
+    lock = smoothing == SMOOTHING_OSCILLATION_CHECK
+    segments, count, stop_time, t_final, status = damping_solve(
+        m_Q, Q, v_end, t_limit - t0, damping, period, v_stop, lock
+    )
+    if status != OK:
+        return np.zeros(0), np.zeros((0, n)), np.zeros((0, n)), np.inf, status
+    tail = t_final * _linspace(0.0, 1.0, samples) if t_final > 0 else np.zeros(1)
+    dq, V = motion_at(segments, count, tail)
+    keep = _kept_rows(rows, samples)
+    k, size = keep.size, keep.size + tail.size
+    t_out, dq_out, v_out = np.empty(size), np.empty((size, n)), np.empty((size, n))
+    for r in range(k):
+        t_out[r], dq_out[r], v_out[r] = ts[keep[r]], dqs[keep[r]], vs[keep[r]]
+    t_out[k:], dq_out[k:], v_out[k:] = t0 + tail, dq0 + dq, V
+    return t_out, dq_out, v_out, t0 + stop_time, OK
