@@ -133,10 +133,13 @@ def saturated_phase(m_Q, Q, u_min, u_max, v0, t_limit, damping, period, smoothin
     while t < t_limit - 1e-12 and rows < size:
         u = compensated(m_Q, Q, v, damping, u_min, u_max, smoothing, eps, period)
         a = _mv(Q, _mtv(Q, u) / m_Q)
-        dq = dq + h * v + (0.5 * h * h) * a
-        v = v + h * a
+        for i in range(n):  # the reference's dq + h v + (h²/2) a, v + h a
+            dq[i] = dq[i] + h * v[i] + (0.5 * h * h) * a[i]
+            v[i] = v[i] + h * a[i]
         t += h
-        ts[rows], dqs[rows], vs[rows] = t, dq, v
+        ts[rows] = t
+        for i in range(n):
+            dqs[rows, i], vs[rows, i] = dq[i], v[i]
         rows += 1
         if not saturates(v, damping, u_min, u_max):
             break
@@ -194,9 +197,9 @@ def _segment(m_Q, Q, K_Q, v_Q, free, period, lock):
 
 
 @njit(cache=True)
-def _segment_at(t0, dq0, phi, lam, z0, t):
-    """DampingMotion._segment_at at one time t: (Δq, q̇)."""
-    n, nf = phi.shape
+def _segment_at(t0, dq0, phi, lam, z0, nf, t):
+    """DampingMotion._segment_at at one time t: (Δq, q̇); the first nf columns of Φ, Λ, z0."""
+    n = dq0.size
     tau = t - t0
     wd = np.empty(nf)  # (∫0^τ e^{−λs} ds) z0
     wv = np.empty(nf)  # e^{−λτ} z0
@@ -204,7 +207,14 @@ def _segment_at(t0, dq0, phi, lam, z0, t):
         lt = tau * lam[k]
         wd[k] = (-math.expm1(-lt) / lam[k] if lt > 1e-12 else tau) * z0[k]
         wv[k] = math.exp(-lt) * z0[k]
-    return dq0 + _mv(phi, wd), _mv(phi, wv)
+    dq, v = np.empty(n), np.empty(n)
+    for i in range(n):
+        sd, sv = 0.0, 0.0
+        for k in range(nf):
+            sd += wd[k] * phi[i, k]
+            sv += wv[k] * phi[i, k]
+        dq[i], v[i] = dq0[i] + sd, sv
+    return dq, v
 
 
 @njit(cache=True)
@@ -284,37 +294,50 @@ def damping_solve(m_Q, Q, v0, t_end, damping, period, v_stop, lock):
             K_Q[a, b] = k
     starts, dq0s, nfs = np.zeros(n + 1), np.zeros((n + 1, n)), np.zeros(n + 1, dtype=np.int64)
     phis, lams, z0s = np.zeros((n + 1, n, n)), np.zeros((n + 1, n)), np.zeros((n + 1, n))
-    segments = (starts, dq0s, phis, lams, z0s, nfs)
     free = np.ones(n, dtype=np.bool_)
     t, dq, v_Q = 0.0, np.zeros(n), _mtv(Q, v0)
+    # Scalar loops and one exit: numba compiles these far faster than array expressions.
+    count, stop_time, t_final, status = n + 1, np.inf, t, OK
     for s in range(n + 1):
-        if lock:
-            free = free & ~_locks(v_Q, free, m_Q, K_Q, period)
-        v_Q = np.where(free, v_Q, 0.0)
+        locked = _locks(v_Q, free, m_Q, K_Q, period) if lock else np.zeros(n, dtype=np.bool_)
+        for i in range(n):
+            free[i] = free[i] and not locked[i]
+            v_Q[i] = v_Q[i] if free[i] else 0.0
         phi, lam, z0, U, sF, status = _segment(m_Q, Q, K_Q, v_Q, free, period, lock)
         if status != OK:
-            return segments, s, np.inf, 0.0, status
+            count, t_final = s, 0.0
+            break
         nf = lam.size
-        starts[s], dq0s[s], nfs[s] = t, dq, nf
-        phis[s, :, :nf], lams[s, :nf], z0s[s, :nf] = phi, lam, z0
+        starts[s], nfs[s] = t, nf
+        for i in range(n):
+            dq0s[s, i] = dq[i]
+            for k in range(nf):
+                phis[s, i, k] = phi[i, k]
+        for k in range(nf):
+            lams[s, k], z0s[s, k] = lam[k], z0[k]
+        count = s + 1
         if np.max(np.abs(_mv(Q, v_Q))) <= v_stop:
-            return segments, s + 1, t, t, OK
+            stop_time, t_final = t, t
+            break
         horizon = _horizon(phi, lam, z0, t_end - t, v_stop)
         tau, speed, stop_k, lock_k = _events(
             phi, lam, z0, U, sF, free, m_Q, K_Q, period, lock, horizon, v_stop, GRID
         )
         if stop_k < GRID and stop_k <= lock_k:
-            t_stop = _crossing(t, tau, speed, stop_k, v_stop)
-            return segments, s + 1, t_stop, t_stop, OK
+            stop_time = t_final = _crossing(t, tau, speed, stop_k, v_stop)
+            break
         if lock_k < GRID:
             t_lock = t + tau[max(lock_k, 1)]
-            dq, v = _segment_at(t, dq, phi, lam, z0, t_lock)
+            dq, v = _segment_at(t, dq, phi, lam, z0, nf, t_lock)
             t, v_Q = t_lock, _mtv(Q, v)
+            t_final = t
             continue
         if horizon >= t_end - t - 1e-12:  # reached t_end still moving
-            return segments, s + 1, np.inf, t_end, OK
-        return segments, s + 1, t + horizon, t + horizon, OK
-    return segments, n + 1, np.inf, t, OK
+            stop_time, t_final = np.inf, t_end
+        else:  # the bound said rest by the horizon, the grid missed it
+            stop_time = t_final = t + horizon
+        break
+    return (starts, dq0s, phis, lams, z0s, nfs), count, stop_time, t_final, status
 
 
 @njit(cache=True)
@@ -327,10 +350,7 @@ def motion_at(segments, count, times):
         s = 0
         while s + 1 < count and starts[s + 1] <= times[r]:
             s += 1
-        nf = nfs[s]
-        dq[r], V[r] = _segment_at(
-            starts[s], dq0s[s], phis[s, :, :nf], lams[s, :nf], z0s[s, :nf], times[r]
-        )
+        dq[r], V[r] = _segment_at(starts[s], dq0s[s], phis[s], lams[s], z0s[s], nfs[s], times[r])
     return dq, V
 
 
@@ -349,13 +369,15 @@ def damping_motion(M, u_min, u_max, v0, dt, damping, period, v_stop, smoothing, 
     after the step's start, whether at rest, and the status (DIVERGING_HOLD: no rows)."""
     n = v0.size
     m_Q, Q = np.linalg.eigh(np.ascontiguousarray(M))
+    Q = np.ascontiguousarray(Q)  # one (C) layout for every kernel below: one compilation
     ts, dqs, vs, rows = saturated_phase(
         m_Q, Q, u_min, u_max, v0, dt, damping, period, smoothing, eps
     )
-    t0, dq0, v_end = ts[rows - 1], dqs[rows - 1], vs[rows - 1]
+    t0, v_end = ts[rows - 1], vs[rows - 1]
     if t0 >= dt:
-        at_rest = np.max(np.abs(v_end)) <= v_stop
-        return ts[1:rows].copy(), dqs[1:rows].copy(), vs[1:rows].copy(), at_rest, OK
+        none = np.zeros((0, n))
+        t, dq_out, v_out = _join(ts, dqs, vs, np.arange(1, rows), rows - 1, np.zeros(0), none, none)
+        return t, dq_out, v_out, np.max(np.abs(v_end)) <= v_stop, OK
     lock = smoothing == SMOOTHING_OSCILLATION_CHECK
     segments, count, stop_time, t_final, status = damping_solve(
         m_Q, Q, v_end, dt - t0, damping, period, v_stop, lock
@@ -364,15 +386,26 @@ def damping_motion(M, u_min, u_max, v0, dt, damping, period, v_stop, smoothing, 
         return np.zeros(0), np.zeros((0, n)), np.zeros((0, n)), False, status
     times = sample_times(t_final, step) if t_final > 0 else np.zeros(1)
     dq, V = motion_at(segments, count, times)
-    k = rows - 1
-    t_out, dq_out, v_out = (
-        np.empty(k + times.size),
-        np.empty((k + times.size, n)),
-        np.empty((k + times.size, n)),
-    )
-    t_out[:k], dq_out[:k], v_out[:k] = ts[1:rows], dqs[1:rows], vs[1:rows]
-    t_out[k:], dq_out[k:], v_out[k:] = t0 + times, dq0 + dq, V
-    return t_out, dq_out, v_out, bool(np.isfinite(stop_time)), OK
+    t, dq_out, v_out = _join(ts, dqs, vs, np.arange(1, rows), rows - 1, times, dq, V)
+    return t, dq_out, v_out, bool(np.isfinite(stop_time)), OK
+
+
+@njit(cache=True)
+def _join(ts, dqs, vs, keep, end, times, dq, V):
+    """Rows `keep` of the saturated phase, then the closed form's rows (times, Δq, q̇) after the
+    phase's row `end`: (t, Δq, q̇)."""
+    n, k = dqs.shape[1], keep.size
+    size = k + times.size
+    t_out, dq_out, v_out = np.empty(size), np.empty((size, n)), np.empty((size, n))
+    for r in range(k):
+        t_out[r] = ts[keep[r]]
+        for i in range(n):
+            dq_out[r, i], v_out[r, i] = dqs[keep[r], i], vs[keep[r], i]
+    for r in range(times.size):
+        t_out[k + r] = ts[end] + times[r]
+        for i in range(n):
+            dq_out[k + r, i], v_out[k + r, i] = dqs[end, i] + dq[r, i], V[r, i]
+    return t_out, dq_out, v_out
 
 
 @njit(cache=True)
@@ -396,10 +429,11 @@ def damping_path(M, u_min, u_max, v0, t_limit, damping, period, v_stop, smoothin
     (t, Δq, q̇) from t = 0, the stop time (inf: moving at t_limit) and the status."""
     n = v0.size
     m_Q, Q = np.linalg.eigh(np.ascontiguousarray(M))
+    Q = np.ascontiguousarray(Q)  # one (C) layout for every kernel below: one compilation
     ts, dqs, vs, rows = saturated_phase(
         m_Q, Q, u_min, u_max, v0, t_limit, damping, period, smoothing, eps
     )
-    t0, dq0, v_end = ts[rows - 1], dqs[rows - 1], vs[rows - 1]
+    t0, v_end = ts[rows - 1], vs[rows - 1]
     lock = smoothing == SMOOTHING_OSCILLATION_CHECK
     segments, count, stop_time, t_final, status = damping_solve(
         m_Q, Q, v_end, t_limit - t0, damping, period, v_stop, lock
@@ -408,10 +442,5 @@ def damping_path(M, u_min, u_max, v0, t_limit, damping, period, v_stop, smoothin
         return np.zeros(0), np.zeros((0, n)), np.zeros((0, n)), np.inf, status
     tail = t_final * _linspace(0.0, 1.0, samples) if t_final > 0 else np.zeros(1)
     dq, V = motion_at(segments, count, tail)
-    keep = _kept_rows(rows, samples)
-    k, size = keep.size, keep.size + tail.size
-    t_out, dq_out, v_out = np.empty(size), np.empty((size, n)), np.empty((size, n))
-    for r in range(k):
-        t_out[r], dq_out[r], v_out[r] = ts[keep[r]], dqs[keep[r]], vs[keep[r]]
-    t_out[k:], dq_out[k:], v_out[k:] = t0 + tail, dq0 + dq, V
-    return t_out, dq_out, v_out, t0 + stop_time, OK
+    t, dq_out, v_out = _join(ts, dqs, vs, _kept_rows(rows, samples), rows - 1, tail, dq, V)
+    return t, dq_out, v_out, t0 + stop_time, OK
