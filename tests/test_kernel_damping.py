@@ -63,12 +63,12 @@ def test_states_cover_both_phases(drive_robot, drive_train, states):
     assert 5 <= sum(sat) <= N_STATES - 5
 
 
-# gain 20 for the oscillation check: dt·λ_max(M⁻¹K_d) near 1, where the check locks modes and
-# DampingMotion restarts its closed form (with the default gains it rarely fires).
+# Gains 20× the default too: dt·λ_max(M⁻¹K_d) near 1 (still < 2), where the oscillation check
+# locks modes and DampingMotion restarts its closed form (with the default gains it rarely
+# fires), and where −K_d q̇ saturates even at the slow states, below small_region_velocity (with
+# the default gains the small-region fade never acts within the saturated phase).
 @pytest.mark.parametrize("predictor", PREDICTORS)
-@pytest.mark.parametrize(
-    "smoothing, gain", [(s, 1.0) for s in SMOOTHINGS] + [("oscillation_check", 20.0)]
-)
+@pytest.mark.parametrize("smoothing, gain", [(s, g) for s in SMOOTHINGS for g in (1.0, 20.0)])
 def test_compiled_equals_reference(drive_robot, drive_train, states, predictor, smoothing, gain):
     law = _law(drive_robot, drive_train.model, smoothing, gain)
     cls, options = PREDICTORS[predictor]
