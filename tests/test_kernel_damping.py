@@ -119,3 +119,20 @@ def test_smoothing_codes(drive_robot, drive_train):
         "oscillation_check": kernel.SMOOTHING_OSCILLATION_CHECK,
     }
     assert len(set(codes.values())) == 3
+
+
+@pytest.mark.parametrize("predictor", PREDICTORS)
+def test_compiled_equals_reference_cut_by_max_time(drive_robot, drive_train, states, predictor):
+    """max_time 0.03 s: most predictions end still moving (stop_time inf), some inside the
+    saturated phase (gains 20×), where the closed form reaches t_end."""
+    cls, options = PREDICTORS[predictor]
+    moving = 0
+    for gain in (1.0, 20.0):
+        law = _law(drive_robot, drive_train.model, "oscillation_check", gain)
+        reference = cls(robot=drive_robot, law=law, max_time=0.03, **options)
+        compiled = cls(robot=drive_robot, law=law, max_time=0.03, compiled=True, **options)
+        for q, v in states:
+            a, b = reference.predict(q, v), compiled.predict(q, v)
+            _assert_same(a, b)
+            moving += a.stop_time == np.inf
+    assert moving > 0
