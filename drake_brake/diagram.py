@@ -408,10 +408,9 @@ def add_to_builder(
     """Adds the whole closed loop for `scenario` to `builder` (Meshcat only when given one), for
     a caller who adds systems of their own before building. `predictor_factory(robot, law)`
     replaces the scenario's predictor with one of the caller's. `bypass_io`: True leaves out
-    MeasuredState and ActuationDelay (refused unless sensing and actuation are perfect); None,
-    the default, leaves them out where they would do nothing (perfect: the same run to the
-    digit, without their two Python calls at every integrator stage, ~50 µs a tick); False
-    keeps them always (the reference the default is tested against)."""
+    MeasuredState and ActuationDelay (perfect sensing and actuation only); None (default)
+    leaves them out where they do nothing (the same run to the digit, without their Python
+    calls at every integrator stage); False keeps them (the reference)."""
     scenario.validate()
     if bypass_io is None:
         bypass_io = io_is_perfect(scenario)

@@ -62,6 +62,9 @@ class RunResult:
     # and the simulated time of the first (None without one).
     tick_overruns: int = 0
     first_overrun_time: float | None = None
+    # {"predictor", "braking_controller"}: which path each ran, "compiled" or "python: why"
+    # (scenario.compiled; kernel/).
+    kernels: dict = dataclasses.field(default_factory=dict)
     # max over the run's poses of max_i |g_i(q)| / (limit_scale·τ_max,i), the model's gravity
     # against the braking torque; > 1: braking there cannot hold the arm up (None: no braking).
     gravity_ratio: float | None = None
@@ -265,11 +268,21 @@ def collect(scenario: Scenario, h: Handles, context, *, wall_time: float) -> Run
         safety_failures=safety_failures(h),
         tick_overruns=h.trigger.overruns.count if h.trigger is not None else 0,
         first_overrun_time=h.trigger.overruns.first_time if h.trigger is not None else None,
+        kernels=_kernels(h),
     )
     result.separation = _separation(result, h)
     result.gravity_ratio = _gravity_ratio(h, q)
     result.summary = summarize(result)
     return result
+
+
+def _kernels(h: Handles) -> dict:
+    if h.predictor is None:
+        return {}
+    return {
+        "predictor": h.predictor.predictor.kernel_note,
+        "braking_controller": h.braking.kernel_note,
+    }
 
 
 def _gravity_ratio(h: Handles, q: np.ndarray) -> float | None:
@@ -424,6 +437,7 @@ def _compute_summary(r: RunResult) -> dict:
         # Ticks whose prediction and d̂ together overran the period; with the deadline the first
         # of them fires the trigger: then the stop is the overrun's, not the prediction's.
         "tick_overruns": r.tick_overruns,
+        "kernels": r.kernels,
         "stopped_by_overrun": bool(
             s.predictor.deadline
             and r.trigger_time is not None
@@ -595,6 +609,12 @@ def format_summary(summary: dict) -> str:
             else ""
         ),
     ]
+    kernels = summary.get("kernels")
+    if kernels:
+        lines.append(
+            f"  kernels: prediction {kernels['predictor']}, braking torque "
+            f"{kernels['braking_controller']}"
+        )
     if summary.get("unmonitored_bodies"):
         lines.append(
             f"  not measured: {', '.join(summary['unmonitored_bodies'])} (left out of "

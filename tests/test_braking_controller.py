@@ -227,3 +227,25 @@ def test_hold_gains_are_checked(robot):
         BrakingController(plant=robot.plant, law=law, rest_velocity=REST, hold_frequency=501.0)
     with pytest.raises(DrakeBrakeError, match="rest_velocity must be > 0"):
         BrakingController(plant=robot.plant, law=law, rest_velocity=0.0)
+
+
+@pytest.mark.parametrize("controller, smoothing", LAWS, ids=["-".join(law) for law in LAWS])
+def test_compiled_torque_equals_the_python_law(robot, dynamics, controller, smoothing):
+    """compiled=True: the chain kernel's terms, and for simultaneous braking the compiled law
+    (kernel/bang_bang.py law_torque); the torque is the Python law's to rounding."""
+    law = _make(robot, BrakingParams(controller=controller, smoothing=smoothing))
+    dut = BrakingController(plant=robot.plant, law=law, compiled=True)
+    expected_note = {
+        "simultaneous": "compiled",
+        "joint_damping": "compiled terms; python: braking law 'joint_damping' runs in Python "
+        "(compiled: simultaneous)",
+    }.get(controller, f"compiled terms; python: braking law '{controller}' runs in Python "
+          "(compiled: simultaneous)")  # fmt: skip
+    assert dut.kernel_note == expected_note
+    assert BrakingController(plant=robot.plant, law=law).kernel_note == "python"
+    for x in _states(robot, count=5, seed=23):
+        context = dut.CreateDefaultContext()
+        dut.GetInputPort("state").FixValue(context, x)
+        dut.ExecuteInitializationEvents(context)
+        tau = dut.GetOutputPort("actuation").Eval(context)
+        np.testing.assert_allclose(tau, _expected(law, dynamics, x), rtol=1e-9, atol=1e-9)

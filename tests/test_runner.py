@@ -438,3 +438,24 @@ def test_a_braking_limit_below_gravity_is_warned(sphere):
     assert "WARNING: gravity needs" in format_summary(weak.summary)
     # Measured: the weak law lets the arm sink into ε (0.033 m against 0.050 m).
     assert weak.summary["min_distance_m"] < sphere.summary["min_distance_m"]
+
+
+@pytest.mark.parametrize(
+    "name, override",
+    [("sphere", ""), ("plane", "predictor: {name: varying_inertia}")],
+)
+def test_compiled_kernels_decide_as_python(name, override):
+    """scenario.compiled (the default) against compiled: false, the Python reference: the same
+    trigger tick, distances to rounding, and the summary says which path ran."""
+    runs = {}
+    for compiled in (True, False):
+        text = f"{{compiled: {str(compiled).lower()}}}"
+        scenario = load_scenario(name, override=text if not override else override)
+        scenario.compiled = compiled
+        runs[compiled] = run(scenario).summary
+    fast, python = runs[True], runs[False]
+    assert fast["kernels"]["predictor"] == "compiled"
+    assert python["kernels"] == {"predictor": "python", "braking_controller": "python"}
+    assert fast["trigger_time_s"] == python["trigger_time_s"]
+    for key in ("min_distance_m", "final_distance_m", "predicted_distance_at_trigger_m"):
+        assert fast[key] == pytest.approx(python[key], abs=1e-9), key

@@ -18,7 +18,10 @@ import numpy as np
 from drake_brake.kernel.chain import chain_terms
 
 SMOOTHINGS = ("none", "small_region", "oscillation_check")  # their index is the kernel's code
-LAWS = ("simultaneous",)  # the laws whose ũ is compiled here
+# The laws whose prediction is compiled (joint damping's motion: kernel/damping.py), and those
+# whose torque is (law_torque, the braking controller's).
+PREDICTED_LAWS = ("simultaneous", "joint_damping")
+TORQUE_LAWS = ("simultaneous",)
 AT_REST = 1e-290  # N·m, as braking/simultaneous.py
 MIN_SAMPLES_PER_STEP = 4  # as prediction/varying_inertia.py
 MAX_INERTIA_RATIO = 2.0  # as prediction/varying_inertia.py
@@ -279,37 +282,11 @@ def period_steps(chain, world, opts, q, v, dt, Q, a):
     return ts[index], dqs[index], vs[index], at_rest
 
 
-@numba.njit(cache=True)
-def predict(chain, world, opts, window, max_time, q, v):
-    """VaryingInertiaPredictor.predict's loop: rows (t, q, q̇) and the stop time (inf if still
-    moving at max_time)."""
-    v_stop, n = opts[6], q.shape[0]
-    steps = int(math.ceil(max_time / window)) + 1
-    periods = int(math.ceil(window / opts[3])) + 1  # period_steps' rows at most
-    per_step = max(MIN_SAMPLES_PER_STEP, int(math.ceil(2.0 * window / opts[4])) + 1, periods)
-    cap = 1 + steps * per_step
-    T, Dq, Vs = np.empty(cap), np.empty((cap, n)), np.empty((cap, n))
-    T[0], Dq[0, :], Vs[0, :] = 0.0, 0.0, v
-    rows, q0, t = 1, q.copy(), 0.0
-    stop = 0.0 if np.max(np.abs(v)) <= v_stop else math.inf
-    while stop == math.inf and t < max_time - 1e-12:
-        dt = min(window, max_time - t)
-        t_rel, dq, V, at_rest = bang_bang_step(chain, world, opts, q, v, dt)
-        k = t_rel.shape[0]
-        T[rows : rows + k] = t + t_rel
-        Dq[rows : rows + k] = (q - q0) + dq
-        Vs[rows : rows + k] = V
-        rows += k
-        q, v, t = q + dq[-1], V[-1].copy(), t + t_rel[-1]
-        if at_rest:
-            stop = t
-    return T[:rows], q0 + Dq[:rows], Vs[:rows].copy(), stop
-
-
-def covers(law) -> str:
-    """Why the kernel cannot predict this law ('' if it can)."""
-    if law.name not in LAWS:
-        return f"braking law '{law.name}' runs in Python (compiled: {', '.join(LAWS)})"
+def covers(law, laws: tuple[str, ...] = PREDICTED_LAWS) -> str:
+    """Why the kernels cannot compute this law ('' if they can): its prediction (laws =
+    PREDICTED_LAWS) or its torque (TORQUE_LAWS)."""
+    if law.name not in laws:
+        return f"braking law '{law.name}' runs in Python (compiled: {', '.join(laws)})"
     if law.params.smoothing not in SMOOTHINGS:
         return f"smoothing '{law.params.smoothing}' runs in Python"
     return ""
@@ -330,43 +307,10 @@ def law_options(law) -> tuple:
 class CompiledLaw:
     """BrakingLaw.__call__ with the chain's terms, compiled: torque(q, v) -> (τ, M, C q̇, g)."""
 
-    def __init__(self, *, plant, law):
-        from drake_brake.kernel.chain import ChainDynamics
-
-        self._chain = ChainDynamics(plant).chain.arrays
+    def __init__(self, *, chain, law):
+        self._chain = chain.arrays  # a kernel/chain.py Chain, checked against Drake
         self._law = law_options(law)
         self.n = law.n
 
     def __call__(self, q: np.ndarray, v: np.ndarray):
         return law_torque(self._chain, *self._law, q, v)
-
-
-class CompiledBangBang:
-    """VaryingInertiaPredictor's bang-bang path for one (robot, law, options), compiled: built
-    once (the chains extracted and checked against Drake, kernel/chain.py), called every tick.
-    `world`: the plant of the arm the motion happens on (a payload range's end), with `latch`
-    the hold latch the path ends at (braking/latch.py)."""
-
-    def __init__(self, *, robot, law, step, midpoint, v_stop, max_time, world=None, latch=None):
-        from drake_brake.kernel.chain import ChainDynamics
-
-        self._chain = ChainDynamics(robot.plant).chain.arrays
-        self._world = self._chain if world is None else ChainDynamics(world).chain.arrays
-        self._opts = (
-            *law_options(law),
-            float(step),
-            bool(midpoint),
-            float(v_stop),
-            world is not None,
-            latch is not None,
-            float(latch.rest_velocity) if latch is not None else 0.0,
-        )
-        self._window = (2.0 if midpoint else 1.0) * float(step)
-        self._max_time = float(max_time)
-
-    def __call__(self, q: np.ndarray, v: np.ndarray):
-        """(t, q, q̇ rows, stop time) from a checked state."""
-        t, Q, V, stop = predict(
-            self._chain, self._world, self._opts, self._window, self._max_time, q, v
-        )
-        return t, Q, V, float(stop)

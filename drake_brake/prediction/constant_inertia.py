@@ -47,12 +47,24 @@ from drake_brake.prediction.closed_forms import (
 from drake_brake.robot import Robot
 
 
+def compiled_terms(plant):
+    """(kernel/chain.py's ChainDynamics, "compiled"), or Drake's (Dynamics, "python: why") for a
+    plant the chain kernel does not cover."""
+    from drake_brake.kernel.chain import ChainDynamics, KernelUnsupported
+
+    try:
+        return ChainDynamics(plant), "compiled"
+    except KernelUnsupported as e:
+        return Dynamics(plant), f"python: {e}"
+
+
 class ConstantInertiaPredictor(Predictor):
     """Algorithms 4 (joint damping) and 5 (simultaneous), and the hypercube law's per-mode uniform
     deceleration, with M, C q̇ and g frozen at the braking state."""
 
     name = "constant_inertia"
     supports = frozenset({Propagation.DAMPING, Propagation.MODAL_BANG_BANG})
+    compiles = True
 
     def __init__(
         self,
@@ -65,13 +77,16 @@ class ConstantInertiaPredictor(Predictor):
         compiled: bool = False,
     ):
         super().__init__(robot=robot, law=law)
-        # Joint damping's path by the numba kernel (kernel/damping.py), same result.
-        self.compiled = bool(compiled)
         check_predictor_options(samples, v_stop, max_time)
         self.samples = int(samples)
         self.v_stop = float(v_stop)
         self.max_time = float(max_time)
-        self._dynamics = Dynamics(robot.plant)
+        # compiled: the terms by kernel/chain.py and joint damping's path by kernel/damping.py
+        # (the same result to rounding); the bang-bang closed form is one evaluation in Python.
+        self.compiled = bool(compiled)
+        self._dynamics, self.kernel_note = Dynamics(robot.plant), "python"
+        if self.compiled:
+            self._dynamics, self.kernel_note = compiled_terms(robot.plant)
         self._check = StateCheck(robot)
         self._unit = np.linspace(0.0, 1.0, self.samples)
         self._is_damping = law.propagation is Propagation.DAMPING

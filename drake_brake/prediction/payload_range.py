@@ -119,6 +119,14 @@ class PayloadRangePredictor(Predictor):
         self.inner = inner
         self.ends = tuple(ends)
 
+    @property
+    def kernel_note(self) -> str:
+        """Which path the inner and the end predictors run ("compiled", or "python: why")."""
+        notes = [p.kernel_note for p in (self.inner, *self.ends)]
+        if len(set(notes)) == 1:
+            return notes[0]
+        return f"inner {notes[0]}; ends " + ", ".join(notes[1:])
+
     def track_end_effector(self, on: bool) -> None:
         super().track_end_effector(on)
         for predictor in (self.inner, *self.ends):

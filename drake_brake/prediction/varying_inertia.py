@@ -107,8 +107,6 @@ class VaryingInertiaPredictor(Predictor):
         compiled: bool = False,
     ):
         super().__init__(robot=robot, law=law)
-        # Joint damping's frozen-M motion by the numba kernel (kernel/damping.py), same result.
-        self.compiled = bool(compiled)
         check_predictor_options(2, v_stop, max_time)
         if scheme is None:
             scheme = default_scheme(law)
@@ -141,22 +139,26 @@ class VaryingInertiaPredictor(Predictor):
         self._world_damping = None
         if world is not None and self._is_damping:  # refuses a smoothed law
             self._world_damping = WorldDamping(law=law, latch=self.latch, v_stop=self.v_stop)
+        # compiled: the whole loop by kernel/varying_inertia.py where it covers the law and the
+        # model; else, for joint damping, at least each step's motion by kernel/damping.py.
         self.compiled = bool(compiled)
         self._kernel, self.kernel_note = None, "python"
-        if self.compiled and not self._is_damping:
-            self._kernel, self.kernel_note = self._compiled_bang_bang()
+        if self.compiled:
+            self._kernel, self.kernel_note = self._compiled_loop()
 
-    def _compiled_bang_bang(self):
-        """(the compiled bang-bang loop, "compiled"), or (None, why not) where it does not
-        cover the law or the model (kernel/bang_bang.py covers; chain.py's checks)."""
-        from drake_brake.kernel import bang_bang
+    def _compiled_loop(self):
+        """(the compiled loop, "compiled"), or (None, "python: why not") where the kernels do
+        not cover the law or the model (kernel/bang_bang.py covers; kernel/chain.py's checks)."""
+        from drake_brake.kernel import bang_bang, varying_inertia
         from drake_brake.kernel.chain import KernelUnsupported
 
         why = bang_bang.covers(self.law)
+        if self._world_damping is not None:
+            why = "joint damping on a world arm (world_damping.py) runs in Python"
         if why:
             return None, f"python: {why}"
         try:
-            kernel = bang_bang.CompiledBangBang(
+            kernel = varying_inertia.CompiledVaryingInertia(
                 robot=self.robot,
                 law=self.law,
                 step=self.step,
@@ -172,9 +174,16 @@ class VaryingInertiaPredictor(Predictor):
 
     def predict(self, q, v) -> Prediction:
         q, v = self._check(q, v)
-        if self._kernel is not None:
-            t, Qs, V, stop = self._kernel(q, v)
-            return Prediction(t=t, q=Qs, v=V, stop_time=stop, ee=self.end_effector_path(Qs))
+        if self._kernel is None:
+            return self._predict(q, v)
+        t, Qs, V, stop, status = self._kernel(q, v)
+        if status:  # joint damping's diverging hold: the Python loop raises its error
+            self._predict(q, v)
+            raise DrakeBrakeError("prediction: the compiled kernel and the reference disagree")
+        return Prediction(t=t, q=Qs, v=V, stop_time=stop, ee=self.end_effector_path(Qs))
+
+    def _predict(self, q, v) -> Prediction:
+        """predict's Python loop (the reference), from a checked state."""
         self._done = False
         advance = self._damping_step if self._is_damping else self._bang_bang_step
         if self._world_damping is not None:

@@ -21,18 +21,20 @@ HOLDING, DONE, Q_HOLD = 0, 1, 2
 
 
 def compiled_law(plant: MultibodyPlant, law: BrakingLaw):
-    """(the law's compiled torque, "compiled") where kernel/bang_bang.py covers the law and
-    kernel/chain.py the plant, else (None, "python: why")."""
+    """(terms, torque, note) for compiled=True: kernel/chain.py's terms and, where kernel/
+    bang_bang.py covers the law, its compiled torque ("compiled"); Drake's terms and the Python
+    law where the chain kernel does not cover the plant ("python: why")."""
     from drake_brake.kernel import bang_bang
-    from drake_brake.kernel.chain import KernelUnsupported
+    from drake_brake.kernel.chain import ChainDynamics, KernelUnsupported
 
-    why = bang_bang.covers(law)
-    if why:
-        return None, f"python: {why}"
     try:
-        return bang_bang.CompiledLaw(plant=plant, law=law), "compiled"
+        terms = ChainDynamics(plant)
     except KernelUnsupported as e:
-        return None, f"python: {e}"
+        return Dynamics(plant), None, f"python: {e}"
+    why = bang_bang.covers(law, bang_bang.TORQUE_LAWS)
+    if why:
+        return terms, None, f"compiled terms; python: {why}"
+    return terms, bang_bang.CompiledLaw(chain=terms.chain, law=law), "compiled"
 
 
 class BrakingController(LeafSystem):
@@ -99,10 +101,9 @@ class BrakingController(LeafSystem):
         if law.n != self._n:
             raise DrakeBrakeError(f"braking: law has {law.n} joints, plant {self._n}")
         self.law = law
-        self._dynamics = Dynamics(plant)
-        self._compiled, self.kernel_note = (
-            compiled_law(plant, law) if compiled else (None, "python")
-        )
+        self._dynamics, self._compiled, self.kernel_note = Dynamics(plant), None, "python"
+        if compiled:
+            self._dynamics, self._compiled, self.kernel_note = compiled_law(plant, law)
         self._state = self.DeclareVectorInputPort("state", 2 * self._n)
         self._torque = self.DeclareDiscreteState(self._n)
         self.DeclareStateOutputPort("actuation", self._torque)

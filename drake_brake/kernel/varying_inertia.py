@@ -1,0 +1,124 @@
+"""The varying-inertia prediction (prediction/varying_inertia.py, VaryingInertiaPredictor.predict)
+as one compiled loop: its steps from kernel/bang_bang.py (simultaneous braking) or kernel/
+damping.py (joint damping, no world arm), its terms from kernel/chain.py.
+
+Python wraps it in CompiledVaryingInertia, built once per predictor (the chains extracted and
+checked against Drake); tests/test_kernel_varying_inertia.py holds it to the Python reference.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from drake_brake.kernel.bang_bang import MIN_SAMPLES_PER_STEP, bang_bang_step, law_options
+from drake_brake.kernel.chain import chain_terms
+from drake_brake.kernel.damping import OK, damping_motion
+
+BANG_BANG, DAMPING = 0, 1  # the step a prediction takes (its law's propagation)
+
+
+@numba.njit(cache=True)
+def damping_step(chain, opts, damping, q, v, dt):
+    """VaryingInertiaPredictor._damping_step: the damping motion over the step with the start's
+    M and box ("midpoint": with those of its predicted middle); rows, at rest, status."""
+    box_limit, smoothing, eps, period, step, midpoint, v_stop = opts[:7]
+    n = q.shape[0]
+    M, Cv, g = np.empty((n, n)), np.empty(n), np.empty(n)
+    chain_terms(*chain, q, v, M, Cv, g)
+    if midpoint:
+        bias = Cv + g
+        t, dq, V, _, status = damping_motion(
+            M, -box_limit - bias, box_limit - bias, v, 0.5 * dt, damping, period, v_stop,
+            smoothing, eps, step,
+        )  # fmt: skip
+        if status != OK:
+            return t, dq, V, False, status
+        chain_terms(*chain, q + dq[-1], V[-1].copy(), M, Cv, g)
+    bias = Cv + g
+    return damping_motion(
+        M, -box_limit - bias, box_limit - bias, v, dt, damping, period, v_stop, smoothing, eps,
+        step,
+    )  # fmt: skip
+
+
+@numba.njit(cache=True)
+def advance(kind, chain, world, opts, damping, q, v, dt):
+    if kind == DAMPING:
+        return damping_step(chain, opts, damping, q, v, dt)
+    t, dq, V, at_rest = bang_bang_step(chain, world, opts, q, v, dt)
+    return t, dq, V, at_rest, OK
+
+
+@numba.njit(cache=True)
+def _grown(x, rows):
+    """x with room for at least `rows` rows (its first rows kept)."""
+    if x.shape[0] >= rows:
+        return x
+    shape = (2 * rows,) + x.shape[1:]
+    y = np.empty(shape)
+    y[: x.shape[0]] = x
+    return y
+
+
+@numba.njit(cache=True)
+def predict(kind, chain, world, opts, damping, window, max_time, q, v):
+    """VaryingInertiaPredictor.predict's loop: rows (t, q, q̇), the stop time (inf if still
+    moving at max_time) and the status (damping.DIVERGING_HOLD: no prediction)."""
+    v_stop, n = opts[6], q.shape[0]
+    cap = 1 + (int(math.ceil(max_time / window)) + 1) * MIN_SAMPLES_PER_STEP
+    T, Dq, Vs = np.empty(cap), np.empty((cap, n)), np.empty((cap, n))
+    T[0], Dq[0, :], Vs[0, :] = 0.0, 0.0, v
+    rows, q0, t = 1, q.copy(), 0.0
+    stop = 0.0 if np.max(np.abs(v)) <= v_stop else math.inf
+    while stop == math.inf and t < max_time - 1e-12:
+        dt = min(window, max_time - t)
+        t_rel, dq, V, at_rest, status = advance(kind, chain, world, opts, damping, q, v, dt)
+        if status != OK:
+            return T[:1], Dq[:1], Vs[:1], math.nan, status
+        k = t_rel.shape[0]
+        T, Dq, Vs = _grown(T, rows + k), _grown(Dq, rows + k), _grown(Vs, rows + k)
+        T[rows : rows + k] = t + t_rel
+        Dq[rows : rows + k] = (q - q0) + dq
+        Vs[rows : rows + k] = V
+        rows += k
+        q, v, t = q + dq[-1], V[-1].copy(), t + t_rel[-1]
+        if at_rest:
+            stop = t
+    return T[:rows].copy(), q0 + Dq[:rows], Vs[:rows].copy(), stop, OK
+
+
+class CompiledVaryingInertia:
+    """VaryingInertiaPredictor's loop for one (robot, law, options), compiled: built once,
+    called every tick. `world`: the plant of the arm the motion happens on (a payload range's
+    end; bang-bang laws only), with `latch` the hold latch its path ends at."""
+
+    def __init__(self, *, robot, law, step, midpoint, v_stop, max_time, world=None, latch=None):
+        from drake_brake.kernel.chain import ChainDynamics
+
+        damping = getattr(law, "damping", None)
+        self._kind = BANG_BANG if damping is None else DAMPING
+        self._chain = ChainDynamics(robot.plant).chain.arrays
+        self._world = self._chain if world is None else ChainDynamics(world).chain.arrays
+        self._damping = np.zeros(robot.n) if damping is None else np.asarray(damping, float)
+        self._opts = (
+            *law_options(law),
+            float(step),
+            bool(midpoint),
+            float(v_stop),
+            world is not None,
+            latch is not None,
+            float(latch.rest_velocity) if latch is not None else 0.0,
+        )
+        self._window = (2.0 if midpoint else 1.0) * float(step)
+        self._max_time = float(max_time)
+
+    def __call__(self, q: np.ndarray, v: np.ndarray):
+        """(t, q, q̇ rows, stop time, status) from a checked state."""
+        t, Q, V, stop, status = predict(
+            self._kind, self._chain, self._world, self._opts, self._damping, self._window,
+            self._max_time, q, v,
+        )  # fmt: skip
+        return t, Q, V, float(stop), status
