@@ -4,21 +4,27 @@
                                  [--every 10] [--repeats 3] [--clock wall|thread] [--json PATH]
                                  [--scenario-text YAML]
 
-Each scenario is run once (drake_brake.runner.run, no recording) for the states the arm really
-passes through before the trigger fires, and for the whole run's real-time factor (simulated s
-per wall s). At every --every-th tick of that stretch the tick of the scenario's own diagram is
-timed, --repeats times: BrakingTrajectoryPredictor.predict (the prediction, frozen as the
-diagram holds it) and BrakingTrigger.bound (d̂ over the predicted path, as the trigger computes
-it); their sum is what the 1 kHz tick must fit in the control period.
+Each scenario is run three times (drake_brake.runner.run, no recording): the first for the
+states the arm really passes through before the trigger fires, all three for the real-time
+factor (simulated s per wall s of Simulator.AdvanceTo, the median). The scenario runs as it is
+shipped: with `compiled: true` (the default) its prediction is drake_brake/kernel/'s compiled
+loop where that covers the law (the last column says which path ran); --scenario-text "compiled:
+false" measures the Python reference. At every --every-th tick of that stretch the tick of the
+scenario's own diagram is timed, --repeats times: BrakingTrajectoryPredictor.predict (the
+prediction, frozen as the diagram holds it) and BrakingTrigger.bound (d̂ over the predicted
+path, as the trigger computes it); their sum is what the 1 kHz tick must fit in the control
+period.
 
-The kernel of the same tick: once per state, the calls the tick made are recorded, K model
-evaluations (Dynamics.terms: positions and velocities set, mass matrix, bias term, gravity) with
-the eigendecompositions of M it made (dynamics.decouple), and S distance configurations
-(Clearance._min_at: positions set, SceneGraph's query object, its pairwise signed distances with
-the tick's max_distance, coal's distance of every coal pair); those bare pydrake, LAPACK and
-coal calls are then replayed and timed in the same process. overhead = tick / kernel, per state
-(median of its repeats each), so the figure is about the code, not the machine's speed; and
-the prediction's alone, predict / its model evaluations' kernel.
+The kernel of the same tick: once per state, the calls the tick makes in the Python reference
+(compiled: false, the same algorithm: the compiled loop makes the same evaluations in its own
+code) are recorded, K model evaluations (Dynamics.terms: positions and velocities set, mass
+matrix, bias term, gravity) with the eigendecompositions of M it made (dynamics.decouple), and S
+distance configurations (Clearance._min_at: positions set, SceneGraph's query object, its
+pairwise signed distances with the tick's max_distance, coal's distance of every coal pair);
+those bare pydrake, LAPACK and coal calls are then replayed and timed in the same process.
+overhead = tick / kernel, per state (median of its repeats each), so the figure is about the
+code, not the machine's speed; and the prediction's alone, predict / its model evaluations'
+kernel.
 
 Overruns: timed ticks longer than the control period.
 
@@ -30,6 +36,7 @@ clock would show, roughly); the real-time factor is always wall clock.
 from __future__ import annotations
 
 import argparse
+import copy
 import json
 import math
 import sys
@@ -128,16 +135,22 @@ def measure(
     name: str, every: int, repeats: int, clock=time.perf_counter, override: str = ""
 ) -> dict:
     scenario = load_scenario(name, override=override)
-    result = run(scenario)
+    runs = [run(scenario) for _ in range(3)]  # the real-time factor: the median of three
+    result = runs[0]
     _, handles = make_diagram(scenario)
     predictor, trigger = handles.predictor, handles.trigger
+    # K and S are counted on the Python reference (compiled: false), which makes the same
+    # calls the compiled kernel makes in its own code (the same algorithm, tested equal).
+    reference = copy.deepcopy(scenario)
+    reference.compiled = False
+    _, ref = make_diagram(reference)
     end = np.searchsorted(result.t, result.trigger_time) if result.trigger_time else len(result.t)
     ticks = range(0, end, every)
     predict, distance, ratio, kernels, K, S = [], [], [], [], [], []
     for k in ticks:
         x = np.concatenate([result.q[k], result.v[k]])
         with Recorder() as rec:
-            time_tick(predictor, trigger, x)
+            time_tick(ref.predictor, ref.trigger, x)
         times = [time_tick(predictor, trigger, x, clock)[:2] for _ in range(repeats)]
         kernel = np.median([kernel_time(rec, clock) for _ in range(repeats)], axis=0)
         predict += [p for p, _ in times]
@@ -171,7 +184,8 @@ def measure(
         "overhead_p99": float(np.percentile(ratio[:, 0], 99)),
         # The prediction alone against its model evaluations.
         "predict_overhead_median": float(np.median(ratio[:, 1])),
-        "real_time_factor": result.summary.get("real_time_factor"),
+        "real_time_factor": float(np.median([r.summary["real_time_factor"] for r in runs])),
+        "kernels": result.summary.get("kernels", {}),
     }
 
 
@@ -180,12 +194,12 @@ def print_table(rows: list[dict], clock_name: str) -> None:
         f"{clock_name} clock per tick (predict + d̂), ms median / p99 / max; K model evaluations "
         "and S distance configurations per tick (median); kernel = their bare calls, model + "
         "distance (median); overhead = tick / kernel, predict = predict / model kernel (median); "
-        "RTF = simulated s per wall s of the whole run"
+        "RTF = simulated s per wall s of Simulator.AdvanceTo (median of 3 runs)"
     )
     head = (
         f"{'scenario':16s} {'predictor':16s} {'K':>4s} {'S':>4s} {'predict ms':>14s} "
         f"{'distance ms':>14s} {'tick ms (med/p99/max)':>23s} {'overruns':>10s} "
-        f"{'kernel ms':>11s} {'overhead':>8s} {'predict':>7s} {'RTF':>5s}"
+        f"{'kernel ms':>11s} {'overhead':>8s} {'predict':>7s} {'RTF':>5s}  prediction"
     )
     print(head)
     print("-" * len(head))
@@ -198,7 +212,8 @@ def print_table(rows: list[dict], clock_name: str) -> None:
             f"{r['tick_ms_median']:6.3f}/{r['tick_ms_p99']:6.3f}/{r['tick_ms_max']:7.3f} "
             f"{r['overruns']:4d}/{r['timed_ticks']:<5d} {r['kernel_model_ms_median']:5.3f}+"
             f"{r['kernel_distance_ms_median']:5.3f} {r['overhead_median']:8.2f} "
-            f"{r['predict_overhead_median']:7.2f} {r['real_time_factor']:5.2f}"
+            f"{r['predict_overhead_median']:7.2f} {r['real_time_factor']:5.2f}  "
+            f"{r['kernels'].get('predictor', '')}"
         )
 
 

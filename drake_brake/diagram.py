@@ -429,7 +429,7 @@ def add_to_builder(
         law, braking, predictor, trigger, switch, estimator = add_safety_layer(
             builder, scenario, model, state, actuation, predictor_factory=predictor_factory
         )
-        predictor.predictor.track_end_effector(meshcat is not None)  # Prediction.ee: drawn only
+        predictor.predictor.track_end_effector(False)  # Meshcat's path: at the publish rate
         actuation = switch.GetOutputPort("actuation")
         loggers.update(_safety_loggers(builder, scenario, trigger, predictor, braking))
     actuation_delay, actuation = _actuation(builder, scenario, model.robot, actuation, bypass_io)

@@ -311,6 +311,7 @@ class CompiledLaw:
         self._chain = chain.arrays  # a kernel/chain.py Chain, checked against Drake
         self._law = law_options(law)
         self.n = law.n
+        self(np.zeros(self.n), np.ones(self.n))  # compiles, or loads the cache, now
 
     def __call__(self, q: np.ndarray, v: np.ndarray):
         return law_torque(self._chain, *self._law, q, v)

@@ -90,6 +90,13 @@ def predict(kind, chain, world, opts, damping, window, max_time, q, v):
     return T[:rows].copy(), q0 + Dq[:rows], Vs[:rows].copy(), stop, OK
 
 
+def warm_up_state(robot) -> tuple[np.ndarray, np.ndarray]:
+    """A state within the limits, moving: for a first call at construction."""
+    lim = robot.limits
+    q = np.clip(0.5 * (lim.position_lower + lim.position_upper), -np.pi, np.pi)
+    return q, 0.5 * np.asarray(lim.velocity, dtype=float)
+
+
 class CompiledVaryingInertia:
     """VaryingInertiaPredictor's loop for one (robot, law, options), compiled: built once,
     called every tick. `world`: the plant of the arm the motion happens on (a payload range's
@@ -114,6 +121,7 @@ class CompiledVaryingInertia:
         )
         self._window = (2.0 if midpoint else 1.0) * float(step)
         self._max_time = float(max_time)
+        self(*warm_up_state(robot))  # compiles, or loads the cache, now rather than at a tick
 
     def __call__(self, q: np.ndarray, v: np.ndarray):
         """(t, q, q̇ rows, stop time, status) from a checked state."""

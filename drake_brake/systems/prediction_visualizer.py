@@ -147,8 +147,9 @@ class PredictionVisualizer(LeafSystem):
     ``prediction`` is a :class:`~drake_brake.systems.predictor.PredictionResult`, ``fired`` the
     BrakingTrigger's output (1: fired). The ghost is the robot model's shapes at the last row of
     Prediction.q (forward kinematics on ``robot.plant``, in a context of its own), blue while the
-    trigger has not fired and magenta once it has; the path is Prediction.ee; the closest pair
-    is measured by ``clearance`` at the row of the predicted path nearest the obstacles (the
+    trigger has not fired and magenta once it has; the path is Prediction.ee (where left out,
+    the end-effector path of its rows, computed at the publish rate); the closest pair is
+    measured by ``clearance`` at the row of the predicted path nearest the obstacles (the
     trigger's d̂), drawn as two yellow points joined by a yellow line. With no prediction (the
     trigger brakes then) the ghost, path and pair are hidden. The ε-shell (``shell``) is every
     obstacle grown by ``threshold``; it does not move.
@@ -291,7 +292,14 @@ class PredictionVisualizer(LeafSystem):
             m.SetTransform(self._path("ghost", name), X_WB, t)
             m.SetProperty(self._path("ghost", name, "armed"), "visible", not fired, t)
             m.SetProperty(self._path("ghost", name, "fired"), "visible", fired, t)
-        points = resample(prediction.ee[:end], PATH_SEGMENTS)
+        # The diagram's predictor leaves Prediction.ee out (a forward kinematics a row, every
+        # tick): drawn at the publish rate, it is computed here.
+        ee = (
+            prediction.ee[:end]
+            if len(prediction.ee)
+            else self.robot.ee_positions(prediction.q[:end])
+        )
+        points = resample(ee, PATH_SEGMENTS)
         for i in range(PATH_SEGMENTS):
             self._segment(self._path("path", str(i)), points[i], points[i + 1], t)
         self.clearance.set_time(t)  # moving obstacles: the pair drawn is to where they are now
