@@ -40,6 +40,7 @@ class ExactPredictor(Predictor):
 
     name = "exact"
     supports = frozenset(Propagation)  # it integrates the law itself: any law
+    compiles = True
 
     def __init__(
         self,
@@ -51,6 +52,7 @@ class ExactPredictor(Predictor):
         max_time: float = DEFAULT_MAX_TIME,
         world: Dynamics | None = None,
         latch: HoldLatch | None = None,
+        compiled: bool = False,
     ):
         super().__init__(robot=robot, law=law)
         check_predictor_options(2, v_stop, max_time)
@@ -67,10 +69,41 @@ class ExactPredictor(Predictor):
         self.world = world
         self.latch = latch
         self._check = StateCheck(robot)
+        self.compiled = bool(compiled)
+        self._kernel, self.kernel_note = None, "python"
+        if self.compiled:
+            self._kernel, self.kernel_note = self._compiled_loop()
+
+    def _compiled_loop(self):
+        """(kernel/exact.py's loop, "compiled"), or (None, "python: why not")."""
+        from drake_brake.kernel import bang_bang, exact
+        from drake_brake.kernel.chain import KernelUnsupported
+
+        why = bang_bang.covers(self.law, bang_bang.TORQUE_LAWS)
+        if self.latch is not None and self.latch.uncertain:
+            why = "a hold latch with uncertain models (joint damping's creep) runs in Python"
+        if why:
+            return None, f"python: {why}"
+        try:
+            kernel = exact.CompiledExact(
+                robot=self.robot,
+                law=self.law,
+                substeps=self.substeps,
+                v_stop=self.v_stop,
+                max_time=self.max_time,
+                world=None if self.world is None else self.world._plant,
+                latch=self.latch,
+            )
+        except KernelUnsupported as e:
+            return None, f"python: {e}"
+        return kernel, "compiled"
 
     def predict(self, q, v) -> Prediction:
         q, v = self._check(q, v)
         n = self.robot.n
+        if self._kernel is not None:
+            X, stop = self._kernel(q, v)
+            return self._prediction(X, stop if stop >= 0 else None)
         period = self.law.control_period
         h = period / self.substeps
         ticks = int(round(self.max_time / period))
@@ -91,11 +124,16 @@ class ExactPredictor(Predictor):
             X[k] = x
             if done or np.max(np.abs(x[n:])) <= self.v_stop:
                 stop_index = k
-        Qs = X[: k + 1, :n]
+        return self._prediction(X[: k + 1], stop_index)
+
+    def _prediction(self, X, stop_index) -> Prediction:
+        """The Prediction of the states X (k + 1, 2n), at rest at row stop_index (None: not)."""
+        n, period = self.robot.n, self.law.control_period
+        Qs = X[:, :n].copy()
         return Prediction(
-            t=period * np.arange(k + 1),
-            q=Qs.copy(),
-            v=X[: k + 1, n:].copy(),
+            t=period * np.arange(len(X)),
+            q=Qs,
+            v=X[:, n:].copy(),
             stop_time=float(period * stop_index) if stop_index is not None else np.inf,
             ee=self.end_effector_path(Qs),
         )

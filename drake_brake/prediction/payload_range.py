@@ -82,6 +82,7 @@ def end_predictor(inner: Predictor, world: Dynamics, *, latch: HoldLatch | None)
             scheme="midpoint",
             world=world,
             latch=latch,
+            compiled=getattr(inner, "compiled", False),
         )
     if isinstance(inner, VaryingInertiaPredictor) and law.propagation is not Propagation.DAMPING:
         v_stop = inner.v_stop if latch is None else max(inner.v_stop, latch.rest_velocity)
@@ -94,9 +95,10 @@ def end_predictor(inner: Predictor, world: Dynamics, *, latch: HoldLatch | None)
             scheme=inner.scheme,
             world=world,
             latch=latch,
-            compiled=inner.compiled,
+            compiled=getattr(inner, "compiled", False),
         )
-    return ExactPredictor(robot=inner.robot, law=law, world=world, latch=latch)
+    compiled = getattr(inner, "compiled", False)
+    return ExactPredictor(robot=inner.robot, law=law, world=world, latch=latch, compiled=compiled)
 
 
 class PayloadRangePredictor(Predictor):

@@ -31,7 +31,9 @@ class TorqueSwitch(LeafSystem):
         self._nominal = self.DeclareVectorInputPort("nominal_actuation", n)
         self._braking = self.DeclareVectorInputPort("braking_actuation", n)
         self._fired = self.DeclareVectorInputPort("fired", 1)
-        self.DeclareVectorOutputPort("actuation", n, self._calc)
+        # Cached until an input changes (not at every integrator stage: the inputs are held).
+        inputs = {port.ticket() for port in (self._nominal, self._braking, self._fired)}
+        self.DeclareVectorOutputPort("actuation", n, self._calc, prerequisites_of_calc=inputs)
 
     def _calc(self, context, output) -> None:
         nominal = self._fired.Eval(context)[0] <= 0.5  # False for NaN
