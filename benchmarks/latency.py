@@ -67,7 +67,8 @@ class Recorder:
 
     def __enter__(self):
         terms, eigh, min_at = dynamics.Dynamics.terms, dynamics._eigh, Clearance._min_at
-        self._saved = terms, eigh, min_at
+        offsets = Clearance.min_with_offsets
+        self._saved = terms, eigh, min_at, offsets
 
         def rec_terms(dyn, q, v):
             self.models.append((dyn._plant, dyn._context, np.array(q), np.array(v)))
@@ -81,11 +82,21 @@ class Recorder:
             self.distances.append((clearance, np.array(q), bound))
             return min_at(clearance, q, bound)
 
+        def rec_offsets(clearance, q, offsets, bound=math.inf):
+            # Moving obstacles (scene/future.py): one configuration, replayed as _min_at's calls
+            # with the bound grown by the largest offset.
+            grown = bound + max(offsets.values(), default=0.0)
+            self.distances.append((clearance, np.array(q), grown))
+            return min_with_offsets(clearance, q, offsets, bound)
+
+        min_with_offsets = offsets
         dynamics.Dynamics.terms, dynamics._eigh, Clearance._min_at = rec_terms, rec_eigh, rec_min_at
+        Clearance.min_with_offsets = rec_offsets
         return self
 
     def __exit__(self, *exc):
-        dynamics.Dynamics.terms, dynamics._eigh, Clearance._min_at = self._saved
+        dynamics.Dynamics.terms, dynamics._eigh, Clearance._min_at = self._saved[:3]
+        Clearance.min_with_offsets = self._saved[3]
 
 
 CLOCKS = {"wall": time.perf_counter, "thread": time.thread_time}
@@ -122,12 +133,16 @@ def kernel_time(rec: Recorder, clock=time.perf_counter) -> tuple[float, float]:
     return middle - start, clock() - middle
 
 
-def time_tick(predictor, trigger, x, clock=time.perf_counter) -> tuple[float, float, object]:
+def time_tick(
+    predictor, trigger, x, now: float, clock=time.perf_counter
+) -> tuple[float, float, object]:
+    """(predict s, d̂ s, result) of the tick at simulated time `now` (moving obstacles are where
+    they are then)."""
     start = clock()
     result = predictor.predict(x)
     middle = clock()
     if result.prediction is not None:
-        trigger.bound(result.prediction, now=result.time)
+        trigger.bound(result.prediction, now=now)
     return middle - start, clock() - middle, result
 
 
@@ -150,8 +165,8 @@ def measure(
     for k in ticks:
         x = np.concatenate([result.q[k], result.v[k]])
         with Recorder() as rec:
-            time_tick(ref.predictor, ref.trigger, x)
-        times = [time_tick(predictor, trigger, x, clock)[:2] for _ in range(repeats)]
+            time_tick(ref.predictor, ref.trigger, x, result.t[k])
+        times = [time_tick(predictor, trigger, x, result.t[k], clock)[:2] for _ in range(repeats)]
         kernel = np.median([kernel_time(rec, clock) for _ in range(repeats)], axis=0)
         predict += [p for p, _ in times]
         distance += [d for _, d in times]
