@@ -13,6 +13,7 @@ chain.py would otherwise leave bang_bang.py's cached code stale.
 from __future__ import annotations
 
 import hashlib
+import logging
 import os
 from pathlib import Path
 
@@ -50,6 +51,12 @@ class _KernelCacheLocator(caching._SourceFileBackedLocatorMixin, caching._CacheL
             return None
         if cls._path is None:
             cls._path = cache_dir()
+            if not cls._path.exists():  # a first run of this source: say why it waits
+                logging.getLogger("drake_brake").warning(
+                    "drake_brake: compiling the safety layer's kernels into %s (once per "
+                    "version; about a minute)",
+                    cls._path,
+                )
         self = cls(py_func, py_file)
         try:
             self.ensure_cache_path()

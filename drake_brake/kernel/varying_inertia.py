@@ -45,14 +45,6 @@ def damping_step(chain, opts, damping, q, v, dt):
 
 
 @numba.njit(cache=True)
-def advance(kind, chain, world, opts, damping, q, v, dt):
-    if kind == DAMPING:
-        return damping_step(chain, opts, damping, q, v, dt)
-    t, dq, V, at_rest = bang_bang_step(chain, world, opts, q, v, dt)
-    return t, dq, V, at_rest, OK
-
-
-@numba.njit(cache=True)
 def _grown(x, rows):
     """x with room for at least `rows` rows (its first rows kept)."""
     if x.shape[0] >= rows:
@@ -64,26 +56,52 @@ def _grown(x, rows):
 
 
 @numba.njit(cache=True)
-def predict(kind, chain, world, opts, damping, window, max_time, q, v):
-    """VaryingInertiaPredictor.predict's loop: rows (t, q, q̇), the stop time (inf if still
-    moving at max_time) and the status (damping.DIVERGING_HOLD: no prediction)."""
-    v_stop, n = opts[6], q.shape[0]
+def _start(window, max_time, v_stop, q, v):
+    """The rows' buffers with row 0 the state itself, and the stop time so far."""
+    n = q.shape[0]
     cap = 1 + (int(math.ceil(max_time / window)) + 1) * MIN_SAMPLES_PER_STEP
     T, Dq, Vs = np.empty(cap), np.empty((cap, n)), np.empty((cap, n))
     T[0], Dq[0, :], Vs[0, :] = 0.0, 0.0, v
+    return T, Dq, Vs, 0.0 if np.max(np.abs(v)) <= v_stop else math.inf
+
+
+@numba.njit(cache=True)
+def _append(T, Dq, Vs, rows, t, q, q0, t_rel, dq, V):
+    """A step's rows (after its start at t, q) appended: the buffers and the row count."""
+    k = t_rel.shape[0]
+    T, Dq, Vs = _grown(T, rows + k), _grown(Dq, rows + k), _grown(Vs, rows + k)
+    T[rows : rows + k] = t + t_rel
+    Dq[rows : rows + k] = (q - q0) + dq
+    Vs[rows : rows + k] = V
+    return T, Dq, Vs, rows + k
+
+
+@numba.njit(cache=True)
+def predict_bang_bang(chain, world, opts, window, max_time, q, v):
+    """VaryingInertiaPredictor.predict's loop for a bang-bang law: rows (t, q, q̇) and the stop
+    time (inf if still moving at max_time)."""
+    T, Dq, Vs, stop = _start(window, max_time, opts[6], q, v)
     rows, q0, t = 1, q.copy(), 0.0
-    stop = 0.0 if np.max(np.abs(v)) <= v_stop else math.inf
+    while stop == math.inf and t < max_time - 1e-12:
+        t_rel, dq, V, at_rest = bang_bang_step(chain, world, opts, q, v, min(window, max_time - t))
+        T, Dq, Vs, rows = _append(T, Dq, Vs, rows, t, q, q0, t_rel, dq, V)
+        q, v, t = q + dq[-1], V[-1].copy(), t + t_rel[-1]
+        if at_rest:
+            stop = t
+    return T[:rows].copy(), q0 + Dq[:rows], Vs[:rows].copy(), stop
+
+
+@numba.njit(cache=True)
+def predict_damping(chain, opts, damping, window, max_time, q, v):
+    """predict_bang_bang for joint damping, and a status (damping.DIVERGING_HOLD: none)."""
+    T, Dq, Vs, stop = _start(window, max_time, opts[6], q, v)
+    rows, q0, t = 1, q.copy(), 0.0
     while stop == math.inf and t < max_time - 1e-12:
         dt = min(window, max_time - t)
-        t_rel, dq, V, at_rest, status = advance(kind, chain, world, opts, damping, q, v, dt)
+        t_rel, dq, V, at_rest, status = damping_step(chain, opts, damping, q, v, dt)
         if status != OK:
             return T[:1], Dq[:1], Vs[:1], math.nan, status
-        k = t_rel.shape[0]
-        T, Dq, Vs = _grown(T, rows + k), _grown(Dq, rows + k), _grown(Vs, rows + k)
-        T[rows : rows + k] = t + t_rel
-        Dq[rows : rows + k] = (q - q0) + dq
-        Vs[rows : rows + k] = V
-        rows += k
+        T, Dq, Vs, rows = _append(T, Dq, Vs, rows, t, q, q0, t_rel, dq, V)
         q, v, t = q + dq[-1], V[-1].copy(), t + t_rel[-1]
         if at_rest:
             stop = t
@@ -124,9 +142,14 @@ class CompiledVaryingInertia:
         self(*warm_up_state(robot))  # compiles, or loads the cache, now rather than at a tick
 
     def __call__(self, q: np.ndarray, v: np.ndarray):
-        """(t, q, q̇ rows, stop time, status) from a checked state."""
-        t, Q, V, stop, status = predict(
-            self._kind, self._chain, self._world, self._opts, self._damping, self._window,
-            self._max_time, q, v,
-        )  # fmt: skip
-        return t, Q, V, float(stop), status
+        """(t, q, q̇ rows, stop time, status) from a checked state. (One loop per kind: a run
+        compiles only its law's.)"""
+        if self._kind == DAMPING:
+            t, Q, V, stop, status = predict_damping(
+                self._chain, self._opts, self._damping, self._window, self._max_time, q, v
+            )
+            return t, Q, V, float(stop), status
+        t, Q, V, stop = predict_bang_bang(
+            self._chain, self._world, self._opts, self._window, self._max_time, q, v
+        )
+        return t, Q, V, float(stop), OK
