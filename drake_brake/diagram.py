@@ -631,6 +631,7 @@ def add_state_estimator(
             initial_command=g,
             observer=observer_bounds(scenario, robot, ends),
             initial_state=x0,
+            compiled=scenario.compiled,
         ),
     )
     builder.Connect(measured, estimator.GetInputPort("measured_state"))

@@ -221,3 +221,24 @@ def test_a_wrong_shape_is_refused():
     dynamics = ChainDynamics(Robot.load(model=DRIVE_MODEL).plant)
     with pytest.raises(DrakeBrakeError, match=r"must have shape \(7,\)"):
         dynamics.terms(np.zeros(6), np.zeros(7))
+
+
+def test_rk4_step_equals_dynamics(drive_robot):
+    """ChainDynamics.rk4_step (the StateEstimator's latency extrapolation with compiled: true)
+    against Dynamics.rk4_step, and its refusal of a non-finite state."""
+    from drake_brake.systems.state_estimator import extrapolate
+
+    chain, drake = ChainDynamics(drive_robot.plant), Dynamics(drive_robot.plant)
+    rng = np.random.default_rng(5)
+    lim = drive_robot.limits
+    for _ in range(10):
+        x = np.concatenate(
+            [rng.uniform(lim.position_lower, lim.position_upper), rng.uniform(-2, 2, 7)]
+        )
+        torques = rng.uniform(-1, 1, (3, 7)) * lim.effort
+        np.testing.assert_allclose(
+            extrapolate(chain, x, torques, 1e-3), extrapolate(drake, x, torques, 1e-3),
+            rtol=1e-10, atol=1e-12,
+        )  # fmt: skip
+    with pytest.raises(DrakeBrakeError, match="finite"):
+        chain.rk4_step(np.full(14, np.nan), np.zeros(7), 1e-3)

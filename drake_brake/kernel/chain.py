@@ -430,6 +430,28 @@ def _finite_terms(
 # ---------------------------------------------------------------- the Python face
 
 
+@numba.njit(cache=True)
+def state_derivative(chain, x, tau):
+    """Dynamics.state_derivative: [q̇; M⁻¹(τ − C q̇ − g)] with chain = Chain.arrays."""
+    n = tau.shape[0]
+    M, Cv, g = np.empty((n, n)), np.empty(n), np.empty(n)
+    chain_terms(*chain, x[:n].copy(), x[n:].copy(), M, Cv, g)
+    out = np.empty(2 * n)
+    out[:n] = x[n:]
+    out[n:] = np.linalg.solve(M, tau - Cv - g)
+    return out
+
+
+@numba.njit(cache=True)
+def rk4_step(chain, x, tau, h):
+    """Dynamics.rk4_step: one classical Runge–Kutta 4 step under the constant torque τ."""
+    k1 = state_derivative(chain, x, tau)
+    k2 = state_derivative(chain, x + 0.5 * h * k1, tau)
+    k3 = state_derivative(chain, x + 0.5 * h * k2, tau)
+    k4 = state_derivative(chain, x + h * k3, tau)
+    return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+
+
 def validate(chain: Chain, plant: MultibodyPlant, rng_seed: int = 0, states: int = 8) -> None:
     """KernelUnsupported, naming the term and its error, unless chain_terms matches Drake's
     Dynamics.terms to VALIDATION_TOLERANCE at `states` random states (q uniform within the
@@ -485,3 +507,14 @@ class ChainDynamics:
         if not _finite_terms(*self._arrays, q, v, M, Cv, g):
             check_finite_state(q, v)
         return M, Cv, g
+
+    def rk4_step(self, x: np.ndarray, tau: np.ndarray, h: float) -> np.ndarray:
+        """x after h s under the constant torque tau, as Dynamics.rk4_step (one RK4 step);
+        DrakeBrakeError for a non-finite state."""
+        x = np.ascontiguousarray(x, dtype=float)
+        if x.shape != (2 * self.n,) or not np.isfinite(x).all():
+            n = self.n
+            if x.shape != (2 * n,):
+                raise DrakeBrakeError(f"dynamics: x must have shape ({2 * n},), got {x.shape}")
+            check_finite_state(x[:n], x[n:])
+        return rk4_step(self._arrays, x, np.ascontiguousarray(tau, dtype=float), float(h))

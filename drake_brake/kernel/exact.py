@@ -10,30 +10,8 @@ import numba
 import numpy as np
 
 from drake_brake.kernel.bang_bang import law_options, law_torque
-from drake_brake.kernel.chain import chain_terms
+from drake_brake.kernel.chain import rk4_step
 from drake_brake.kernel.varying_inertia import warm_up_state
-
-
-@numba.njit(cache=True)
-def state_derivative(chain, x, tau):
-    """Dynamics.state_derivative: [q̇; M⁻¹(τ − C q̇ − g)]."""
-    n = tau.shape[0]
-    M, Cv, g = np.empty((n, n)), np.empty(n), np.empty(n)
-    chain_terms(*chain, x[:n].copy(), x[n:].copy(), M, Cv, g)
-    out = np.empty(2 * n)
-    out[:n] = x[n:]
-    out[n:] = np.linalg.solve(M, tau - Cv - g)
-    return out
-
-
-@numba.njit(cache=True)
-def rk4_step(chain, x, tau, h):
-    """Dynamics.rk4_step: one classical Runge–Kutta 4 step under the constant torque τ."""
-    k1 = state_derivative(chain, x, tau)
-    k2 = state_derivative(chain, x + 0.5 * h * k1, tau)
-    k3 = state_derivative(chain, x + 0.5 * h * k2, tau)
-    k4 = state_derivative(chain, x + h * k3, tau)
-    return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
 
 @numba.njit(cache=True)

@@ -19,6 +19,17 @@ from drake_brake.errors import DrakeBrakeError
 from drake_brake.systems.failsafe import SAFETY_ERRORS, FailureLog
 
 
+def compiled_dynamics(plant: MultibodyPlant):
+    """kernel/chain.py's ChainDynamics for the plant, or Drake's Dynamics where it does not
+    cover it."""
+    from drake_brake.kernel.chain import ChainDynamics, KernelUnsupported
+
+    try:
+        return ChainDynamics(plant)
+    except KernelUnsupported:
+        return Dynamics(plant)
+
+
 def extrapolate(dynamics: Dynamics, x: np.ndarray, torques, dt: float, bias=None) -> np.ndarray:
     """The state after applying each torque of `torques` (oldest first) for `dt` s from x = [q; v],
     integrating M(q) q̈ = τ − C(q, q̇) q̇ − g(q) with one classical Runge–Kutta step per torque;
@@ -167,6 +178,7 @@ class StateEstimator(LeafSystem):
         initial_command=None,
         observer: ObserverBounds | None = None,
         initial_state=None,
+        compiled: bool = False,
     ):
         super().__init__()
         self.failures = FailureLog()  # updates whose estimate could not be computed
@@ -174,7 +186,9 @@ class StateEstimator(LeafSystem):
         self.n = n
         self.period = check_control_period(period, "state estimator: period")
         self.latency_ticks = check_ticks("state estimator: latency_ticks", latency_ticks)
-        self._dynamics = Dynamics(plant)
+        # compiled: kernel/chain.py's terms and RK4 step (the same to rounding), where it covers
+        # the plant.
+        self._dynamics = compiled_dynamics(plant) if compiled else Dynamics(plant)
         u0 = _finite_vector("initial_command", initial_command, n)
         self.observer = None if observer is None else check_bounds(observer, n)
         self._measured = self.DeclareVectorInputPort("measured_state", 2 * n)
