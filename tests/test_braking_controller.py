@@ -229,18 +229,23 @@ def test_hold_gains_are_checked(robot):
         BrakingController(plant=robot.plant, law=law, rest_velocity=0.0)
 
 
-@pytest.mark.parametrize("controller, smoothing", LAWS, ids=["-".join(law) for law in LAWS])
+COMPILED_LAWS = LAWS + [("joint_damping", "oscillation_check"), ("joint_damping", "small_region")]
+
+
+@pytest.mark.parametrize(
+    "controller, smoothing", COMPILED_LAWS, ids=["-".join(law) for law in COMPILED_LAWS]
+)
 def test_compiled_torque_equals_the_python_law(robot, dynamics, controller, smoothing):
     """compiled=True: the chain kernel's terms, and for simultaneous braking the compiled law
     (kernel/bang_bang.py law_torque); the torque is the Python law's to rounding."""
     law = _make(robot, BrakingParams(controller=controller, smoothing=smoothing))
     dut = BrakingController(plant=robot.plant, law=law, compiled=True)
-    expected_note = {
-        "simultaneous": "compiled",
-        "joint_damping": "compiled terms; python: braking law 'joint_damping' runs in Python "
-        "(compiled: simultaneous)",
-    }.get(controller, f"compiled terms; python: braking law '{controller}' runs in Python "
-          "(compiled: simultaneous)")  # fmt: skip
+    expected_note = "compiled"
+    if controller == "hypercube":
+        expected_note = (
+            "compiled terms; python: braking law 'hypercube' runs in Python (compiled: "
+            "simultaneous, joint_damping)"
+        )
     assert dut.kernel_note == expected_note
     assert BrakingController(plant=robot.plant, law=law).kernel_note == "python"
     for x in _states(robot, count=5, seed=23):

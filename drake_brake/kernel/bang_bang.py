@@ -21,7 +21,8 @@ SMOOTHINGS = ("none", "small_region", "oscillation_check")  # their index is the
 # The laws whose prediction is compiled (joint damping's motion: kernel/damping.py), and those
 # whose torque is (law_torque, the braking controller's).
 PREDICTED_LAWS = ("simultaneous", "joint_damping")
-TORQUE_LAWS = ("simultaneous",)
+TORQUE_LAWS = ("simultaneous", "joint_damping")  # CompiledLaw (the braking controller's)
+EXACT_LAWS = ("simultaneous",)  # kernel/exact.py
 AT_REST = 1e-290  # N·m, as braking/simultaneous.py
 MIN_SAMPLES_PER_STEP = 4  # as prediction/varying_inertia.py
 MAX_INERTIA_RATIO = 2.0  # as prediction/varying_inertia.py
@@ -305,13 +306,20 @@ def law_options(law) -> tuple:
 
 
 class CompiledLaw:
-    """BrakingLaw.__call__ with the chain's terms, compiled: torque(q, v) -> (τ, M, C q̇, g)."""
+    """BrakingLaw.__call__ with the chain's terms, compiled: torque(q, v) -> (τ, M, C q̇, g);
+    simultaneous braking here, joint damping by kernel/damping.py's ũ."""
 
     def __init__(self, *, chain, law):
         self._chain = chain.arrays  # a kernel/chain.py Chain, checked against Drake
         self._law = law_options(law)
+        damping = getattr(law, "damping", None)
+        self._damping = None if damping is None else np.asarray(damping, dtype=float)
         self.n = law.n
         self(np.zeros(self.n), np.ones(self.n))  # compiles, or loads the cache, now
 
     def __call__(self, q: np.ndarray, v: np.ndarray):
+        if self._damping is not None:
+            from drake_brake.kernel.damping import damping_torque
+
+            return damping_torque(self._chain, *self._law, self._damping, q, v)
         return law_torque(self._chain, *self._law, q, v)

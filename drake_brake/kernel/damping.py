@@ -17,6 +17,8 @@ import math
 import numpy as np
 from numba import njit
 
+from drake_brake.kernel.chain import chain_terms
+
 # braking.smoothing as integers (BrakingParams.smoothing: "none", "small_region",
 # "oscillation_check").
 SMOOTHING_NONE = 0
@@ -444,3 +446,20 @@ def damping_path(M, u_min, u_max, v0, t_limit, damping, period, v_stop, smoothin
     dq, V = motion_at(segments, count, tail)
     t, dq_out, v_out = _join(ts, dqs, vs, _kept_rows(rows, samples), rows - 1, tail, dq, V)
     return t, dq_out, v_out, t0 + stop_time, OK
+
+
+@njit(cache=True)
+def damping_torque(chain, box_limit, smoothing, eps, period, damping, q, v):
+    """JointDamping.__call__ at (q, v) with kernel/chain.py's terms: (τ, M, C q̇, g)."""
+    n = q.shape[0]
+    M, Cv, g = np.empty((n, n)), np.empty(n), np.empty(n)
+    chain_terms(*chain, q, v, M, Cv, g)
+    if smoothing == SMOOTHING_OSCILLATION_CHECK:
+        m_Q, Q = np.linalg.eigh(M)
+        Q = np.ascontiguousarray(Q)
+    else:
+        m_Q, Q = np.empty(0), np.empty((0, 0))
+    bias = Cv + g
+    u = compensated(m_Q, Q, v, damping, -box_limit - bias, box_limit - bias, smoothing, eps, period)
+    tau = np.minimum(np.maximum(u + Cv + g, -box_limit), box_limit)
+    return tau, M, Cv, g

@@ -79,7 +79,7 @@ class ExactPredictor(Predictor):
         from drake_brake.kernel import bang_bang, exact
         from drake_brake.kernel.chain import KernelUnsupported
 
-        why = bang_bang.covers(self.law, bang_bang.TORQUE_LAWS)
+        why = bang_bang.covers(self.law, bang_bang.EXACT_LAWS)
         if self.latch is not None and self.latch.uncertain:
             why = "a hold latch with uncertain models (joint damping's creep) runs in Python"
         if why:
