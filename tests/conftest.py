@@ -131,3 +131,22 @@ def obstacle_clearance():
         return w, clearance
 
     return build
+
+
+@pytest.fixture(scope="session")
+def random_states():
+    """states(robot, count, seed=0): (q, v) pairs within the joint limits, v from 5 % to 100 %
+    of the velocity limits (the compiled kernels' tests against their references)."""
+
+    def states(robot, count, seed=0):
+        rng = np.random.default_rng(seed)
+        lim = robot.limits
+        return [
+            (
+                rng.uniform(lim.position_lower, lim.position_upper),
+                rng.uniform(-1.0, 1.0, robot.n) * lim.velocity * rng.uniform(0.05, 1.0),
+            )
+            for _ in range(count)
+        ]
+
+    return states

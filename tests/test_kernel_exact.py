@@ -20,18 +20,6 @@ def _law(robot, controller, smoothing, damping=None):
     )
 
 
-def _states(robot, count, seed=0):
-    rng = np.random.default_rng(seed)
-    lim = robot.limits
-    return [
-        (
-            rng.uniform(lim.position_lower, lim.position_upper),
-            rng.uniform(-1.0, 1.0, robot.n) * lim.velocity * rng.uniform(0.05, 1.0),
-        )
-        for _ in range(count)
-    ]
-
-
 def _assert_same(options, states):
     reference, compiled = ExactPredictor(**options), ExactPredictor(**options, compiled=True)
     assert compiled.kernel_note == "compiled"
@@ -45,17 +33,17 @@ def _assert_same(options, states):
 
 
 @pytest.mark.parametrize("smoothing", ["none", "small_region", "oscillation_check"])
-def test_compiled_equals_reference(drive_robot, smoothing):
+def test_compiled_equals_reference(drive_robot, smoothing, random_states):
     law = _law(drive_robot, "simultaneous", smoothing)
-    _assert_same(dict(robot=drive_robot, law=law), _states(drive_robot, 4))
+    _assert_same(dict(robot=drive_robot, law=law), random_states(drive_robot, 4))
 
 
-def test_compiled_world_arm_with_latch_equals_reference(drive_robot):
+def test_compiled_world_arm_with_latch_equals_reference(drive_robot, random_states):
     law = _law(drive_robot, "simultaneous", "oscillation_check")
     world = Dynamics(payload_plant(load_scenario("sphere_real"), 3.0))
     latch = HoldLatch(law=law, rest_velocity=0.01)
     options = dict(robot=drive_robot, law=law, world=world, latch=latch, substeps=2)
-    _assert_same(options, _states(drive_robot, 4, seed=1))
+    _assert_same(options, random_states(drive_robot, 4, seed=1))
 
 
 def test_uncovered_laws_run_in_python(drive_robot, drive_train):

@@ -34,19 +34,6 @@ def _law(robot, model, controller, smoothing, gain=1.0):
     )
 
 
-def _states(robot, count, seed=0):
-    """(q, v) within the limits, v from 5 % to 100 % of the velocity limits."""
-    rng = np.random.default_rng(seed)
-    lim = robot.limits
-    return [
-        (
-            rng.uniform(lim.position_lower, lim.position_upper),
-            rng.uniform(-1.0, 1.0, robot.n) * lim.velocity * rng.uniform(0.05, 1.0),
-        )
-        for _ in range(count)
-    ]
-
-
 def _assert_same(reference, compiled, states):
     for q, v in states:
         a, b = reference.predict(q, v), compiled.predict(q, v)
@@ -58,16 +45,18 @@ def _assert_same(reference, compiled, states):
 
 
 @pytest.mark.parametrize("controller, smoothing, scheme", COMBINATIONS)
-def test_compiled_equals_reference(drive_robot, drive_train, controller, smoothing, scheme):
+def test_compiled_equals_reference(
+    drive_robot, drive_train, controller, smoothing, scheme, random_states
+):
     law = _law(drive_robot, drive_train.model, controller, smoothing)
     make = lambda **kw: VaryingInertiaPredictor(robot=drive_robot, law=law, scheme=scheme, **kw)  # noqa: E731
     compiled = make(compiled=True)
     assert compiled.kernel_note == "compiled"
-    _assert_same(make(), compiled, _states(drive_robot, N_STATES))
+    _assert_same(make(), compiled, random_states(drive_robot, N_STATES))
 
 
 @pytest.mark.parametrize("smoothing", ["none", "oscillation_check"])
-def test_compiled_world_arm_equals_reference(drive_robot, drive_train, smoothing):
+def test_compiled_world_arm_equals_reference(drive_robot, drive_train, smoothing, random_states):
     """A payload range's ends: the law's torque from the model (no payload), the motion of an
     arm carrying 3 kg, the path ending at the hold's latch; also past MAX_INERTIA_RATIO (the
     model heavier than the world), where the step is taken period by period."""
@@ -81,7 +70,7 @@ def test_compiled_world_arm_equals_reference(drive_robot, drive_train, smoothing
         compiled = VaryingInertiaPredictor(**options, compiled=True)
         assert compiled.kernel_note == "compiled"
         reference = VaryingInertiaPredictor(**options)
-        _assert_same(reference, compiled, _states(model, N_STATES, seed=int(mass)))
+        _assert_same(reference, compiled, random_states(model, N_STATES, seed=int(mass)))
 
 
 def _heavy(scenario):
@@ -108,13 +97,13 @@ def test_diverging_hold_raises_the_reference_error(drive_robot, drive_train):
     assert errors[0] == errors[1]
 
 
-def test_uncovered_laws_run_in_python_and_say_why(drive_robot, drive_train):
+def test_uncovered_laws_run_in_python_and_say_why(drive_robot, drive_train, random_states):
     law = _law(drive_robot, drive_train.model, "hypercube", "none")
     predictor = VaryingInertiaPredictor(robot=drive_robot, law=law, compiled=True)
     assert predictor.kernel_note == (
         "python: braking law 'hypercube' runs in Python (compiled: simultaneous, joint_damping)"
     )
-    q, v = _states(drive_robot, 1)[0]
+    q, v = random_states(drive_robot, 1)[0]
     reference = VaryingInertiaPredictor(robot=drive_robot, law=law).predict(q, v)
     np.testing.assert_array_equal(predictor.predict(q, v).q, reference.q)
     python = VaryingInertiaPredictor(robot=drive_robot, law=law)

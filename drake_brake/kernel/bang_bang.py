@@ -16,6 +16,7 @@ import numba
 import numpy as np
 
 from drake_brake.kernel.chain import chain_terms
+from drake_brake.kernel.linalg import mtv, mv
 
 SMOOTHINGS = ("none", "small_region", "oscillation_check")  # their index is the kernel's code
 # The laws whose prediction is compiled (joint damping's motion: kernel/damping.py), and those
@@ -27,31 +28,6 @@ AT_REST = 1e-290  # N·m, as braking/simultaneous.py
 MIN_SAMPLES_PER_STEP = 4  # as prediction/varying_inertia.py
 MAX_INERTIA_RATIO = 2.0  # as prediction/varying_inertia.py
 SETTLING_TOLERANCE = 1e-9  # as prediction/varying_inertia.py
-
-
-@numba.njit(cache=True)
-def mv(A, x):
-    """A @ x for a small square A: a loop, cheaper than a BLAS call at n = 7."""
-    n = x.shape[0]
-    y = np.empty(n)
-    for i in range(n):
-        s = 0.0
-        for j in range(n):
-            s += A[i, j] * x[j]
-        y[i] = s
-    return y
-
-
-@numba.njit(cache=True)
-def mtv(A, x):
-    """A.T @ x for a small square A."""
-    n = x.shape[0]
-    y = np.zeros(n)
-    for j in range(n):
-        xj = x[j]
-        for i in range(n):
-            y[i] += A[j, i] * xj
-    return y
 
 
 @numba.njit(cache=True)
@@ -310,16 +286,15 @@ class CompiledLaw:
     simultaneous braking here, joint damping by kernel/damping.py's ũ."""
 
     def __init__(self, *, chain, law):
-        self._chain = chain.arrays  # a kernel/chain.py Chain, checked against Drake
-        self._law = law_options(law)
+        from drake_brake.kernel.damping import damping_torque
+
         damping = getattr(law, "damping", None)
-        self._damping = None if damping is None else np.asarray(damping, dtype=float)
+        self._torque, self._args = law_torque, (chain.arrays, *law_options(law))
+        if damping is not None:
+            self._torque = damping_torque
+            self._args = (*self._args, np.asarray(damping, dtype=float))
         self.n = law.n
         self(np.zeros(self.n), np.ones(self.n))  # compiles, or loads the cache, now
 
     def __call__(self, q: np.ndarray, v: np.ndarray):
-        if self._damping is not None:
-            from drake_brake.kernel.damping import damping_torque
-
-            return damping_torque(self._chain, *self._law, self._damping, q, v)
-        return law_torque(self._chain, *self._law, q, v)
+        return self._torque(*self._args, q, v)

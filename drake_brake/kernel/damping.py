@@ -18,6 +18,7 @@ import numpy as np
 from numba import njit
 
 from drake_brake.kernel.chain import chain_terms
+from drake_brake.kernel.linalg import mtv, mv
 
 # braking.smoothing as integers (BrakingParams.smoothing: "none", "small_region",
 # "oscillation_check").
@@ -40,32 +41,6 @@ MIN_SAMPLES_PER_STEP = 4  # varying_inertia.MIN_SAMPLES_PER_STEP
 def smoothing_code(law) -> int:
     """The integer code of the law's braking.smoothing."""
     return SMOOTHING_CODES[law.params.smoothing]
-
-
-@njit(cache=True)
-def _mv(A, x):
-    """A @ x."""
-    n, m = A.shape
-    out = np.zeros(n)
-    for i in range(n):
-        s = 0.0
-        for j in range(m):
-            s += A[i, j] * x[j]
-        out[i] = s
-    return out
-
-
-@njit(cache=True)
-def _mtv(A, x):
-    """A.T @ x."""
-    n, m = A.shape
-    out = np.zeros(m)
-    for j in range(m):
-        s = 0.0
-        for i in range(n):
-            s += A[i, j] * x[i]
-        out[j] = s
-    return out
 
 
 @njit(cache=True)
@@ -98,12 +73,12 @@ def compensated(m_Q, Q, v, damping, u_min, u_max, smoothing, small_region_veloci
             speed = max(speed, abs(v[i]))
         u = u * min(1.0, speed / small_region_velocity)
     elif smoothing == SMOOTHING_OSCILLATION_CHECK:
-        u_Q = _mtv(Q, u)
-        p_Q = m_Q * _mtv(Q, v)
+        u_Q = mtv(Q, u)
+        p_Q = m_Q * mtv(Q, v)
         for i in range(n):
             if abs(p_Q[i]) <= period * abs(u_Q[i]):
                 u_Q[i] = -p_Q[i] / period
-        u = _mv(Q, u_Q)
+        u = mv(Q, u_Q)
     for i in range(n):
         u[i] = min(max(u[i], u_min[i]), u_max[i])
     return u
@@ -134,7 +109,7 @@ def saturated_phase(m_Q, Q, u_min, u_max, v0, t_limit, damping, period, smoothin
     dq, v, t, rows = np.zeros(n), v0.copy(), 0.0, 1
     while t < t_limit - 1e-12 and rows < size:
         u = compensated(m_Q, Q, v, damping, u_min, u_max, smoothing, eps, period)
-        a = _mv(Q, _mtv(Q, u) / m_Q)
+        a = mv(Q, mtv(Q, u) / m_Q)
         for i in range(n):  # the reference's dq + h v + (h²/2) a, v + h a
             dq[i] = dq[i] + h * v[i] + (0.5 * h * h) * a[i]
             v[i] = v[i] + h * a[i]
@@ -297,7 +272,7 @@ def damping_solve(m_Q, Q, v0, t_end, damping, period, v_stop, lock):
     starts, dq0s, nfs = np.zeros(n + 1), np.zeros((n + 1, n)), np.zeros(n + 1, dtype=np.int64)
     phis, lams, z0s = np.zeros((n + 1, n, n)), np.zeros((n + 1, n)), np.zeros((n + 1, n))
     free = np.ones(n, dtype=np.bool_)
-    t, dq, v_Q = 0.0, np.zeros(n), _mtv(Q, v0)
+    t, dq, v_Q = 0.0, np.zeros(n), mtv(Q, v0)
     # Scalar loops and one exit: numba compiles these far faster than array expressions.
     count, stop_time, t_final, status = n + 1, np.inf, t, OK
     for s in range(n + 1):
@@ -318,7 +293,7 @@ def damping_solve(m_Q, Q, v0, t_end, damping, period, v_stop, lock):
         for k in range(nf):
             lams[s, k], z0s[s, k] = lam[k], z0[k]
         count = s + 1
-        if np.max(np.abs(_mv(Q, v_Q))) <= v_stop:
+        if np.max(np.abs(mv(Q, v_Q))) <= v_stop:
             stop_time, t_final = t, t
             break
         horizon = _horizon(phi, lam, z0, t_end - t, v_stop)
@@ -331,7 +306,7 @@ def damping_solve(m_Q, Q, v0, t_end, damping, period, v_stop, lock):
         if lock_k < GRID:
             t_lock = t + tau[max(lock_k, 1)]
             dq, v = _segment_at(t, dq, phi, lam, z0, nf, t_lock)
-            t, v_Q = t_lock, _mtv(Q, v)
+            t, v_Q = t_lock, mtv(Q, v)
             t_final = t
             continue
         if horizon >= t_end - t - 1e-12:  # reached t_end still moving

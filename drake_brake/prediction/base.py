@@ -41,6 +41,20 @@ class StateCheck:
         return self._robot.check_state(q, v, check_velocity=False)
 
 
+def compiled_or_python(why: str, build) -> tuple[object | None, str]:
+    """(build(), "compiled") — a kernel of drake_brake/kernel/ —, or (None, "python: why") when
+    `why` says the kernels do not cover the law or options, or the chain kernel refuses the
+    model (KernelUnsupported, kernel/chain.py)."""
+    if why:
+        return None, f"python: {why}"
+    from drake_brake.kernel.chain import KernelUnsupported
+
+    try:
+        return build(), "compiled"
+    except KernelUnsupported as e:
+        return None, f"python: {e}"
+
+
 def check_predictor_options(samples: int, v_stop: float, max_time: float) -> None:
     if not (isinstance(samples, int | np.integer) and samples >= 2):
         raise DrakeBrakeError(f"prediction samples must be an integer ≥ 2, got {samples}")

@@ -31,6 +31,7 @@ from drake_brake.prediction.base import (
     Predictor,
     StateCheck,
     check_predictor_options,
+    compiled_or_python,
 )
 from drake_brake.robot import Robot
 
@@ -77,15 +78,13 @@ class ExactPredictor(Predictor):
     def _compiled_loop(self):
         """(kernel/exact.py's loop, "compiled"), or (None, "python: why not")."""
         from drake_brake.kernel import bang_bang, exact
-        from drake_brake.kernel.chain import KernelUnsupported
 
         why = bang_bang.covers(self.law, bang_bang.EXACT_LAWS)
         if self.latch is not None and self.latch.uncertain:
             why = "a hold latch with uncertain models (joint damping's creep) runs in Python"
-        if why:
-            return None, f"python: {why}"
-        try:
-            kernel = exact.CompiledExact(
+        return compiled_or_python(
+            why,
+            lambda: exact.CompiledExact(
                 robot=self.robot,
                 law=self.law,
                 substeps=self.substeps,
@@ -93,10 +92,8 @@ class ExactPredictor(Predictor):
                 max_time=self.max_time,
                 world=None if self.world is None else self.world._plant,
                 latch=self.latch,
-            )
-        except KernelUnsupported as e:
-            return None, f"python: {e}"
-        return kernel, "compiled"
+            ),
+        )
 
     def predict(self, q, v) -> Prediction:
         q, v = self._check(q, v)

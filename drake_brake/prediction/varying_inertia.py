@@ -39,6 +39,7 @@ from drake_brake.prediction.base import (
     Predictor,
     StateCheck,
     check_predictor_options,
+    compiled_or_python,
 )
 from drake_brake.prediction.closed_forms import (
     DampingMotion,
@@ -150,15 +151,13 @@ class VaryingInertiaPredictor(Predictor):
         """(the compiled loop, "compiled"), or (None, "python: why not") where the kernels do
         not cover the law or the model (kernel/bang_bang.py covers; kernel/chain.py's checks)."""
         from drake_brake.kernel import bang_bang, varying_inertia
-        from drake_brake.kernel.chain import KernelUnsupported
 
         why = bang_bang.covers(self.law)
         if self._world_damping is not None:
             why = "joint damping on a world arm (world_damping.py) runs in Python"
-        if why:
-            return None, f"python: {why}"
-        try:
-            kernel = varying_inertia.CompiledVaryingInertia(
+        return compiled_or_python(
+            why,
+            lambda: varying_inertia.CompiledVaryingInertia(
                 robot=self.robot,
                 law=self.law,
                 step=self.step,
@@ -167,10 +166,8 @@ class VaryingInertiaPredictor(Predictor):
                 max_time=self.max_time,
                 world=None if self.world is None else self.world._plant,
                 latch=self.latch,
-            )
-        except KernelUnsupported as e:
-            return None, f"python: {e}"
-        return kernel, "compiled"
+            ),
+        )
 
     def predict(self, q, v) -> Prediction:
         q, v = self._check(q, v)
