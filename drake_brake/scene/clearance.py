@@ -267,6 +267,37 @@ def joint_path_lengths(Q, V, t) -> np.ndarray:
     return np.maximum(half * mean, np.abs(Q[1:] - Q[:-1]))
 
 
+def sparse_bound(
+    rows: int, L: list[float], above: float, known: dict[int, float], measure
+) -> tuple[float, int]:
+    """A lower bound G ≤ _min_rows' result F (Clearance._min_rows), from the rows the motion
+    bound cannot clear; measure(row): row's distance, m (NaN kept).
+
+    Along a joined path no monitored point travels further than L_a + … + L_{i−1} from row a
+    to row i, so d_i ≥ d_a − that travel (1-Lipschitz, min_over_motion). A row whose bound
+    from the last measured row a is > `above` is not measured and takes that bound; every
+    term of F's formula is then taken no larger than it is, so G ≤ F, and the terms of the
+    skipped rows (and of the segments between them) are > `above`. Measured rows' exact
+    distances go into `known` for _min_rows."""
+    best, best_row, previous, anchor = math.inf, 0, math.inf, math.nan
+    for row in range(rows):
+        back = L[row - 1] if row else -math.inf
+        anchor = anchor - back if back > -math.inf else math.nan  # NaN: measure
+        if anchor > above:
+            d = anchor
+        else:
+            d = anchor = known[row] = measure(row)
+            if d != d:
+                return math.nan, row
+        if d < best:
+            best, best_row = d, row
+        segment = 0.5 * (previous + d - back)  # +inf when not joined
+        if segment < best:
+            best, best_row = segment, row - 1
+        previous = d
+    return best, best_row
+
+
 @dataclass(frozen=True)
 class GeometryPair:
     """One robot geometry against one obstacle geometry."""
@@ -649,31 +680,8 @@ class Clearance:
     def _sparse_bound(
         self, Q, L: list[float], above: float, known: dict[int, float]
     ) -> tuple[float, int]:
-        """A lower bound G ≤ _min_rows' result F, from the rows the motion bound cannot clear.
-
-        Along a joined path no monitored point travels further than L_a + … + L_{i−1} from row a
-        to row i, so d_i ≥ d_a − that travel (1-Lipschitz, min_over_motion). A row whose bound
-        from the last measured row a is > `above` is not measured and takes that bound; every
-        term of F's formula is then taken no larger than it is, so G ≤ F, and the terms of the
-        skipped rows (and of the segments between them) are > `above`. Measured rows' exact
-        distances go into `known` for _min_rows."""
-        best, best_row, previous, anchor = math.inf, 0, math.inf, math.nan
-        for row, q in enumerate(Q):
-            back = L[row - 1] if row else -math.inf
-            anchor = anchor - back if back > -math.inf else math.nan  # NaN: measure
-            if anchor > above:
-                d = anchor
-            else:
-                d = anchor = known[row] = self._min_at(q)
-                if d != d:
-                    return math.nan, row
-            if d < best:
-                best, best_row = d, row
-            segment = 0.5 * (previous + d - back)  # +inf when not joined
-            if segment < best:
-                best, best_row = segment, row - 1
-            previous = d
-        return best, best_row
+        """sparse_bound with rows measured by _min_at."""
+        return sparse_bound(len(Q), L, above, known, lambda row: self._min_at(Q[row]))
 
     def _min_rows(
         self, Q, L: list[float], known: dict[int, float] | None = None

@@ -27,7 +27,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from drake_brake.errors import DrakeBrakeError
-from drake_brake.scene.clearance import Clearance, joint_path_lengths
+from drake_brake.scene.clearance import Clearance, joint_path_lengths, sparse_bound
 
 MODES = ("known", "bounded")
 
@@ -79,11 +79,14 @@ class FutureClearance:
         return self.clearance.min_with_offsets(q, offsets, bound)
 
     def min_over_motion(
-        self, Q, V, t, breaks: Sequence[int] = (), *, now: float
+        self, Q, V, t, breaks: Sequence[int] = (), *, now: float, above: float | None = None
     ) -> tuple[float, int]:
         """(d̂, row) as Clearance.min_over_motion, for obstacles that move (the module's bound),
         rows culled as there (Clearance._min_rows' argument, with L_i + v_max·Δt_i); NaN and
-        the first offending row if an entry is not finite."""
+        the first offending row if an entry is not finite. `above` (m) as there: only the rows
+        the motion bound cannot keep above it are measured (clearance.sparse_bound, with the
+        same L_i: d_{i+1} ≥ d_i − L_i holds for moving obstacles too), the result exact when
+        ≤ `above`, else a lower bound > `above`."""
         Q, V, t = (np.asarray(x, dtype=float) for x in (Q, V, t))
         if Q.ndim != 2 or len(Q) == 0 or V.shape != Q.shape or t.shape != Q.shape[:1]:
             raise DrakeBrakeError(
@@ -101,17 +104,32 @@ class FutureClearance:
                     f"FutureClearance: breaks must be row indices in [1, {len(Q) - 1}], got {b!r}"
                 )
             L[b - 1] = -math.inf  # no motion joins a break
-        return self._min_rows(Q, t, L, now)
+        known: dict[int, float] = {}
+        if above is not None and math.isfinite(above):
 
-    def _min_rows(self, Q, t, L: list[float], now: float) -> tuple[float, int]:
+            def measure(row: int) -> float:
+                return self.row_distance(Q[row], now, float(t[row]))
+
+            bound = sparse_bound(len(Q), L, float(above), known, measure)
+            if not bound[0] <= above:  # NaN returns too
+                return bound
+        return self._min_rows(Q, t, L, now, known)
+
+    def _min_rows(
+        self, Q, t, L: list[float], now: float, known: dict[int, float] | None = None
+    ) -> tuple[float, int]:
         """min(min_i d_i, min_i (d_i + d_{i+1} − L_i)/2), each row measured only below the
-        limit past which it cannot change the result (the argument of Clearance._min_rows)."""
+        limit past which it cannot change the result (the argument of Clearance._min_rows);
+        `known`: rows already measured exactly (row -> distance), not measured again."""
         best, best_row, previous = math.inf, 0, math.inf
         reach = [-math.inf, *L, -math.inf]
         for row, (q, t_i) in enumerate(zip(Q, t, strict=True)):
             back, ahead = reach[row], reach[row + 1]
             limit = max(best, 2.0 * best + back - previous, best + ahead)
-            d = self.row_distance(q, now, float(t_i), limit)
+            if known and row in known:
+                d = known[row]
+            else:
+                d = self.row_distance(q, now, float(t_i), limit)
             if d != d:
                 return math.nan, row
             d = min(d, limit)

@@ -209,17 +209,14 @@ class BrakingTrigger(LeafSystem):
         the one every row measured would give. Obstacles that move: each row against where
         they will be (scene/future.py)."""
         margin = self.noise_margin(prediction.stop_time)
+        above = None if self.exact else self.threshold + margin
         if self.future is not None:
             d, _ = self.future.min_over_motion(
-                prediction.q, prediction.v, prediction.t, prediction.breaks, now=now
+                prediction.q, prediction.v, prediction.t, prediction.breaks, now=now, above=above
             )
             return float(d) - margin  # NaN propagates
         d, _ = self.clearance.min_over_motion(
-            prediction.q,
-            prediction.v,
-            prediction.t,
-            prediction.breaks,
-            above=None if self.exact else self.threshold + margin,
+            prediction.q, prediction.v, prediction.t, prediction.breaks, above=above
         )
         return float(d) - margin  # NaN propagates
 
