@@ -53,7 +53,7 @@ from pydrake.multibody.tree import ModelInstanceIndex
 from pydrake.systems.framework import Diagram
 
 from drake_brake.errors import DrakeBrakeError
-from drake_brake.scene.segments import axis_of, segment_distances
+from drake_brake.scene.segments import axis_of, pair_lower_bounds
 
 # Drake shapes coal measures, as coal geometry (full lengths, like Drake's).
 _COAL_SHAPES = {
@@ -141,6 +141,51 @@ class _CoalPair:
         if math.isinf(self.obstacle_radius):  # a half-space: z ≤ 0 in its frame
             return float(X_WO.rotation().col(2) @ p_OR) - self.robot_radius
         return float(np.linalg.norm(p_OR)) - self.robot_radius - self.obstacle_radius
+
+
+class _CoalIndex:
+    """The coal pairs' geometries, each posed once per configuration, and their axis-segment
+    lower bounds (segments.pair_lower_bounds): what Clearance culls the coal pairs with. Fixed
+    obstacles are posed here once; the robot's geometries and moving obstacles per query."""
+
+    def __init__(self, pairs: list[_CoalPair], inspector: SceneGraphInspector, query_object):
+        geometries = sorted(
+            {g for c in pairs for g in (c.robot, c.obstacle)}, key=lambda g: g.get_value()
+        )
+        at = {g: i for i, g in enumerate(geometries)}
+        self.ia = np.array([at[c.robot] for c in pairs], dtype=np.int64)
+        self.ib = np.array([at[c.obstacle] for c in pairs], dtype=np.int64)
+        fixed = {c.obstacle for c in pairs if not c.moving}
+        self.posed = [(i, g) for i, g in enumerate(geometries) if g not in fixed]
+        self.axes = np.array(
+            [(*axis_of(inspector.GetShape(c.robot), c.robot_radius),
+              *axis_of(inspector.GetShape(c.obstacle), c.obstacle_radius))
+             for c in pairs], dtype=float,
+        ).reshape(len(pairs), 4)  # fmt: skip
+        # The obstacles that may carry an offset (FutureClearance's growth), per pair.
+        self.obstacles = sorted({c.obstacle for c in pairs}, key=lambda g: g.get_value())
+        where = {g: i for i, g in enumerate(self.obstacles)}
+        self.io = np.array([where[c.obstacle] for c in pairs], dtype=np.int64)
+        self.centre = np.zeros((len(geometries), 3))
+        self.axis = np.zeros((len(geometries), 3))
+        for i, g in enumerate(geometries):
+            self._pose(i, query_object.GetPoseInWorld(g))
+        self.lower = np.zeros(len(pairs))
+        self.lower_bounds(query_object, {})  # compiles (or loads) the kernel now, not in a run
+
+    def _pose(self, i: int, X_WG) -> None:
+        M = X_WG.GetAsMatrix34()
+        self.centre[i] = M[:, 3]
+        self.axis[i] = M[:, 2]  # the shape's z axis: a cylinder's or capsule's axis
+
+    def lower_bounds(self, query_object, offsets: dict) -> tuple[np.ndarray, np.ndarray]:
+        """(lower bound per pair, offset per pair), m, at the query's configuration."""
+        for i, g in self.posed:
+            self._pose(i, query_object.GetPoseInWorld(g))
+        grow = np.array([offsets.get(g, 0.0) for g in self.obstacles]) if offsets else None
+        offset = grow[self.io] if offsets else np.zeros(len(self.io))
+        pair_lower_bounds(self.centre, self.axis, self.ia, self.ib, self.axes, offset, self.lower)
+        return self.lower, offset
 
 
 def _point_to_line(p: np.ndarray, origin: np.ndarray, axis: np.ndarray) -> float:
@@ -352,6 +397,9 @@ class Clearance:
             g for g in inspector.GetAllGeometryIds() if inspector.BelongsToSource(g, source)
         }
         self._coal_pairs = self._make_coal_pairs(inspector)
+        self._coal_index = _CoalIndex(
+            self._coal_pairs, inspector, self._query_port.Eval(self._sg_context)
+        )
         coal_ids = {(c.robot, c.obstacle) for c in self._coal_pairs}
         self._drake_pairs = [p for p in self.pairs if (p.robot, p.obstacle) not in coal_ids]
         self._drake_robot_ids = {p.robot for p in self._drake_pairs}
@@ -514,33 +562,8 @@ class Clearance:
         """min_with_offsets over the coal pairs: every pair's lower bound at once (its shapes'
         axis segments less their radii, segments.py; each geometry posed once), coal asked only
         where it may be below the best, closest bound first."""
-        pairs = self._coal_pairs
-        if getattr(self, "_coal_axes", None) is None:  # (half length, radius) per side, once
-            inspector = self.scene_graph.model_inspector()
-            self._coal_axes = np.array(
-                [
-                    (*axis_of(inspector.GetShape(c.robot), c.robot_radius),
-                     *axis_of(inspector.GetShape(c.obstacle), c.obstacle_radius))
-                    for c in pairs
-                ]
-            )  # fmt: skip
-        poses = {
-            g: query_object.GetPoseInWorld(g)
-            for g in {x for c in pairs for x in (c.robot, c.obstacle)}
-        }
-        ends = []
-        for c in pairs:
-            for g in (c.robot, c.obstacle):
-                X = poses[g]
-                ends.append((X.translation(), X.rotation().col(2)))
-        centre = np.array([e[0] for e in ends]).reshape(len(pairs), 2, 3)
-        axis = np.array([e[1] for e in ends]).reshape(len(pairs), 2, 3)
-        h_a, r_a, h_b, r_b = self._coal_axes.T
-        a0, a1 = centre[:, 0] - axis[:, 0] * h_a[:, None], centre[:, 0] + axis[:, 0] * h_a[:, None]
-        b0, b1 = centre[:, 1] - axis[:, 1] * h_b[:, None], centre[:, 1] + axis[:, 1] * h_b[:, None]
-        offset = np.array([offsets.get(c.obstacle, 0.0) for c in pairs])
-        with np.errstate(invalid="ignore"):  # a half-space's inf radius: bounded per pair
-            lower = segment_distances(a0, a1, b0, b1) - r_a - r_b - offset
+        pairs, index = self._coal_pairs, self._coal_index
+        lower, offset = index.lower_bounds(query_object, offsets)
         for k in np.argsort(lower):
             if not lower[k] < min(best, bound):
                 if math.isfinite(lower[k]):

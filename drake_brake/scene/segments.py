@@ -1,10 +1,14 @@
 """Lower bounds on shape distances from their axes: a cylinder (or capsule) of radius r lies
 within r of its axis segment, so the distance between two such shapes is at least the distance
 between their axis segments less both radii (any other bounded shape: its origin and bounding
-radius, a segment of length 0). Used to cull pairs before coal measures them exactly."""
+radius, a segment of length 0). Used to cull pairs before coal measures them exactly:
+segment_distances in numpy, pair_lower_bounds compiled (the per-configuration hot path)."""
 
 from __future__ import annotations
 
+import math
+
+import numba
 import numpy as np
 from pydrake.geometry import Capsule, Cylinder
 
@@ -46,3 +50,43 @@ def segment_distances(p1, q1, p2, q2) -> np.ndarray:
     s = np.where((e <= _EPS) & (a > _EPS), np.clip(-c / safe_a, 0.0, 1.0), s)
     gap = (p1 + d1 * s[:, None]) - (p2 + d2 * t[:, None])
     return np.linalg.norm(gap, axis=1)
+
+
+@numba.njit(cache=True)
+def _segment_distance(p1, q1, p2, q2) -> float:
+    """One row of segment_distances, the same steps in scalars."""
+    d1, d2, r = q1 - p1, q2 - p2, p1 - p2
+    a, e = d1 @ d1, d2 @ d2
+    b, c, f = d1 @ d2, d1 @ r, d2 @ r
+    denom = a * e - b * b
+    safe_a = a if a > _EPS else 1.0
+    safe_e = e if e > _EPS else 1.0
+    s = 0.0
+    if denom > _EPS * max(a * e, 1.0):
+        s = min(max((b * f - c * e) / denom, 0.0), 1.0)
+    t = (b * s + f) / safe_e
+    if t < 0.0:
+        s = min(max(-c / safe_a, 0.0), 1.0)
+    elif t > 1.0:
+        s = min(max((b - c) / safe_a, 0.0), 1.0)
+    t = min(max(t, 0.0), 1.0)
+    if a <= _EPS:
+        s = 0.0
+        t = min(max(f / safe_e, 0.0), 1.0) if e > _EPS else 0.0
+    elif e <= _EPS:
+        s = min(max(-c / safe_a, 0.0), 1.0)
+    gap = (p1 + d1 * s) - (p2 + d2 * t)
+    return math.sqrt(gap @ gap)
+
+
+@numba.njit(cache=True)
+def pair_lower_bounds(centre, axis, ia, ib, axes, offset, out) -> None:
+    """out[k] = segment distance of pair k's axes less both radii and offset[k]: geometry g
+    posed by centre[g] and its unit z axis[g] (G, 3); pair k the geometries ia[k], ib[k] with
+    axes[k] = (half length, radius) of each (axis_of); a half-space's inf radius gives -inf."""
+    for k in range(len(ia)):
+        i, j = ia[k], ib[k]
+        h_a, r_a, h_b, r_b = axes[k, 0], axes[k, 1], axes[k, 2], axes[k, 3]
+        a0, a1 = centre[i] - axis[i] * h_a, centre[i] + axis[i] * h_a
+        b0, b1 = centre[j] - axis[j] * h_b, centre[j] + axis[j] * h_b
+        out[k] = _segment_distance(a0, a1, b0, b1) - r_a - r_b - offset[k]
