@@ -20,7 +20,8 @@ The kernel of the same tick: once per state, the calls the tick makes in the Pyt
 code) are recorded, K model evaluations (Dynamics.terms: positions and velocities set, mass
 matrix, bias term, gravity) with the eigendecompositions of M it made (dynamics.decouple), and S
 distance configurations (Clearance._min_at: positions set, SceneGraph's query object, its
-pairwise signed distances with the tick's max_distance, coal's distance of every coal pair);
+pairwise signed distances with the tick's max_distance, and the coal.distance calls the
+configuration really made: the coal pairs its lower bounds did not cull);
 those bare pydrake, LAPACK and coal calls are then replayed and timed in the same process.
 overhead = tick / kernel, per state (median of its repeats each), so the figure is about the
 code, not the machine's speed; and the prediction's alone, predict / its model evaluations'
@@ -60,7 +61,9 @@ DEFAULT_SCENARIOS = "sphere,sphere_constant,sphere_fast,sphere_real,plane"
 
 class Recorder:
     """Records, while active, the kernel calls a tick makes: (plant, q, v) per model
-    evaluation, M per eigendecomposition, (clearance, q, bound) per distance configuration."""
+    evaluation, M per eigendecomposition, (clearance, q, bound, coal calls) per distance
+    configuration, its coal calls the arguments of each coal.distance it made (shapes,
+    transforms, request: what Clearance._coal_distance asked, after its culling)."""
 
     def __init__(self):
         self.models, self.eighs, self.distances = [], [], []
@@ -68,7 +71,13 @@ class Recorder:
     def __enter__(self):
         terms, eigh, min_at = dynamics.Dynamics.terms, dynamics._eigh, Clearance._min_at
         offsets = Clearance.min_with_offsets
-        self._saved = terms, eigh, min_at, offsets
+        self._saved = terms, eigh, min_at, offsets, coal.distance
+        distance = coal.distance
+
+        def rec_coal(*args):
+            if self.distances:  # the tick's calls all come within a configuration
+                self.distances[-1][3].append(args[:5])
+            return distance(*args)
 
         def rec_terms(dyn, q, v):
             self.models.append((dyn._plant, dyn._context, np.array(q), np.array(v)))
@@ -79,24 +88,25 @@ class Recorder:
             return eigh(M)
 
         def rec_min_at(clearance, q, bound=math.inf):
-            self.distances.append((clearance, np.array(q), bound))
+            self.distances.append((clearance, np.array(q), bound, []))
             return min_at(clearance, q, bound)
 
         def rec_offsets(clearance, q, offsets, bound=math.inf):
             # Moving obstacles (scene/future.py): one configuration, replayed as _min_at's calls
             # with the bound grown by the largest offset.
             grown = bound + max(offsets.values(), default=0.0)
-            self.distances.append((clearance, np.array(q), grown))
+            self.distances.append((clearance, np.array(q), grown, []))
             return min_with_offsets(clearance, q, offsets, bound)
 
         min_with_offsets = offsets
         dynamics.Dynamics.terms, dynamics._eigh, Clearance._min_at = rec_terms, rec_eigh, rec_min_at
         Clearance.min_with_offsets = rec_offsets
+        coal.distance = rec_coal
         return self
 
     def __exit__(self, *exc):
         dynamics.Dynamics.terms, dynamics._eigh, Clearance._min_at = self._saved[:3]
-        Clearance.min_with_offsets = self._saved[3]
+        Clearance.min_with_offsets, coal.distance = self._saved[3:]
 
 
 CLOCKS = {"wall": time.perf_counter, "thread": time.thread_time}
@@ -115,21 +125,13 @@ def kernel_time(rec: Recorder, clock=time.perf_counter) -> tuple[float, float]:
     for M in rec.eighs:
         eigh_lo(M, signature="d->dd")  # LAPACK's dsyevd through numpy, no Python wrapper
     middle = clock()
-    for c, q, bound in rec.distances:
+    for c, q, bound, coal_calls in rec.distances:
         c.plant.SetPositions(c._plant_context, c.robot_instance, q)
         query = c._query_port.Eval(c._sg_context)
         if c._drake_pairs:
             query.ComputeSignedDistancePairwiseClosestPoints(max_distance=bound)
-        for pair in c._coal_pairs:
-            X = query.GetPoseInWorld(pair.robot)
-            coal.distance(
-                pair.robot_shape,
-                coal.Transform3s(X.rotation().matrix(), X.translation()),
-                pair.obstacle_shape,
-                pair.obstacle_tf,
-                c._coal_request,
-                coal.DistanceResult(),
-            )
+        for args in coal_calls:  # exactly the calls the configuration made
+            coal.distance(*args, coal.DistanceResult())
     return middle - start, clock() - middle
 
 
