@@ -13,7 +13,7 @@ from drake_brake.errors import DrakeBrakeError
 from drake_brake.prediction.base import Prediction
 from drake_brake.runner import run
 from drake_brake.scenario import load_scenario
-from drake_brake.scene import Sphere
+from drake_brake.scene import Person, Sphere
 from drake_brake.scene.future import FutureClearance
 from drake_brake.scene.obstacle_motion import ObstacleMotion
 from drake_brake.systems.predictor import PredictionResult
@@ -161,3 +161,91 @@ def test_it_came_in_from_outside_the_static_checks_reach(arriving):
     h.clearance.set_time(r.t[k])
     static, _ = h.clearance.min_over_motion(prediction.q, prediction.v, prediction.t)
     assert static > 0.05 + 0.02
+
+
+# --- rows culled by the motion bound (`above`, clearance.sparse_bound) ----------------------
+
+
+@pytest.fixture(scope="module")
+def walking(obstacle_clearance):
+    """The LWR and a person walking towards it (coal's cylinder pairs and Drake's sphere pairs)
+    while reaching."""
+    motion = ObstacleMotion(velocity=[0.8, 0.0, 0.0])
+    person = Person(position=[-1.3, 0.05], reach_times=[0.0, 1.0], reach_angle=1.0, motion=motion)
+    w, clearance = obstacle_clearance([person])
+    return clearance, w.moving.speed_bounds()
+
+
+def random_path(rng, n_rows=12):
+    """(Q, V, t, breaks): a random swing of the arm towards −x, sometimes with a break."""
+    base = np.array([0.0, 0.9, 0.0, -0.5, 0.0, 0.6, 0.0]) + rng.normal(0.0, 0.3, 7)
+    t = np.cumsum(rng.uniform(0.005, 0.05, n_rows)) - 0.005
+    V = rng.normal(0.0, 1.0, (n_rows, 7))
+    Q = base + np.cumsum(V * 0.02, axis=0)
+    breaks = (int(rng.integers(1, n_rows)),) if rng.random() < 0.3 else ()
+    return Q, V, t, breaks
+
+
+@pytest.mark.parametrize("mode", ["known", "bounded"])
+def test_the_culled_bound_is_exact_at_or_below_above_and_a_lower_bound_over_it(walking, mode):
+    clearance, speeds = walking
+    future = FutureClearance(
+        clearance=clearance, speed_bounds=speeds, mode=mode, latency=0.002, reaction_time=0.003
+    )
+    rng = np.random.default_rng(11)
+    exact = skipped = 0
+    for _ in range(25):
+        Q, V, t, breaks = random_path(rng)
+        now = float(rng.uniform(0.0, 0.6))
+        dense, row = future.min_over_motion(Q, V, t, breaks, now=now)
+        for above in (dense - 0.05, dense, dense + 0.02, dense + 0.3, 0.05):
+            calls = []
+            measure = future.row_distance
+            future.row_distance = lambda *a, _m=measure, _c=calls: _c.append(1) or _m(*a)
+            try:
+                culled = future.min_over_motion(Q, V, t, breaks, now=now, above=above)
+            finally:
+                del future.row_distance
+            if dense <= above:
+                assert culled == (dense, row)  # exact, bit for bit, and the same row
+                exact += 1
+            else:
+                assert above < culled[0] <= dense  # a lower bound, but above ε + margin
+            skipped += len(calls) < len(Q)
+    assert exact >= 50 and skipped > 0  # both cases met, and rows were culled
+
+
+def test_the_culled_bound_keeps_nan(walking):
+    clearance, speeds = walking
+    future = FutureClearance(
+        clearance=clearance, speed_bounds=speeds, mode="bounded", latency=0.0, reaction_time=0.001
+    )
+    Q, V, t, breaks = random_path(np.random.default_rng(2))
+    Q[5, 2] = math.nan
+    d, row = future.min_over_motion(Q, V, t, now=0.1, above=0.05)
+    assert math.isnan(d) and row == 5
+
+
+def test_the_trigger_passes_above_unless_exact(walking):
+    """The trigger's d̂ (moving obstacles) is exact with `exact`; without, a lower bound that is
+    the exact one whenever it is ≤ ε (the decision every row measured would give)."""
+    clearance, speeds = walking
+    future = FutureClearance(
+        clearance=clearance, speed_bounds=speeds, mode="known", latency=0.0, reaction_time=0.001
+    )
+    rng = np.random.default_rng(5)
+    below = 0
+    for _ in range(12):
+        Q, V, t, breaks = random_path(rng)
+        p = Prediction(t=t, q=Q, v=V, stop_time=float(t[-1]), ee=np.zeros((len(Q), 3)),
+                       breaks=breaks)  # fmt: skip
+        d = {}
+        for exact in (True, False):
+            dut = BrakingTrigger(clearance=clearance, threshold=0.05, period=0.001,
+                                 future=future, exact=exact)  # fmt: skip
+            d[exact] = dut.bound(p, now=0.3)
+        assert d[False] <= d[True]
+        if d[True] <= 0.05:
+            assert d[False] == d[True]
+            below += 1
+    assert 0 < below < 12
