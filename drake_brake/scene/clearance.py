@@ -413,7 +413,8 @@ class Clearance:
     def set_time(self, t: float) -> None:
         """Poses moving obstacles (scene/world.py's ObstaclePoses) at time t, s, for the queries
         that follow; fixed obstacles do not depend on it."""
-        self._context.SetTime(t)
+        if t != self._context.get_time():  # setting it again would recompute their poses
+            self._context.SetTime(t)
 
     def _robot_bodies(self, bodies: Sequence[str] | None) -> list:
         plant, instance = self.plant, self.robot_instance
@@ -550,8 +551,11 @@ class Clearance:
                 max_distance=bound + grown
             )
             for r in pairs:
+                d = r.distance
+                if d - grown >= best:  # no offset can bring it below (NaN goes on: kept)
+                    continue
                 obstacle = r.id_B if r.id_A in robot else r.id_A
-                d = r.distance - offsets.get(obstacle, 0.0)
+                d -= offsets.get(obstacle, 0.0)
                 if not d >= best:
                     best = d
         if self._coal_pairs:
