@@ -4,7 +4,7 @@ against brute force, and the bound below coal's distances."""
 import numpy as np
 from pydrake.geometry import Box, Cylinder
 
-from drake_brake.scene.segments import axis_of, segment_distances
+from drake_brake.scene.segments import axis_of, pair_lower_bounds, segment_distances
 
 
 def test_segment_distances_match_brute_force():
@@ -27,3 +27,29 @@ def test_segment_distances_match_brute_force():
 def test_axes_of_shapes():
     assert axis_of(Cylinder(0.1, 0.4), 9.0) == (0.2, 0.1)
     assert axis_of(Box(1, 1, 1), 0.87) == (0.0, 0.87)
+
+
+def test_the_compiled_pair_bounds_match_the_numpy_segments():
+    """pair_lower_bounds (Clearance's hot path) against segment_distances less the radii and
+    offsets, degenerate and parallel axes and a half-space's infinite radius included."""
+    rng = np.random.default_rng(1)
+    g, n = 20, 400
+    centre = rng.normal(size=(g, 3))
+    axis = rng.normal(size=(g, 3))
+    axis /= np.linalg.norm(axis, axis=1)[:, None]
+    axis[5] = axis[4]  # parallel axes
+    ia, ib = rng.integers(0, g, n), rng.integers(0, g, n)
+    ia[:20], ib[:20] = 4, 5
+    axes = rng.uniform(0.0, 0.5, (n, 4))
+    axes[20:80, 0] = 0.0  # points
+    axes[50:110, 2] = 0.0
+    axes[-1, 3] = np.inf
+    offset = rng.uniform(0.0, 0.3, n)
+    out = np.zeros(n)
+    pair_lower_bounds(centre, axis, ia, ib, axes, offset, out)
+    h_a, r_a, h_b, r_b = axes.T
+    a0, a1 = centre[ia] - axis[ia] * h_a[:, None], centre[ia] + axis[ia] * h_a[:, None]
+    b0, b1 = centre[ib] - axis[ib] * h_b[:, None], centre[ib] + axis[ib] * h_b[:, None]
+    expected = segment_distances(a0, a1, b0, b1) - r_a - r_b - offset
+    np.testing.assert_allclose(out[:-1], expected[:-1], rtol=0.0, atol=1e-12)
+    assert out[-1] == -np.inf
