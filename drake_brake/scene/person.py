@@ -22,6 +22,7 @@ straightens, on a minimum-jerk phase. The left arm hangs.
 
 # No `from __future__ import annotations`: yaml_load_typed reads the field types at runtime.
 import dataclasses
+import functools
 import math
 
 import numpy as np
@@ -68,6 +69,21 @@ def _limb(shoulder: np.ndarray, angle: float, length: float) -> RigidTransform:
     pose (the cylinder's axis z along the segment, centred on it)."""
     R = RollPitchYaw(0.0, math.pi - angle, 0.0).ToRotationMatrix()  # z down, then forward
     return RigidTransform(R, shoulder + R.col(2) * length / 2)
+
+
+@functools.cache
+def _still_parts() -> tuple[RigidTransform, ...]:
+    """X_OG of the parts that never move in O (trunk, head, the hanging left arm): built once,
+    as the poses are read at every distance query (shared: RigidTransforms are not mutated)."""
+    left = np.array([0.0, SHOULDER_Y, SHOULDER_HEIGHT])
+    left_elbow = left + np.array([0.0, 0.0, -UPPER_ARM])
+    trunk = SHOULDER_HEIGHT / TRUNK_SEGMENTS
+    return (
+        *(RigidTransform([0.0, 0.0, (k + 0.5) * trunk]) for k in range(TRUNK_SEGMENTS)),
+        RigidTransform([0.0, 0.0, EYE_HEIGHT]),
+        _limb(left, 0.0, UPPER_ARM),
+        _limb(left_elbow, 0.0, FOREARM),
+    )
 
 
 @register_obstacle
@@ -128,21 +144,12 @@ class Person(Obstacle):
 
     def X_OG_at(self, t: float):
         shoulder, forearm, _, _ = self._angles(t)
-        left = np.array([0.0, SHOULDER_Y, SHOULDER_HEIGHT])
         right = np.array([0.0, -SHOULDER_Y, SHOULDER_HEIGHT])
-        elbow = right + _limb(right, shoulder, UPPER_ARM).rotation().col(2) * UPPER_ARM
-        grip = elbow + _limb(elbow, forearm, FOREARM).rotation().col(2) * FOREARM
-        left_elbow = left + np.array([0.0, 0.0, -UPPER_ARM])
-        trunk = SHOULDER_HEIGHT / TRUNK_SEGMENTS
-        return [
-            *(RigidTransform([0.0, 0.0, (k + 0.5) * trunk]) for k in range(TRUNK_SEGMENTS)),
-            RigidTransform([0.0, 0.0, EYE_HEIGHT]),
-            _limb(left, 0.0, UPPER_ARM),
-            _limb(left_elbow, 0.0, FOREARM),
-            _limb(right, shoulder, UPPER_ARM),
-            _limb(elbow, forearm, FOREARM),
-            RigidTransform(grip),
-        ]
+        upper = _limb(right, shoulder, UPPER_ARM)
+        elbow = right + upper.rotation().col(2) * UPPER_ARM
+        lower = _limb(elbow, forearm, FOREARM)
+        grip = elbow + lower.rotation().col(2) * FOREARM
+        return [*_still_parts(), upper, lower, RigidTransform(grip)]
 
     def peak_speed(self) -> float:
         """m/s: the walk's peak plus the reach's bound (the shoulder's rate times the farthest
