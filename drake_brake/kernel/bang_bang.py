@@ -1,11 +1,13 @@
-"""The varying-inertia prediction of a modal bang-bang law (simultaneous braking, Algorithm 2) as
-one compiled loop: the Python reference is VaryingInertiaPredictor's `_bang_bang_step` path
-(prediction/varying_inertia.py), with its rigid-body terms from kernel/chain.py instead of pydrake.
+"""Simultaneous braking (Algorithm 2) compiled: its torque (BrakingLaw.__call__: law_torque,
+CompiledLaw, the braking controller's) and the varying-inertia step of its prediction
+(VaryingInertiaPredictor._bang_bang_step and _period_steps, a world arm and the hold latch
+included: bang_bang_step; the loop is kernel/varying_inertia.py's), with the rigid-body terms
+from kernel/chain.py instead of pydrake.
 
 Every operation follows the reference's order, so the two agree to rounding (LAPACK's eigh from
-numba's bindings, the terms from the chain's recursions instead of Drake's): tests/
-test_kernel_bang_bang.py holds them to 1e-9. What the kernel covers is decided by `covers`; any
-other law, smoothing or a world arm (a payload range's end) runs in Python.
+numba's bindings, the terms from the chain's recursions instead of Drake's):
+tests/test_kernel_varying_inertia.py and tests/test_braking_controller.py hold them to 1e-9.
+`covers` says which laws the kernels compute; any other runs in Python.
 """
 
 from __future__ import annotations
