@@ -80,7 +80,7 @@ class Recorder:
             return distance(*args)
 
         def rec_terms(dyn, q, v):
-            self.models.append((dyn._plant, dyn._context, np.array(q), np.array(v)))
+            self.models.append((dyn.plant, dyn._context, np.array(q), np.array(v)))
             return terms(dyn, q, v)
 
         def rec_eigh(M):

@@ -41,6 +41,10 @@ class Dynamics:
         self.damping.flags.writeable = False
         self._has_damping = bool(np.any(self.damping))
 
+    @property
+    def plant(self) -> MultibodyPlant:
+        return self._plant
+
     def terms(self, q: np.ndarray, v: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(M(q), C(q, v) v + D v, g(q)); Drake's gravity force is −g in the thesis' sign
         convention, and D v is the joints' viscous damping (zero unless the model has any).

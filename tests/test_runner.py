@@ -449,8 +449,7 @@ def test_compiled_kernels_decide_as_python(name, override):
     trigger tick, distances to rounding, and the summary says which path ran."""
     runs = {}
     for compiled in (True, False):
-        text = f"{{compiled: {str(compiled).lower()}}}"
-        scenario = load_scenario(name, override=text if not override else override)
+        scenario = load_scenario(name, override=override)
         scenario.compiled = compiled
         runs[compiled] = run(scenario).summary
     fast, python = runs[True], runs[False]

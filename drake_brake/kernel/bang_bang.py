@@ -276,7 +276,7 @@ def law_options(law) -> tuple:
     control period)."""
     p = law.params
     return (
-        np.ascontiguousarray(law._box_limit, dtype=float),
+        np.ascontiguousarray(law.tau_limit, dtype=float),  # = the torque box's limit
         SMOOTHINGS.index(p.smoothing),
         float(p.small_region_velocity),
         float(law.control_period),

@@ -518,3 +518,13 @@ class ChainDynamics:
                 raise DrakeBrakeError(f"dynamics: x must have shape ({2 * n},), got {x.shape}")
             check_finite_state(x[:n], x[n:])
         return rk4_step(self._arrays, x, np.ascontiguousarray(tau, dtype=float), float(h))
+
+
+def compiled_terms(plant: MultibodyPlant):
+    """(ChainDynamics, "compiled") — the same terms, compiled, checked against Drake's when built
+    —, or (Dynamics, "python: why") for a plant this kernel does not cover: the one fallback rule
+    of the systems and predictors that take compiled terms."""
+    try:
+        return ChainDynamics(plant), "compiled"
+    except KernelUnsupported as e:
+        return Dynamics(plant), f"python: {e}"

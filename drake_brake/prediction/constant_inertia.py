@@ -47,17 +47,6 @@ from drake_brake.prediction.closed_forms import (
 from drake_brake.robot import Robot
 
 
-def compiled_terms(plant):
-    """(kernel/chain.py's ChainDynamics, "compiled"), or Drake's (Dynamics, "python: why") for a
-    plant the chain kernel does not cover."""
-    from drake_brake.kernel.chain import ChainDynamics, KernelUnsupported
-
-    try:
-        return ChainDynamics(plant), "compiled"
-    except KernelUnsupported as e:
-        return Dynamics(plant), f"python: {e}"
-
-
 class ConstantInertiaPredictor(Predictor):
     """Algorithms 4 (joint damping) and 5 (simultaneous), and the hypercube law's per-mode uniform
     deceleration, with M, C q̇ and g frozen at the braking state."""
@@ -85,7 +74,9 @@ class ConstantInertiaPredictor(Predictor):
         # (the same result to rounding); the bang-bang closed form is one evaluation in Python.
         self.compiled = bool(compiled)
         self._dynamics, self.kernel_note = Dynamics(robot.plant), "python"
-        if self.compiled:
+        if self.compiled:  # (imported here: a Python-only run does not import numba)
+            from drake_brake.kernel.chain import compiled_terms
+
             self._dynamics, self.kernel_note = compiled_terms(robot.plant)
         self._check = StateCheck(robot)
         self._unit = np.linspace(0.0, 1.0, self.samples)

@@ -90,7 +90,7 @@ class ExactPredictor(Predictor):
                 substeps=self.substeps,
                 v_stop=self.v_stop,
                 max_time=self.max_time,
-                world=None if self.world is None else self.world._plant,
+                world=None if self.world is None else self.world.plant,
                 latch=self.latch,
             ),
         )

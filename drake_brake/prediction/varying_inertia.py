@@ -164,7 +164,7 @@ class VaryingInertiaPredictor(Predictor):
                 midpoint=self.scheme == "midpoint",
                 v_stop=self.v_stop,
                 max_time=self.max_time,
-                world=None if self.world is None else self.world._plant,
+                world=None if self.world is None else self.world.plant,
                 latch=self.latch,
             ),
         )

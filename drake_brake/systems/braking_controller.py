@@ -25,12 +25,12 @@ def compiled_law(plant: MultibodyPlant, law: BrakingLaw):
     bang_bang.py covers the law, its compiled torque ("compiled"); Drake's terms and the Python
     law where the chain kernel does not cover the plant ("python: why")."""
     from drake_brake.kernel import bang_bang
-    from drake_brake.kernel.chain import ChainDynamics, KernelUnsupported
+    from drake_brake.kernel.chain import compiled_terms
 
-    try:
-        terms = ChainDynamics(plant)
-    except KernelUnsupported as e:
-        return Dynamics(plant), None, f"python: {e}"
+    terms, note = compiled_terms(plant)
+    if note != "compiled":
+        return terms, None, note
+
     why = bang_bang.covers(law, bang_bang.TORQUE_LAWS)
     if why:
         return terms, None, f"compiled terms; python: {why}"
@@ -101,9 +101,9 @@ class BrakingController(LeafSystem):
         if law.n != self._n:
             raise DrakeBrakeError(f"braking: law has {law.n} joints, plant {self._n}")
         self.law = law
-        self._dynamics, self._compiled, self.kernel_note = Dynamics(plant), None, "python"
-        if compiled:
-            self._dynamics, self._compiled, self.kernel_note = compiled_law(plant, law)
+        self._dynamics, self._compiled, self.kernel_note = (
+            compiled_law(plant, law) if compiled else (Dynamics(plant), None, "python")
+        )
         self._state = self.DeclareVectorInputPort("state", 2 * self._n)
         self._torque = self.DeclareDiscreteState(self._n)
         self.DeclareStateOutputPort("actuation", self._torque)

@@ -20,14 +20,10 @@ from drake_brake.systems.failsafe import SAFETY_ERRORS, FailureLog
 
 
 def compiled_dynamics(plant: MultibodyPlant):
-    """kernel/chain.py's ChainDynamics for the plant, or Drake's Dynamics where it does not
-    cover it."""
-    from drake_brake.kernel.chain import ChainDynamics, KernelUnsupported
+    """kernel/chain.py's compiled terms (or Drake's where it does not cover the plant)."""
+    from drake_brake.kernel.chain import compiled_terms
 
-    try:
-        return ChainDynamics(plant)
-    except KernelUnsupported:
-        return Dynamics(plant)
+    return compiled_terms(plant)[0]
 
 
 def extrapolate(dynamics: Dynamics, x: np.ndarray, torques, dt: float, bias=None) -> np.ndarray:
