@@ -216,6 +216,59 @@ def test_the_hold_latches_when_the_law_says_the_arm_stops_this_tick(robot, dynam
     assert holding[0] == 1.0
 
 
+def _counting(dut):
+    """dut's model evaluations, counted (the Python path: Dynamics.terms per law torque)."""
+    calls = []
+    terms = dut._dynamics.terms
+    dut._dynamics.terms = lambda q, v: calls.append(q.copy()) or terms(q, v)
+    return calls
+
+
+def test_before_fired_the_torque_is_computed_only_when_read(robot, dynamics):
+    """With the hold, a tick before ``fired`` only samples the state: the law is evaluated when
+    ``actuation`` is read (the switch reads it once fired), from the sampled state, and once."""
+    dut, law, context = _holding_controller(robot)
+    x1, x2 = _states(robot, count=2, seed=31)
+    calls = _counting(dut)
+    dut.GetInputPort("state").FixValue(context, x1)
+    dut.GetInputPort("fired").FixValue(context, [0.0])
+    dut.ExecuteInitializationEvents(context)  # computed: the torque held should one fail
+    assert len(calls) == 1
+    for _ in range(3):
+        context.SetDiscreteState(dut.EvalUniquePeriodicDiscreteUpdate(context))
+    assert len(calls) == 1
+    dut.GetInputPort("state").FixValue(context, x2)  # the sample, not the input, decides
+    for _ in range(2):
+        tau = dut.GetOutputPort("actuation").Eval(context)
+        np.testing.assert_allclose(tau, _expected(law, dynamics, x1), rtol=1e-12, atol=1e-12)
+    assert len(calls) == 2
+    # Once fired is seen the update computes: this tick's torque (and the previous tick's,
+    # computed again for its failure log).
+    tau, _ = _tick(dut, context, x2, 1.0)
+    np.testing.assert_allclose(tau, _expected(law, dynamics, x2), rtol=1e-12, atol=1e-12)
+    assert len(calls) == 4
+    assert dut.failures.count == 0
+
+
+def test_an_on_demand_torque_that_fails_holds_the_last_one_and_is_logged(robot, dynamics):
+    """A sampled state the law cannot brake from (not finite): the output is the torque last
+    computed (initialization's here), and the next update logs the failure at its tick."""
+    dut, law, context = _holding_controller(robot)
+    (x,) = _states(robot, count=1, seed=32)
+    bad = x.copy()
+    bad[9] = np.nan
+    _tick(dut, context, x, 0.0)
+    dut.ExecuteInitializationEvents(context)
+    context.SetTime(0.004)
+    tau, _ = _tick(dut, context, bad, 0.0)
+    np.testing.assert_allclose(tau, _expected(law, dynamics, x), rtol=1e-12, atol=1e-12)
+    assert dut.failures.count == 0
+    context.SetTime(0.005)
+    _tick(dut, context, bad, 1.0)
+    assert dut.failures.count == 2  # the sample's, and this tick's own
+    assert dut.failures.first.startswith("t = 0.0040 s: ")
+
+
 def test_without_rest_velocity_there_is_no_hold(robot):
     dut = BrakingController(plant=robot.plant, law=_make(robot, BrakingParams()))
     assert dut.num_input_ports() == 1 and dut.num_output_ports() == 1

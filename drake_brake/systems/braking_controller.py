@@ -18,6 +18,8 @@ from drake_brake.systems.failsafe import SAFETY_ERRORS, FailureLog
 
 # The hold's discrete state: [holding (0/1), done (0/1), q_hold (n)].
 HOLDING, DONE, Q_HOLD = 0, 1, 2
+# The sample the law's torque is computed from on demand: [pending (0/1), x = [q; v] (2n)].
+PENDING, X = 0, 1
 
 
 def compiled_law(plant: MultibodyPlant, law: BrakingLaw):
@@ -82,6 +84,13 @@ class BrakingController(LeafSystem):
     rest. ``fired`` is the trigger's state output, read in the same discrete-update group as the
     trigger's own update: the hold sees the trigger's decision of the previous tick (one tick
     after the switch), which only matters if the arm is at rest when the trigger fires.
+
+    On demand (with the hold): until ``fired`` is seen, an update only samples x(t_k) (discrete
+    state [pending, x]) and ``actuation`` computes the law's torque from that sample when it is
+    read, which the TorqueSwitch does only once the trigger has fired: the same torque from the
+    same state, without a law evaluation at every tick of the nominal motion (a tenth of a run).
+    Should that torque fail (non-finite), the output is the last one updated; the next update,
+    the first to see ``fired``, computes it again to log the failure at the tick it was due.
     """
 
     def __init__(
@@ -106,9 +115,14 @@ class BrakingController(LeafSystem):
         )
         self._state = self.DeclareVectorInputPort("state", 2 * self._n)
         self._torque = self.DeclareDiscreteState(self._n)
-        self.DeclareStateOutputPort("actuation", self._torque)
         self.rest_velocity = None
-        if rest_velocity is not None:
+        if rest_velocity is None:
+            self.DeclareStateOutputPort("actuation", self._torque)
+        else:
+            self._pending = self.DeclareDiscreteState(np.zeros(X + 2 * self._n))
+            self.DeclareVectorOutputPort(
+                "actuation", self._n, self._calc_actuation, prerequisites_of_calc={self.xd_ticket()}
+            )
             self.rest_velocity = check_positive("rest_velocity", rest_velocity, "rad/s")
             self.latch = HoldLatch(
                 law=law,
@@ -135,7 +149,10 @@ class BrakingController(LeafSystem):
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=law.control_period, offset_sec=0.0, update=self._update
         )
-        self.DeclareInitializationDiscreteUpdateEvent(update=self._update)
+        # At initialization the torque is computed: the one held should an on-demand one fail.
+        self.DeclareInitializationDiscreteUpdateEvent(
+            update=lambda context, state: self._update(context, state, on_demand=False)
+        )
 
     def torque(self, x: np.ndarray) -> np.ndarray:
         """The braking torque for the state x = [q; v]."""
@@ -163,22 +180,66 @@ class BrakingController(LeafSystem):
         tau = M @ (w * w * (np.asarray(q_hold) - q) - 2.0 * zeta * w * v) + Cv + g
         return np.clip(tau, -self.law.tau_limit, self.law.tau_limit)
 
-    def _update(self, context, discrete_state) -> EventStatus:
+    def _calc_actuation(self, context, output) -> None:
+        pending = context.get_discrete_state(self._pending).get_value()
+        if pending[PENDING] > 0.5:
+            try:
+                tau = self.torque(pending[X:])
+                if np.all(np.isfinite(tau)):
+                    output.SetFromVector(tau)
+                    return
+            except SAFETY_ERRORS:
+                pass  # logged by the next update (_log_pending)
+        output.SetFromVector(context.get_discrete_state(self._torque).get_value())
+
+    def _checked(self, tau: np.ndarray) -> np.ndarray:
+        if not np.all(np.isfinite(tau)):
+            raise DrakeBrakeError(f"braking controller: non-finite torque {tau.tolist()}")
+        return tau
+
+    def _update(self, context, discrete_state, on_demand: bool = True) -> EventStatus:
         try:
             x = self._state.Eval(context)
             if self.rest_velocity is None:
-                tau = self.torque(x)
+                tau = self._checked(self.torque(x))
+            elif on_demand and self._sample(context, x, discrete_state):
+                return EventStatus.Succeeded()
             else:
-                tau = self._update_hold(context, x, discrete_state.get_mutable_vector(self._hold))
-            if not np.all(np.isfinite(tau)):
-                raise DrakeBrakeError(f"braking controller: non-finite torque {tau.tolist()}")
+                hold = discrete_state.get_mutable_vector(self._hold)
+                tau = self._checked(self._update_hold(context, x, hold))
         except SAFETY_ERRORS as e:
             # No torque from this state (it, or the law, failed): keep sending the last one,
             # the braking torque of the tick before; the run goes on and reports the failure.
             self.failures.record(context.get_time(), e)
-            tau = context.get_discrete_state(self._torque).get_value().copy()
+            tau = discrete_state.get_vector(self._torque).get_value().copy()
         discrete_state.get_mutable_vector(self._torque).SetFromVector(tau)
         return EventStatus.Succeeded()
+
+    def _sample(self, context, x: np.ndarray, discrete_state) -> bool:
+        """Before ``fired`` is seen: only x(t_k) is kept, for the torque on demand (True).
+        From the update that first sees it the torque is computed here (False), the previous
+        tick's on-demand one first, as the torque held should this tick's fail."""
+        pending = discrete_state.get_mutable_vector(self._pending)
+        fired = self._fired.Eval(context)[0]
+        holding = context.get_discrete_state(self._hold).GetAtIndex(HOLDING) > 0.5
+        if not (math.isnan(fired) or fired > 0.5 or holding):
+            pending.SetFromVector(np.concatenate([[1.0], x]))
+            discrete_state.get_mutable_vector(self._hold).SetAtIndex(DONE, 0.0)
+            return True
+        old = context.get_discrete_state(self._pending).get_value()
+        if old[PENDING] > 0.5:
+            pending.SetAtIndex(PENDING, 0.0)
+            self._log_pending(context, old[X:], discrete_state)
+        return False
+
+    def _log_pending(self, context, x: np.ndarray, discrete_state) -> None:
+        """The on-demand torque of the tick before, computed again (the same state, the same
+        result) so that its failure is logged at its own tick, and held as the last good one."""
+        try:
+            tau = self._checked(self.torque(x))
+            discrete_state.get_mutable_vector(self._torque).SetFromVector(tau)
+        except SAFETY_ERRORS as e:
+            self.failures.record(context.get_time() - self.law.control_period, e)
 
     def _update_hold(self, context, x: np.ndarray, hold) -> np.ndarray:
         old = context.get_discrete_state(self._hold).get_value()
