@@ -97,7 +97,7 @@ def test_ports(clearance):
     assert names == ["predicted_distance", "fired", "time_fired"]
     assert all(dut.get_output_port(i).size() == 1 for i in range(3))
     np.testing.assert_array_equal(
-        dut.CreateDefaultContext().get_discrete_state_vector().value()[[0]], [0.0]
+        dut.CreateDefaultContext().get_discrete_state(0).value()[[0]], [0.0]
     )
 
 

@@ -313,7 +313,7 @@ def joint_path_lengths(Q, V, t) -> np.ndarray:
 
 
 def sparse_bound(
-    rows: int, L: list[float], above: float, known: dict[int, float], measure
+    rows: int, L: list[float], above: float, known: dict[int, float], measure, prior=None
 ) -> tuple[float, int]:
     """A lower bound G ≤ _min_rows' result F (Clearance._min_rows), from the rows the motion
     bound cannot clear; measure(row): row's distance, m (NaN kept).
@@ -323,13 +323,17 @@ def sparse_bound(
     from the last measured row a is > `above` is not measured and takes that bound; every
     term of F's formula is then taken no larger than it is, so G ≤ F, and the terms of the
     skipped rows (and of the segments between them) are > `above`. Measured rows' exact
-    distances go into `known` for _min_rows."""
+    distances go into `known` for _min_rows. prior(row), if given: a lower bound on the row's
+    distance known without measuring it (scene/anchors.py), taken, as the motion bound is,
+    where it is > `above`."""
     best, best_row, previous, anchor = math.inf, 0, math.inf, math.nan
     for row in range(rows):
         back = L[row - 1] if row else -math.inf
         anchor = anchor - back if back > -math.inf else math.nan  # NaN: measure
         if anchor > above:
             d = anchor
+        elif prior is not None and (p := prior(row)) > above:
+            d = anchor = p
         else:
             d = anchor = known[row] = measure(row)
             if d != d:
@@ -652,7 +656,7 @@ class Clearance:
         return self._min_rows(Q, [-math.inf] * max(len(Q) - 1, 0))
 
     def min_over_motion(
-        self, Q, V, t, breaks: Sequence[int] = (), above: float | None = None
+        self, Q, V, t, breaks: Sequence[int] = (), above: float | None = None, anchors=None
     ) -> tuple[float, int]:
         """A lower bound on the signed distance over the whole motion through the rows (t, Q, V)
         (N ≥ 1; s, rad, rad/s), not only at them; and the row (or segment's first row) where it
@@ -671,6 +675,8 @@ class Clearance:
         `above` (m, the trigger's ε plus its margin): only whether the bound exceeds it is
         needed. A row is then measured only where the bound could reach it (_sparse_bound):
         the result is the exact one when that is ≤ `above`, else a lower bound > `above`.
+        `anchors` (scene/anchors.py, with `above`): configurations measured before, which spare
+        the rows they bound above `above`; the rows measured here are added to them.
 
         (For penetration the Lipschitz argument holds for convex pairs; where the bound is
         positive the robot is clear, which is what the trigger needs.)"""
@@ -699,16 +705,29 @@ class Clearance:
             raise DrakeBrakeError("Clearance: t must not decrease within a path")
         known: dict[int, float] = {}
         if above is not None and math.isfinite(above):
-            bound = self._sparse_bound(Q, L, float(above), known)
+            bound = self._sparse_bound(Q, L, float(above), known, anchors)
             if not bound[0] <= above:  # NaN returns too
                 return bound
         return self._min_rows(Q, L, known)
 
     def _sparse_bound(
-        self, Q, L: list[float], above: float, known: dict[int, float]
+        self, Q, L: list[float], above: float, known: dict[int, float], anchors=None
     ) -> tuple[float, int]:
-        """sparse_bound with rows measured by _min_at."""
-        return sparse_bound(len(Q), L, above, known, lambda row: self._min_at(Q[row]))
+        """sparse_bound with rows measured by _min_at; with `anchors`, rows they bound above
+        `above` are not measured, and the rows measured are added to them."""
+        if anchors is None:
+            return sparse_bound(len(Q), L, above, known, lambda row: self._min_at(Q[row]))
+        result = sparse_bound(
+            len(Q),
+            L,
+            above,
+            known,
+            lambda row: self._min_at(Q[row]),
+            lambda row: anchors.bound(Q[row]),
+        )
+        for row, d in known.items():
+            anchors.add(Q[row], d)
+        return result
 
     def _min_rows(
         self, Q, L: list[float], known: dict[int, float] | None = None

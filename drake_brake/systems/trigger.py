@@ -12,6 +12,7 @@ from pydrake.systems.framework import EventStatus, LeafSystem
 from drake_brake.checks import check_control_period
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.scene import Clearance
+from drake_brake.scene.anchors import Anchors
 from drake_brake.scene.future import FutureClearance
 from drake_brake.systems.failsafe import SAFETY_ERRORS, FailureLog
 from drake_brake.systems.predictor import NO_PREDICTION, PredictionResult
@@ -101,6 +102,12 @@ class BrakingTrigger(LeafSystem):
     result would not be there in time. Without it, simulated time waits for the computation.
     Either way the ticks longer than the period are counted (``overruns``, for the summary).
 
+    Anchors (fixed obstacles, without ``exact``): the configurations measured at earlier ticks
+    are discrete state too (scene/anchors.py), and spare the rows they bound above ε + margin:
+    a prediction is mostly the tick before's moved by one period, so near ε only the rows that
+    may reach it are measured (sphere: 57 configurations measured in a run instead of 749; the
+    decisions, and d̂ wherever it is ≤ ε + margin, unchanged).
+
     Discrete state [fired (0/1), time_fired (s, NaN until fired), predicted_distance (m)],
     updated at initialization and every ``period`` s; the outputs are this state. Once fired it
     stays fired (the latch) and time_fired keeps the first firing time; predicted_distance keeps
@@ -161,6 +168,11 @@ class BrakingTrigger(LeafSystem):
             "prediction", AbstractValue.Make(NO_PREDICTION)
         )
         self._xd = self.DeclareDiscreteState(np.array([0.0, math.nan, math.nan]))
+        # Configurations measured at earlier ticks (scene/anchors.py): fixed obstacles only, and
+        # only where d̂ needs to be a bound, not the exact one.
+        self._anchors = None
+        if future is None and not self.exact:
+            self._anchors = self.DeclareDiscreteState(Anchors.empty(len(clearance.lever_arms)))
         for name, index in (
             ("predicted_distance", PREDICTED_DISTANCE),
             ("fired", FIRED),
@@ -179,8 +191,9 @@ class BrakingTrigger(LeafSystem):
         )
         self.DeclareInitializationDiscreteUpdateEvent(update=self._update)
 
-    def predicted_distance(self, context) -> float:
-        """d̂ for the input in ``context`` (m); NaN when it cannot be computed. Never raises."""
+    def predicted_distance(self, context, anchors: Anchors | None = None) -> float:
+        """d̂ for the input in ``context`` (m); NaN when it cannot be computed. Never raises.
+        `anchors`: configurations measured before (bound()), updated with this tick's."""
         try:
             result = self._prediction.Eval(context)
             if not isinstance(result, PredictionResult) or result.prediction is None:
@@ -191,7 +204,7 @@ class BrakingTrigger(LeafSystem):
             if stale or not math.isfinite(prediction.stop_time) or len(prediction.q) == 0:
                 return math.nan
             start = time.perf_counter()
-            d = self.bound(prediction, now=result.time)
+            d = self.bound(prediction, now=result.time, anchors=anchors)
             spent = result.compute_time + (time.perf_counter() - start)
             if spent > self.period:  # NaN: no prediction made this tick (held after the latch)
                 self.overruns.record(context.get_time(), f"the tick took {1e3 * spent:.3f} ms")
@@ -202,12 +215,13 @@ class BrakingTrigger(LeafSystem):
             self.failures.record(context.get_time(), e)
             return math.nan
 
-    def bound(self, prediction, *, now: float) -> float:
+    def bound(self, prediction, *, now: float, anchors: Anchors | None = None) -> float:
         """d̂ of a prediction made at `now`, m: the motion bound less the noise margin. Rows are
         measured only where d̂ could reach ε (min_over_motion's `above`; all of them with
         `exact`): d̂ is exact when ≤ ε, and a lower bound above ε otherwise, so the decision is
         the one every row measured would give. Obstacles that move: each row against where
-        they will be (scene/future.py)."""
+        they will be (scene/future.py). `anchors` (fixed obstacles): the configurations
+        measured at earlier ticks bound rows too, and this tick's measured rows are added."""
         margin = self.noise_margin(prediction.stop_time)
         above = None if self.exact else self.threshold + margin
         if self.future is not None:
@@ -216,7 +230,7 @@ class BrakingTrigger(LeafSystem):
             )
             return float(d) - margin  # NaN propagates
         d, _ = self.clearance.min_over_motion(
-            prediction.q, prediction.v, prediction.t, prediction.breaks, above=above
+            prediction.q, prediction.v, prediction.t, prediction.breaks, above, anchors
         )
         return float(d) - margin  # NaN propagates
 
@@ -231,7 +245,13 @@ class BrakingTrigger(LeafSystem):
 
     def _update(self, context, discrete_state) -> EventStatus:
         old = context.get_discrete_state(self._xd).get_value()
-        d = self.predicted_distance(context)
+        anchors = None
+        if self._anchors is not None:
+            state = context.get_discrete_state(self._anchors).get_value()
+            anchors = Anchors(self.clearance.lever_arms, state)
+        d = self.predicted_distance(context, anchors)
+        if anchors is not None:
+            discrete_state.get_mutable_vector(self._anchors).SetFromVector(anchors.vector())
         fire = not d > self.threshold  # NaN fires
         fired = old[FIRED] > 0.5
         time_fired = old[TIME_FIRED] if fired else (context.get_time() if fire else math.nan)
