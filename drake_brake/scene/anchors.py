@@ -33,8 +33,8 @@ class Anchors:
     def __init__(self, lever_arms, vector):
         self.r = np.asarray(lever_arms, dtype=float)
         n = len(self.r)
-        rows = np.array(vector, dtype=float).reshape(-1, n + 1)
-        self.Q, self.d = rows[:, :n], rows[:, n]
+        self.rows = np.array(vector, dtype=float).reshape(-1, n + 1)
+        self.changed = False  # whether add() kept anything (the state needs writing back)
 
     @staticmethod
     def empty(n: int, slots: int = SLOTS) -> np.ndarray:
@@ -47,15 +47,16 @@ class Anchors:
 
     def bound(self, q) -> float:
         """A lower bound on d(q), m (−inf when nothing bounds it; NaN if q is not finite)."""
-        return float(np.max(self.d - np.abs(self.Q - q) @ self.r))
+        n = len(self.r)
+        return float(np.max(self.rows[:, n] - np.abs(self.rows[:, :n] - q) @ self.r))
 
     def add(self, q, d: float) -> None:
         """Keeps an exact measurement d = d(q) (the oldest one goes)."""
         if not math.isfinite(d):
             return  # inf: nothing within reach of the query; NaN: never a bound
-        self.Q = np.roll(self.Q, -1, axis=0)
-        self.d = np.roll(self.d, -1)
-        self.Q[-1], self.d[-1] = q, d
+        self.rows[:-1] = self.rows[1:]
+        self.rows[-1, :-1], self.rows[-1, -1] = q, d
+        self.changed = True
 
     def vector(self) -> np.ndarray:
-        return np.column_stack([self.Q, self.d]).ravel()
+        return self.rows.ravel()

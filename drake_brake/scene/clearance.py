@@ -53,6 +53,8 @@ from pydrake.multibody.tree import ModelInstanceIndex
 from pydrake.systems.framework import Diagram
 
 from drake_brake.errors import DrakeBrakeError
+from drake_brake.scene import scan
+from drake_brake.scene.scan import anchor_bounds, path_travel, sparse_scan
 from drake_brake.scene.segments import axis_of, pair_lower_bounds
 
 # Drake shapes coal measures, as coal geometry (full lengths, like Drake's).
@@ -413,6 +415,7 @@ class Clearance:
         monitored = sorted({p.robot for p in self.pairs}, key=lambda g: g.get_value())
         # m per rad of joint path: see lever_arms and min_over_motion.
         self.lever_arms = lever_arms(plant, robot_instance, inspector, monitored)
+        scan.warm_up(self.n)  # the trigger's compiled row scan, compiled now
 
     def set_time(self, t: float) -> None:
         """Poses moving obstacles (scene/world.py's ObstaclePoses) at time t, s, for the queries
@@ -692,7 +695,7 @@ class Clearance:
             return math.nan, int(np.flatnonzero(bad)[0])
         if len(Q) == 0:
             raise DrakeBrakeError("Clearance: Q must have at least one row")
-        L = (joint_path_lengths(Q, V, t) @ self.lever_arms).tolist()
+        L = path_travel(Q, V, t, self.lever_arms)  # joint_path_lengths(Q, V, t) @ lever_arms
         backwards = t[1:] < t[:-1]
         for b in breaks:
             if not (isinstance(b, int | np.integer) and 0 < b < len(Q)):
@@ -708,26 +711,31 @@ class Clearance:
             bound = self._sparse_bound(Q, L, float(above), known, anchors)
             if not bound[0] <= above:  # NaN returns too
                 return bound
-        return self._min_rows(Q, L, known)
+        return self._min_rows(Q, L.tolist(), known)
 
     def _sparse_bound(
-        self, Q, L: list[float], above: float, known: dict[int, float], anchors=None
+        self, Q, L: np.ndarray, above: float, known: dict[int, float], anchors=None
     ) -> tuple[float, int]:
-        """sparse_bound with rows measured by _min_at; with `anchors`, rows they bound above
-        `above` are not measured, and the rows measured are added to them."""
+        """sparse_bound with rows measured by _min_at (its walk compiled: scene/scan.py); with
+        `anchors`, rows they bound above `above` are not measured, and the rows measured are
+        added to them."""
         if anchors is None:
-            return sparse_bound(len(Q), L, above, known, lambda row: self._min_at(Q[row]))
-        result = sparse_bound(
-            len(Q),
-            L,
-            above,
-            known,
-            lambda row: self._min_at(Q[row]),
-            lambda row: anchors.bound(Q[row]),
-        )
-        for row, d in known.items():
-            anchors.add(Q[row], d)
-        return result
+            P = np.full(len(Q), -math.inf)
+        else:
+            P = anchor_bounds(Q, anchors.rows, self.lever_arms)
+        D = np.full(len(Q), math.nan)
+        while True:
+            best, best_row, row = sparse_scan(L, P, D, above)
+            if row < 0:
+                break
+            D[row] = known[row] = d = self._min_at(Q[row])
+            if d != d:
+                best, best_row = math.nan, row
+                break
+        if anchors is not None:
+            for row, d in known.items():
+                anchors.add(Q[row], d)
+        return best, best_row
 
     def _min_rows(
         self, Q, L: list[float], known: dict[int, float] | None = None

@@ -250,7 +250,7 @@ class BrakingTrigger(LeafSystem):
             state = context.get_discrete_state(self._anchors).get_value()
             anchors = Anchors(self.clearance.lever_arms, state)
         d = self.predicted_distance(context, anchors)
-        if anchors is not None:
+        if anchors is not None and anchors.changed:
             discrete_state.get_mutable_vector(self._anchors).SetFromVector(anchors.vector())
         fire = not d > self.threshold  # NaN fires
         fired = old[FIRED] > 0.5
