@@ -12,8 +12,8 @@ loop where that covers the law (the last column says which path ran); --scenario
 false" measures the Python reference. At every --every-th tick of that stretch the tick of the
 scenario's own diagram is timed, --repeats times: BrakingTrajectoryPredictor.predict (the
 prediction, frozen as the diagram holds it) and BrakingTrigger.bound (d̂ over the predicted
-path, as the trigger computes it); their sum is what the 1 kHz tick must fit in the control
-period.
+path, as the trigger computes it, holding the anchors tick k−1 left: scene/anchors.py); their
+sum is what the 1 kHz tick must fit in the control period.
 
 The kernel of the same tick: once per state, the calls the tick makes in the Python reference
 (compiled: false, the same algorithm: the compiled loop makes the same evaluations in its own
@@ -136,16 +136,34 @@ def kernel_time(rec: Recorder, clock=time.perf_counter) -> tuple[float, float]:
 
 
 def time_tick(
-    predictor, trigger, x, now: float, clock=time.perf_counter
+    predictor, trigger, x, now: float, clock=time.perf_counter, anchors=None
 ) -> tuple[float, float, object]:
     """(predict s, d̂ s, result) of the tick at simulated time `now` (moving obstacles are where
-    they are then)."""
+    they are then), the trigger holding a copy of `anchors` (a state vector, or None)."""
+    held = None
+    if anchors is not None:
+        held = trigger.empty_anchors()
+        held.rows[:] = anchors.reshape(held.rows.shape)
     start = clock()
     result = predictor.predict(x)
     middle = clock()
     if result.prediction is not None:
-        trigger.bound(result.prediction, now=now)
+        trigger.bound(result.prediction, now=now, anchors=held)
     return middle - start, clock() - middle, result
+
+
+def anchors_at(predictor, trigger, result, k: int):
+    """The anchors (a state vector) the run's trigger held at tick k, as far as tick k−1 alone
+    leaves them (from an empty ring: the run's may hold more, so the tick timed costs no
+    less); None where the trigger keeps none."""
+    anchors = trigger.empty_anchors()
+    if anchors is None:
+        return None
+    if k > 0:
+        previous = predictor.predict(np.concatenate([result.q[k - 1], result.v[k - 1]]))
+        if previous.prediction is not None:
+            trigger.bound(previous.prediction, now=result.t[k - 1], anchors=anchors)
+    return anchors.vector().copy()
 
 
 def measure(
@@ -166,9 +184,13 @@ def measure(
     predict, distance, ratio, kernels, K, S = [], [], [], [], [], []
     for k in ticks:
         x = np.concatenate([result.q[k], result.v[k]])
+        anchors = anchors_at(predictor, trigger, result, k)
         with Recorder() as rec:
-            time_tick(ref.predictor, ref.trigger, x, result.t[k])
-        times = [time_tick(predictor, trigger, x, result.t[k], clock)[:2] for _ in range(repeats)]
+            time_tick(ref.predictor, ref.trigger, x, result.t[k], anchors=anchors)
+        times = [
+            time_tick(predictor, trigger, x, result.t[k], clock, anchors)[:2]
+            for _ in range(repeats)
+        ]
         kernel = np.median([kernel_time(rec, clock) for _ in range(repeats)], axis=0)
         predict += [p for p, _ in times]
         distance += [d for _, d in times]

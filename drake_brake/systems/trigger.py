@@ -191,6 +191,12 @@ class BrakingTrigger(LeafSystem):
         )
         self.DeclareInitializationDiscreteUpdateEvent(update=self._update)
 
+    def empty_anchors(self) -> Anchors | None:
+        """An empty ring of the anchors this trigger keeps; None if it keeps none."""
+        if self._anchors is None:
+            return None
+        return Anchors(self.clearance.lever_arms, Anchors.empty(len(self.clearance.lever_arms)))
+
     def predicted_distance(self, context, anchors: Anchors | None = None) -> float:
         """d̂ for the input in ``context`` (m); NaN when it cannot be computed. Never raises.
         `anchors`: configurations measured before (bound()), updated with this tick's."""
