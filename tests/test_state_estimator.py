@@ -385,9 +385,15 @@ def test_the_filter_is_on_exactly_when_noise_is_declared():
 
 @pytest.fixture(scope="module")
 def real_runs():
-    """sphere_real with its observer, and with the observer off (the raw noisy measurement)."""
-    return run(load_scenario("sphere_real")), run(
-        load_scenario("sphere_real", override="sensing: {filter: {enabled: false}}")
+    """sphere_real with its observer, and with the observer off (the raw noisy measurement);
+    d̂ exact at every tick (above ε + margin the trigger's is only a bound, which depends on
+    what earlier ticks measured: not the prediction's jitter this studies)."""
+    exact = "predictor: {exact_distance: true}"
+    return run(load_scenario("sphere_real", override=exact)), run(
+        load_scenario(
+            "sphere_real",
+            override="{predictor: {exact_distance: true}, sensing: {filter: {enabled: false}}}",
+        )
     )
 
 
