@@ -62,7 +62,7 @@ def test_the_ring_keeps_the_newest_exact_measurements():
     np.testing.assert_array_equal(again.vector(), anchors.vector())
     assert again.bound([0.0, 0.0]) == pytest.approx(max(0.2 - 0.5, 0.5 - 2.0))
     assert math.isnan(again.bound([math.nan, 0.0]))  # never a bound, so the row is measured
-    assert len(Anchors.empty(7)) == SLOTS * 8
+    assert len(Anchors.empty(7)) == SLOTS * 9  # [q, d, τ] a slot
     with pytest.raises(DrakeBrakeError, match="anchors: slots must be an integer >= 1, got 0"):
         Anchors.empty(2, slots=0)
 

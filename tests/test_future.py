@@ -14,6 +14,7 @@ from drake_brake.prediction.base import Prediction
 from drake_brake.runner import run
 from drake_brake.scenario import load_scenario
 from drake_brake.scene import Person, Sphere
+from drake_brake.scene.anchors import Anchors
 from drake_brake.scene.future import FutureClearance
 from drake_brake.scene.obstacle_motion import ObstacleMotion
 from drake_brake.systems.predictor import PredictionResult
@@ -249,3 +250,94 @@ def test_the_trigger_passes_above_unless_exact(walking):
             assert d[False] == d[True]
             below += 1
     assert 0 < below < 12
+
+
+# --- anchors: rows measured at earlier ticks, against the reachable sets (bounded mode) --------
+
+
+def _bounded(walking):
+    clearance, speeds = walking
+    return FutureClearance(
+        clearance=clearance, speed_bounds=speeds, mode="bounded", latency=0.002, reaction_time=0.003
+    )
+
+
+def test_an_earlier_ticks_row_bounds_a_later_one_in_bounded_mode(walking):
+    """A row measured at tick `now_a` (its reachable set at τ_a) bounds the distance at another
+    configuration and a later tick's τ: d ≥ d_a − Σ r_j|Δq_j| − v_max·max(0, τ − τ_a)."""
+    future = _bounded(walking)
+    rng = np.random.default_rng(7)
+    tight = 0
+    for _ in range(30):
+        Q, _, t, _ = random_path(rng, n_rows=2)
+        now_a = float(rng.uniform(0.0, 0.5))
+        d_a = future.row_distance(Q[0], now_a, float(t[0]))
+        anchors = Anchors(future.clearance.lever_arms, Anchors.empty(7))
+        anchors.add(Q[0], d_a, now_a + future.reaction_time + float(t[0]))
+        for later in (0.001, 0.01, 0.1):
+            q = Q[0] + rng.normal(0.0, 0.01, 7)
+            t_i = float(rng.uniform(0.0, 0.2))
+            now = now_a + later
+            d = future.row_distance(q, now, t_i)
+            b = anchors.bound(q, now + future.reaction_time + t_i, future.v_max)
+            assert b <= d + 1e-12
+            tight += later == 0.001 and d - b < 0.3
+    assert tight >= 10
+
+
+def test_the_trigger_with_anchors_decides_as_without_in_bounded_mode(walking):
+    """Tick by tick as the arm swings, the trigger's d̂ (bounded mode, anchors kept) is the
+    anchor-free bound wherever that is ≤ ε, and > ε elsewhere, with fewer rows measured."""
+    future = _bounded(walking)
+    clearance = future.clearance
+    rng = np.random.default_rng(9)
+    period, ticks = 0.001, 80
+    for _ in range(50):  # a swing that keeps clear of the person's reachable sets
+        Q0, V0, t, _ = random_path(rng, n_rows=6)
+        paths = [(Q0 + 0.004 * k * V0[0], V0, t) for k in range(ticks)]
+        free = [
+            future.min_over_motion(Q, V, t, now=0.5 + k * period)[0]
+            for k, (Q, V, t) in enumerate(paths)
+        ]
+        # Most ticks well above ε, as in a run (near ε every row is measured anyway).
+        threshold = float(np.percentile(free, 20))
+        if threshold > 0.02:
+            break
+    assert threshold > 0.02
+
+    def counted(run):
+        calls = []
+        measure = future.row_distance
+        future.row_distance = lambda *a: calls.append(1) or measure(*a)
+        try:
+            return run(), len(calls)
+        finally:
+            del future.row_distance
+
+    def reference():
+        return [
+            future.min_over_motion(Q, V, t, now=0.5 + k * period, above=threshold)[0]
+            for k, (Q, V, t) in enumerate(paths)
+        ]
+
+    sparse, sparse_calls = counted(reference)
+    dut = BrakingTrigger(clearance=clearance, threshold=threshold, period=period, future=future)
+    context = dut.CreateDefaultContext()
+
+    def ticks_():
+        d_hat = []
+        for k, (Q, V, t) in enumerate(paths):
+            now = 0.5 + k * period
+            p = Prediction(t=t, q=Q, v=V, stop_time=float(t[-1]), ee=np.zeros((len(Q), 3)))
+            context.SetTime(now)
+            dut.GetInputPort("prediction").FixValue(context, PredictionResult(p, "", 1e-5, now))
+            context.SetDiscreteState(dut.EvalUniquePeriodicDiscreteUpdate(context))
+            d_hat.append(dut.GetOutputPort("predicted_distance").Eval(context)[0])
+        return d_hat
+
+    d_hat, calls = counted(ticks_)
+    near = [k for k, d in enumerate(sparse) if d <= threshold]
+    assert 5 <= len(near) <= ticks - 5
+    for k, d in enumerate(d_hat):
+        assert d == pytest.approx(sparse[k], abs=1e-12) if k in near else d > threshold
+    assert calls < sparse_calls, (calls, sparse_calls)

@@ -37,15 +37,19 @@ def test_anchor_bounds_are_the_anchors_bound_of_each_row():
     rng = np.random.default_rng(2)
     r = rng.uniform(0.0, 1.0, 7)
     anchors = Anchors(r, Anchors.empty(7, slots=4))
-    Q, _, _ = _motion(rng, 6)
-    assert np.all(anchor_bounds(Q, anchors.rows, r) == -math.inf)  # nothing bounds
+    Q, _, tau = _motion(rng, 6)
+    assert np.all(anchor_bounds(Q, tau, anchors.rows, r, 0.0) == -math.inf)  # nothing bounds
     for _ in range(3):
-        anchors.add(Q[0] + rng.normal(0.0, 0.1, 7), float(rng.uniform(0.0, 0.5)))
+        q = Q[0] + rng.normal(0.0, 0.1, 7)
+        anchors.add(q, float(rng.uniform(0.0, 0.5)), float(rng.uniform(0.0, 0.1)))
     Q[3, 2] = math.nan
-    got = anchor_bounds(Q, anchors.rows, r)
-    expected = [anchors.bound(q) for q in Q]
-    np.testing.assert_allclose(got, expected, rtol=0, atol=1e-14)
-    assert math.isnan(got[3])
+    for v_max in (0.0, 1.6):  # fixed obstacles; moving ones (the anchors' τ count)
+        got = anchor_bounds(Q, tau, anchors.rows, r, v_max)
+        expected = [anchors.bound(q, t, v_max) for q, t in zip(Q, tau, strict=True)]
+        np.testing.assert_allclose(got, expected, rtol=0, atol=1e-14)
+        assert math.isnan(got[3])
+    fixed, moving = (anchor_bounds(Q, tau, anchors.rows, r, v)[[0, 1, 2, 4, 5]] for v in (0, 1.6))
+    assert np.all(moving <= fixed) and np.any(moving < fixed - 1e-3)  # the motion since τ_a
 
 
 @pytest.fixture(scope="module")
@@ -53,36 +57,60 @@ def clearance(obstacle_clearance):
     return obstacle_clearance([Sphere(center=[-0.4, 0.0, 0.7], radius=0.1)])[1]
 
 
-def test_the_compiled_walk_is_sparse_bound(clearance):
-    """Clearance.min_over_motion with `above` (the compiled walk) gives sparse_bound's result,
-    from the same measured rows, with and without anchors."""
+def test_without_anchors_the_compiled_walk_is_sparse_bound(clearance):
+    """Clearance.min_over_motion's walk (compiled) gives sparse_bound's result from the same
+    measured rows."""
     rng = np.random.default_rng(3)
     lengths = []
-    for k in range(80):
+    for _ in range(80):
         Q, V, t = _motion(rng, int(rng.integers(1, 25)))
         above = float(rng.uniform(0.0, 0.4))
-        anchors = Anchors(clearance.lever_arms, Anchors.empty(7, slots=32))  # none dropped
-        for _ in range(k % 4):  # 0–3 anchors near the path
-            q = Q[int(rng.integers(len(Q)))] + rng.normal(0.0, 0.02, 7)
-            anchors.add(q, clearance.distance(q))
-        before = Anchors(clearance.lever_arms, anchors.vector().copy())
-        L = (joint_path_lengths(Q, V, t) @ clearance.lever_arms).tolist()
+        L = path_travel(Q, V, t, clearance.lever_arms)  # the same L (held to its reference above)
         measured, reference_rows = {}, {}
         expected = sparse_bound(
-            len(Q),
-            L,
-            above,
-            reference_rows,
-            lambda row, Q=Q: clearance.distance(Q[row]),
-            lambda row, Q=Q, before=before: before.bound(Q[row]),
+            len(Q), L.tolist(), above, reference_rows, lambda row, Q=Q: clearance.distance(Q[row])
         )
+        got = clearance._sparse_bound(Q, L, above, measured)
+        assert got == expected
+        assert measured.keys() == reference_rows.keys()
+        lengths.append(len(measured))
+    assert min(lengths) == 1 and max(lengths) >= 3  # some walks measure the first row only
+
+
+def test_with_anchors_the_walk_keeps_its_guarantee(clearance):
+    """With anchors near the path (some ticks' worth), min_over_motion's d̂ is still exact
+    wherever the every-row bound is ≤ above and a lower bound > above elsewhere; the rows
+    measured become anchors."""
+    rng = np.random.default_rng(4)
+    exact = spared = 0
+    for k in range(80):
+        Q, V, t = _motion(rng, int(rng.integers(2, 20)))
+        full = clearance.min_over_motion(Q, V, t)[0]
+        above = full + float(rng.uniform(-0.05, 0.1))
+        anchors = Anchors(clearance.lever_arms, Anchors.empty(7, slots=32))  # none dropped
+        for _ in range(k % 5):
+            q = Q[int(rng.integers(len(Q)))] + rng.normal(0.0, 0.01, 7)
+            anchors.add(q, clearance.distance(q))
+        held = anchors.vector().copy()
+        measured = {}
         got = clearance._sparse_bound(
             Q, path_travel(Q, V, t, clearance.lever_arms), above, measured, anchors
         )
-        assert got[1] == expected[1]
-        assert got[0] == pytest.approx(expected[0], abs=1e-12)
-        assert measured.keys() == reference_rows.keys()
-        lengths.append(len(measured))
+        free = clearance._sparse_bound(Q, path_travel(Q, V, t, clearance.lever_arms), above, {})
+        if got[0] <= above:
+            exact += 1  # min_over_motion's _min_rows then gives the every-row bound
+            assert free[0] <= above  # the walk never ends lower than it would measuring
+        else:
+            assert above < got[0] <= full + 1e-12
+        spared += len(measured) < len(Q) and (k % 5) > 0
         for row, d in measured.items():  # the measured rows became anchors
             assert anchors.bound(Q[row]) == pytest.approx(d, abs=1e-12)
-    assert 0 in lengths and max(lengths) >= 3  # some walks measure nothing, some several
+        d_hat = clearance.min_over_motion(
+            Q, V, t, above=above, anchors=Anchors(clearance.lever_arms, held)
+        )[0]
+        assert (
+            d_hat == pytest.approx(full, abs=1e-12)
+            if full <= above
+            else above < d_hat <= full + 1e-12
+        )
+    assert exact >= 10 and spared >= 10

@@ -54,7 +54,7 @@ from pydrake.systems.framework import Diagram
 
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.scene import scan
-from drake_brake.scene.scan import anchor_bounds, path_travel, sparse_scan
+from drake_brake.scene.scan import anchor_bounds, path_travel
 from drake_brake.scene.segments import axis_of, pair_lower_bounds
 
 # Drake shapes coal measures, as coal geometry (full lengths, like Drake's).
@@ -315,7 +315,7 @@ def joint_path_lengths(Q, V, t) -> np.ndarray:
 
 
 def sparse_bound(
-    rows: int, L: list[float], above: float, known: dict[int, float], measure, prior=None
+    rows: int, L: list[float], above: float, known: dict[int, float], measure
 ) -> tuple[float, int]:
     """A lower bound G ≤ _min_rows' result F (Clearance._min_rows), from the rows the motion
     bound cannot clear; measure(row): row's distance, m (NaN kept).
@@ -325,17 +325,14 @@ def sparse_bound(
     from the last measured row a is > `above` is not measured and takes that bound; every
     term of F's formula is then taken no larger than it is, so G ≤ F, and the terms of the
     skipped rows (and of the segments between them) are > `above`. Measured rows' exact
-    distances go into `known` for _min_rows. prior(row), if given: a lower bound on the row's
-    distance known without measuring it (scene/anchors.py), taken, as the motion bound is,
-    where it is > `above`."""
+    distances go into `known` for _min_rows. The reference of scene/scan.py's compiled walk
+    (which also takes the anchors' bounds)."""
     best, best_row, previous, anchor = math.inf, 0, math.inf, math.nan
     for row in range(rows):
         back = L[row - 1] if row else -math.inf
         anchor = anchor - back if back > -math.inf else math.nan  # NaN: measure
         if anchor > above:
             d = anchor
-        elif prior is not None and (p := prior(row)) > above:
-            d = anchor = p
         else:
             d = anchor = known[row] = measure(row)
             if d != d:
@@ -722,20 +719,12 @@ class Clearance:
         if anchors is None:
             P = np.full(len(Q), -math.inf)
         else:
-            P = anchor_bounds(Q, anchors.rows, self.lever_arms)
-        D = np.full(len(Q), math.nan)
-        while True:
-            best, best_row, row = sparse_scan(L, P, D, above)
-            if row < 0:
-                break
-            D[row] = known[row] = d = self._min_at(Q[row])
-            if d != d:
-                best, best_row = math.nan, row
-                break
+            P = anchor_bounds(Q, np.zeros(len(Q)), anchors.rows, self.lever_arms, 0.0)
+        result = scan.walk(L, P, above, known, lambda row: self._min_at(Q[row]))
         if anchors is not None:
             for row, d in known.items():
                 anchors.add(Q[row], d)
-        return best, best_row
+        return result
 
     def _min_rows(
         self, Q, L: list[float], known: dict[int, float] | None = None

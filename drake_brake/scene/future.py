@@ -27,7 +27,8 @@ from collections.abc import Sequence
 import numpy as np
 
 from drake_brake.errors import DrakeBrakeError
-from drake_brake.scene.clearance import Clearance, joint_path_lengths, sparse_bound
+from drake_brake.scene.clearance import Clearance, joint_path_lengths
+from drake_brake.scene.scan import anchor_bounds, walk
 
 MODES = ("known", "bounded")
 
@@ -79,14 +80,24 @@ class FutureClearance:
         return self.clearance.min_with_offsets(q, offsets, bound)
 
     def min_over_motion(
-        self, Q, V, t, breaks: Sequence[int] = (), *, now: float, above: float | None = None
+        self,
+        Q,
+        V,
+        t,
+        breaks: Sequence[int] = (),
+        *,
+        now: float,
+        above: float | None = None,
+        anchors=None,
     ) -> tuple[float, int]:
         """(d̂, row) as Clearance.min_over_motion, for obstacles that move (the module's bound),
         rows culled as there (Clearance._min_rows' argument, with L_i + v_max·Δt_i); NaN and
         the first offending row if an entry is not finite. `above` (m) as there: only the rows
-        the motion bound cannot keep above it are measured (clearance.sparse_bound, with the
+        the motion bound cannot keep above it are measured (clearance.sparse_bound's walk, with the
         same L_i: d_{i+1} ≥ d_i − L_i holds for moving obstacles too), the result exact when
-        ≤ `above`, else a lower bound > `above`."""
+        ≤ `above`, else a lower bound > `above`. `anchors` (scene/anchors.py; ``bounded`` mode
+        only, with `above`): rows measured at earlier ticks, against the reachable sets of
+        their own τ, spare the rows they bound above `above`; this call's are added."""
         Q, V, t = (np.asarray(x, dtype=float) for x in (Q, V, t))
         if Q.ndim != 2 or len(Q) == 0 or V.shape != Q.shape or t.shape != Q.shape[:1]:
             raise DrakeBrakeError(
@@ -110,10 +121,22 @@ class FutureClearance:
             def measure(row: int) -> float:
                 return self.row_distance(Q[row], now, float(t[row]))
 
-            bound = sparse_bound(len(Q), L, float(above), known, measure)
+            bound = self._sparse_bound(Q, t, L, now, float(above), known, measure, anchors)
             if not bound[0] <= above:  # NaN returns too
                 return bound
         return self._min_rows(Q, t, L, now, known)
+
+    def _sparse_bound(self, Q, t, L, now, above, known, measure, anchors):
+        """sparse_bound, compiled (scan.walk), with the anchors' bounds (``bounded`` mode)."""
+        L = np.asarray(L, dtype=float)
+        if anchors is None or self.mode != "bounded":
+            return walk(L, np.full(len(Q), -math.inf), above, known, measure)
+        tau = now + self.reaction_time + t  # the time each row's reachable set stands for
+        P = anchor_bounds(Q, tau, anchors.rows, self.clearance.lever_arms, self.v_max)
+        result = walk(L, P, above, known, measure)
+        for row, d in known.items():
+            anchors.add(Q[row], d, tau[row])
+        return result
 
     def _min_rows(
         self, Q, t, L: list[float], now: float, known: dict[int, float] | None = None

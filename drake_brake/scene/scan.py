@@ -36,16 +36,19 @@ def path_travel(Q, V, t, r):
 
 
 @numba.njit(cache=True)
-def anchor_bounds(Q, anchors, r):
-    """(rows,) max_a (d_a − Σ_j r_j |Q_ij − q_a,j|) (scene/anchors.py, rows [q_a, d_a]); −inf
+def anchor_bounds(Q, tau, anchors, r, v_max):
+    """(rows,) Anchors.bound of each row i (at tau[i]; anchors: its rows [q_a, d_a, τ_a]): −inf
     without anchors, NaN for a row that is not finite."""
     rows, n = Q.shape
     P = np.full(rows, -math.inf)
     for i in range(rows):
         for a in range(anchors.shape[0]):
-            b = anchors[a, n]
+            lever = 0.0
             for j in range(n):
-                b -= r[j] * abs(Q[i, j] - anchors[a, j])
+                lever += r[j] * abs(Q[i, j] - anchors[a, j])
+            b = anchors[a, n] - lever
+            if v_max > 0.0:
+                b -= v_max * max(tau[i] - anchors[a, n + 1], 0.0)
             if b > P[i] or b != b:
                 P[i] = b
                 if b != b:
@@ -56,38 +59,64 @@ def anchor_bounds(Q, anchors, r):
 @numba.njit(cache=True)
 def sparse_scan(L, P, D, above):
     """sparse_bound's walk over the rows, with D[row] a measured distance (NaN: not measured)
-    and P the anchors' bounds: (best, best_row, next), next ≥ 0 the first row that must be
-    measured before the walk can go on (then best and best_row are not the answer yet), −1 once
-    the walk is done."""
+    and P lower bounds known without measuring (the anchors'; −inf: none): (best, best_row,
+    next), next ≥ 0 the row that must be measured before the walk can go on (best and best_row
+    are not the answer yet), −1 once it is done.
+
+    A row whose motion bound is ≤ `above` takes its prior where that is > `above`; should a
+    segment next to such a row then fall to ≤ `above`, the row is measured instead (its
+    distance is no less than the prior), so priors never make the walk end lower than it would
+    measuring. Without priors this is sparse_bound exactly."""
     best, best_row, previous, anchor = math.inf, 0, math.inf, math.nan
+    prior_before = False
     for row in range(len(D)):
         back = L[row - 1] if row else -math.inf
         anchor = anchor - back if back > -math.inf else math.nan
-        if anchor > above:
+        prior = False
+        if D[row] == D[row]:
+            d = D[row]
+        elif anchor > above:
             d = anchor
         elif P[row] > above:
-            d = anchor = P[row]
-        elif D[row] == D[row]:
-            d = anchor = D[row]
+            d, prior = P[row], True
         else:
             return best, best_row, row
+        anchor = d
         if d < best:
             best, best_row = d, row
         segment = 0.5 * (previous + d - back)
+        if not segment > above:
+            if prior:
+                return best, best_row, row
+            if prior_before:
+                return best, best_row, row - 1
         if segment < best:
             best, best_row = segment, row - 1
-        previous = d
+        previous, prior_before = d, prior
     return best, best_row, -1
+
+
+def walk(L, P, above: float, known: dict, measure) -> tuple[float, int]:
+    """sparse_scan to its end, measuring (measure(row): its distance, m) each row it asks for,
+    into `known`; (NaN, row) for a NaN distance."""
+    D = np.full(len(P), math.nan)
+    while True:
+        best, best_row, row = sparse_scan(L, P, D, above)
+        if row < 0:
+            return best, best_row
+        D[row] = known[row] = d = measure(row)
+        if d != d:
+            return math.nan, row
 
 
 def warm_up(n: int) -> None:
     """Compiles (or loads from the cache) every function here for the argument types the
     trigger passes, the predictions' read-only arrays included: at construction, not at the
     first tick, whose time would otherwise count the compilation."""
-    r, anchors = np.ones(n), np.zeros((1, n + 1))
+    r, anchors = np.ones(n), np.zeros((1, n + 2))
     for writeable in (True, False):
         Q, V, t = np.zeros((2, n)), np.zeros((2, n)), np.zeros(2)
         for x in (Q, V, t):
             x.flags.writeable = writeable
         L = path_travel(Q, V, t, r)
-        sparse_scan(L, anchor_bounds(Q, anchors, r), np.zeros(2), 0.0)
+        sparse_scan(L, anchor_bounds(Q, np.zeros(2), anchors, r, 0.0), np.zeros(2), 0.0)

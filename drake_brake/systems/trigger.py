@@ -102,11 +102,12 @@ class BrakingTrigger(LeafSystem):
     result would not be there in time. Without it, simulated time waits for the computation.
     Either way the ticks longer than the period are counted (``overruns``, for the summary).
 
-    Anchors (fixed obstacles, without ``exact``): the configurations measured at earlier ticks
-    are discrete state too (scene/anchors.py), and spare the rows they bound above ε + margin:
-    a prediction is mostly the tick before's moved by one period, so near ε only the rows that
-    may reach it are measured (sphere: 57 configurations measured in a run instead of 749; the
-    decisions, and d̂ wherever it is ≤ ε + margin, unchanged).
+    Anchors (without ``exact``; fixed obstacles, or moving ones in ``bounded`` mode, where their
+    speed bounds say how far they can have come since): the configurations measured at earlier
+    ticks are discrete state too (scene/anchors.py), and spare the rows they bound above ε +
+    margin: a prediction is mostly the tick before's moved by one period, so near ε only the
+    rows that may reach it are measured (sphere: 57 configurations measured in a run instead of
+    749; the decisions, and d̂ wherever it is ≤ ε + margin, unchanged).
 
     Discrete state [fired (0/1), time_fired (s, NaN until fired), predicted_distance (m)],
     updated at initialization and every ``period`` s; the outputs are this state. Once fired it
@@ -168,10 +169,10 @@ class BrakingTrigger(LeafSystem):
             "prediction", AbstractValue.Make(NO_PREDICTION)
         )
         self._xd = self.DeclareDiscreteState(np.array([0.0, math.nan, math.nan]))
-        # Configurations measured at earlier ticks (scene/anchors.py): fixed obstacles only, and
-        # only where d̂ needs to be a bound, not the exact one.
+        # Configurations measured at earlier ticks (scene/anchors.py): fixed obstacles, or moving
+        # ones within their speed bounds; only where d̂ needs to be a bound, not the exact one.
         self._anchors = None
-        if future is None and not self.exact:
+        if not self.exact and (future is None or future.mode == "bounded"):
             self._anchors = self.DeclareDiscreteState(Anchors.empty(len(clearance.lever_arms)))
         for name, index in (
             ("predicted_distance", PREDICTED_DISTANCE),
@@ -232,7 +233,13 @@ class BrakingTrigger(LeafSystem):
         above = None if self.exact else self.threshold + margin
         if self.future is not None:
             d, _ = self.future.min_over_motion(
-                prediction.q, prediction.v, prediction.t, prediction.breaks, now=now, above=above
+                prediction.q,
+                prediction.v,
+                prediction.t,
+                prediction.breaks,
+                now=now,
+                above=above,
+                anchors=anchors,
             )
             return float(d) - margin  # NaN propagates
         d, _ = self.clearance.min_over_motion(
