@@ -76,6 +76,48 @@ def test_rows_are_the_inner_prediction_then_each_end():
     assert np.linalg.norm(paths[2].final_ee - paths[0].final_ee) > 1e-3
 
 
+@pytest.mark.parametrize(
+    "known, atol",
+    [
+        ("known: {payload_mass: [0, 3]}", 1e-12),
+        ("known: {payload_mass: [0, 3], mass_scale: [0.9, 1.1]}", 1e-12),  # four ends
+        # The light end takes control-period steps (MAX_INERTIA_RATIO; see below). Without rotor
+        # inertia the per-path kernels are 4e-9 rad/s from the reference here, as they were
+        # before paths were joined into one call.
+        (
+            "known: {payload_mass: [0, 3]}, "
+            "robot: {model: package://drake_brake_models/lwr4plus.urdf}",
+            1e-8,
+        ),
+    ],
+)
+def test_one_compiled_call_for_every_path_gives_each_paths_rows(known, atol, random_states):
+    """Compiled bang-bang paths run as one call (kernel/varying_inertia.py CompiledRange): the
+    rows, breaks and stop time of the paths predicted one by one, to the bit, and the Python
+    reference's to 1e-9; from rest, and with −0.0 in q (the ends start from the inner's row 0)."""
+    scenario = _scenario(2.0, known)
+    _, _, _, _, compiled = _parts(scenario, predictor=_compiled_varying_inertia)
+    _, _, _, _, reference = _parts(scenario)
+    assert compiled._kernel is not None and reference._kernel is None
+    robot = compiled.robot
+    states = random_states(robot, 6) + [(Q, np.zeros(robot.n)), (np.where(Q == 0, -0.0, Q), V)]
+    for q, v in states:
+        p, r = compiled.predict(q, v), reference.predict(q, v)
+        inner = compiled.inner.predict(q, v)
+        paths = [inner] + [end.predict(inner.q[0], inner.v[0]) for end in compiled.ends]
+        assert p.breaks == r.breaks == tuple(np.cumsum([len(x.t) for x in paths])[:-1].tolist())
+        for name in ("t", "q", "v", "ee"):
+            one_by_one = np.concatenate([getattr(x, name) for x in paths])
+            np.testing.assert_array_equal(getattr(p, name), one_by_one)
+            np.testing.assert_allclose(getattr(p, name), getattr(r, name), rtol=1e-9, atol=atol)
+        assert p.stop_time == max(x.stop_time for x in paths)
+        assert p.stop_time == pytest.approx(r.stop_time, rel=1e-9, abs=1e-12)
+
+
+def _compiled_varying_inertia(**kwargs):
+    return VaryingInertiaPredictor(**kwargs, compiled=True)
+
+
 def test_the_ends_are_predicted_by_the_inner_kind_where_it_can_follow_another_arm():
     scenario = _scenario(3.0)
     _, _, _, _, wrapped = _parts(scenario)

@@ -18,7 +18,7 @@ import numba
 import numpy as np
 
 from drake_brake.kernel.chain import chain_terms
-from drake_brake.kernel.linalg import mtv, mv
+from drake_brake.kernel.linalg import eigh, mtv, mv
 
 SMOOTHINGS = ("none", "small_region", "oscillation_check")  # their index is the kernel's code
 # The laws whose prediction is compiled (joint damping's motion: kernel/damping.py), and those
@@ -97,29 +97,45 @@ def largest_generalized_eigenvalue(A, B):
 
 
 @numba.njit(cache=True)
-def acceleration(chain, world, opts, q, v):
-    """VaryingInertiaPredictor._acceleration: (Q, q̈, done, ρ). M's modal basis at q and the
-    law's M⁻¹ũ there; with a world arm (opts' has_world) its q̈ = M_w⁻¹(ũ + C q̇ + g − C_w q̇ −
-    g_w) under the model's ũ, the hold latch's "done" (braking/latch.py, opts' has_latch) and
-    ρ = λ_max(M_w⁻¹M)."""
+def model_terms(chain, opts, q, v):
+    """The model's side of an evaluation at (q, v): (M, C q̇, g, m_Q, Q, ũ), ũ the law's
+    compensated torque in the box of (C q̇, g)."""
     box_limit, smoothing, region_velocity, period = opts[0], opts[1], opts[2], opts[3]
-    has_world, has_latch, rest_velocity = opts[7], opts[8], opts[9]
     n = q.shape[0]
     M, Cv, g = np.empty((n, n)), np.empty(n), np.empty(n)
     chain_terms(*chain, q, v, M, Cv, g)
-    m_Q, Q = np.linalg.eigh(M)
+    m_Q, Q = eigh(M)
     u = compensated(M, Cv, g, v, m_Q, Q, box_limit, smoothing, region_velocity, period)
+    return M, Cv, g, m_Q, Q, u
+
+
+@numba.njit(cache=True)
+def acceleration(chain, world, opts, q, v, latch=True, ratio=True):
+    """VaryingInertiaPredictor._acceleration: (Q, q̈, done, ρ). M's modal basis at q and the
+    law's M⁻¹ũ there; with a world arm (opts' has_world) its q̈ = M_w⁻¹(ũ + C q̇ + g − C_w q̇ −
+    g_w) under the model's ũ, the hold latch's "done" (braking/latch.py, opts' has_latch) and
+    ρ = λ_max(M_w⁻¹M). latch, ratio False: done False, ρ 1 — for the callers that read neither
+    (the reference computes both there and drops them; ρ is a third of a world evaluation)."""
+    return response(world, opts, q, v, model_terms(chain, opts, q, v), latch, ratio)
+
+
+@numba.njit(cache=True)
+def response(world, opts, q, v, model, latch, ratio):
+    """acceleration from the model's side of the evaluation (model_terms at (q, v))."""
+    period, has_world, has_latch, rest_velocity = opts[3], opts[7], opts[8], opts[9]
+    M, Cv, g, m_Q, Q, u = model
+    n = q.shape[0]
     if not has_world:
         return Q, mv(Q, mtv(Q, u) / m_Q), False, 1.0
     done = False
-    if has_latch:
+    if has_latch and latch:
         tau = u + Cv + g
         v_next = v + period * np.linalg.solve(M, tau - Cv - g)
         done = np.max(np.abs(v_next)) <= rest_velocity
     M_w, Cv_w, g_w = np.empty((n, n)), np.empty(n), np.empty(n)
     chain_terms(*world, q, v, M_w, Cv_w, g_w)
-    ratio = largest_generalized_eigenvalue(M, M_w)
-    return Q, np.linalg.solve(M_w, u + (Cv - Cv_w) + (g - g_w)), done, ratio
+    rho = largest_generalized_eigenvalue(M, M_w) if ratio else 1.0
+    return Q, np.linalg.solve(M_w, u + (Cv - Cv_w) + (g - g_w)), done, rho
 
 
 @numba.njit(cache=True)
@@ -129,7 +145,7 @@ def law_torque(chain, box_limit, smoothing, region_velocity, period, q, v):
     M, Cv, g = np.empty((n, n)), np.empty(n), np.empty(n)
     chain_terms(*chain, q, v, M, Cv, g)
     if smoothing == 2:  # the oscillation check works in M's modes
-        m_Q, Q = np.linalg.eigh(M)
+        m_Q, Q = eigh(M)
     else:
         m_Q, Q = np.empty(0), np.empty((0, 0))
     u = compensated(M, Cv, g, v, m_Q, Q, box_limit, smoothing, region_velocity, period)
@@ -181,7 +197,7 @@ def midpoint_deceleration(chain, world, opts, q, v, Q, v_Q, a_Q, a, t_stop, dt):
     for the modes at rest by then; modes the law settles within a period keep the start's."""
     t_mid = 0.5 * min(dt, np.max(t_stop))
     dq, v_mid = uniform_modal_step(Q, v_Q, a_Q, t_stop, t_mid)
-    Q_mid, a_mid, _, _ = acceleration(chain, world, opts, q + dq, v_mid)
+    Q_mid, a_mid, _, _ = acceleration(chain, world, opts, q + dq, v_mid, False, False)
     a_Qm, v_Qm = mtv(Q_mid, a_mid), mtv(Q_mid, v_mid)
     a_start = mtv(Q_mid, a)
     for i in range(a_Qm.shape[0]):
@@ -203,11 +219,11 @@ def at_rest_now(v):
 
 
 @numba.njit(cache=True)
-def bang_bang_step(chain, world, opts, q, v, dt):
+def bang_bang_step(chain, world, opts, q, v, dt, model):
     """VaryingInertiaPredictor._bang_bang_step: (t, Δq, q̇) rows after the step's start and
     whether at rest. opts = (box_limit, smoothing, region_velocity, period, step, midpoint,
-    v_stop, has_world, has_latch, rest_velocity)."""
-    Q, a, done, ratio = acceleration(chain, world, opts, q, v)
+    v_stop, has_world, has_latch, rest_velocity); model: model_terms at (q, v)."""
+    Q, a, done, ratio = response(world, opts, q, v, model, True, True)
     if done:
         return at_rest_now(v)
     if opts[7] and ratio > MAX_INERTIA_RATIO:
@@ -239,7 +255,7 @@ def period_steps(chain, world, opts, q, v, dt, Q, a):
     t, dq, k, at_rest, done = 0.0, np.zeros(n), 0, False, False
     while t < dt - 1e-12 and not at_rest:
         if k:
-            Q, a, done, _ = acceleration(chain, world, opts, q + dq, v)
+            Q, a, done, _ = acceleration(chain, world, opts, q + dq, v, True, False)
             if done:
                 break
         v_Q, a_Q = mtv(Q, v), mtv(Q, a)

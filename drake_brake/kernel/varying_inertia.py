@@ -13,7 +13,12 @@ import math
 import numba
 import numpy as np
 
-from drake_brake.kernel.bang_bang import MIN_SAMPLES_PER_STEP, bang_bang_step, law_options
+from drake_brake.kernel.bang_bang import (
+    MIN_SAMPLES_PER_STEP,
+    bang_bang_step,
+    law_options,
+    model_terms,
+)
 from drake_brake.kernel.chain import chain_terms
 from drake_brake.kernel.damping import OK, damping_motion
 
@@ -77,18 +82,80 @@ def _append(T, Dq, Vs, rows, t, q, q0, t_rel, dq, V):
 
 
 @numba.njit(cache=True)
-def predict_bang_bang(chain, world, opts, window, max_time, q, v):
+def predict_bang_bang(chain, world, opts, window, max_time, q, v, first):
     """VaryingInertiaPredictor.predict's loop for a bang-bang law: rows (t, q, q̇) and the stop
-    time (inf if still moving at max_time)."""
+    time (inf if still moving at max_time). first: the model's side of the evaluation at (q, v)
+    (bang_bang.model_terms), which every path of a payload range shares."""
     T, Dq, Vs, stop = _start(window, max_time, opts[6], q, v)
     rows, q0, t = 1, q.copy(), 0.0
     while stop == math.inf and t < max_time - 1e-12:
-        t_rel, dq, V, at_rest = bang_bang_step(chain, world, opts, q, v, min(window, max_time - t))
+        model = first if rows == 1 else model_terms(chain, opts, q, v)
+        t_rel, dq, V, at_rest = bang_bang_step(
+            chain, world, opts, q, v, min(window, max_time - t), model
+        )
         T, Dq, Vs, rows = _append(T, Dq, Vs, rows, t, q, q0, t_rel, dq, V)
         q, v, t = q + dq[-1], V[-1].copy(), t + t_rel[-1]
         if at_rest:
             stop = t
     return T[:rows].copy(), q0 + Dq[:rows], Vs[:rows].copy(), stop
+
+
+@numba.njit(cache=True)
+def predict_path(chain, world, opts, window, max_time, q, v):
+    """predict_bang_bang of one path."""
+    first = model_terms(chain, opts, q, v)
+    return predict_bang_bang(chain, world, opts, window, max_time, q, v, first)
+
+
+@numba.njit(cache=True)
+def _zero_signs_differ(a, b):
+    """Whether a and b (equal as numbers) differ in the sign of a zero: q + 0.0 turns −0.0 into
+    +0.0, and the reference's end paths start from that."""
+    for i in range(a.shape[0]):
+        if a[i] == 0.0 and math.copysign(1.0, a[i]) != math.copysign(1.0, b[i]):
+            return True
+    return False
+
+
+@numba.njit(cache=True)
+def predict_range(chain, worlds, opts, window, max_time, q, v):
+    """PayloadRangePredictor.predict over bang-bang paths of one model and law (worlds[i],
+    opts[i]: path i's arm and options, path 0 the model's own), in one call: the paths' rows
+    (t, q, q̇) concatenated, the longest stop time and where each path after the first starts.
+    The ends start from path 0's row 0, as the reference hands them, and share its first
+    evaluation of the model (the same numbers: the same state and law)."""
+    first = model_terms(chain, opts[0], q, v)
+    T, Qs, Vs, stop = predict_bang_bang(chain, worlds[0], opts[0], window, max_time, q, v, first)
+    q_end, v_end = Qs[0].copy(), Vs[0].copy()
+    if _zero_signs_differ(q_end, q):
+        first = model_terms(chain, opts[0], q_end, v_end)
+    paths = [(T, Qs, Vs)]
+    for i in range(1, len(worlds)):
+        path = predict_bang_bang(chain, worlds[i], opts[i], window, max_time, q_end, v_end, first)
+        paths.append(path[:3])
+        stop = max(stop, path[3])
+    return _concatenated(paths) + (stop,)
+
+
+@numba.njit(cache=True)
+def _concatenated(paths):
+    """The paths' rows one after another, and the row where each path after the first starts."""
+    rows = 0
+    for T, _, _ in paths:
+        rows += T.shape[0]
+    n = paths[0][1].shape[1]
+    T_all, Q_all, V_all = np.empty(rows), np.empty((rows, n)), np.empty((rows, n))
+    breaks = np.empty(len(paths) - 1, dtype=np.int64)
+    start = 0
+    for i, (T, Qs, Vs) in enumerate(paths):
+        if i:
+            breaks[i - 1] = start
+        k = T.shape[0]
+        T_all[start : start + k] = T
+        Q_all[start : start + k] = Qs
+        V_all[start : start + k] = Vs
+        start += k
+    return T_all, Q_all, V_all, breaks
 
 
 @numba.njit(cache=True)
@@ -139,7 +206,8 @@ class CompiledVaryingInertia:
         )
         self._window = (2.0 if midpoint else 1.0) * float(step)
         self._max_time = float(max_time)
-        self(*warm_up_state(robot))  # compiles, or loads the cache, now rather than at a tick
+        self._warm_up = warm_up_state(robot)
+        self(*self._warm_up)  # compiles, or loads the cache, now rather than at a tick
 
     def __call__(self, q: np.ndarray, v: np.ndarray):
         """(t, q, q̇ rows, stop time, status) from a checked state. (One loop per kind: a run
@@ -149,7 +217,48 @@ class CompiledVaryingInertia:
                 self._chain, self._opts, self._damping, self._window, self._max_time, q, v
             )
             return t, Q, V, float(stop), status
-        t, Q, V, stop = predict_bang_bang(
+        t, Q, V, stop = predict_path(
             self._chain, self._world, self._opts, self._window, self._max_time, q, v
         )
         return t, Q, V, float(stop), OK
+
+
+class CompiledRange:
+    """Paths of one model and law — a payload range's inner and end predictors, bang-bang laws —
+    in one compiled call (predict_range) instead of one per path: a tick saves a dispatch, a
+    Prediction and a concatenation per end, and the ends' first model evaluation. of() says
+    whether the kernels qualify."""
+
+    def __init__(self, kernels):
+        self._chain = kernels[0]._chain
+        self._worlds = tuple(k._world for k in kernels)
+        self._opts = tuple(k._opts for k in kernels)
+        self._window, self._max_time = kernels[0]._window, kernels[0]._max_time
+        self(*kernels[0]._warm_up)
+
+    @classmethod
+    def of(cls, kernels) -> CompiledRange | None:
+        """A CompiledRange of the kernels (CompiledVaryingInertia, the inner path's first), or
+        None unless they are bang-bang paths of the same model, law, Δ and max_time."""
+        head = kernels[0]
+        for k in kernels:
+            if not (
+                isinstance(k, CompiledVaryingInertia)
+                and k._kind == BANG_BANG
+                and (k._window, k._max_time) == (head._window, head._max_time)
+                and _same(k._chain, head._chain)
+                and _same(k._opts[:4], head._opts[:4])  # what model_terms reads
+            ):
+                return None
+        return cls(kernels) if len(kernels) > 1 else None
+
+    def __call__(self, q: np.ndarray, v: np.ndarray):
+        """(t, q, q̇ rows, stop time, breaks) from a checked state."""
+        t, Q, V, breaks, stop = predict_range(
+            self._chain, self._worlds, self._opts, self._window, self._max_time, q, v
+        )
+        return t, Q, V, float(stop), breaks
+
+
+def _same(a: tuple, b: tuple) -> bool:
+    return len(a) == len(b) and all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))

@@ -120,6 +120,19 @@ class PayloadRangePredictor(Predictor):
                 )
         self.inner = inner
         self.ends = tuple(ends)
+        self._kernel = self._compiled_paths()
+
+    def _compiled_paths(self):
+        """kernel/varying_inertia.py's CompiledRange of the inner and end paths when all of them
+        are compiled bang-bang varying-inertia loops of one model and law (sphere_real), else
+        None: each path predicts on its own."""
+        paths = (self.inner, *self.ends)
+        kernels = [getattr(p, "_kernel", None) for p in paths]
+        if not all(isinstance(p, VaryingInertiaPredictor) for p in paths) or None in kernels:
+            return None  # (and a Python-only run does not import numba)
+        from drake_brake.kernel.varying_inertia import CompiledRange
+
+        return CompiledRange.of(kernels)
 
     @property
     def kernel_note(self) -> str:
@@ -135,6 +148,8 @@ class PayloadRangePredictor(Predictor):
             predictor.track_end_effector(on)
 
     def predict(self, q, v) -> Prediction:
+        if self._kernel is not None:
+            return self._compiled_predict(q, v)
         inner = self.inner.predict(q, v)
         q, v = inner.q[0], inner.v[0]  # checked by the inner predictor
         paths = [inner] + [end.predict(q, v) for end in self.ends]
@@ -149,4 +164,17 @@ class PayloadRangePredictor(Predictor):
             stop_time=float(max(p.stop_time for p in paths)),
             ee=np.concatenate([p.ee for p in paths]),
             breaks=tuple(breaks),
+        )
+
+    def _compiled_predict(self, q, v) -> Prediction:
+        """predict by one compiled call for every path (the same rows: CompiledRange)."""
+        q, v = self.inner._check(q, v)
+        t, Qs, V, stop, breaks = self._kernel(q, v)
+        bounds = [0, *breaks.tolist(), len(t)]
+        ee = [
+            p.end_effector_path(Qs[a:b])
+            for p, a, b in zip((self.inner, *self.ends), bounds[:-1], bounds[1:], strict=True)
+        ]
+        return Prediction(
+            t=t, q=Qs, v=V, stop_time=stop, ee=np.concatenate(ee), breaks=tuple(bounds[1:-1])
         )
