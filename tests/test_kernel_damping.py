@@ -136,3 +136,36 @@ def test_compiled_equals_reference_cut_by_max_time(drive_robot, drive_train, sta
             _assert_same(a, b)
             moving += a.stop_time == np.inf
     assert moving > 0
+
+
+def test_the_event_scan_skips_only_points_that_cannot_be_at_rest():
+    """kernel._events without the oscillation check computes the speed only where rest is
+    possible: the same first index at rest, and the same speeds around it (what _crossing
+    reads), as the scan of every grid point, over random decays, horizons and v_stop — with
+    the slow modes' rest near the grid's points, where a skip too far would show."""
+    rng = np.random.default_rng(0)
+    grid, hits = kernel.GRID, 0
+    for _ in range(2000):
+        n, nf = 7, int(rng.integers(1, 8))
+        phi = rng.standard_normal((n, nf))
+        lam = np.sort(rng.uniform(0.0, 200.0, nf) * rng.choice([1e-3, 1.0], nf))
+        z0 = rng.standard_normal(nf) * rng.choice([1e-3, 1.0, 10.0])
+        horizon = rng.uniform(0.0, 0.05) * rng.choice([1.0, 10.0])
+        zt = np.empty(nf)
+        tau = kernel._linspace(0.0, horizon, grid)
+        every = np.array([kernel._speed_at(t, phi, lam, z0, zt)[0] for t in tau])
+        # v_stop at or just past a grid point's speed: rest exactly there or just after it.
+        v_stop = every[int(rng.integers(grid))] * (1.0 + rng.choice([0.0, 1e-12, -1e-12]))
+        free = np.ones(nf, dtype=bool)
+        empty = np.zeros((nf, nf))
+        _, speed, stop_k, lock_k = kernel._events(
+            phi, lam, z0, empty, np.ones(nf), free, np.ones(nf), empty, 1e-3, False, horizon,
+            v_stop, grid,
+        )  # fmt: skip
+        at_rest = np.flatnonzero(every <= v_stop)
+        assert stop_k == (at_rest[0] if at_rest.size else grid) and lock_k == grid
+        if stop_k < grid:
+            hits += 1
+            assert speed[stop_k] == every[stop_k]
+            assert stop_k == 0 or speed[stop_k - 1] == every[stop_k - 1]
+    assert hits > 1000

@@ -107,9 +107,10 @@ def saturated_phase(m_Q, Q, u_min, u_max, v0, t_limit, damping, period, smoothin
     if not saturates(v0, damping, u_min, u_max):
         return ts, dqs, vs, 1
     dq, v, t, rows = np.zeros(n), v0.copy(), 0.0, 1
+    a, a_Q = np.empty(n), np.empty(n)
     while t < t_limit - 1e-12 and rows < size:
         u = compensated(m_Q, Q, v, damping, u_min, u_max, smoothing, eps, period)
-        a = mv(Q, mtv(Q, u) / m_Q)
+        _modal_solve(Q, m_Q, u, a_Q, a)
         for i in range(n):  # the reference's dq + h v + (h²/2) a, v + h a
             dq[i] = dq[i] + h * v[i] + (0.5 * h * h) * a[i]
             v[i] = v[i] + h * a[i]
@@ -121,6 +122,23 @@ def saturated_phase(m_Q, Q, u_min, u_max, v0, t_limit, damping, period, smoothin
         if not saturates(v, damping, u_min, u_max):
             break
     return ts, dqs, vs, rows
+
+
+@njit(cache=True)
+def _modal_solve(Q, m_Q, u, a_Q, a):
+    """a = mv(Q, mtv(Q, u) / m_Q), M⁻¹u in M's modes, summed in their order but into the
+    caller's buffers: the saturated phase does this every control period."""
+    n = u.size
+    for j in range(n):
+        s = 0.0
+        for i in range(n):
+            s += Q[i, j] * u[i]
+        a_Q[j] = s / m_Q[j]
+    for i in range(n):
+        s = 0.0
+        for j in range(n):
+            s += Q[i, j] * a_Q[j]
+        a[i] = s
 
 
 @njit(cache=True)
@@ -177,21 +195,26 @@ def _segment(m_Q, Q, K_Q, v_Q, free, period, lock):
 def _segment_at(t0, dq0, phi, lam, z0, nf, t):
     """DampingMotion._segment_at at one time t: (Δq, q̇); the first nf columns of Φ, Λ, z0."""
     n = dq0.size
+    dq, v = np.empty(n), np.empty(n)
+    _segment_into(t0, dq0, phi, lam, z0, nf, t, np.empty(nf), np.empty(nf), dq, v)
+    return dq, v
+
+
+@njit(cache=True)
+def _segment_into(t0, dq0, phi, lam, z0, nf, t, wd, wv, dq, v):
+    """_segment_at into dq and v (rows of the caller's), wd and wv scratch (≥ nf)."""
+    n = dq0.size
     tau = t - t0
-    wd = np.empty(nf)  # (∫0^τ e^{−λs} ds) z0
-    wv = np.empty(nf)  # e^{−λτ} z0
-    for k in range(nf):
+    for k in range(nf):  # wd: (∫0^τ e^{−λs} ds) z0, wv: e^{−λτ} z0
         lt = tau * lam[k]
         wd[k] = (-math.expm1(-lt) / lam[k] if lt > 1e-12 else tau) * z0[k]
         wv[k] = math.exp(-lt) * z0[k]
-    dq, v = np.empty(n), np.empty(n)
     for i in range(n):
         sd, sv = 0.0, 0.0
         for k in range(nf):
             sd += wd[k] * phi[i, k]
             sv += wv[k] * phi[i, k]
         dq[i], v[i] = dq0[i] + sd, sv
-    return dq, v
 
 
 @njit(cache=True)
@@ -211,27 +234,60 @@ def _horizon(phi, lam, z0, time_left, v_stop):
 
 
 @njit(cache=True)
+def _speed_at(tau_k, phi, lam, z0, zt):
+    """max_i |q̇_i| at τ_k after the segment's start, and its i; zt is left e^{−λτ_k} z0."""
+    n, nf = phi.shape
+    for j in range(nf):
+        zt[j] = math.exp(-tau_k * lam[j]) * z0[j]
+    s, i_max, top = 0.0, 0, -1.0
+    for i in range(n):
+        vi = 0.0
+        for j in range(nf):
+            vi += zt[j] * phi[i, j]
+        if abs(vi) > top:
+            top, i_max = abs(vi), i
+        s = max(s, abs(vi))
+    return s, i_max
+
+
+@njit(cache=True)
+def _rates(phi, lam, z0):
+    """Per joint, Σ_j λ_j |z0_j Φ_ij| ≥ |d q̇_i/dτ| at every τ ≥ 0 (λ ≥ 0), and Σ_j |z0_j Φ_ij| ≥
+    |q̇_i|."""
+    n, nf = phi.shape
+    rate, size = np.zeros(n), np.zeros(n)
+    for i in range(n):
+        for j in range(nf):
+            rate[i] += lam[j] * abs(z0[j] * phi[i, j])
+            size[i] += abs(z0[j] * phi[i, j])
+    return rate, size
+
+
+@njit(cache=True)
 def _events(phi, lam, z0, U, sF, free, m_Q, K_Q, period, lock, horizon, v_stop, grid):
     """DampingMotion._events: (τ, max_i |q̇_i|, first grid index at rest, first one where the
     check locks a mode), `grid` for never; the scan stops at the first of the two (the only one
-    solve uses: at rest wins a tie)."""
+    solve uses: at rest wins a tie). Without the check it skips the grid points that cannot be
+    at rest — |q̇_i| falls by at most rate_i per second (_rates), so a speed s at τ_k stays
+    above v_stop until (s − v_stop)/rate_i later; rounding is ~1e-16 of size_i, the margin
+    1e-9 of it — and computes the speed only where it might be (a step that does not reach rest
+    needs a few of the 48 instead of all): the same first index at rest, the same speeds
+    around it; the skipped entries of the speeds are not computed (0)."""
     n, nf = phi.shape
     idx = np.flatnonzero(free)
     tau = _linspace(0.0, horizon, grid)
     speed = np.zeros(grid)
     zt = np.empty(nf)
-    for k in range(grid):
-        for j in range(nf):
-            zt[j] = math.exp(-tau[k] * lam[j]) * z0[j]
-        s = 0.0
-        for i in range(n):
-            vi = 0.0
-            for j in range(nf):
-                vi += zt[j] * phi[i, j]
-            s = max(s, abs(vi))
+    rate, size = _rates(phi, lam, z0)
+    k, last = 0, -1  # last: the grid point whose speed was computed last
+    while k < grid:
+        s, i_max = _speed_at(tau[k], phi, lam, z0, zt)
         speed[k] = s
         if s <= v_stop:
+            if k > 0 and last != k - 1:  # _crossing reads the speed before
+                speed[k - 1] = _speed_at(tau[k - 1], phi, lam, z0, zt)[0]
             return tau, speed, k, grid
+        last = k
         if lock:
             vQt = np.zeros(n)
             for j in range(nf):
@@ -241,6 +297,13 @@ def _events(phi, lam, z0, U, sF, free, m_Q, K_Q, period, lock, horizon, v_stop, 
                 vQt[idx[j]] = w * sF[j]
             if _locks(vQt, free, m_Q, K_Q, period).any():
                 return tau, speed, grid, k
+            k += 1
+            continue
+        gap = s - v_stop - 1e-9 * size[i_max]
+        reach = tau[k] + (1.0 - 1e-9) * gap / rate[i_max] if rate[i_max] > 0.0 else math.inf
+        k += 1
+        while k < grid and gap > 0.0 and tau[k] < reach:
+            k += 1
     return tau, speed, grid, grid
 
 
@@ -323,11 +386,14 @@ def motion_at(segments, count, times):
     starts, dq0s, phis, lams, z0s, nfs = segments
     n = dq0s.shape[1]
     dq, V = np.empty((times.size, n)), np.empty((times.size, n))
+    wd, wv = np.empty(n), np.empty(n)
     for r in range(times.size):
         s = 0
         while s + 1 < count and starts[s + 1] <= times[r]:
             s += 1
-        dq[r], V[r] = _segment_at(starts[s], dq0s[s], phis[s], lams[s], z0s[s], nfs[s], times[r])
+        _segment_into(
+            starts[s], dq0s[s], phis[s], lams[s], z0s[s], nfs[s], times[r], wd, wv, dq[r], V[r]
+        )
     return dq, V
 
 
