@@ -101,9 +101,25 @@ def predict_bang_bang(chain, world, opts, window, max_time, q, v, first):
 
 
 @numba.njit(cache=True)
+def _first_terms(chain, opts, q, v, needed):
+    """model_terms at (q, v) where a path takes a step from there (needed), else arrays of the
+    same types that no one reads: a path at rest takes none, and skips the evaluation."""
+    if needed:
+        return model_terms(chain, opts, q, v)
+    n = q.shape[0]
+    return np.empty((n, n)), np.empty(n), np.empty(n), np.empty(n), np.empty((n, n)).T, np.empty(n)
+
+
+@numba.njit(cache=True)
+def _moves(opts, max_time, v):
+    """Whether predict_bang_bang takes a step (its first evaluation is read)."""
+    return np.max(np.abs(v)) > opts[6] and max_time - 1e-12 > 0.0
+
+
+@numba.njit(cache=True)
 def predict_path(chain, world, opts, window, max_time, q, v):
     """predict_bang_bang of one path."""
-    first = model_terms(chain, opts, q, v)
+    first = _first_terms(chain, opts, q, v, _moves(opts, max_time, v))
     return predict_bang_bang(chain, world, opts, window, max_time, q, v, first)
 
 
@@ -124,11 +140,14 @@ def predict_range(chain, worlds, opts, window, max_time, q, v):
     (t, q, q̇) concatenated, the longest stop time and where each path after the first starts.
     The ends start from path 0's row 0, as the reference hands them, and share its first
     evaluation of the model (the same numbers: the same state and law)."""
-    first = model_terms(chain, opts[0], q, v)
+    moves = False
+    for o in opts:
+        moves = moves or _moves(o, max_time, v)
+    first = _first_terms(chain, opts[0], q, v, moves)
     T, Qs, Vs, stop = predict_bang_bang(chain, worlds[0], opts[0], window, max_time, q, v, first)
     q_end, v_end = Qs[0].copy(), Vs[0].copy()
     if _zero_signs_differ(q_end, q):
-        first = model_terms(chain, opts[0], q_end, v_end)
+        first = _first_terms(chain, opts[0], q_end, v_end, moves)
     paths = [(T, Qs, Vs)]
     for i in range(1, len(worlds)):
         path = predict_bang_bang(chain, worlds[i], opts[i], window, max_time, q_end, v_end, first)
