@@ -123,3 +123,36 @@ def test_cache_dir_follows_the_kernel_sources(tmp_path, monkeypatch):
     assert before.parent == tmp_path / "cache" / "drake_brake" / "numba"
     (tmp_path / "chain.py").write_text((tmp_path / "chain.py").read_text() + "\n# edited\n")
     assert cache_dir() != before
+
+
+def test_the_inertia_ratio_proof_agrees_with_the_ratio(drive_robot, random_states):
+    """bang_bang.below_ratio (a Cholesky factor of (2 − margin) M_w − M) says True only where
+    largest_generalized_eigenvalue is below 2, and says it wherever the ratio is clearly below:
+    random pairs with ratios around 2, and the drive arm against itself with 0 and 3 kg."""
+    from drake_brake.kernel import bang_bang
+
+    rng = np.random.default_rng(0)
+    pairs = []
+    for _ in range(3000):
+        B = rng.standard_normal((7, 7))
+        B = B @ B.T + rng.choice([1e-3, 1.0]) * np.eye(7)
+        scale = rng.uniform(1.0, 3.0)
+        L = np.linalg.cholesky(B)
+        A = L @ np.diag(rng.uniform(0.0, 1.0, 7) * scale) @ L.T  # λ_max(B⁻¹A) ≤ scale
+        pairs.append((0.5 * (A + A.T), B))
+    scenario = load_scenario("sphere_real")
+    arms = [Dynamics(payload_plant(scenario, mass)) for mass in (0.0, 3.0)]
+    model = Dynamics(drive_robot.plant)
+    for q, v in random_states(drive_robot, 20):
+        M = model.terms(q, v)[0]
+        for arm in arms:
+            pairs += [(M, arm.terms(q, v)[0]), (arm.terms(q, v)[0], M)]
+    proved = 0
+    for A, B in pairs:
+        rho = bang_bang.largest_generalized_eigenvalue(A, B)
+        if bang_bang.below_ratio(A, B, 2.0):
+            assert rho < 2.0
+            proved += 1
+        else:
+            assert rho > 2.0 * (1.0 - 1e-5)
+    assert proved > len(pairs) // 4

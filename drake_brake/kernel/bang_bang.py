@@ -97,6 +97,29 @@ def largest_generalized_eigenvalue(A, B):
 
 
 @numba.njit(cache=True)
+def below_ratio(A, B, limit):
+    """Whether λ_max of A x = λ B x is below `limit`, proven: (limit·(1 − 1e-6)) B − A has a
+    Cholesky factor. Rounding moves that matrix's eigenvalues by ~1e-15 of ‖A‖ + ‖B‖, and the
+    test λ_max(B⁻¹A) by that over λ_min(B), far inside the 1e-6 margin: where it says True,
+    largest_generalized_eigenvalue is below `limit` too. A fifth of its cost."""
+    n = A.shape[0]
+    c = limit * (1.0 - 1e-6)
+    L = np.empty((n, n))
+    for i in range(n):
+        for j in range(i + 1):
+            s = c * B[i, j] - A[i, j]
+            for k in range(j):
+                s -= L[i, k] * L[j, k]
+            if i != j:
+                L[i, j] = s / L[j, j]
+            elif s > 0.0:
+                L[i, i] = math.sqrt(s)
+            else:  # not positive definite (or NaN): not proven
+                return False
+    return True
+
+
+@numba.njit(cache=True)
 def model_terms(chain, opts, q, v):
     """The model's side of an evaluation at (q, v): (M, C q̇, g, m_Q, Q, ũ), ũ the law's
     compensated torque in the box of (C q̇, g)."""
@@ -114,8 +137,10 @@ def acceleration(chain, world, opts, q, v, latch=True, ratio=True):
     """VaryingInertiaPredictor._acceleration: (Q, q̈, done, ρ). M's modal basis at q and the
     law's M⁻¹ũ there; with a world arm (opts' has_world) its q̈ = M_w⁻¹(ũ + C q̇ + g − C_w q̇ −
     g_w) under the model's ũ, the hold latch's "done" (braking/latch.py, opts' has_latch) and
-    ρ = λ_max(M_w⁻¹M). latch, ratio False: done False, ρ 1 — for the callers that read neither
-    (the reference computes both there and drops them; ρ is a third of a world evaluation)."""
+    ρ = λ_max(M_w⁻¹M), or 1 where below_ratio proves it below MAX_INERTIA_RATIO (it is only
+    compared with that). latch, ratio False: done False, ρ 1 — for the callers that read
+    neither (the reference computes both there and drops them; ρ is a third of a world
+    evaluation)."""
     return response(world, opts, q, v, model_terms(chain, opts, q, v), latch, ratio)
 
 
@@ -134,7 +159,10 @@ def response(world, opts, q, v, model, latch, ratio):
         done = np.max(np.abs(v_next)) <= rest_velocity
     M_w, Cv_w, g_w = np.empty((n, n)), np.empty(n), np.empty(n)
     chain_terms(*world, q, v, M_w, Cv_w, g_w)
-    rho = largest_generalized_eigenvalue(M, M_w) if ratio else 1.0
+    # ρ is only compared with MAX_INERTIA_RATIO: computed where the cheap proof fails.
+    rho = 1.0
+    if ratio and not below_ratio(M, M_w, MAX_INERTIA_RATIO):
+        rho = largest_generalized_eigenvalue(M, M_w)
     return Q, np.linalg.solve(M_w, u + (Cv - Cv_w) + (g - g_w)), done, rho
 
 
