@@ -112,6 +112,11 @@ def test_one_compiled_call_for_every_path_gives_each_paths_rows(known, atol, ran
             np.testing.assert_allclose(getattr(p, name), getattr(r, name), rtol=1e-9, atol=atol)
         assert p.stop_time == max(x.stop_time for x in paths)
         assert p.stop_time == pytest.approx(r.stop_time, rel=1e-9, abs=1e-12)
+    drawn = compiled.predict(Q, V)
+    compiled.track_end_effector(False)  # a diagram without Meshcat
+    p = compiled.predict(Q, V)
+    assert p.ee.shape == (0, 3) and p.breaks == drawn.breaks
+    np.testing.assert_array_equal(p.q, drawn.q)
 
 
 def _compiled_varying_inertia(**kwargs):

@@ -171,10 +171,10 @@ class PayloadRangePredictor(Predictor):
         q, v = self.inner._check(q, v)
         t, Qs, V, stop, breaks = self._kernel(q, v)
         bounds = [0, *breaks.tolist(), len(t)]
-        ee = [
-            p.end_effector_path(Qs[a:b])
-            for p, a, b in zip((self.inner, *self.ends), bounds[:-1], bounds[1:], strict=True)
-        ]
-        return Prediction(
-            t=t, q=Qs, v=V, stop_time=stop, ee=np.concatenate(ee), breaks=tuple(bounds[1:-1])
-        )
+        paths = (self.inner, *self.ends)
+        if any(p.end_effector for p in paths):
+            parts = zip(paths, bounds[:-1], bounds[1:], strict=True)
+            ee = np.concatenate([p.end_effector_path(Qs[a:b]) for p, a, b in parts])
+        else:  # a diagram without Meshcat: no path is drawn
+            ee = np.zeros((0, 3))
+        return Prediction(t=t, q=Qs, v=V, stop_time=stop, ee=ee, breaks=tuple(bounds[1:-1]))
