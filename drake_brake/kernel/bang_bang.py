@@ -4,9 +4,12 @@ CompiledLaw, the braking controller's) and the varying-inertia step of its predi
 included: bang_bang_step; the loop is kernel/varying_inertia.py's), with the rigid-body terms
 from kernel/chain.py instead of pydrake.
 
-Every operation follows the reference's order, so the two agree to rounding (LAPACK's eigh from
-numba's bindings, the terms from the chain's recursions instead of Drake's):
+Every operation follows the reference's order, so the two agree to rounding (LAPACK's eigh as
+numba calls it, kernel/linalg.py, the terms from the chain's recursions instead of Drake's):
 tests/test_kernel_varying_inertia.py and tests/test_braking_controller.py hold them to 1e-9.
+Two things the reference computes are skipped where they cannot change a decision: the inertia
+ratio where below_ratio proves it under MAX_INERTIA_RATIO, the latch and the ratio at the
+evaluations that do not read them.
 `covers` says which laws the kernels compute; any other runs in Python.
 """
 
