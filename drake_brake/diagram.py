@@ -643,13 +643,16 @@ def make_trigger(
     scenario: Scenario, clearance: Clearance, error, *, moving: MovingObstacles | None = None
 ) -> BrakingTrigger:
     """The scenario's BrakingTrigger: ε, the control period, the state error's margin, the
-    period as a deadline with predictor.deadline, and the moving obstacles' future."""
+    period as a deadline with predictor.deadline (what an overrun does: predictor.overrun), and
+    the moving obstacles' future."""
     return BrakingTrigger(
         clearance=clearance,
         threshold=scenario.threshold,
         period=scenario.control_period,
         state_error=error,
         deadline=scenario.control_period if scenario.predictor.deadline else None,
+        overrun=scenario.predictor.overrun,
+        max_held_ticks=scenario.predictor.max_held_ticks,
         future=future_clearance(scenario, clearance, moving),
         exact=scenario.predictor.exact_distance,
     )

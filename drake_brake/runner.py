@@ -62,6 +62,12 @@ class RunResult:
     # and the simulated time of the first (None without one).
     tick_overruns: int = 0
     first_overrun_time: float | None = None
+    # The trigger's deadline figures (BrakingTrigger.report): ticks that held the previous d̂
+    # (predictor.overrun: hold), whether the firing tick had missed the deadline, and the d̂ its
+    # own (unused) prediction gave, m (NaN: none).
+    held_ticks: int = 0
+    fired_on_overrun: bool = False
+    own_distance_at_fire: float = math.nan
     # {"predictor", "braking_controller"}: which path each ran, "compiled" or "python: why"
     # (scenario.compiled; kernel/).
     kernels: dict = dataclasses.field(default_factory=dict)
@@ -268,12 +274,24 @@ def collect(scenario: Scenario, h: Handles, context, *, wall_time: float) -> Run
         safety_failures=safety_failures(h),
         tick_overruns=h.trigger.overruns.count if h.trigger is not None else 0,
         first_overrun_time=h.trigger.overruns.first_time if h.trigger is not None else None,
+        **_deadline_report(h, context),
         kernels=_kernels(h),
     )
     result.separation = _separation(result, h)
     result.gravity_ratio = _gravity_ratio(h, q)
     result.summary = summarize(result)
     return result
+
+
+def _deadline_report(h: Handles, context) -> dict:
+    if h.trigger is None:
+        return {}
+    report = h.trigger.report(h.trigger.GetMyContextFromRoot(context))
+    return {
+        "held_ticks": report["held_ticks"],
+        "fired_on_overrun": report["fired_on_overrun"],
+        "own_distance_at_fire": report["own_distance_at_fire"],
+    }
 
 
 def _kernels(h: Handles) -> dict:
@@ -432,18 +450,34 @@ def _compute_summary(r: RunResult) -> dict:
         # controller these would have missed their deadline).
         "prediction_overruns": int(np.count_nonzero(compute > s.control_period)),
         "prediction_ticks": int(compute.size),
-        # Whether an overrun fired the trigger (predictor.deadline), rather than only being counted.
+        # Whether an overrun acts on the trigger (predictor.deadline), rather than only being
+        # counted, and how (predictor.overrun; None without the deadline).
         "deadline_enforced": s.predictor.deadline,
-        # Ticks whose prediction and d̂ together overran the period; with the deadline the first
-        # of them fires the trigger: then the stop is the overrun's, not the prediction's.
+        "overrun_mode": s.predictor.overrun if s.predictor.deadline else None,
+        # Ticks whose prediction and d̂ together overran the period.
         "tick_overruns": r.tick_overruns,
         "kernels": r.kernels,
-        "stopped_by_overrun": bool(
-            s.predictor.deadline
-            and r.trigger_time is not None
-            and r.first_overrun_time is not None
-            and abs(r.first_overrun_time - r.trigger_time) < 0.5 * s.control_period
+        **_overrun_stop(r),
+    }
+
+
+def _overrun_stop(r: RunResult) -> dict:
+    """With the deadline: the ticks that held the previous d̂, and whether the stop was an
+    overrun's (the firing tick had missed the deadline) and a false one (its own prediction,
+    computed but not used, gave d̂ > ε: on time, it would not have fired)."""
+    deadline = r.scenario.predictor.deadline
+    stopped = bool(deadline and r.trigger_time is not None and r.fired_on_overrun)
+    own = r.own_distance_at_fire if stopped else math.nan
+    return {
+        "held_ticks": r.held_ticks if deadline else 0,
+        "max_held_ticks": (
+            r.scenario.predictor.max_held_ticks
+            if deadline and r.scenario.predictor.overrun == "hold"
+            else None
         ),
+        "stopped_by_overrun": stopped,
+        "false_stop_by_overrun": bool(stopped and own > r.scenario.threshold),
+        "own_distance_at_trigger_m": _num(own),
     }
 
 
@@ -579,6 +613,27 @@ def _warnings(summary: dict) -> list[str]:
     return lines
 
 
+def _deadline_text(summary: dict) -> str:
+    if not summary.get("deadline_enforced"):
+        return ""
+    if summary.get("overrun_mode") == "hold":
+        text = (
+            f" (deadline enforced: an overrun holds the previous d̂, lowered, for at most "
+            f"{summary.get('max_held_ticks', 1)} tick(s), {summary.get('held_ticks', 0)} held"
+        )
+    else:
+        text = " (deadline enforced: an overrun fires the trigger"
+    if summary.get("stopped_by_overrun"):
+        own = summary.get("own_distance_at_trigger_m")
+        own_text = "—" if own is None else f"{own:.4f} m"
+        text += "; this stop was an overrun's, " + (
+            f"a false stop: its own d̂ {own_text} > ε"
+            if summary.get("false_stop_by_overrun")
+            else f"its own d̂ {own_text} would have fired too"
+        )
+    return text + ")"
+
+
 def format_summary(summary: dict) -> str:
     def f(key, unit="", fmt="{:.4f}"):
         value = summary.get(key)
@@ -601,13 +656,7 @@ def format_summary(summary: dict) -> str:
         f"{f('prediction_compute_ms_median', ' ms', '{:.3f}')} median, "
         f"{f('prediction_compute_ms_p99', ' ms', '{:.3f}')} p99, "
         f"{summary['prediction_overruns']} of {summary['prediction_ticks']} ticks over the period"
-        f" ({summary['tick_overruns']} with d̂)"
-        + (
-            " (deadline enforced: an overrun fires the trigger"
-            + ("; this stop was an overrun's)" if summary.get("stopped_by_overrun") else ")")
-            if summary.get("deadline_enforced")
-            else ""
-        ),
+        f" ({summary['tick_overruns']} with d̂)" + _deadline_text(summary),
     ]
     kernels = summary.get("kernels")
     if kernels:

@@ -37,12 +37,16 @@ from drake_brake.prediction import PREDICTOR_CLASSES
 from drake_brake.robot import DEFAULT_MODEL, resolve_model_path
 from drake_brake.scene import Scene, resolve_directives
 from drake_brake.scene.future import MODES as MOVING_MODES
+from drake_brake.systems.trigger import OVERRUN_MODES
 
 DIAGRAMS_DIR = Path(__file__).resolve().parents[1] / "diagrams"
 MAX_LATENCY_TICKS = 100
 # Control ticks a run may last: every tick is logged (~0.7 KB in memory, 0.23 KB in
 # trajectory.npz), so 1e6 ticks (1000 s at 1 kHz) cost ~0.7 GB.
 MAX_TICKS = 1_000_000
+# Consecutive ticks a held d̂ may stand for (predictor.max_held_ticks): each lowers it again
+# by a first-order bound, which holds the better the shorter the run of them.
+MAX_HELD_TICKS = 10
 MIN_SIMULATOR_STEP = 1e-6  # s, simulator.max_step_size: a thousand steps per 1 ms tick
 
 
@@ -84,6 +88,11 @@ class PredictorConfig:
     # period fires the trigger, as a real-time controller that missed its deadline would have no
     # fresh prediction; false: simulated time waits for the computation (the default).
     deadline: bool = False
+    # With the deadline, what a tick whose prediction overran does: brake (fire, fail-safe) or
+    # hold (the previous tick's d̂, lowered by how far the start state moved: systems/trigger.py).
+    overrun: str = "brake"
+    # hold: at most this many consecutive ticks hold, ≥ 1; the next overrun fires.
+    max_held_ticks: int = 1
     # true: go on predicting after the trigger fired (d̂ logged while braking, a diagnostic of
     # the prediction's consistency); false: stop, as on the robot, and hold the prediction the
     # trigger fired on (the default: a third of a braked run's ticks spared).
@@ -343,6 +352,7 @@ class Scenario:
             "last hours)",
             self.predictor.step,
         )
+        self._validate_overrun()
         self.braking.validate()
         resolve_model_path(self.robot.model)
         if self.truth.model:
@@ -360,6 +370,18 @@ class Scenario:
         self._validate_hold()
         self._validate_imperfections()
         return self
+
+    def _validate_overrun(self) -> None:
+        p = self.predictor
+        if p.overrun not in OVERRUN_MODES:
+            raise DrakeBrakeError(
+                f"predictor.overrun: unknown '{p.overrun}'; allowed: {', '.join(OVERRUN_MODES)}"
+            )
+        if not (isinstance(p.max_held_ticks, int) and 1 <= p.max_held_ticks <= MAX_HELD_TICKS):
+            raise DrakeBrakeError(
+                f"predictor.max_held_ticks must be an integer in [1, {MAX_HELD_TICKS}], got "
+                f"{p.max_held_ticks}"
+            )
 
     def _validate_imperfections(self) -> None:
         _validate_payload(self.truth.payload)

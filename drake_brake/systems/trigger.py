@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import time
+from typing import NamedTuple
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -16,10 +17,31 @@ from drake_brake.scene.future import FutureClearance
 from drake_brake.systems.failsafe import SAFETY_ERRORS, FailureLog
 from drake_brake.systems.predictor import NO_PREDICTION, PredictionResult
 
-# Discrete state layout.
+# Discrete state layout: the outputs, then what the next tick needs of this one (a held d̂
+# starts from this tick's) and what the summary reads (held ticks, the firing tick's overrun).
 FIRED, TIME_FIRED, PREDICTED_DISTANCE = 0, 1, 2
+HELD_RUN, HELD_TOTAL, FIRED_ON_OVERRUN, OWN_AT_FIRE, STOP_TIME, START = 3, 4, 5, 6, 7, 8
+# What a tick whose prediction missed the deadline does: fire (the default), or keep the
+# previous tick's d̂ lowered by how far the start state moved (BrakingTrigger, Deadline).
+OVERRUN_MODES = ("brake", "hold")
+# Safety factor on the first-order bound of a held d̂'s lowering (hold_lowering); measured
+# conservative with 1 along sphere_real (tests/test_trigger_hold.py), see HOLD_FACTOR's use.
+HOLD_FACTOR = 2.0
 # σ of the state estimate's error the noise margin covers (state_error).
 MARGIN_SIGMAS = 3.0
+
+
+class _Own(NamedTuple):
+    """A tick's own prediction, as the trigger checked it (BrakingTrigger._own)."""
+
+    d: float  # m, its d̂; NaN when it cannot be computed
+    late: bool  # it missed the deadline (its d̂ is not used)
+    holdable: bool  # late by a measured overrun (a held d̂ may stand in for it)
+    start: np.ndarray | None  # [q0; v0], the state it started from (None: no prediction)
+    stop_time: float  # s
+
+
+_NONE = _Own(math.nan, False, False, None, math.nan)
 
 
 def _check_state_error(state_error, n: int):
@@ -40,6 +62,33 @@ def _check_state_error(state_error, n: int):
 def _check_threshold(threshold) -> None:
     if not (isinstance(threshold, int | float) and math.isfinite(threshold) and threshold >= 0):
         raise DrakeBrakeError(f"trigger: threshold must be a finite number >= 0 m, got {threshold}")
+
+
+def hold_lowering(lever_arms, previous_start, start, stop_time: float) -> float:
+    """m: how far the braking path from `start` = [q; v] may lie from the one from
+    `previous_start` (first order, as the noise margin: δq moves it by δq, δq̇ by δq̇·t_stop),
+    through the lever arms, times HOLD_FACTOR; NaN propagates (then the held tick fires)."""
+    n = len(lever_arms)
+    delta = np.abs(np.asarray(start, dtype=float) - np.asarray(previous_start, dtype=float))
+    joint = delta[:n] + delta[n:] * stop_time
+    return HOLD_FACTOR * float(np.dot(lever_arms, joint))
+
+
+def _check_deadline(deadline: float | None) -> float | None:
+    if deadline is not None and not (math.isfinite(deadline) and deadline > 0):
+        raise DrakeBrakeError(f"trigger: deadline must be > 0 s, got {deadline}")
+    return None if deadline is None else float(deadline)
+
+
+def _check_overrun(overrun: str, max_held_ticks: int) -> None:
+    if overrun not in OVERRUN_MODES:
+        raise DrakeBrakeError(
+            f"trigger: overrun must be one of {', '.join(OVERRUN_MODES)}, got {overrun!r}"
+        )
+    if not (isinstance(max_held_ticks, int) and max_held_ticks >= 1):
+        raise DrakeBrakeError(
+            f"trigger: max_held_ticks must be an integer ≥ 1, got {max_held_ticks}"
+        )
 
 
 def _prediction_age(max_prediction_age: float | None, period: float) -> float:
@@ -95,16 +144,22 @@ class BrakingTrigger(LeafSystem):
     3σ of that displacement for independent joint errors (the filter's are). Measured on
     sphere with sphere_real's noise: without it the arm ended 2.1 mm inside ε.
 
-    Deadline (``deadline`` s, the control period in the diagram with predictor.deadline): a tick
-    whose prediction (PredictionResult.compute_time) and distance check together took longer
-    than that, in wall-clock time, has no d̂ (NaN) and fires, as on a real-time controller the
-    result would not be there in time. Without it, simulated time waits for the computation.
-    Either way the ticks longer than the period are counted (``overruns``, for the summary).
-
-    Discrete state [fired (0/1), time_fired (s, NaN until fired), predicted_distance (m)],
-    updated at initialization and every ``period`` s; the outputs are this state. Once fired it
-    stays fired (the latch) and time_fired keeps the first firing time; predicted_distance keeps
-    being updated, for the plots.
+    Deadline (``deadline`` s, the control period in the diagram with predictor.deadline): a
+    tick's prediction is there only once the time it took has elapsed; one whose prediction
+    (PredictionResult.compute_time) and distance check together took longer than the deadline,
+    in wall-clock time, is late, and its own d̂ is never used, at its tick or later (the next
+    tick has its own prediction). What a late tick does (``overrun``): ``brake`` has no d̂ (NaN)
+    and fires, as on a real-time controller the result would not be there in time; ``hold``
+    keeps the previous tick's d̂ lowered by hold_lowering(previous start state, this one's, the
+    previous stop time): the braking path from this tick's start state lies within that of the
+    previous one's path, to first order (the noise margin's argument), times HOLD_FACTOR. At
+    most ``max_held_ticks`` consecutive ticks hold (each lowered again from the one before); a
+    late tick beyond them, one with no previous d̂ (NaN: the first, or after a failure), or one
+    whose own check failed fires. The start state is the late prediction's first row, the state
+    it was asked about (on the robot, the estimator's output, there without the prediction).
+    Without a deadline, simulated time waits for the computation. Either way the ticks longer
+    than the period are counted (``overruns``, for the summary); report() gives the held ticks
+    and whether the firing tick was late, with its own d̂ (was the stop a false one).
 
     Fails safe: a missing prediction (None, no input, the predictor raised or returned non-finite
     numbers), a stale one (made more than ``max_prediction_age`` before this update, by default
@@ -132,10 +187,14 @@ class BrakingTrigger(LeafSystem):
         max_prediction_age: float | None = None,
         state_error=None,
         deadline: float | None = None,
+        overrun: str = "brake",
+        max_held_ticks: int = 1,
         future: FutureClearance | None = None,
         exact: bool = False,
     ):
         super().__init__()
+        _check_overrun(overrun, max_held_ticks)
+        self.overrun, self.max_held_ticks = overrun, max_held_ticks
         # True: d̂ is the exact bound at every tick (every row measured that can change it), for
         # logs that study the prediction; False: only the rows that decide (bound()).
         self.exact = bool(exact)
@@ -154,13 +213,13 @@ class BrakingTrigger(LeafSystem):
         # prediction of the same tick counts (inf: accept any, for a test holding one input).
         self.max_prediction_age = _prediction_age(max_prediction_age, self.period)
         self._state_error = _check_state_error(state_error, len(clearance.lever_arms))
-        if deadline is not None and not (math.isfinite(deadline) and deadline > 0):
-            raise DrakeBrakeError(f"trigger: deadline must be > 0 s, got {deadline}")
-        self.deadline = None if deadline is None else float(deadline)
+        self.deadline = _check_deadline(deadline)
         self._prediction = self.DeclareAbstractInputPort(
             "prediction", AbstractValue.Make(NO_PREDICTION)
         )
-        self._xd = self.DeclareDiscreteState(np.array([0.0, math.nan, math.nan]))
+        initial = np.full(START + 2 * len(clearance.lever_arms), math.nan)
+        initial[[FIRED, HELD_RUN, HELD_TOTAL, FIRED_ON_OVERRUN]] = 0.0
+        self._xd = self.DeclareDiscreteState(initial)
         for name, index in (
             ("predicted_distance", PREDICTED_DISTANCE),
             ("fired", FIRED),
@@ -180,27 +239,35 @@ class BrakingTrigger(LeafSystem):
         self.DeclareInitializationDiscreteUpdateEvent(update=self._update)
 
     def predicted_distance(self, context) -> float:
-        """d̂ for the input in ``context`` (m); NaN when it cannot be computed. Never raises."""
+        """d̂ of this tick's own prediction in ``context`` (m); NaN when it cannot be computed
+        or missed the deadline (what ``brake`` does; ``hold`` is the update's). Never raises."""
+        own = self._own(context)
+        return math.nan if own.late else own.d
+
+    def _own(self, context) -> _Own:
+        """This tick's own prediction: its d̂ (NaN when it cannot be computed), whether it
+        missed the deadline, and its start state and stop time. Never raises."""
         try:
             result = self._prediction.Eval(context)
             if not isinstance(result, PredictionResult) or result.prediction is None:
-                return math.nan
+                return _NONE
             prediction = result.prediction
             # Only a prediction of this very tick, that comes to rest, may keep the arm going.
             stale = context.get_time() - result.time > self.max_prediction_age
             if stale or not math.isfinite(prediction.stop_time) or len(prediction.q) == 0:
-                return math.nan
+                return _NONE
             start = time.perf_counter()
             d = self.bound(prediction, now=result.time)
             spent = result.compute_time + (time.perf_counter() - start)
             if spent > self.period:  # NaN: no prediction made this tick (held after the latch)
                 self.overruns.record(context.get_time(), f"the tick took {1e3 * spent:.3f} ms")
-            if self.deadline is not None and not spent <= self.deadline:
-                return math.nan
-            return d
+            late = self.deadline is not None and not spent <= self.deadline
+            x0 = np.concatenate([prediction.q[0], prediction.v[0]])
+            # Only a measured overrun may hold: NaN (none made this tick) has nothing to hold.
+            return _Own(d, late, late and math.isfinite(spent), x0, float(prediction.stop_time))
         except SAFETY_ERRORS as e:  # whatever went wrong, the answer is "brake"
             self.failures.record(context.get_time(), e)
-            return math.nan
+            return _NONE
 
     def bound(self, prediction, *, now: float) -> float:
         """d̂ of a prediction made at `now`, m: the motion bound less the noise margin. Rows are
@@ -229,13 +296,42 @@ class BrakingTrigger(LeafSystem):
         joint = sigma_q + sigma_v * stop_time
         return MARGIN_SIGMAS * float(np.linalg.norm(self.clearance.lever_arms * joint))
 
+    def _held(self, old: np.ndarray, own: _Own) -> tuple[float, int, float]:
+        """(d̂, consecutive held ticks, stop time) of a late tick: NaN (fire) with ``brake``,
+        beyond max_held_ticks, or when its own check failed (NaN anywhere fires); else the
+        previous d̂ lowered by how far the start state moved (hold_lowering)."""
+        if self.overrun != "hold" or not own.holdable or old[HELD_RUN] >= self.max_held_ticks:
+            return math.nan, 0, own.stop_time
+        stop_time = float(old[STOP_TIME])  # the previous prediction's: this one is not there
+        lowering = hold_lowering(self.clearance.lever_arms, old[START:], own.start, stop_time)
+        d = float(old[PREDICTED_DISTANCE]) - lowering if own.d == own.d else math.nan
+        return d, int(old[HELD_RUN]) + 1, stop_time
+
     def _update(self, context, discrete_state) -> EventStatus:
         old = context.get_discrete_state(self._xd).get_value()
-        d = self.predicted_distance(context)
+        own = self._own(context)
+        d, held_run, stop_time = self._held(old, own) if own.late else (own.d, 0, own.stop_time)
         fire = not d > self.threshold  # NaN fires
-        fired = old[FIRED] > 0.5
-        time_fired = old[TIME_FIRED] if fired else (context.get_time() if fire else math.nan)
-        discrete_state.get_mutable_vector(self._xd).SetFromVector(
-            [1.0 if (fired or fire) else 0.0, time_fired, d]
-        )
+        new = np.array(old)
+        if not old[FIRED] > 0.5 and fire:  # the firing tick: when, and was it late
+            new[TIME_FIRED] = context.get_time()
+            new[FIRED_ON_OVERRUN] = 1.0 if own.late else 0.0
+            new[OWN_AT_FIRE] = own.d
+        new[FIRED] = 1.0 if (old[FIRED] > 0.5 or fire) else 0.0
+        new[PREDICTED_DISTANCE] = d
+        new[HELD_RUN] = held_run
+        new[HELD_TOTAL] += 1.0 if held_run else 0.0
+        new[STOP_TIME] = stop_time
+        new[START:] = own.start if own.start is not None else math.nan
+        discrete_state.get_mutable_vector(self._xd).SetFromVector(new)
         return EventStatus.Succeeded()
+
+    def report(self, context) -> dict:
+        """The deadline's figures in ``context`` (for the summary): held ticks, whether the
+        firing tick was late (False before firing) and its own d̂ (m, NaN when none)."""
+        x = context.get_discrete_state(self._xd).get_value()
+        return {
+            "held_ticks": int(x[HELD_TOTAL]),
+            "fired_on_overrun": bool(x[FIRED_ON_OVERRUN] > 0.5),
+            "own_distance_at_fire": float(x[OWN_AT_FIRE]),
+        }
