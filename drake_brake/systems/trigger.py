@@ -24,8 +24,12 @@ HELD_RUN, HELD_TOTAL, FIRED_ON_OVERRUN, OWN_AT_FIRE, STOP_TIME, START = 3, 4, 5,
 # What a tick whose prediction missed the deadline does: fire (the default), or keep the
 # previous tick's d̂ lowered by how far the start state moved (BrakingTrigger, Deadline).
 OVERRUN_MODES = ("brake", "hold")
-# Safety factor on the first-order bound of a held d̂'s lowering (hold_lowering); measured
-# conservative with 1 along sphere_real (tests/test_trigger_hold.py), see HOLD_FACTOR's use.
+# Safety factor on the first-order bound of a held d̂'s lowering (hold_lowering). Measured
+# (tests/test_trigger_hold.py, every pair of consecutive ticks before the trigger): without
+# noise (sphere, sphere_fast, plane) the bound holds as it is (at most 0.90 of it used); on
+# sphere_real it fails at 4 of 1886 ticks, by up to 1.67×, where the stop time jumps (the arm
+# near rest, setting off or reversing: 8 → 20 ms), and with it the noise margin (∝ t_stop) and
+# the rows' spacing, which the first-order path argument does not see.
 HOLD_FACTOR = 2.0
 # σ of the state estimate's error the noise margin covers (state_error).
 MARGIN_SIGMAS = 3.0
@@ -151,12 +155,15 @@ class BrakingTrigger(LeafSystem):
     tick has its own prediction). What a late tick does (``overrun``): ``brake`` has no d̂ (NaN)
     and fires, as on a real-time controller the result would not be there in time; ``hold``
     keeps the previous tick's d̂ lowered by hold_lowering(previous start state, this one's, the
-    previous stop time): the braking path from this tick's start state lies within that of the
-    previous one's path, to first order (the noise margin's argument), times HOLD_FACTOR. At
+    previous stop time): the braking path from this tick's start state lies within that
+    distance of the previous one's, to first order (the noise margin's argument; HOLD_FACTOR
+    covers what the first order misses). At
     most ``max_held_ticks`` consecutive ticks hold (each lowered again from the one before); a
     late tick beyond them, one with no previous d̂ (NaN: the first, or after a failure), or one
-    whose own check failed fires. The start state is the late prediction's first row, the state
-    it was asked about (on the robot, the estimator's output, there without the prediction).
+    whose own check failed fires. With moving obstacles (``future``) each held tick is lowered
+    by their fastest speed bound × the period too: they moved on meanwhile. The start state is
+    the late prediction's first row, the state it was asked about (on the robot, the
+    estimator's output, there without the prediction).
     Without a deadline, simulated time waits for the computation. Either way the ticks longer
     than the period are counted (``overruns``, for the summary); report() gives the held ticks
     and whether the firing tick was late, with its own d̂ (was the stop a false one).
@@ -304,6 +311,8 @@ class BrakingTrigger(LeafSystem):
             return math.nan, 0, own.stop_time
         stop_time = float(old[STOP_TIME])  # the previous prediction's: this one is not there
         lowering = hold_lowering(self.clearance.lever_arms, old[START:], own.start, stop_time)
+        if self.future is not None:  # and the obstacles moved a period on, at most this far
+            lowering += self.future.v_max * self.period
         d = float(old[PREDICTED_DISTANCE]) - lowering if own.d == own.d else math.nan
         return d, int(old[HELD_RUN]) + 1, stop_time
 
