@@ -16,7 +16,7 @@ from drake_brake.prediction.base import Prediction, Predictor
 from drake_brake.robot import DEFAULT_MODEL
 from drake_brake.scene import Clearance, Sphere, add_world
 from drake_brake.systems.predictor import BrakingTrajectoryPredictor, PredictionResult
-from drake_brake.systems.trigger import BrakingTrigger
+from drake_brake.systems.trigger import HOLD_FACTOR, BrakingTrigger, hold_lowering
 
 PERIOD = 0.001
 THRESHOLD = 0.05
@@ -345,3 +345,90 @@ def test_a_missed_deadline_fires(clearance):
         assert dut.overruns.first_time == (0.0 if prediction is slow else None)
     with pytest.raises(DrakeBrakeError, match="deadline must be > 0 s"):
         BrakingTrigger(clearance=clearance, threshold=THRESHOLD, period=PERIOD, deadline=0.0)
+
+
+def _late(res, compute_time=0.005):
+    return dataclasses.replace(res, compute_time=compute_time)
+
+
+# FAR set off: joint 2 moved by 2 mrad and turning at 0.1 rad/s (the next tick's start state).
+MOVED_Q = [q + tilted(0.002) for q in FAR]
+MOVED_V = np.tile(tilted(0.1), (len(FAR), 1))
+
+
+def _ticks(clearance, inputs, **kwargs):
+    """The trigger's (fired, d̂) after each of `inputs`, one a tick from t = 0 (the first at
+    initialization), with the deadline at the period."""
+    dut, context, simulator = make(clearance, prediction=inputs[0], deadline=PERIOD, **kwargs)
+    seen = [outputs(dut, context)]
+    for k, res in enumerate(inputs[1:]):
+        dut.GetInputPort("prediction").FixValue(context, res)
+        simulator.AdvanceTo((k + 0.5) * PERIOD)  # the periodic update at k periods
+        seen.append(outputs(dut, context))
+    return dut, context, [(fired, d) for fired, _, d in seen]
+
+
+def test_a_late_tick_holds_the_previous_distance_lowered(clearance):
+    """overrun: hold: a late tick keeps the previous d̂ lowered by hold_lowering, and never uses
+    its own (NEAR's would fire: it is not there in time); the next late one, past
+    max_held_ticks, fires."""
+    fast, moved = result(FAR), result(MOVED_Q, MOVED_V)
+    d0 = bound(clearance, fast, above=THRESHOLD)
+    start = np.concatenate([MOVED_Q[0], MOVED_V[0]])
+    lowering = hold_lowering(clearance.lever_arms, np.zeros(14), start, fast.prediction.stop_time)
+    assert lowering == pytest.approx(
+        HOLD_FACTOR * clearance.lever_arms[1] * (0.002 + 0.1 * fast.prediction.stop_time)
+    )
+    near = result([q + tilted(0.002) for q in NEAR], MOVED_V)
+    for late, own_clears in ((moved, True), (near, False)):
+        dut, context, seen = _ticks(clearance, [fast, _late(late), _late(late)], **HOLD)
+        assert seen[0] == (0.0, pytest.approx(d0, abs=1e-12))
+        assert seen[1] == (0.0, pytest.approx(d0 - lowering, abs=1e-12))
+        assert seen[2][0] == 1.0 and math.isnan(seen[2][1])  # two in a row: fires
+        report = dut.report(context)
+        assert report["held_ticks"] == 1 and report["fired_on_overrun"]
+        # Its own d̂, computed but unused: whether the stop was a false one.
+        own = bound(clearance, late, above=THRESHOLD)
+        assert report["own_distance_at_fire"] == pytest.approx(own, abs=1e-12)
+        assert (own > THRESHOLD) == own_clears
+    # Two may hold with max_held_ticks 2, the second lowered again from the first (no move).
+    inputs = [fast, _late(moved), _late(moved)]
+    _, _, seen = _ticks(clearance, inputs, max_held_ticks=2, **HOLD)
+    assert seen[2] == (0.0, pytest.approx(d0 - lowering, abs=1e-12))
+
+
+def test_brake_fires_at_a_late_tick_and_hold_when_it_cannot_hold(clearance):
+    """overrun: brake (the default) fires at the first late tick. hold fires too where it has
+    nothing to hold: no previous d̂ (a late first tick), a compute time not measured (no
+    prediction made this tick), a lowered d̂ ≤ ε."""
+    fast, moved = result(FAR), result(MOVED_Q, MOVED_V)
+    for inputs, kwargs, fired in (
+        ([fast, _late(moved)], {}, [0.0, 1.0]),
+        ([fast, _late(moved)], HOLD, [0.0, 0.0]),
+        ([_late(fast), _late(moved)], HOLD, [1.0, 1.0]),
+        ([fast, _late(moved, math.nan)], HOLD, [0.0, 1.0]),
+    ):
+        dut, context, seen = _ticks(clearance, inputs, **kwargs)
+        assert [f for f, _ in seen] == fired
+        assert dut.report(context)["fired_on_overrun"] == (fired[-1] == 1.0)
+    # ε between the lowered d̂ and the late tick's own: a held stop, and a false one.
+    d0 = bound(clearance, fast, above=THRESHOLD)
+    start = np.concatenate([MOVED_Q[0], MOVED_V[0]])
+    lowering = hold_lowering(clearance.lever_arms, np.zeros(14), start, fast.prediction.stop_time)
+    threshold = d0 - 0.5 * lowering
+    dut, context, seen = _ticks(clearance, [fast, _late(moved)], threshold=threshold, **HOLD)
+    assert seen[1] == (1.0, pytest.approx(d0 - lowering, abs=1e-12))
+    report = dut.report(context)
+    assert report["fired_on_overrun"] and report["own_distance_at_fire"] > threshold
+
+
+HOLD = {"overrun": "hold"}
+
+
+def test_bad_overrun_arguments(clearance):
+    for kwargs, match in (
+        ({"overrun": "wait"}, "trigger: overrun must be one of brake, hold, got 'wait'"),
+        ({"max_held_ticks": 0}, "trigger: max_held_ticks must be an integer ≥ 1, got 0"),
+    ):
+        with pytest.raises(DrakeBrakeError, match=match):
+            BrakingTrigger(clearance=clearance, threshold=THRESHOLD, period=PERIOD, **kwargs)
