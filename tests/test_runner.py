@@ -426,6 +426,58 @@ def test_with_a_deadline_an_overrunning_prediction_brakes_at_once():
         assert summary["tick_overruns"] == summary["prediction_ticks"]
         # With the deadline the stop is the overrun's; without, nothing fired.
         assert summary["stopped_by_overrun"] is deadline
+        assert summary["false_stop_by_overrun"] is deadline  # the arm at rest, far from ε
+        assert summary["held_ticks"] == 0
+
+
+class _SlowAt(Predictor):
+    """The constant-inertia prediction (fast: ~0.1 ms a tick), 3 ms late at the calls `late`
+    (call 0 is at initialization, call k ≥ 1 at the tick (k − 1) ms)."""
+
+    name = "slow_at_stub"
+    supports = frozenset(Propagation)
+
+    def __init__(self, *, robot, law, late):
+        super().__init__(robot=robot, law=law)
+        self.inner = make_predictor("constant_inertia", robot=robot, law=law)
+        self.late, self.calls = frozenset(late), 0
+
+    def predict(self, q, v):
+        if self.calls in self.late:
+            time.sleep(0.003)
+        self.calls += 1
+        return self.inner.predict(q, v)
+
+
+def _late_run(late, overrun="hold", max_held=1):
+    override = (
+        f"{{predictor: {{deadline: true, overrun: {overrun}, max_held_ticks: {max_held}}}, "
+        "duration: 0.03}"
+    )
+    return run(
+        load_scenario("sphere", override=override),
+        predictor_factory=lambda robot, law: _SlowAt(robot=robot, law=law, late=late),
+    ).summary
+
+
+def test_with_hold_one_overrun_holds_and_two_in_a_row_brake():
+    """predictor.overrun: hold: one late tick keeps the previous d̂ (lowered: far above ε at
+    rest), the second in a row fires, a false stop (its own d̂ far above ε); max_held_ticks 2
+    lets two hold. brake fires at the first. (≥: the machine may add an overrun of its own.)"""
+    one = _late_run({10})
+    assert one["trigger_time_s"] is None and one["held_ticks"] >= 1
+    assert one["tick_overruns"] >= 1 and not one["stopped_by_overrun"]
+    two = _late_run({10, 11})
+    assert two["trigger_time_s"] == pytest.approx(0.010) and two["held_ticks"] >= 1
+    assert two["stopped_by_overrun"] and two["false_stop_by_overrun"]
+    assert two["own_distance_at_trigger_m"] > two["threshold_m"]
+    text = format_summary(two)
+    assert "an overrun holds the previous d̂, lowered, for at most 1 tick(s)" in text
+    assert "this stop was an overrun's, a false stop: its own d̂" in text
+    assert _late_run({10, 11}, max_held=2)["trigger_time_s"] is None
+    brake = _late_run({10}, overrun="brake")
+    assert brake["trigger_time_s"] == pytest.approx(0.009) and brake["false_stop_by_overrun"]
+    assert "an overrun fires the trigger; this stop was an overrun's" in format_summary(brake)
 
 
 def test_a_braking_limit_below_gravity_is_warned(sphere):

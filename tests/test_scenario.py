@@ -146,6 +146,19 @@ def test_round_trip_through_yaml():
         ("predictor: {step: 0}", r"predictor\.step must be ≥ 0\.0001 s"),
         ("control_period: 0", r"control_period must be in \[0\.0001, 0\.1\] s"),
         ("predictor: {deadline: maybe}", r"predictor\.deadline: must be true or false"),
+        (
+            "predictor: {overrun: wait}",
+            r"predictor\.overrun: unknown 'wait'; allowed: brake, hold",
+        ),
+        (
+            "predictor: {max_held_ticks: 0}",
+            r"predictor\.max_held_ticks must be an integer in \[1, 10\], got 0",
+        ),
+        (
+            "predictor: {max_held_ticks: 11}",
+            r"predictor\.max_held_ticks must be an integer in \[1, 10\], got 11",
+        ),
+        ("predictor: {max_held_ticks: 1.5}", r"predictor\.max_held_ticks: must be an integer"),
         ("predictor: {after_trigger: 1}", r"predictor\.after_trigger: must be true or false"),
         ("predictor: {exact_distance: x}", r"predictor\.exact_distance: must be true or false"),
         ("duration: -1", r"duration must be > 0 s"),
