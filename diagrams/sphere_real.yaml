@@ -27,6 +27,12 @@ braking:
 predictor:
   name: varying_inertia
   step: 0.01  # s
+  # As on the robot: a tick whose prediction and distance check overran the 1 ms period has no
+  # fresh d̂; it holds the previous one, lowered by how far the start state moved, for at most
+  # one tick (the next overrun in a row fires). Tests comparing exact figures turn it off.
+  deadline: true
+  overrun: hold
+  max_held_ticks: 1
 threshold: 0.05  # m
 control_period: 0.001  # s
 duration: 4.0  # s

@@ -385,9 +385,12 @@ def test_the_filter_is_on_exactly_when_noise_is_declared():
 
 @pytest.fixture(scope="module")
 def real_runs():
-    """sphere_real with its observer, and with the observer off (the raw noisy measurement)."""
-    return run(load_scenario("sphere_real")), run(
-        load_scenario("sphere_real", override="sensing: {filter: {enabled: false}}")
+    """sphere_real with its observer, and with the observer off (the raw noisy measurement).
+    The deadline off: these compare the two runs' figures, which a wall-clock deadline would
+    make depend on the machine's load (a held or fail-safe tick where one run overran)."""
+    off = "predictor: {deadline: false}"
+    return run(load_scenario("sphere_real", override=off)), run(
+        load_scenario("sphere_real", override=f"{{{off}, sensing: {{filter: {{enabled: false}}}}}}")
     )
 
 
