@@ -29,10 +29,12 @@ predictor:
   step: 0.01  # s
   # As on the robot: a tick whose prediction and distance check overran the 1 ms period has no
   # fresh d̂; it holds the previous one, lowered by how far the start state moved, for at most
-  # one tick (the next overrun in a row fires). Tests comparing exact figures turn it off.
+  # three ticks in a row (the next overrun fires). Three: on a loaded 2-CPU machine overruns
+  # came in bursts of 2-3 ticks, and one held tick stopped the run at 0.16 s and 1.18 s (README,
+  # Deadline). Tests comparing exact figures turn the deadline off.
   deadline: true
   overrun: hold
-  max_held_ticks: 1
+  max_held_ticks: 3
 threshold: 0.05  # m
 control_period: 0.001  # s
 duration: 4.0  # s

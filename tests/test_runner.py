@@ -432,7 +432,8 @@ def test_with_a_deadline_an_overrunning_prediction_brakes_at_once():
 
 class _SlowAt(Predictor):
     """The constant-inertia prediction (fast: ~0.1 ms a tick), 3 ms late at the calls `late`
-    (call 0 is at initialization, call k ≥ 1 at the tick (k − 1) ms)."""
+    (call 0 is the run's warm-up, before it; call 1 at initialization, call k ≥ 2 at the tick
+    (k − 2) ms)."""
 
     name = "slow_at_stub"
     supports = frozenset(Propagation)
@@ -464,18 +465,18 @@ def test_with_hold_one_overrun_holds_and_two_in_a_row_brake():
     """predictor.overrun: hold: one late tick keeps the previous d̂ (lowered: far above ε at
     rest), the second in a row fires, a false stop (its own d̂ far above ε); max_held_ticks 2
     lets two hold. brake fires at the first. (≥: the machine may add an overrun of its own.)"""
-    one = _late_run({10})
+    one = _late_run({11})
     assert one["trigger_time_s"] is None and one["held_ticks"] >= 1
     assert one["tick_overruns"] >= 1 and not one["stopped_by_overrun"]
-    two = _late_run({10, 11})
+    two = _late_run({11, 12})
     assert two["trigger_time_s"] == pytest.approx(0.010) and two["held_ticks"] >= 1
     assert two["stopped_by_overrun"] and two["false_stop_by_overrun"]
     assert two["own_distance_at_trigger_m"] > two["threshold_m"]
     text = format_summary(two)
     assert "an overrun holds the previous d̂, lowered, for at most 1 tick(s)" in text
     assert "this stop was an overrun's, a false stop: its own d̂" in text
-    assert _late_run({10, 11}, max_held=2)["trigger_time_s"] is None
-    brake = _late_run({10}, overrun="brake")
+    assert _late_run({11, 12}, max_held=2)["trigger_time_s"] is None
+    brake = _late_run({11}, overrun="brake")
     assert brake["trigger_time_s"] == pytest.approx(0.009) and brake["false_stop_by_overrun"]
     assert "an overrun fires the trigger; this stop was an overrun's" in format_summary(brake)
 

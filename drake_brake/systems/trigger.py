@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 import time
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -16,6 +16,9 @@ from drake_brake.scene import Clearance
 from drake_brake.scene.future import FutureClearance
 from drake_brake.systems.failsafe import SAFETY_ERRORS, FailureLog
 from drake_brake.systems.predictor import NO_PREDICTION, PredictionResult
+
+if TYPE_CHECKING:
+    from drake_brake.prediction.base import Prediction
 
 # Discrete state layout: the outputs, then what the next tick needs of this one (a held d̂
 # starts from this tick's) and what the summary reads (held ticks, the firing tick's overrun).
@@ -309,6 +312,8 @@ class BrakingTrigger(LeafSystem):
         previous d̂ lowered by how far the start state moved (hold_lowering)."""
         if self.overrun != "hold" or not own.holdable or old[HELD_RUN] >= self.max_held_ticks:
             return math.nan, 0, own.stop_time
+        if not math.isfinite(old[PREDICTED_DISTANCE]):  # nothing to hold (the first tick)
+            return math.nan, 0, own.stop_time
         stop_time = float(old[STOP_TIME])  # the previous prediction's: this one is not there
         lowering = hold_lowering(self.clearance.lever_arms, old[START:], own.start, stop_time)
         if self.future is not None:  # and the obstacles moved a period on, at most this far
@@ -334,6 +339,12 @@ class BrakingTrigger(LeafSystem):
         new[START:] = own.start if own.start is not None else math.nan
         discrete_state.get_mutable_vector(self._xd).SetFromVector(new)
         return EventStatus.Succeeded()
+
+    def warm_up(self, prediction: Prediction) -> None:
+        """Bounds `prediction` once, outside any Context, so that the first tick's deadline
+        does not pay the distance query's one-time costs (measured: 4.6 ms on a first call
+        against 0.3 ms after; on the robot this happens before the arm is enabled)."""
+        self.bound(prediction, now=0.0)
 
     def report(self, context) -> dict:
         """The deadline's figures in ``context`` (for the summary): held ticks, whether the
