@@ -430,10 +430,15 @@ def test_with_a_deadline_an_overrunning_prediction_brakes_at_once():
         assert summary["held_ticks"] == 0
 
 
+# A 10 ms period (the hold's gain within 0.5 / period): a tick of the fast prediction below
+# (~0.3 ms with its d̂) then overruns by itself only if the machine stalls the run for 10 ms.
+SLOW_PERIOD = "control_period: 0.01, hold: {frequency: 50.0}"
+
+
 class _SlowAt(Predictor):
-    """The constant-inertia prediction (fast: ~0.1 ms a tick), 3 ms late at the calls `late`
-    (call 0 is the run's warm-up, before it; call 1 at initialization, call k ≥ 2 at the tick
-    (k − 2) ms)."""
+    """The constant-inertia prediction (fast: ~0.1 ms), 30 ms late at the calls `late` (call 0
+    is the run's warm-up, before it; call 1 at initialization, call k ≥ 2 at the tick
+    (k − 2) × 10 ms)."""
 
     name = "slow_at_stub"
     supports = frozenset(Propagation)
@@ -445,7 +450,7 @@ class _SlowAt(Predictor):
 
     def predict(self, q, v):
         if self.calls in self.late:
-            time.sleep(0.003)
+            time.sleep(0.03)
         self.calls += 1
         return self.inner.predict(q, v)
 
@@ -453,7 +458,7 @@ class _SlowAt(Predictor):
 def _late_run(late, overrun="hold", max_held=1):
     override = (
         f"{{predictor: {{deadline: true, overrun: {overrun}, max_held_ticks: {max_held}}}, "
-        "duration: 0.03}"
+        f"duration: 0.3, {SLOW_PERIOD}}}"
     )
     return run(
         load_scenario("sphere", override=override),
@@ -464,12 +469,12 @@ def _late_run(late, overrun="hold", max_held=1):
 def test_with_hold_one_overrun_holds_and_two_in_a_row_brake():
     """predictor.overrun: hold: one late tick keeps the previous d̂ (lowered: far above ε at
     rest), the second in a row fires, a false stop (its own d̂ far above ε); max_held_ticks 2
-    lets two hold. brake fires at the first. (≥: the machine may add an overrun of its own.)"""
+    lets two hold. brake fires at the first."""
     one = _late_run({11})
-    assert one["trigger_time_s"] is None and one["held_ticks"] >= 1
-    assert one["tick_overruns"] >= 1 and not one["stopped_by_overrun"]
+    assert one["trigger_time_s"] is None and one["held_ticks"] == 1
+    assert one["tick_overruns"] == 1 and not one["stopped_by_overrun"]
     two = _late_run({11, 12})
-    assert two["trigger_time_s"] == pytest.approx(0.010) and two["held_ticks"] >= 1
+    assert two["trigger_time_s"] == pytest.approx(0.10) and two["held_ticks"] == 1
     assert two["stopped_by_overrun"] and two["false_stop_by_overrun"]
     assert two["own_distance_at_trigger_m"] > two["threshold_m"]
     text = format_summary(two)
@@ -477,7 +482,7 @@ def test_with_hold_one_overrun_holds_and_two_in_a_row_brake():
     assert "this stop was an overrun's, a false stop: its own d̂" in text
     assert _late_run({11, 12}, max_held=2)["trigger_time_s"] is None
     brake = _late_run({11}, overrun="brake")
-    assert brake["trigger_time_s"] == pytest.approx(0.009) and brake["false_stop_by_overrun"]
+    assert brake["trigger_time_s"] == pytest.approx(0.09) and brake["false_stop_by_overrun"]
     assert "an overrun fires the trigger; this stop was an overrun's" in format_summary(brake)
 
 
