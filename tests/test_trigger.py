@@ -70,11 +70,16 @@ FAR = [UPRIGHT, tilted(-0.1), tilted(-0.2)]  # tilting away from the sphere
 NEAR = [UPRIGHT, tilted(0.3 * TILT), tilted(TILT)]  # ends inside the sphere
 
 
-def make(clearance, threshold=THRESHOLD, prediction=None, **kwargs):
+# A period for the deadline's tests: a fast tick (0.1 ms of d̂) overruns it only if the machine
+# stalls the test for 50 ms (at 1 ms a loaded machine, or a cold first distance query, does).
+DEADLINE = 0.05
+
+
+def make(clearance, threshold=THRESHOLD, prediction=None, period=PERIOD, **kwargs):
     # These tests hold one prediction as the input for many ticks: accept it at any age (the
     # default refuses a stale one, see test_stale_prediction_fires).
     kwargs.setdefault("max_prediction_age", math.inf)
-    dut = BrakingTrigger(clearance=clearance, threshold=threshold, period=PERIOD, **kwargs)
+    dut = BrakingTrigger(clearance=clearance, threshold=threshold, period=period, **kwargs)
     context = dut.CreateDefaultContext()
     if prediction is not None:
         dut.GetInputPort("prediction").FixValue(context, prediction)
@@ -327,15 +332,15 @@ def test_bad_state_error(clearance):
 def test_a_missed_deadline_fires(clearance):
     """With a deadline, a tick whose prediction took longer (its compute_time) fires, whatever d̂;
     within it, or without a deadline, d̂ decides."""
-    slow = dataclasses.replace(result(FAR), compute_time=0.005)
+    slow = dataclasses.replace(result(FAR), compute_time=2 * DEADLINE)
     fast = dataclasses.replace(result(FAR), compute_time=1e-5)
     for prediction, deadline, fires in (
-        (slow, PERIOD, 1.0),
-        (fast, PERIOD, 0.0),
+        (slow, DEADLINE, 1.0),
+        (fast, DEADLINE, 0.0),
         (slow, None, 0.0),
-        (dataclasses.replace(result(FAR), compute_time=math.nan), PERIOD, 1.0),
+        (dataclasses.replace(result(FAR), compute_time=math.nan), DEADLINE, 1.0),
     ):
-        dut, context, _ = make(clearance, prediction=prediction, deadline=deadline)
+        dut, context, _ = make(clearance, prediction=prediction, period=DEADLINE, deadline=deadline)
         fired, _, d = outputs(dut, context)
         assert fired == fires and math.isnan(d) == (fires == 1.0)
         # Overruns are counted whether or not a deadline enforces them; an unmeasured compute
@@ -347,7 +352,7 @@ def test_a_missed_deadline_fires(clearance):
         BrakingTrigger(clearance=clearance, threshold=THRESHOLD, period=PERIOD, deadline=0.0)
 
 
-def _late(res, compute_time=0.005):
+def _late(res, compute_time=2 * DEADLINE):
     return dataclasses.replace(res, compute_time=compute_time)
 
 
@@ -358,12 +363,14 @@ MOVED_V = np.tile(tilted(0.1), (len(FAR), 1))
 
 def _ticks(clearance, inputs, **kwargs):
     """The trigger's (fired, d̂) after each of `inputs`, one a tick from t = 0 (the first at
-    initialization), with the deadline at the period."""
-    dut, context, simulator = make(clearance, prediction=inputs[0], deadline=PERIOD, **kwargs)
+    initialization), with the deadline at the period, DEADLINE."""
+    dut, context, simulator = make(
+        clearance, prediction=inputs[0], period=DEADLINE, deadline=DEADLINE, **kwargs
+    )
     seen = [outputs(dut, context)]
     for k, res in enumerate(inputs[1:]):
         dut.GetInputPort("prediction").FixValue(context, res)
-        simulator.AdvanceTo((k + 0.5) * PERIOD)  # the periodic update at k periods
+        simulator.AdvanceTo((k + 0.5) * DEADLINE)  # the periodic update at k periods
         seen.append(outputs(dut, context))
     return dut, context, [(fired, d) for fired, _, d in seen]
 

@@ -2,6 +2,7 @@
 claims more clearance than the same tick's own prediction would have given, on the states real
 runs predict from (the estimator's, noise and latency compensation included)."""
 
+import functools
 import math
 
 import numpy as np
@@ -14,6 +15,7 @@ from drake_brake.systems import trigger as trigger_module
 from drake_brake.systems.trigger import hold_lowering
 
 
+@functools.cache
 def _ticks(name: str):
     """The lever arms, and (start state, d̂, stop time) of every prediction the run of `name`
     made until the trigger fired, d̂ exact (every row measured: the fresh d̂ at its largest,
@@ -66,13 +68,11 @@ def test_a_held_distance_never_exceeds_the_fresh_one(ticks):
         assert _worst(arms, rows, held) <= 0.0, f"{name}, {held} held"
 
 
-def test_the_check_fails_without_the_factor_or_the_velocity_term(ticks, monkeypatch):
+def test_the_check_fails_without_the_factor_or_the_velocity_term(monkeypatch):
     """The test above can fail: on sphere_real the first-order bound alone (factor 1) claims
     more than the fresh d̂ where the stop time jumps (trigger.HOLD_FACTOR's comment), and so
     does the factor without the velocity term."""
-    name, arms, rows = ticks
-    if name != "sphere_real":
-        pytest.skip("measured on sphere_real")
+    arms, rows = _ticks("sphere_real")
     assert _worst(arms, rows, velocity=False) > 0.0
     monkeypatch.setattr(trigger_module, "HOLD_FACTOR", 1.0)
     assert _worst(arms, rows) > 0.0
