@@ -340,7 +340,11 @@ def test_a_missed_deadline_fires(clearance):
         (slow, None, 0.0),
         (dataclasses.replace(result(FAR), compute_time=math.nan), DEADLINE, 1.0),
     ):
-        dut, context, _ = make(clearance, prediction=prediction, period=DEADLINE, deadline=deadline)
+        dut, context, simulator = make(
+            clearance, prediction=prediction, period=DEADLINE, deadline=deadline
+        )
+        # (The first tick, at t = 0 after the initialization's, which has no deadline.)
+        simulator.AdvanceTo(0.5 * DEADLINE)
         fired, _, d = outputs(dut, context)
         assert fired == fires and math.isnan(d) == (fires == 1.0)
         # Overruns are counted whether or not a deadline enforces them; an unmeasured compute
@@ -406,18 +410,25 @@ def test_a_late_tick_holds_the_previous_distance_lowered(clearance):
 
 def test_brake_fires_at_a_late_tick_and_hold_when_it_cannot_hold(clearance):
     """overrun: brake (the default) fires at the first late tick. hold fires too where it has
-    nothing to hold: no previous d̂ (a late first tick), a compute time not measured (no
-    prediction made this tick), a lowered d̂ ≤ ε."""
+    nothing to hold: a compute time not measured (no prediction made this tick), no previous
+    d̂ (NaN, after a failure), a lowered d̂ ≤ ε. The initialization's update has no deadline
+    (the arm at rest waits for its first d̂)."""
     fast, moved = result(FAR), result(MOVED_Q, MOVED_V)
     for inputs, kwargs, fired in (
         ([fast, _late(moved)], {}, [0.0, 1.0]),
+        ([_late(fast), _late(moved)], {}, [0.0, 1.0]),
         ([fast, _late(moved)], HOLD, [0.0, 0.0]),
-        ([_late(fast), _late(moved)], HOLD, [1.0, 1.0]),
+        ([_late(fast), _late(moved)], HOLD, [0.0, 0.0]),
         ([fast, _late(moved, math.nan)], HOLD, [0.0, 1.0]),
     ):
         dut, context, seen = _ticks(clearance, inputs, **kwargs)
         assert [f for f, _ in seen] == fired
         assert dut.report(context)["fired_on_overrun"] == (fired[-1] == 1.0)
+    failed = PredictionResult(None, "the predictor raised")
+    dut, context, seen = _ticks(clearance, [fast, failed, _late(moved)], **HOLD)
+    assert seen[1][0] == 1.0 and math.isnan(seen[1][1]) and math.isnan(seen[2][1])
+    report = dut.report(context)
+    assert report["held_ticks"] == 0 and not report["fired_on_overrun"]
     # ε between the lowered d̂ and the late tick's own: a held stop, and a false one.
     d0 = bound(clearance, fast, above=THRESHOLD)
     start = np.concatenate([MOVED_Q[0], MOVED_V[0]])

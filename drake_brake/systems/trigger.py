@@ -160,16 +160,17 @@ class BrakingTrigger(LeafSystem):
     keeps the previous tick's d̂ lowered by hold_lowering(previous start state, this one's, the
     previous stop time): the braking path from this tick's start state lies within that
     distance of the previous one's, to first order (the noise margin's argument; HOLD_FACTOR
-    covers what the first order misses). At
-    most ``max_held_ticks`` consecutive ticks hold (each lowered again from the one before); a
-    late tick beyond them, one with no previous d̂ (NaN: the first, or after a failure), or one
-    whose own check failed fires. With moving obstacles (``future``) each held tick is lowered
-    by their fastest speed bound × the period too: they moved on meanwhile. The start state is
-    the late prediction's first row, the state it was asked about (on the robot, the
-    estimator's output, there without the prediction).
-    Without a deadline, simulated time waits for the computation. Either way the ticks longer
-    than the period are counted (``overruns``, for the summary); report() gives the held ticks
-    and whether the firing tick was late, with its own d̂ (was the stop a false one).
+    covers what the first order misses). At most ``max_held_ticks`` consecutive ticks hold
+    (each lowered again from the one before); a late tick beyond them, one with no previous d̂
+    (NaN: after a failure), or one whose own check failed fires. With moving obstacles
+    (``future``) each held tick is lowered by their fastest speed bound × the period too: they
+    moved on meanwhile. The start state is the late prediction's first row, the state it was
+    asked about (on the robot, the estimator's output, there without the prediction). The
+    update at initialization has no deadline: the arm, at rest and not yet commanded, waits for
+    its first d̂, as the robot would be enabled only once there is one. Without a deadline,
+    simulated time waits for the computation. Either way the ticks longer than the period are
+    counted (``overruns``, for the summary); report() gives the held ticks and whether the
+    firing tick was late, with its own d̂ (was the stop a false one).
 
     Fails safe: a missing prediction (None, no input, the predictor raised or returned non-finite
     numbers), a stale one (made more than ``max_prediction_age`` before this update, by default
@@ -246,7 +247,11 @@ class BrakingTrigger(LeafSystem):
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=self.period, offset_sec=0.0, update=self._update
         )
-        self.DeclareInitializationDiscreteUpdateEvent(update=self._update)
+        # At initialization the arm is at rest and not yet commanded: on the robot it is enabled
+        # once there is a d̂, however long that took; the deadline applies from the first tick.
+        self.DeclareInitializationDiscreteUpdateEvent(
+            update=lambda context, state: self._update(context, state, deadline=False)
+        )
 
     def predicted_distance(self, context) -> float:
         """d̂ of this tick's own prediction in ``context`` (m); NaN when it cannot be computed
@@ -254,7 +259,7 @@ class BrakingTrigger(LeafSystem):
         own = self._own(context)
         return math.nan if own.late else own.d
 
-    def _own(self, context) -> _Own:
+    def _own(self, context, deadline: bool = True) -> _Own:
         """This tick's own prediction: its d̂ (NaN when it cannot be computed), whether it
         missed the deadline, and its start state and stop time. Never raises."""
         try:
@@ -271,7 +276,7 @@ class BrakingTrigger(LeafSystem):
             spent = result.compute_time + (time.perf_counter() - start)
             if spent > self.period:  # NaN: no prediction made this tick (held after the latch)
                 self.overruns.record(context.get_time(), f"the tick took {1e3 * spent:.3f} ms")
-            late = self.deadline is not None and not spent <= self.deadline
+            late = deadline and self.deadline is not None and not spent <= self.deadline
             x0 = np.concatenate([prediction.q[0], prediction.v[0]])
             # Only a measured overrun may hold: NaN (none made this tick) has nothing to hold.
             return _Own(d, late, late and math.isfinite(spent), x0, float(prediction.stop_time))
@@ -321,9 +326,9 @@ class BrakingTrigger(LeafSystem):
         d = float(old[PREDICTED_DISTANCE]) - lowering if own.d == own.d else math.nan
         return d, int(old[HELD_RUN]) + 1, stop_time
 
-    def _update(self, context, discrete_state) -> EventStatus:
+    def _update(self, context, discrete_state, deadline: bool = True) -> EventStatus:
         old = context.get_discrete_state(self._xd).get_value()
-        own = self._own(context)
+        own = self._own(context, deadline)
         d, held_run, stop_time = self._held(old, own) if own.late else (own.d, 0, own.stop_time)
         fire = not d > self.threshold  # NaN fires
         new = np.array(old)
