@@ -228,7 +228,18 @@ class BrakingTrigger(LeafSystem):
         self._prediction = self.DeclareAbstractInputPort(
             "prediction", AbstractValue.Make(NO_PREDICTION)
         )
-        initial = np.full(START + 2 * len(clearance.lever_arms), math.nan)
+        self._declare_state_and_outputs(len(clearance.lever_arms))
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            period_sec=self.period, offset_sec=0.0, update=self._update
+        )
+        # At initialization the arm is at rest and not yet commanded: on the robot it is enabled
+        # once there is a d̂, however long that took; the deadline applies from the first tick.
+        self.DeclareInitializationDiscreteUpdateEvent(
+            update=lambda context, state: self._update(context, state, deadline=False)
+        )
+
+    def _declare_state_and_outputs(self, n: int) -> None:
+        initial = np.full(START + 2 * n, math.nan)
         initial[[FIRED, HELD_RUN, HELD_TOTAL, FIRED_ON_OVERRUN]] = 0.0
         self._xd = self.DeclareDiscreteState(initial)
         for name, index in (
@@ -244,14 +255,6 @@ class BrakingTrigger(LeafSystem):
                 ),
                 prerequisites_of_calc={self.xd_ticket()},
             )
-        self.DeclarePeriodicDiscreteUpdateEvent(
-            period_sec=self.period, offset_sec=0.0, update=self._update
-        )
-        # At initialization the arm is at rest and not yet commanded: on the robot it is enabled
-        # once there is a d̂, however long that took; the deadline applies from the first tick.
-        self.DeclareInitializationDiscreteUpdateEvent(
-            update=lambda context, state: self._update(context, state, deadline=False)
-        )
 
     def predicted_distance(self, context) -> float:
         """d̂ of this tick's own prediction in ``context`` (m); NaN when it cannot be computed
