@@ -430,60 +430,73 @@ def test_with_a_deadline_an_overrunning_prediction_brakes_at_once():
         assert summary["held_ticks"] == 0
 
 
-# A 10 ms period (the hold's gain within 0.5 / period): a tick of the fast prediction below
-# (~0.3 ms with its d̂) then overruns by itself only if the machine stalls the run for 10 ms.
-SLOW_PERIOD = "control_period: 0.01, hold: {frequency: 50.0}"
+class _Clock:
+    """time.perf_counter for a run whose overruns are planted: it stands still but where
+    _SlowAt moves it, so that only the planted ticks overrun, whatever the machine's load (a
+    loaded one has stalled a real-clock test's fast ticks by 10 ms)."""
+
+    def __init__(self):
+        self.now = 0.0
+
+    def __call__(self) -> float:
+        return self.now
 
 
 class _SlowAt(Predictor):
-    """The constant-inertia prediction (fast: ~0.1 ms), 30 ms late at the calls `late` (call 0
-    is the run's warm-up, before it; call 1 at initialization, call k ≥ 2 at the tick
-    (k − 2) × 10 ms)."""
+    """The constant-inertia prediction, 3 ms late on `clock` at the calls `late` (call 0 is
+    the run's warm-up, before it; call 1 at initialization, call k ≥ 2 at the tick
+    (k − 2) ms)."""
 
     name = "slow_at_stub"
     supports = frozenset(Propagation)
 
-    def __init__(self, *, robot, law, late):
+    def __init__(self, *, robot, law, late, clock):
         super().__init__(robot=robot, law=law)
         self.inner = make_predictor("constant_inertia", robot=robot, law=law)
-        self.late, self.calls = frozenset(late), 0
+        self.late, self.calls, self.clock = frozenset(late), 0, clock
 
     def predict(self, q, v):
         if self.calls in self.late:
-            time.sleep(0.03)
+            self.clock.now += 0.003
         self.calls += 1
         return self.inner.predict(q, v)
 
 
-def _late_run(late, overrun="hold", max_held=1):
+def _late_run(monkeypatch, late, overrun="hold", max_held=1):
+    clock = _Clock()
     override = (
         f"{{predictor: {{deadline: true, overrun: {overrun}, max_held_ticks: {max_held}}}, "
-        f"duration: 0.3, {SLOW_PERIOD}}}"
+        "duration: 0.03}"
     )
-    return run(
-        load_scenario("sphere", override=override),
-        predictor_factory=lambda robot, law: _SlowAt(robot=robot, law=law, late=late),
-    ).summary
+    with monkeypatch.context() as patch:
+        patch.setattr(time, "perf_counter", clock)
+        return run(
+            load_scenario("sphere", override=override),
+            predictor_factory=lambda robot, law: _SlowAt(
+                robot=robot, law=law, late=late, clock=clock
+            ),
+        ).summary
 
 
-def test_with_hold_one_overrun_holds_and_two_in_a_row_brake():
+def test_with_hold_one_overrun_holds_and_two_in_a_row_brake(monkeypatch):
     """predictor.overrun: hold: one late tick keeps the previous d̂ (lowered: far above ε at
     rest), the second in a row fires, a false stop (its own d̂ far above ε); max_held_ticks 2
     lets two hold. brake fires at the first."""
-    one = _late_run({11})
-    # (≥: a loaded machine has stalled a run for 10 ms, an overrun of its own, held too.)
-    assert one["trigger_time_s"] is None and one["held_ticks"] >= 1
-    assert one["tick_overruns"] >= 1 and not one["stopped_by_overrun"]
-    two = _late_run({11, 12})
-    assert two["trigger_time_s"] == pytest.approx(0.10) and two["held_ticks"] >= 1
+    one = _late_run(monkeypatch, {11})
+    assert one["trigger_time_s"] is None and one["held_ticks"] == 1
+    assert one["tick_overruns"] == 1 and not one["stopped_by_overrun"]
+    two = _late_run(monkeypatch, {11, 12})
+    assert two["trigger_time_s"] == pytest.approx(0.010) and two["held_ticks"] == 1
     assert two["stopped_by_overrun"] and two["false_stop_by_overrun"]
     assert two["own_distance_at_trigger_m"] > two["threshold_m"]
     text = format_summary(two)
-    assert "an overrun holds the previous d̂, lowered, for at most 1 tick(s)" in text
+    assert "an overrun holds the previous d̂, lowered, for at most 1 tick(s), 1 held" in text
     assert "this stop was an overrun's, a false stop: its own d̂" in text
-    assert _late_run({11, 12}, max_held=2)["trigger_time_s"] is None
-    brake = _late_run({11}, overrun="brake")
-    assert brake["trigger_time_s"] == pytest.approx(0.09) and brake["false_stop_by_overrun"]
+    held_two = _late_run(monkeypatch, {11, 12}, max_held=2)
+    assert held_two["trigger_time_s"] is None and held_two["held_ticks"] == 2
+    brake = _late_run(monkeypatch, {11}, overrun="brake")
+    assert brake["trigger_time_s"] == pytest.approx(0.009) and brake["false_stop_by_overrun"]
+    assert brake["held_ticks"] == 0
     assert "an overrun fires the trigger; this stop was an overrun's" in format_summary(brake)
 
 
