@@ -102,7 +102,7 @@ def test_ports(clearance):
     assert names == ["predicted_distance", "fired", "time_fired"]
     assert all(dut.get_output_port(i).size() == 1 for i in range(3))
     np.testing.assert_array_equal(
-        dut.CreateDefaultContext().get_discrete_state_vector().value()[[0]], [0.0]
+        dut.CreateDefaultContext().get_discrete_state(0).value()[[0]], [0.0]
     )
 
 
@@ -367,7 +367,9 @@ MOVED_V = np.tile(tilted(0.1), (len(FAR), 1))
 
 def _ticks(clearance, inputs, **kwargs):
     """The trigger's (fired, d̂) after each of `inputs`, one a tick from t = 0 (the first at
-    initialization), with the deadline at the period, DEADLINE."""
+    initialization), with the deadline at the period, DEADLINE; d̂ exact (every row measured:
+    above ε + margin the anchors' bound depends on what earlier ticks measured)."""
+    kwargs.setdefault("exact", True)
     dut, context, simulator = make(
         clearance, prediction=inputs[0], period=DEADLINE, deadline=DEADLINE, **kwargs
     )
@@ -384,7 +386,7 @@ def test_a_late_tick_holds_the_previous_distance_lowered(clearance):
     its own (NEAR's would fire: it is not there in time); the next late one, past
     max_held_ticks, fires."""
     fast, moved = result(FAR), result(MOVED_Q, MOVED_V)
-    d0 = bound(clearance, fast, above=THRESHOLD)
+    d0 = bound(clearance, fast)
     start = np.concatenate([MOVED_Q[0], MOVED_V[0]])
     lowering = hold_lowering(clearance.lever_arms, np.zeros(14), start, fast.prediction.stop_time)
     assert lowering == pytest.approx(
@@ -399,7 +401,7 @@ def test_a_late_tick_holds_the_previous_distance_lowered(clearance):
         report = dut.report(context)
         assert report["held_ticks"] == 1 and report["fired_on_overrun"]
         # Its own d̂, computed but unused: whether the stop was a false one.
-        own = bound(clearance, late, above=THRESHOLD)
+        own = bound(clearance, late)
         assert report["own_distance_at_fire"] == pytest.approx(own, abs=1e-12)
         assert (own > THRESHOLD) == own_clears
     # Two may hold with max_held_ticks 2, the second lowered again from the first (no move).
@@ -430,7 +432,7 @@ def test_brake_fires_at_a_late_tick_and_hold_when_it_cannot_hold(clearance):
     report = dut.report(context)
     assert report["held_ticks"] == 0 and not report["fired_on_overrun"]
     # ε between the lowered d̂ and the late tick's own: a held stop, and a false one.
-    d0 = bound(clearance, fast, above=THRESHOLD)
+    d0 = bound(clearance, fast)
     start = np.concatenate([MOVED_Q[0], MOVED_V[0]])
     lowering = hold_lowering(clearance.lever_arms, np.zeros(14), start, fast.prediction.stop_time)
     threshold = d0 - 0.5 * lowering

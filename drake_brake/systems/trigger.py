@@ -13,6 +13,7 @@ from pydrake.systems.framework import EventStatus, LeafSystem
 from drake_brake.checks import check_control_period
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.scene import Clearance
+from drake_brake.scene.anchors import Anchors
 from drake_brake.scene.future import FutureClearance
 from drake_brake.systems.failsafe import SAFETY_ERRORS, FailureLog
 from drake_brake.systems.predictor import NO_PREDICTION, PredictionResult
@@ -172,6 +173,18 @@ class BrakingTrigger(LeafSystem):
     counted (``overruns``, for the summary); report() gives the held ticks and whether the
     firing tick was late, with its own d̂ (was the stop a false one).
 
+    Anchors (fixed obstacles, without ``exact``): the configurations measured at earlier ticks
+    are discrete state too (scene/anchors.py), and spare the rows they bound above ε + margin:
+    a prediction is mostly the tick before's moved by one period, so near ε only the rows that
+    may reach it are measured (sphere: 57 configurations measured in a run instead of 749; the
+    decisions, and d̂ wherever it is ≤ ε + margin, unchanged).
+
+    Discrete state [fired (0/1), time_fired (s, NaN until fired), predicted_distance (m), then
+    what a held tick needs of the tick before and the summary's figures: see the layout at the
+    top of the module], updated at initialization and every ``period`` s; the outputs are its
+    first three. Once fired it stays fired (the latch) and time_fired keeps the first firing
+    time; predicted_distance keeps being updated, for the plots.
+
     Fails safe: a missing prediction (None, no input, the predictor raised or returned non-finite
     numbers), a stale one (made more than ``max_prediction_age`` before this update, by default
     half a period: only the prediction of the same tick), one that does not come to rest
@@ -229,6 +242,11 @@ class BrakingTrigger(LeafSystem):
             "prediction", AbstractValue.Make(NO_PREDICTION)
         )
         self._declare_state_and_outputs(len(clearance.lever_arms))
+        # Configurations measured at earlier ticks (scene/anchors.py): fixed obstacles only, and
+        # only where d̂ needs to be a bound, not the exact one.
+        self._anchors = None
+        if future is None and not self.exact:
+            self._anchors = self.DeclareDiscreteState(Anchors.empty(len(clearance.lever_arms)))
         self.DeclarePeriodicDiscreteUpdateEvent(
             period_sec=self.period, offset_sec=0.0, update=self._update
         )
@@ -256,13 +274,20 @@ class BrakingTrigger(LeafSystem):
                 prerequisites_of_calc={self.xd_ticket()},
             )
 
-    def predicted_distance(self, context) -> float:
+    def empty_anchors(self) -> Anchors | None:
+        """An empty ring of the anchors this trigger keeps; None if it keeps none."""
+        if self._anchors is None:
+            return None
+        return Anchors(self.clearance.lever_arms, Anchors.empty(len(self.clearance.lever_arms)))
+
+    def predicted_distance(self, context, anchors: Anchors | None = None) -> float:
         """d̂ of this tick's own prediction in ``context`` (m); NaN when it cannot be computed
-        or missed the deadline (what ``brake`` does; ``hold`` is the update's). Never raises."""
-        own = self._own(context)
+        or missed the deadline (what ``brake`` does; ``hold`` is the update's). Never raises.
+        `anchors`: configurations measured before (bound()), updated with this tick's."""
+        own = self._own(context, anchors)
         return math.nan if own.late else own.d
 
-    def _own(self, context, deadline: bool = True) -> _Own:
+    def _own(self, context, anchors: Anchors | None = None, deadline: bool = True) -> _Own:
         """This tick's own prediction: its d̂ (NaN when it cannot be computed), whether it
         missed the deadline, and its start state and stop time. Never raises."""
         try:
@@ -275,7 +300,7 @@ class BrakingTrigger(LeafSystem):
             if stale or not math.isfinite(prediction.stop_time) or len(prediction.q) == 0:
                 return _NONE
             start = time.perf_counter()
-            d = self.bound(prediction, now=result.time)
+            d = self.bound(prediction, now=result.time, anchors=anchors)
             spent = result.compute_time + (time.perf_counter() - start)
             if spent > self.period:  # NaN: no prediction made this tick (held after the latch)
                 self.overruns.record(context.get_time(), f"the tick took {1e3 * spent:.3f} ms")
@@ -287,12 +312,13 @@ class BrakingTrigger(LeafSystem):
             self.failures.record(context.get_time(), e)
             return _NONE
 
-    def bound(self, prediction, *, now: float) -> float:
+    def bound(self, prediction, *, now: float, anchors: Anchors | None = None) -> float:
         """d̂ of a prediction made at `now`, m: the motion bound less the noise margin. Rows are
         measured only where d̂ could reach ε (min_over_motion's `above`; all of them with
         `exact`): d̂ is exact when ≤ ε, and a lower bound above ε otherwise, so the decision is
         the one every row measured would give. Obstacles that move: each row against where
-        they will be (scene/future.py)."""
+        they will be (scene/future.py). `anchors` (fixed obstacles): the configurations
+        measured at earlier ticks bound rows too, and this tick's measured rows are added."""
         margin = self.noise_margin(prediction.stop_time)
         above = None if self.exact else self.threshold + margin
         if self.future is not None:
@@ -301,7 +327,7 @@ class BrakingTrigger(LeafSystem):
             )
             return float(d) - margin  # NaN propagates
         d, _ = self.clearance.min_over_motion(
-            prediction.q, prediction.v, prediction.t, prediction.breaks, above=above
+            prediction.q, prediction.v, prediction.t, prediction.breaks, above, anchors
         )
         return float(d) - margin  # NaN propagates
 
@@ -331,7 +357,14 @@ class BrakingTrigger(LeafSystem):
 
     def _update(self, context, discrete_state, deadline: bool = True) -> EventStatus:
         old = context.get_discrete_state(self._xd).get_value()
-        own = self._own(context, deadline)
+        anchors = None
+        if self._anchors is not None:
+            state = context.get_discrete_state(self._anchors).get_value()
+            anchors = Anchors(self.clearance.lever_arms, state)
+        own = self._own(context, anchors, deadline)
+        # A late tick's measurements are not there in time either: its anchors are not kept.
+        if anchors is not None and anchors.changed and not own.late:
+            discrete_state.get_mutable_vector(self._anchors).SetFromVector(anchors.vector())
         d, held_run, stop_time = self._held(old, own) if own.late else (own.d, 0, own.stop_time)
         fire = not d > self.threshold  # NaN fires
         new = np.array(old)
