@@ -452,3 +452,20 @@ def test_bad_overrun_arguments(clearance):
     ):
         with pytest.raises(DrakeBrakeError, match=match):
             BrakingTrigger(clearance=clearance, threshold=THRESHOLD, period=PERIOD, **kwargs)
+
+
+def test_with_hold_d_hat_is_exact_up_to_a_headroom(clearance):
+    """hold: d̂ is made exact up to ε + margin + 2 × max_held_ticks × the last lowering (a d̂
+    known only to clear ε + margin would fire at the first late tick); none otherwise."""
+    old = np.full(8 + 14, math.nan)
+    old[8:] = 0.0
+    start = np.concatenate([MOVED_Q[0], MOVED_V[0]])
+    lowering = hold_lowering(clearance.lever_arms, old[8:], start, 0.02)
+    for kwargs, headroom in (
+        ({"deadline": DEADLINE, "overrun": "hold", "max_held_ticks": 3}, 6.0 * lowering),
+        ({"deadline": DEADLINE}, 0.0),
+        ({"overrun": "hold"}, 0.0),
+    ):
+        dut = BrakingTrigger(clearance=clearance, threshold=THRESHOLD, period=PERIOD, **kwargs)
+        assert dut._headroom(old, start, 0.02) == pytest.approx(headroom)
+        assert dut._headroom(np.full(22, math.nan), start, 0.02) == 0.0

@@ -287,9 +287,12 @@ class BrakingTrigger(LeafSystem):
         own = self._own(context, anchors)
         return math.nan if own.late else own.d
 
-    def _own(self, context, anchors: Anchors | None = None, deadline: bool = True) -> _Own:
+    def _own(
+        self, context, anchors: Anchors | None = None, deadline: bool = True, old=None
+    ) -> _Own:
         """This tick's own prediction: its d̂ (NaN when it cannot be computed), whether it
-        missed the deadline, and its start state and stop time. Never raises."""
+        missed the deadline, and its start state and stop time; `old`, the state before this
+        update, sets the headroom a held d̂ needs (_headroom). Never raises."""
         try:
             result = self._prediction.Eval(context)
             if not isinstance(result, PredictionResult) or result.prediction is None:
@@ -300,27 +303,42 @@ class BrakingTrigger(LeafSystem):
             if stale or not math.isfinite(prediction.stop_time) or len(prediction.q) == 0:
                 return _NONE
             start = time.perf_counter()
-            d = self.bound(prediction, now=result.time, anchors=anchors)
+            x0 = np.concatenate([prediction.q[0], prediction.v[0]])
+            headroom = self._headroom(old, x0, prediction.stop_time)
+            d = self.bound(prediction, now=result.time, anchors=anchors, headroom=headroom)
             spent = result.compute_time + (time.perf_counter() - start)
             if spent > self.period:  # NaN: no prediction made this tick (held after the latch)
                 self.overruns.record(context.get_time(), f"the tick took {1e3 * spent:.3f} ms")
             late = deadline and self.deadline is not None and not spent <= self.deadline
-            x0 = np.concatenate([prediction.q[0], prediction.v[0]])
             # Only a measured overrun may hold: NaN (none made this tick) has nothing to hold.
             return _Own(d, late, late and math.isfinite(spent), x0, float(prediction.stop_time))
         except SAFETY_ERRORS as e:  # whatever went wrong, the answer is "brake"
             self.failures.record(context.get_time(), e)
             return _NONE
 
-    def bound(self, prediction, *, now: float, anchors: Anchors | None = None) -> float:
+    def _headroom(self, old, start: np.ndarray, stop_time: float) -> float:
+        """m above ε + margin up to which this tick's d̂ is made exact, with overrun: hold: a
+        d̂ known only to clear ε + margin (the rows it spares) would fire as soon as a late tick
+        lowered it (measured: sphere_real stopped at d̂ 0.14–0.18 m, two to five ticks held).
+        Twice the lowering from the tick before, for each tick that may hold: the next ones'
+        are alike. It changes which rows are measured, never a decision (d̂ ≤ ε stays exact)."""
+        if self.overrun != "hold" or self.deadline is None or old is None:
+            return 0.0
+        lowering = hold_lowering(self.clearance.lever_arms, old[START:], start, stop_time)
+        return 2.0 * self.max_held_ticks * lowering if math.isfinite(lowering) else 0.0
+
+    def bound(
+        self, prediction, *, now: float, anchors: Anchors | None = None, headroom: float = 0.0
+    ) -> float:
         """d̂ of a prediction made at `now`, m: the motion bound less the noise margin. Rows are
         measured only where d̂ could reach ε (min_over_motion's `above`; all of them with
         `exact`): d̂ is exact when ≤ ε, and a lower bound above ε otherwise, so the decision is
         the one every row measured would give. Obstacles that move: each row against where
         they will be (scene/future.py). `anchors` (fixed obstacles): the configurations
-        measured at earlier ticks bound rows too, and this tick's measured rows are added."""
+        measured at earlier ticks bound rows too, and this tick's measured rows are added.
+        `headroom` m: exact up to ε + margin + headroom instead (_headroom)."""
         margin = self.noise_margin(prediction.stop_time)
-        above = None if self.exact else self.threshold + margin
+        above = None if self.exact else self.threshold + margin + headroom
         if self.future is not None:
             d, _ = self.future.min_over_motion(
                 prediction.q, prediction.v, prediction.t, prediction.breaks, now=now, above=above
@@ -361,7 +379,7 @@ class BrakingTrigger(LeafSystem):
         if self._anchors is not None:
             state = context.get_discrete_state(self._anchors).get_value()
             anchors = Anchors(self.clearance.lever_arms, state)
-        own = self._own(context, anchors, deadline)
+        own = self._own(context, anchors, deadline, old)
         # A late tick's measurements are not there in time either: its anchors are not kept.
         if anchors is not None and anchors.changed and not own.late:
             discrete_state.get_mutable_vector(self._anchors).SetFromVector(anchors.vector())
