@@ -16,7 +16,7 @@ from drake_brake.prediction.base import Prediction, Predictor
 from drake_brake.robot import DEFAULT_MODEL
 from drake_brake.scene import Clearance, Sphere, add_world
 from drake_brake.systems.predictor import BrakingTrajectoryPredictor, PredictionResult
-from drake_brake.systems.trigger import BrakingTrigger
+from drake_brake.systems.trigger import HOLD_FACTOR, BrakingTrigger, hold_lowering
 
 PERIOD = 0.001
 THRESHOLD = 0.05
@@ -70,11 +70,16 @@ FAR = [UPRIGHT, tilted(-0.1), tilted(-0.2)]  # tilting away from the sphere
 NEAR = [UPRIGHT, tilted(0.3 * TILT), tilted(TILT)]  # ends inside the sphere
 
 
-def make(clearance, threshold=THRESHOLD, prediction=None, **kwargs):
+# A period for the deadline's tests: a fast tick (0.1 ms of d̂) overruns it only if the machine
+# stalls the test for 50 ms (at 1 ms a loaded machine, or a cold first distance query, does).
+DEADLINE = 0.05
+
+
+def make(clearance, threshold=THRESHOLD, prediction=None, period=PERIOD, **kwargs):
     # These tests hold one prediction as the input for many ticks: accept it at any age (the
     # default refuses a stale one, see test_stale_prediction_fires).
     kwargs.setdefault("max_prediction_age", math.inf)
-    dut = BrakingTrigger(clearance=clearance, threshold=threshold, period=PERIOD, **kwargs)
+    dut = BrakingTrigger(clearance=clearance, threshold=threshold, period=period, **kwargs)
     context = dut.CreateDefaultContext()
     if prediction is not None:
         dut.GetInputPort("prediction").FixValue(context, prediction)
@@ -327,15 +332,19 @@ def test_bad_state_error(clearance):
 def test_a_missed_deadline_fires(clearance):
     """With a deadline, a tick whose prediction took longer (its compute_time) fires, whatever d̂;
     within it, or without a deadline, d̂ decides."""
-    slow = dataclasses.replace(result(FAR), compute_time=0.005)
+    slow = dataclasses.replace(result(FAR), compute_time=2 * DEADLINE)
     fast = dataclasses.replace(result(FAR), compute_time=1e-5)
     for prediction, deadline, fires in (
-        (slow, PERIOD, 1.0),
-        (fast, PERIOD, 0.0),
+        (slow, DEADLINE, 1.0),
+        (fast, DEADLINE, 0.0),
         (slow, None, 0.0),
-        (dataclasses.replace(result(FAR), compute_time=math.nan), PERIOD, 1.0),
+        (dataclasses.replace(result(FAR), compute_time=math.nan), DEADLINE, 1.0),
     ):
-        dut, context, _ = make(clearance, prediction=prediction, deadline=deadline)
+        dut, context, simulator = make(
+            clearance, prediction=prediction, period=DEADLINE, deadline=deadline
+        )
+        # (The first tick, at t = 0 after the initialization's, which has no deadline.)
+        simulator.AdvanceTo(0.5 * DEADLINE)
         fired, _, d = outputs(dut, context)
         assert fired == fires and math.isnan(d) == (fires == 1.0)
         # Overruns are counted whether or not a deadline enforces them; an unmeasured compute
@@ -345,3 +354,118 @@ def test_a_missed_deadline_fires(clearance):
         assert dut.overruns.first_time == (0.0 if prediction is slow else None)
     with pytest.raises(DrakeBrakeError, match="deadline must be > 0 s"):
         BrakingTrigger(clearance=clearance, threshold=THRESHOLD, period=PERIOD, deadline=0.0)
+
+
+def _late(res, compute_time=2 * DEADLINE):
+    return dataclasses.replace(res, compute_time=compute_time)
+
+
+# FAR set off: joint 2 moved by 2 mrad and turning at 0.1 rad/s (the next tick's start state).
+MOVED_Q = [q + tilted(0.002) for q in FAR]
+MOVED_V = np.tile(tilted(0.1), (len(FAR), 1))
+
+
+def _ticks(clearance, inputs, **kwargs):
+    """The trigger's (fired, d̂) after each of `inputs`, one a tick from t = 0 (the first at
+    initialization), with the deadline at the period, DEADLINE; d̂ exact (every row measured:
+    above ε + margin the anchors' bound depends on what earlier ticks measured)."""
+    kwargs.setdefault("exact", True)
+    dut, context, simulator = make(
+        clearance, prediction=inputs[0], period=DEADLINE, deadline=DEADLINE, **kwargs
+    )
+    seen = [outputs(dut, context)]
+    for k, res in enumerate(inputs[1:]):
+        dut.GetInputPort("prediction").FixValue(context, res)
+        simulator.AdvanceTo((k + 0.5) * DEADLINE)  # the periodic update at k periods
+        seen.append(outputs(dut, context))
+    return dut, context, [(fired, d) for fired, _, d in seen]
+
+
+def test_a_late_tick_holds_the_previous_distance_lowered(clearance):
+    """overrun: hold: a late tick keeps the previous d̂ lowered by hold_lowering, and never uses
+    its own (NEAR's would fire: it is not there in time); the next late one, past
+    max_held_ticks, fires."""
+    fast, moved = result(FAR), result(MOVED_Q, MOVED_V)
+    d0 = bound(clearance, fast)
+    start = np.concatenate([MOVED_Q[0], MOVED_V[0]])
+    lowering = hold_lowering(clearance.lever_arms, np.zeros(14), start, fast.prediction.stop_time)
+    assert lowering == pytest.approx(
+        HOLD_FACTOR * clearance.lever_arms[1] * (0.002 + 0.1 * fast.prediction.stop_time)
+    )
+    near = result([q + tilted(0.002) for q in NEAR], MOVED_V)
+    for late, own_clears in ((moved, True), (near, False)):
+        dut, context, seen = _ticks(clearance, [fast, _late(late), _late(late)], **HOLD)
+        assert seen[0] == (0.0, pytest.approx(d0, abs=1e-12))
+        assert seen[1] == (0.0, pytest.approx(d0 - lowering, abs=1e-12))
+        assert seen[2][0] == 1.0 and math.isnan(seen[2][1])  # two in a row: fires
+        report = dut.report(context)
+        assert report["held_ticks"] == 1 and report["fired_on_overrun"]
+        # Its own d̂, computed but unused: whether the stop was a false one.
+        own = bound(clearance, late)
+        assert report["own_distance_at_fire"] == pytest.approx(own, abs=1e-12)
+        assert (own > THRESHOLD) == own_clears
+    # Two may hold with max_held_ticks 2, the second lowered again from the first (no move).
+    inputs = [fast, _late(moved), _late(moved)]
+    _, _, seen = _ticks(clearance, inputs, max_held_ticks=2, **HOLD)
+    assert seen[2] == (0.0, pytest.approx(d0 - lowering, abs=1e-12))
+
+
+def test_brake_fires_at_a_late_tick_and_hold_when_it_cannot_hold(clearance):
+    """overrun: brake (the default) fires at the first late tick. hold fires too where it has
+    nothing to hold: a compute time not measured (no prediction made this tick), no previous
+    d̂ (NaN, after a failure), a lowered d̂ ≤ ε. The initialization's update has no deadline
+    (the arm at rest waits for its first d̂)."""
+    fast, moved = result(FAR), result(MOVED_Q, MOVED_V)
+    for inputs, kwargs, fired in (
+        ([fast, _late(moved)], {}, [0.0, 1.0]),
+        ([_late(fast), _late(moved)], {}, [0.0, 1.0]),
+        ([fast, _late(moved)], HOLD, [0.0, 0.0]),
+        ([_late(fast), _late(moved)], HOLD, [0.0, 0.0]),
+        ([fast, _late(moved, math.nan)], HOLD, [0.0, 1.0]),
+    ):
+        dut, context, seen = _ticks(clearance, inputs, **kwargs)
+        assert [f for f, _ in seen] == fired
+        assert dut.report(context)["fired_on_overrun"] == (fired[-1] == 1.0)
+    failed = PredictionResult(None, "the predictor raised")
+    dut, context, seen = _ticks(clearance, [fast, failed, _late(moved)], **HOLD)
+    assert seen[1][0] == 1.0 and math.isnan(seen[1][1]) and math.isnan(seen[2][1])
+    report = dut.report(context)
+    assert report["held_ticks"] == 0 and not report["fired_on_overrun"]
+    # ε between the lowered d̂ and the late tick's own: a held stop, and a false one.
+    d0 = bound(clearance, fast)
+    start = np.concatenate([MOVED_Q[0], MOVED_V[0]])
+    lowering = hold_lowering(clearance.lever_arms, np.zeros(14), start, fast.prediction.stop_time)
+    threshold = d0 - 0.5 * lowering
+    dut, context, seen = _ticks(clearance, [fast, _late(moved)], threshold=threshold, **HOLD)
+    assert seen[1] == (1.0, pytest.approx(d0 - lowering, abs=1e-12))
+    report = dut.report(context)
+    assert report["fired_on_overrun"] and report["own_distance_at_fire"] > threshold
+
+
+HOLD = {"overrun": "hold"}
+
+
+def test_bad_overrun_arguments(clearance):
+    for kwargs, match in (
+        ({"overrun": "wait"}, "trigger: overrun must be one of brake, hold, got 'wait'"),
+        ({"max_held_ticks": 0}, "trigger: max_held_ticks must be an integer ≥ 1, got 0"),
+    ):
+        with pytest.raises(DrakeBrakeError, match=match):
+            BrakingTrigger(clearance=clearance, threshold=THRESHOLD, period=PERIOD, **kwargs)
+
+
+def test_with_hold_d_hat_is_exact_up_to_a_headroom(clearance):
+    """hold: d̂ is made exact up to ε + margin + 2 × max_held_ticks × the last lowering (a d̂
+    known only to clear ε + margin would fire at the first late tick); none otherwise."""
+    old = np.full(8 + 14, math.nan)
+    old[8:] = 0.0
+    start = np.concatenate([MOVED_Q[0], MOVED_V[0]])
+    lowering = hold_lowering(clearance.lever_arms, old[8:], start, 0.02)
+    for kwargs, headroom in (
+        ({"deadline": DEADLINE, "overrun": "hold", "max_held_ticks": 3}, 6.0 * lowering),
+        ({"deadline": DEADLINE}, 0.0),
+        ({"overrun": "hold"}, 0.0),
+    ):
+        dut = BrakingTrigger(clearance=clearance, threshold=THRESHOLD, period=PERIOD, **kwargs)
+        assert dut._headroom(old, start, 0.02) == pytest.approx(headroom)
+        assert dut._headroom(np.full(22, math.nan), start, 0.02) == 0.0

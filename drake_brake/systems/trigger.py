@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import time
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 from pydrake.common.value import AbstractValue
@@ -17,10 +18,38 @@ from drake_brake.scene.future import FutureClearance
 from drake_brake.systems.failsafe import SAFETY_ERRORS, FailureLog
 from drake_brake.systems.predictor import NO_PREDICTION, PredictionResult
 
-# Discrete state layout.
+if TYPE_CHECKING:
+    from drake_brake.prediction.base import Prediction
+
+# Discrete state layout: the outputs, then what the next tick needs of this one (a held d̂
+# starts from this tick's) and what the summary reads (held ticks, the firing tick's overrun).
 FIRED, TIME_FIRED, PREDICTED_DISTANCE = 0, 1, 2
+HELD_RUN, HELD_TOTAL, FIRED_ON_OVERRUN, OWN_AT_FIRE, STOP_TIME, START = 3, 4, 5, 6, 7, 8
+# What a tick whose prediction missed the deadline does: fire (the default), or keep the
+# previous tick's d̂ lowered by how far the start state moved (BrakingTrigger, Deadline).
+OVERRUN_MODES = ("brake", "hold")
+# Safety factor on the first-order bound of a held d̂'s lowering (hold_lowering). Measured
+# (tests/test_trigger_hold.py, every pair of consecutive ticks before the trigger): without
+# noise (sphere, sphere_fast, plane) the bound holds as it is (at most 0.90 of it used); on
+# sphere_real it fails at 4 of 1886 ticks, by up to 1.67×, where the stop time jumps (the arm
+# near rest, setting off or reversing: 8 → 20 ms), and with it the noise margin (∝ t_stop) and
+# the rows' spacing, which the first-order path argument does not see.
+HOLD_FACTOR = 2.0
 # σ of the state estimate's error the noise margin covers (state_error).
 MARGIN_SIGMAS = 3.0
+
+
+class _Own(NamedTuple):
+    """A tick's own prediction, as the trigger checked it (BrakingTrigger._own)."""
+
+    d: float  # m, its d̂; NaN when it cannot be computed
+    late: bool  # it missed the deadline (its d̂ is not used)
+    holdable: bool  # late by a measured overrun (a held d̂ may stand in for it)
+    start: np.ndarray | None  # [q0; v0], the state it started from (None: no prediction)
+    stop_time: float  # s
+
+
+_NONE = _Own(math.nan, False, False, None, math.nan)
 
 
 def _check_state_error(state_error, n: int):
@@ -41,6 +70,33 @@ def _check_state_error(state_error, n: int):
 def _check_threshold(threshold) -> None:
     if not (isinstance(threshold, int | float) and math.isfinite(threshold) and threshold >= 0):
         raise DrakeBrakeError(f"trigger: threshold must be a finite number >= 0 m, got {threshold}")
+
+
+def hold_lowering(lever_arms, previous_start, start, stop_time: float) -> float:
+    """m: how far the braking path from `start` = [q; v] may lie from the one from
+    `previous_start` (first order, as the noise margin: δq moves it by δq, δq̇ by δq̇·t_stop),
+    through the lever arms, times HOLD_FACTOR; NaN propagates (then the held tick fires)."""
+    n = len(lever_arms)
+    delta = np.abs(np.asarray(start, dtype=float) - np.asarray(previous_start, dtype=float))
+    joint = delta[:n] + delta[n:] * stop_time
+    return HOLD_FACTOR * float(np.dot(lever_arms, joint))
+
+
+def _check_deadline(deadline: float | None) -> float | None:
+    if deadline is not None and not (math.isfinite(deadline) and deadline > 0):
+        raise DrakeBrakeError(f"trigger: deadline must be > 0 s, got {deadline}")
+    return None if deadline is None else float(deadline)
+
+
+def _check_overrun(overrun: str, max_held_ticks: int) -> None:
+    if overrun not in OVERRUN_MODES:
+        raise DrakeBrakeError(
+            f"trigger: overrun must be one of {', '.join(OVERRUN_MODES)}, got {overrun!r}"
+        )
+    if not (isinstance(max_held_ticks, int) and max_held_ticks >= 1):
+        raise DrakeBrakeError(
+            f"trigger: max_held_ticks must be an integer ≥ 1, got {max_held_ticks}"
+        )
 
 
 def _prediction_age(max_prediction_age: float | None, period: float) -> float:
@@ -96,11 +152,26 @@ class BrakingTrigger(LeafSystem):
     3σ of that displacement for independent joint errors (the filter's are). Measured on
     sphere with sphere_real's noise: without it the arm ended 2.1 mm inside ε.
 
-    Deadline (``deadline`` s, the control period in the diagram with predictor.deadline): a tick
-    whose prediction (PredictionResult.compute_time) and distance check together took longer
-    than that, in wall-clock time, has no d̂ (NaN) and fires, as on a real-time controller the
-    result would not be there in time. Without it, simulated time waits for the computation.
-    Either way the ticks longer than the period are counted (``overruns``, for the summary).
+    Deadline (``deadline`` s, the control period in the diagram with predictor.deadline): a
+    tick's prediction is there only once the time it took has elapsed; one whose prediction
+    (PredictionResult.compute_time) and distance check together took longer than the deadline,
+    in wall-clock time, is late, and its own d̂ is never used, at its tick or later (the next
+    tick has its own prediction). What a late tick does (``overrun``): ``brake`` has no d̂ (NaN)
+    and fires, as on a real-time controller the result would not be there in time; ``hold``
+    keeps the previous tick's d̂ lowered by hold_lowering(previous start state, this one's, the
+    previous stop time): the braking path from this tick's start state lies within that
+    distance of the previous one's, to first order (the noise margin's argument; HOLD_FACTOR
+    covers what the first order misses). At most ``max_held_ticks`` consecutive ticks hold
+    (each lowered again from the one before); a late tick beyond them, one with no previous d̂
+    (NaN: after a failure), or one whose own check failed fires. With moving obstacles
+    (``future``) each held tick is lowered by their fastest speed bound × the period too: they
+    moved on meanwhile. The start state is the late prediction's first row, the state it was
+    asked about (on the robot, the estimator's output, there without the prediction). The
+    update at initialization has no deadline: the arm, at rest and not yet commanded, waits for
+    its first d̂, as the robot would be enabled only once there is one. Without a deadline,
+    simulated time waits for the computation. Either way the ticks longer than the period are
+    counted (``overruns``, for the summary); report() gives the held ticks and whether the
+    firing tick was late, with its own d̂ (was the stop a false one).
 
     Anchors (without ``exact``; fixed obstacles, or moving ones in ``bounded`` mode, where their
     speed bounds say how far they can have come since): the configurations measured at earlier
@@ -109,10 +180,11 @@ class BrakingTrigger(LeafSystem):
     rows that may reach it are measured (sphere: 57 configurations measured in a run instead of
     749; the decisions, and d̂ wherever it is ≤ ε + margin, unchanged).
 
-    Discrete state [fired (0/1), time_fired (s, NaN until fired), predicted_distance (m)],
-    updated at initialization and every ``period`` s; the outputs are this state. Once fired it
-    stays fired (the latch) and time_fired keeps the first firing time; predicted_distance keeps
-    being updated, for the plots.
+    Discrete state [fired (0/1), time_fired (s, NaN until fired), predicted_distance (m), then
+    what a held tick needs of the tick before and the summary's figures: see the layout at the
+    top of the module], updated at initialization and every ``period`` s; the outputs are its
+    first three. Once fired it stays fired (the latch) and time_fired keeps the first firing
+    time; predicted_distance keeps being updated, for the plots.
 
     Fails safe: a missing prediction (None, no input, the predictor raised or returned non-finite
     numbers), a stale one (made more than ``max_prediction_age`` before this update, by default
@@ -140,10 +212,14 @@ class BrakingTrigger(LeafSystem):
         max_prediction_age: float | None = None,
         state_error=None,
         deadline: float | None = None,
+        overrun: str = "brake",
+        max_held_ticks: int = 1,
         future: FutureClearance | None = None,
         exact: bool = False,
     ):
         super().__init__()
+        _check_overrun(overrun, max_held_ticks)
+        self.overrun, self.max_held_ticks = overrun, max_held_ticks
         # True: d̂ is the exact bound at every tick (every row measured that can change it), for
         # logs that study the prediction; False: only the rows that decide (bound()).
         self.exact = bool(exact)
@@ -162,18 +238,29 @@ class BrakingTrigger(LeafSystem):
         # prediction of the same tick counts (inf: accept any, for a test holding one input).
         self.max_prediction_age = _prediction_age(max_prediction_age, self.period)
         self._state_error = _check_state_error(state_error, len(clearance.lever_arms))
-        if deadline is not None and not (math.isfinite(deadline) and deadline > 0):
-            raise DrakeBrakeError(f"trigger: deadline must be > 0 s, got {deadline}")
-        self.deadline = None if deadline is None else float(deadline)
+        self.deadline = _check_deadline(deadline)
         self._prediction = self.DeclareAbstractInputPort(
             "prediction", AbstractValue.Make(NO_PREDICTION)
         )
-        self._xd = self.DeclareDiscreteState(np.array([0.0, math.nan, math.nan]))
+        self._declare_state_and_outputs(len(clearance.lever_arms))
         # Configurations measured at earlier ticks (scene/anchors.py): fixed obstacles, or moving
         # ones within their speed bounds; only where d̂ needs to be a bound, not the exact one.
         self._anchors = None
         if not self.exact and (future is None or future.mode == "bounded"):
             self._anchors = self.DeclareDiscreteState(Anchors.empty(len(clearance.lever_arms)))
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            period_sec=self.period, offset_sec=0.0, update=self._update
+        )
+        # At initialization the arm is at rest and not yet commanded: on the robot it is enabled
+        # once there is a d̂, however long that took; the deadline applies from the first tick.
+        self.DeclareInitializationDiscreteUpdateEvent(
+            update=lambda context, state: self._update(context, state, deadline=False)
+        )
+
+    def _declare_state_and_outputs(self, n: int) -> None:
+        initial = np.full(START + 2 * n, math.nan)
+        initial[[FIRED, HELD_RUN, HELD_TOTAL, FIRED_ON_OVERRUN]] = 0.0
+        self._xd = self.DeclareDiscreteState(initial)
         for name, index in (
             ("predicted_distance", PREDICTED_DISTANCE),
             ("fired", FIRED),
@@ -187,10 +274,6 @@ class BrakingTrigger(LeafSystem):
                 ),
                 prerequisites_of_calc={self.xd_ticket()},
             )
-        self.DeclarePeriodicDiscreteUpdateEvent(
-            period_sec=self.period, offset_sec=0.0, update=self._update
-        )
-        self.DeclareInitializationDiscreteUpdateEvent(update=self._update)
 
     def empty_anchors(self) -> Anchors | None:
         """An empty ring of the anchors this trigger keeps; None if it keeps none."""
@@ -199,38 +282,64 @@ class BrakingTrigger(LeafSystem):
         return Anchors(self.clearance.lever_arms, Anchors.empty(len(self.clearance.lever_arms)))
 
     def predicted_distance(self, context, anchors: Anchors | None = None) -> float:
-        """d̂ for the input in ``context`` (m); NaN when it cannot be computed. Never raises.
+        """d̂ of this tick's own prediction in ``context`` (m); NaN when it cannot be computed
+        or missed the deadline (what ``brake`` does; ``hold`` is the update's). Never raises.
         `anchors`: configurations measured before (bound()), updated with this tick's."""
+        own = self._own(context, anchors)
+        return math.nan if own.late else own.d
+
+    def _own(
+        self, context, anchors: Anchors | None = None, deadline: bool = True, old=None
+    ) -> _Own:
+        """This tick's own prediction: its d̂ (NaN when it cannot be computed), whether it
+        missed the deadline, and its start state and stop time; `old`, the state before this
+        update, sets the headroom a held d̂ needs (_headroom). Never raises."""
         try:
             result = self._prediction.Eval(context)
             if not isinstance(result, PredictionResult) or result.prediction is None:
-                return math.nan
+                return _NONE
             prediction = result.prediction
             # Only a prediction of this very tick, that comes to rest, may keep the arm going.
             stale = context.get_time() - result.time > self.max_prediction_age
             if stale or not math.isfinite(prediction.stop_time) or len(prediction.q) == 0:
-                return math.nan
+                return _NONE
             start = time.perf_counter()
-            d = self.bound(prediction, now=result.time, anchors=anchors)
+            x0 = np.concatenate([prediction.q[0], prediction.v[0]])
+            headroom = self._headroom(old, x0, prediction.stop_time)
+            d = self.bound(prediction, now=result.time, anchors=anchors, headroom=headroom)
             spent = result.compute_time + (time.perf_counter() - start)
             if spent > self.period:  # NaN: no prediction made this tick (held after the latch)
                 self.overruns.record(context.get_time(), f"the tick took {1e3 * spent:.3f} ms")
-            if self.deadline is not None and not spent <= self.deadline:
-                return math.nan
-            return d
+            late = deadline and self.deadline is not None and not spent <= self.deadline
+            # Only a measured overrun may hold: NaN (none made this tick) has nothing to hold.
+            return _Own(d, late, late and math.isfinite(spent), x0, float(prediction.stop_time))
         except SAFETY_ERRORS as e:  # whatever went wrong, the answer is "brake"
             self.failures.record(context.get_time(), e)
-            return math.nan
+            return _NONE
 
-    def bound(self, prediction, *, now: float, anchors: Anchors | None = None) -> float:
+    def _headroom(self, old, start: np.ndarray, stop_time: float) -> float:
+        """m above ε + margin up to which this tick's d̂ is made exact, with overrun: hold: a
+        d̂ known only to clear ε + margin (the rows it spares) would fire as soon as a late tick
+        lowered it (measured: sphere_real stopped at d̂ 0.14–0.18 m, two to five ticks held).
+        Twice the lowering from the tick before, for each tick that may hold: the next ones'
+        are alike. It changes which rows are measured, never a decision (d̂ ≤ ε stays exact)."""
+        if self.overrun != "hold" or self.deadline is None or old is None:
+            return 0.0
+        lowering = hold_lowering(self.clearance.lever_arms, old[START:], start, stop_time)
+        return 2.0 * self.max_held_ticks * lowering if math.isfinite(lowering) else 0.0
+
+    def bound(
+        self, prediction, *, now: float, anchors: Anchors | None = None, headroom: float = 0.0
+    ) -> float:
         """d̂ of a prediction made at `now`, m: the motion bound less the noise margin. Rows are
         measured only where d̂ could reach ε (min_over_motion's `above`; all of them with
         `exact`): d̂ is exact when ≤ ε, and a lower bound above ε otherwise, so the decision is
         the one every row measured would give. Obstacles that move: each row against where
         they will be (scene/future.py). `anchors` (fixed obstacles): the configurations
-        measured at earlier ticks bound rows too, and this tick's measured rows are added."""
+        measured at earlier ticks bound rows too, and this tick's measured rows are added.
+        `headroom` m: exact up to ε + margin + headroom instead (_headroom)."""
         margin = self.noise_margin(prediction.stop_time)
-        above = None if self.exact else self.threshold + margin
+        above = None if self.exact else self.threshold + margin + headroom
         if self.future is not None:
             d, _ = self.future.min_over_motion(
                 prediction.q,
@@ -256,19 +365,59 @@ class BrakingTrigger(LeafSystem):
         joint = sigma_q + sigma_v * stop_time
         return MARGIN_SIGMAS * float(np.linalg.norm(self.clearance.lever_arms * joint))
 
-    def _update(self, context, discrete_state) -> EventStatus:
+    def _held(self, old: np.ndarray, own: _Own) -> tuple[float, int, float]:
+        """(d̂, consecutive held ticks, stop time) of a late tick: NaN (fire) with ``brake``,
+        beyond max_held_ticks, or when its own check failed (NaN anywhere fires); else the
+        previous d̂ lowered by how far the start state moved (hold_lowering)."""
+        if self.overrun != "hold" or not own.holdable or old[HELD_RUN] >= self.max_held_ticks:
+            return math.nan, 0, own.stop_time
+        if not math.isfinite(old[PREDICTED_DISTANCE]):  # nothing to hold (the first tick)
+            return math.nan, 0, own.stop_time
+        stop_time = float(old[STOP_TIME])  # the previous prediction's: this one is not there
+        lowering = hold_lowering(self.clearance.lever_arms, old[START:], own.start, stop_time)
+        if self.future is not None:  # and the obstacles moved a period on, at most this far
+            lowering += self.future.v_max * self.period
+        d = float(old[PREDICTED_DISTANCE]) - lowering if own.d == own.d else math.nan
+        return d, int(old[HELD_RUN]) + 1, stop_time
+
+    def _update(self, context, discrete_state, deadline: bool = True) -> EventStatus:
         old = context.get_discrete_state(self._xd).get_value()
         anchors = None
         if self._anchors is not None:
             state = context.get_discrete_state(self._anchors).get_value()
             anchors = Anchors(self.clearance.lever_arms, state)
-        d = self.predicted_distance(context, anchors)
-        if anchors is not None and anchors.changed:
+        own = self._own(context, anchors, deadline, old)
+        # A late tick's measurements are not there in time either: its anchors are not kept.
+        if anchors is not None and anchors.changed and not own.late:
             discrete_state.get_mutable_vector(self._anchors).SetFromVector(anchors.vector())
+        d, held_run, stop_time = self._held(old, own) if own.late else (own.d, 0, own.stop_time)
         fire = not d > self.threshold  # NaN fires
-        fired = old[FIRED] > 0.5
-        time_fired = old[TIME_FIRED] if fired else (context.get_time() if fire else math.nan)
-        discrete_state.get_mutable_vector(self._xd).SetFromVector(
-            [1.0 if (fired or fire) else 0.0, time_fired, d]
-        )
+        new = np.array(old)
+        if not old[FIRED] > 0.5 and fire:  # the firing tick: when, and was it late
+            new[TIME_FIRED] = context.get_time()
+            new[FIRED_ON_OVERRUN] = 1.0 if own.late else 0.0
+            new[OWN_AT_FIRE] = own.d
+        new[FIRED] = 1.0 if (old[FIRED] > 0.5 or fire) else 0.0
+        new[PREDICTED_DISTANCE] = d
+        new[HELD_RUN] = held_run
+        new[HELD_TOTAL] += 1.0 if held_run else 0.0
+        new[STOP_TIME] = stop_time
+        new[START:] = own.start if own.start is not None else math.nan
+        discrete_state.get_mutable_vector(self._xd).SetFromVector(new)
         return EventStatus.Succeeded()
+
+    def warm_up(self, prediction: Prediction) -> None:
+        """Bounds `prediction` once, outside any Context, so that the first tick's deadline
+        does not pay the distance query's one-time costs (measured: 4.6 ms on a first call
+        against 0.3 ms after; on the robot this happens before the arm is enabled)."""
+        self.bound(prediction, now=0.0)
+
+    def report(self, context) -> dict:
+        """The deadline's figures in ``context`` (for the summary): held ticks, whether the
+        firing tick was late (False before firing) and its own d̂ (m, NaN when none)."""
+        x = context.get_discrete_state(self._xd).get_value()
+        return {
+            "held_ticks": int(x[HELD_TOTAL]),
+            "fired_on_overrun": bool(x[FIRED_ON_OVERRUN] > 0.5),
+            "own_distance_at_fire": float(x[OWN_AT_FIRE]),
+        }
