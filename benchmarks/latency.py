@@ -12,8 +12,9 @@ loop where that covers the law (the last column says which path ran); --scenario
 false" measures the Python reference. At every --every-th tick of that stretch the tick of the
 scenario's own diagram is timed, --repeats times: BrakingTrajectoryPredictor.predict (the
 prediction, frozen as the diagram holds it) and BrakingTrigger.bound (d̂ over the predicted
-path, as the trigger computes it, holding the anchors tick k−1 left: scene/anchors.py); their
-sum is what the 1 kHz tick must fit in the control period.
+path, as the trigger decides on it, holding the anchors tick k−1 left, scene/anchors.py; with
+`overrun: hold` a tick with time left refines d̂ for the next to hold, after its decision and
+outside its deadline: not timed here); their sum is what the 1 kHz tick must fit in the period.
 
 The kernel of the same tick: once per state, the calls the tick makes in the Python reference
 (compiled: false, the same algorithm: the compiled loop makes the same evaluations in its own
@@ -152,6 +153,10 @@ def time_tick(
     return middle - start, clock() - middle, result
 
 
+def state_at(result, k: int) -> np.ndarray:
+    return np.concatenate([result.q[k], result.v[k]])
+
+
 def anchors_at(predictor, trigger, result, k: int):
     """The anchors (a state vector) the run's trigger held at tick k, as far as tick k−1 alone
     leaves them (from an empty ring: the run's may hold more, so the tick timed costs no
@@ -160,7 +165,7 @@ def anchors_at(predictor, trigger, result, k: int):
     if anchors is None:
         return None
     if k > 0:
-        previous = predictor.predict(np.concatenate([result.q[k - 1], result.v[k - 1]]))
+        previous = predictor.predict(state_at(result, k - 1))
         if previous.prediction is not None:
             trigger.bound(previous.prediction, now=result.t[k - 1], anchors=anchors)
     return anchors.vector().copy()
@@ -183,7 +188,7 @@ def measure(
     ticks = range(0, end, every)
     predict, distance, ratio, kernels, K, S = [], [], [], [], [], []
     for k in ticks:
-        x = np.concatenate([result.q[k], result.v[k]])
+        x = state_at(result, k)
         anchors = anchors_at(predictor, trigger, result, k)
         with Recorder() as rec:
             time_tick(ref.predictor, ref.trigger, x, result.t[k], anchors=anchors)

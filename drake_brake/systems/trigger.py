@@ -35,6 +35,10 @@ OVERRUN_MODES = ("brake", "hold")
 # near rest, setting off or reversing: 8 → 20 ms), and with it the noise margin (∝ t_stop) and
 # the rows' spacing, which the first-order path argument does not see.
 HOLD_FACTOR = 2.0
+# With hold, a tick's d̂ is refined for the next tick to hold only if its decision was made
+# within this fraction of the period (the rest of it is the refinement's): near ε the refinement
+# measures most rows (1.6 ms measured on sphere_real, against 0.07 for the decision).
+REFINE_BEFORE = 0.5
 # σ of the state estimate's error the noise margin covers (state_error).
 MARGIN_SIGMAS = 3.0
 
@@ -305,9 +309,11 @@ class BrakingTrigger(LeafSystem):
                 return _NONE
             start = time.perf_counter()
             x0 = np.concatenate([prediction.q[0], prediction.v[0]])
-            headroom = self._headroom(old, x0, prediction.stop_time)
-            d = self.bound(prediction, now=result.time, anchors=anchors, headroom=headroom)
+            d = self.bound(prediction, now=result.time, anchors=anchors)
             spent = result.compute_time + (time.perf_counter() - start)
+            headroom = self._headroom(old, x0, prediction.stop_time)
+            if headroom > 0.0 and d > self.threshold and spent < REFINE_BEFORE * self.period:
+                d = self._refined(d, prediction, result, anchors, headroom, start)
             if spent > self.period:  # NaN: no prediction made this tick (held after the latch)
                 self.overruns.record(context.get_time(), f"the tick took {1e3 * spent:.3f} ms")
             late = deadline and self.deadline is not None and not spent <= self.deadline
@@ -317,12 +323,21 @@ class BrakingTrigger(LeafSystem):
             self.failures.record(context.get_time(), e)
             return _NONE
 
+    def _refined(self, d, prediction, result, anchors, headroom: float, start: float) -> float:
+        """d̂ made exact up to ε + margin + headroom, for a late next tick to hold, where this
+        tick's decision left the time (it is made, and its lateness judged, before this):
+        kept only if it too was done within the period, as the robot would abandon it."""
+        refined = self.bound(prediction, now=result.time, anchors=anchors, headroom=headroom)
+        if result.compute_time + (time.perf_counter() - start) <= self.period:
+            return max(d, refined)  # both lower bounds of the exact one (or it)
+        return d
+
     def _headroom(self, old, start: np.ndarray, stop_time: float) -> float:
-        """m above ε + margin up to which this tick's d̂ is made exact, with overrun: hold: a
-        d̂ known only to clear ε + margin (the rows it spares) would fire as soon as a late tick
-        lowered it (measured: sphere_real stopped at d̂ 0.14–0.18 m, two to five ticks held).
-        Twice the lowering from the tick before, for each tick that may hold: the next ones'
-        are alike. It changes which rows are measured, never a decision (d̂ ≤ ε stays exact)."""
+        """m above ε + margin up to which this tick's d̂ is refined (_refined), with overrun:
+        hold: a d̂ known only to clear ε + margin (the rows it spares) would fire as soon as a
+        late tick lowered it (measured: sphere_real stopped at d̂ 0.14–0.18 m, two to five
+        ticks held). Twice the lowering from the tick before, for each tick that may hold: the
+        next ones' are alike. It changes which rows are measured, never a decision."""
         if self.overrun != "hold" or self.deadline is None or old is None:
             return 0.0
         lowering = hold_lowering(self.clearance.lever_arms, old[START:], start, stop_time)
