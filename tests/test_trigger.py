@@ -469,3 +469,48 @@ def test_with_hold_d_hat_is_exact_up_to_a_headroom(clearance):
         dut = BrakingTrigger(clearance=clearance, threshold=THRESHOLD, period=PERIOD, **kwargs)
         assert dut._headroom(old, start, 0.02) == pytest.approx(headroom)
         assert dut._headroom(np.full(22, math.nan), start, 0.02) == 0.0
+
+
+class _Clock:
+    """time.perf_counter for the trigger: each call returns the next of `times`, s."""
+
+    def __init__(self, *times):
+        self.times = list(times)
+
+    def __call__(self):
+        return self.times.pop(0)
+
+
+def test_with_hold_d_hat_is_refined_only_where_the_decision_left_time(clearance, monkeypatch):
+    """The decision's d̂ is the bound at ε + margin; a tick done within half the period refines
+    it to the headroom (d̂ exact up to there, ≥ the decision's), kept only if the refinement
+    too was done within the period; a slower decision is not refined, and lateness is the
+    decision's alone."""
+    import drake_brake.systems.trigger as trigger
+
+    period = 0.001  # the refinement's budget is this period's (DEADLINE is the test's own)
+    prediction = result(FAR)
+    plain = bound(clearance, prediction, above=THRESHOLD)
+    exact = bound(clearance, prediction)
+    assert plain < exact - 0.01  # far from ε the decision's d̂ is a loose bound
+    start = np.concatenate([prediction.prediction.q[0], prediction.prediction.v[0]])
+    old = np.full(8 + 14, math.nan)
+    old[8:] = start + 0.02  # a lowering large enough that the headroom reaches the exact d̂
+    for times, expected in (
+        ((0.0, 0.0002, 0.0004), exact),  # refined, in time
+        ((0.0, 0.0002, 0.0012), plain),  # refined too late: abandoned
+        ((0.0, 0.0006), plain),  # the decision took over half the period: not refined
+    ):
+        dut = BrakingTrigger(
+            clearance=clearance, threshold=THRESHOLD, period=period, deadline=period,
+            overrun="hold", max_prediction_age=math.inf,
+        )  # fmt: skip
+        assert dut._headroom(old, start, prediction.prediction.stop_time) > exact - THRESHOLD
+        context = dut.CreateDefaultContext()
+        late = PredictionResult(prediction.prediction, "", 0.0, time=0.0)
+        dut.GetInputPort("prediction").FixValue(context, late)
+        monkeypatch.setattr(trigger.time, "perf_counter", _Clock(*times))
+        own = dut._own(context, None, True, old)
+        monkeypatch.undo()
+        assert not own.late
+        assert own.d == pytest.approx(expected, abs=1e-12)
