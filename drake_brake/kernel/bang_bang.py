@@ -4,8 +4,10 @@ CompiledLaw, the braking controller's) and the varying-inertia step of its predi
 included: bang_bang_step; the loop is kernel/varying_inertia.py's), with the rigid-body terms
 from kernel/chain.py instead of pydrake.
 
-Every operation follows the reference's order, so the two agree to rounding (LAPACK's eigh from
-numba's bindings, the terms from the chain's recursions instead of Drake's):
+Every operation follows the reference's order, so the two agree to rounding (kernel/eigen.py's
+eigh and Cholesky solves instead of LAPACK's, the terms from the chain's recursions instead of
+Drake's; the law reads M's modes only through products Q(·)Qᵀ and per-mode magnitudes, so
+neither an eigenvector's sign nor the basis of a repeated eigenvalue's space is its business):
 tests/test_kernel_varying_inertia.py and tests/test_braking_controller.py hold them to 1e-9.
 `covers` says which laws the kernels compute; any other runs in Python.
 """
@@ -18,6 +20,7 @@ import numba
 import numpy as np
 
 from drake_brake.kernel.chain import chain_terms
+from drake_brake.kernel.eigen import cholesky_into, eigh, eigvalsh, forward_substitute, solve_spd
 from drake_brake.kernel.linalg import mtv, mv
 
 SMOOTHINGS = ("none", "small_region", "oscillation_check")  # their index is the kernel's code
@@ -91,9 +94,12 @@ def compensated(M, Cv, g, v, m_Q, Q, box_limit, smoothing, region_velocity, peri
 def largest_generalized_eigenvalue(A, B):
     """λ_max of A x = λ B x (A symmetric, B symmetric positive definite), as dynamics.py's
     dsygvd: by B's Cholesky factor, λ(L⁻¹ A L⁻ᵀ)."""
-    L_inv = np.linalg.inv(np.linalg.cholesky(B))
-    C = L_inv @ A @ L_inv.T
-    return np.linalg.eigvalsh(0.5 * (C + C.T))[-1]
+    n = A.shape[0]
+    L = np.empty((n, n))
+    if not cholesky_into(B, L):
+        raise np.linalg.LinAlgError("Matrix is not positive definite or not finite.")
+    C = forward_substitute(L, forward_substitute(L, A).T)  # L⁻¹ (L⁻¹ A)ᵀ = L⁻¹ A L⁻ᵀ
+    return eigvalsh(C)[-1]  # its lower triangle: eigh reads no other
 
 
 @numba.njit(cache=True)
@@ -107,19 +113,19 @@ def acceleration(chain, world, opts, q, v):
     n = q.shape[0]
     M, Cv, g = np.empty((n, n)), np.empty(n), np.empty(n)
     chain_terms(*chain, q, v, M, Cv, g)
-    m_Q, Q = np.linalg.eigh(M)
+    m_Q, Q = eigh(M)
     u = compensated(M, Cv, g, v, m_Q, Q, box_limit, smoothing, region_velocity, period)
     if not has_world:
         return Q, mv(Q, mtv(Q, u) / m_Q), False, 1.0
     done = False
     if has_latch:
         tau = u + Cv + g
-        v_next = v + period * np.linalg.solve(M, tau - Cv - g)
+        v_next = v + period * solve_spd(M, tau - Cv - g)
         done = np.max(np.abs(v_next)) <= rest_velocity
     M_w, Cv_w, g_w = np.empty((n, n)), np.empty(n), np.empty(n)
     chain_terms(*world, q, v, M_w, Cv_w, g_w)
     ratio = largest_generalized_eigenvalue(M, M_w)
-    return Q, np.linalg.solve(M_w, u + (Cv - Cv_w) + (g - g_w)), done, ratio
+    return Q, solve_spd(M_w, u + (Cv - Cv_w) + (g - g_w)), done, ratio
 
 
 @numba.njit(cache=True)
@@ -129,7 +135,7 @@ def law_torque(chain, box_limit, smoothing, region_velocity, period, q, v):
     M, Cv, g = np.empty((n, n)), np.empty(n), np.empty(n)
     chain_terms(*chain, q, v, M, Cv, g)
     if smoothing == 2:  # the oscillation check works in M's modes
-        m_Q, Q = np.linalg.eigh(M)
+        m_Q, Q = eigh(M)
     else:
         m_Q, Q = np.empty(0), np.empty((0, 0))
     u = compensated(M, Cv, g, v, m_Q, Q, box_limit, smoothing, region_velocity, period)

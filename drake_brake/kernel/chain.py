@@ -25,6 +25,7 @@ from pydrake.multibody.tree import BodyIndex, RevoluteJoint, WeldJoint
 
 from drake_brake.dynamics import Dynamics, check_finite_state
 from drake_brake.errors import DrakeBrakeError
+from drake_brake.kernel.eigen import solve_spd
 
 VALIDATION_TOLERANCE = 1e-9  # relative to 1 + max |Drake's value| of each term
 VALIDATION_SPEED = 2.0  # rad/s: the validation's velocities are uniform in ±this
@@ -438,7 +439,7 @@ def state_derivative(chain, x, tau):
     chain_terms(*chain, x[:n].copy(), x[n:].copy(), M, Cv, g)
     out = np.empty(2 * n)
     out[:n] = x[n:]
-    out[n:] = np.linalg.solve(M, tau - Cv - g)
+    out[n:] = solve_spd(M, tau - Cv - g)
     return out
 
 

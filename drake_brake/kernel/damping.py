@@ -18,6 +18,7 @@ import numpy as np
 from numba import njit
 
 from drake_brake.kernel.chain import chain_terms
+from drake_brake.kernel.eigen import eigh
 from drake_brake.kernel.linalg import mtv, mv
 
 # braking.smoothing as integers (BrakingParams.smoothing: "none", "small_region",
@@ -152,7 +153,7 @@ def _segment(m_Q, Q, K_Q, v_Q, free, period, lock):
             S[j, k] = sF[j] * K_Q[idx[j], idx[k]] * sF[k]
     if nf == 0:  # every mode locked: no motion left
         return np.zeros((n, 0)), np.zeros(0), np.zeros(0), np.zeros((0, 0)), sF, OK
-    lam, U = np.linalg.eigh(S)
+    lam, U = eigh(S)
     U = np.ascontiguousarray(U)
     lam = np.maximum(lam, 0.0)  # K_d ≥ 0: rounding only
     status = OK
@@ -345,7 +346,7 @@ def damping_motion(M, u_min, u_max, v0, dt, damping, period, v_stop, smoothing, 
     """VaryingInertiaPredictor._damping_motion(M, (u_min, u_max), v0, dt): rows (t, Δq, q̇)
     after the step's start, whether at rest, and the status (DIVERGING_HOLD: no rows)."""
     n = v0.size
-    m_Q, Q = np.linalg.eigh(np.ascontiguousarray(M))
+    m_Q, Q = eigh(np.ascontiguousarray(M))
     Q = np.ascontiguousarray(Q)  # one (C) layout for every kernel below: one compilation
     ts, dqs, vs, rows = saturated_phase(
         m_Q, Q, u_min, u_max, v0, dt, damping, period, smoothing, eps
@@ -405,7 +406,7 @@ def damping_path(M, u_min, u_max, v0, t_limit, damping, period, v_stop, smoothin
     """ConstantInertiaPredictor._damping_path(M, u_min, u_max, v0) with max_time t_limit: rows
     (t, Δq, q̇) from t = 0, the stop time (inf: moving at t_limit) and the status."""
     n = v0.size
-    m_Q, Q = np.linalg.eigh(np.ascontiguousarray(M))
+    m_Q, Q = eigh(np.ascontiguousarray(M))
     Q = np.ascontiguousarray(Q)  # one (C) layout for every kernel below: one compilation
     ts, dqs, vs, rows = saturated_phase(
         m_Q, Q, u_min, u_max, v0, t_limit, damping, period, smoothing, eps
@@ -430,7 +431,7 @@ def damping_torque(chain, box_limit, smoothing, eps, period, damping, q, v):
     M, Cv, g = np.empty((n, n)), np.empty(n), np.empty(n)
     chain_terms(*chain, q, v, M, Cv, g)
     if smoothing == SMOOTHING_OSCILLATION_CHECK:
-        m_Q, Q = np.linalg.eigh(M)
+        m_Q, Q = eigh(M)
         Q = np.ascontiguousarray(Q)
     else:
         m_Q, Q = np.empty(0), np.empty((0, 0))

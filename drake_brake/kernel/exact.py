@@ -11,6 +11,7 @@ import numpy as np
 
 from drake_brake.kernel.bang_bang import law_options, law_torque
 from drake_brake.kernel.chain import rk4_step
+from drake_brake.kernel.eigen import solve_spd
 from drake_brake.kernel.varying_inertia import warm_up_state
 
 
@@ -31,7 +32,7 @@ def predict(chain, world, law, latch, substeps, v_stop, ticks, q, v):
         )
         done = False
         if latch[0]:
-            v_next = x[n:] + period * np.linalg.solve(M, tau - Cv - g)
+            v_next = x[n:] + period * solve_spd(M, tau - Cv - g)
             done = np.max(np.abs(v_next)) <= latch[1]
         for _ in range(substeps):
             x = rk4_step(world, x, tau, h)
