@@ -99,15 +99,19 @@ def test_eigh_structured_matrices():
         _assert_eigh(A)
 
 
-def test_eigh_reads_the_lower_triangle_only():
-    """As LAPACK's (UPLO = 'L', np.linalg.eigh's default)."""
+@pytest.mark.parametrize("graded", ["large_first", "large_last"])
+def test_eigh_reads_the_lower_triangle_only(graded):
+    """As LAPACK's (UPLO = 'L', np.linalg.eigh's default), whichever end eigh starts from (it
+    reverses a matrix whose large entries come first, as a serial arm's mass matrix)."""
     rng = np.random.default_rng(4)
     A = _random_spd(rng, 7)
+    s = np.geomspace(10.0, 0.1, 7) if graded == "large_first" else np.geomspace(0.1, 10.0, 7)
+    A = s[:, None] * A * s[None, :]
     B = A + np.triu(rng.normal(size=(7, 7)), 1)
     w, V = eigh(B)
-    w_ref, _ = eigh(A)
-    np.testing.assert_array_equal(w, w_ref)
-    np.testing.assert_allclose(w, np.linalg.eigh(B)[0], rtol=0, atol=TOL * w[-1])
+    np.testing.assert_array_equal(w, eigh(A)[0])
+    np.testing.assert_array_equal(V, eigh(A)[1])
+    _assert_eigh(A)
 
 
 def test_eigh_into_and_eigvalsh_are_eigh():
