@@ -25,7 +25,7 @@ from pydrake.multibody.tree import BodyIndex, RevoluteJoint, WeldJoint
 
 from drake_brake.dynamics import Dynamics, check_finite_state
 from drake_brake.errors import DrakeBrakeError
-from drake_brake.kernel.eigen import solve_spd
+from drake_brake.kernel.eigen import cholesky_into, cholesky_solve_into
 
 VALIDATION_TOLERANCE = 1e-9  # relative to 1 + max |Drake's value| of each term
 VALIDATION_SPEED = 2.0  # rad/s: the validation's velocities are uniform in ±this
@@ -432,25 +432,47 @@ def _finite_terms(
 
 
 @numba.njit(cache=True)
+def _derivative_into(chain, x, tau, M, Cv, g, L, out):
+    """state_derivative into out, M, Cv, g and L (M's Cholesky factor) the workspace."""
+    n = tau.shape[0]
+    chain_terms(*chain, x[:n], x[n:], M, Cv, g)
+    for i in range(n):
+        out[i] = x[n + i]
+        out[n + i] = tau[i] - Cv[i] - g[i]
+    if not cholesky_into(M, L):
+        raise np.linalg.LinAlgError("Matrix is not positive definite or not finite.")
+    acc = out[n:]
+    cholesky_solve_into(L, acc, acc)
+
+
+@numba.njit(cache=True)
 def state_derivative(chain, x, tau):
     """Dynamics.state_derivative: [q̇; M⁻¹(τ − C q̇ − g)] with chain = Chain.arrays."""
     n = tau.shape[0]
-    M, Cv, g = np.empty((n, n)), np.empty(n), np.empty(n)
-    chain_terms(*chain, x[:n].copy(), x[n:].copy(), M, Cv, g)
     out = np.empty(2 * n)
-    out[:n] = x[n:]
-    out[n:] = solve_spd(M, tau - Cv - g)
+    M, L, Cv, g = np.empty((n, n)), np.empty((n, n)), np.empty(n), np.empty(n)
+    _derivative_into(chain, x, tau, M, Cv, g, L, out)
     return out
 
 
 @numba.njit(cache=True)
 def rk4_step(chain, x, tau, h):
-    """Dynamics.rk4_step: one classical Runge–Kutta 4 step under the constant torque τ."""
-    k1 = state_derivative(chain, x, tau)
-    k2 = state_derivative(chain, x + 0.5 * h * k1, tau)
-    k3 = state_derivative(chain, x + 0.5 * h * k2, tau)
-    k4 = state_derivative(chain, x + h * k3, tau)
-    return x + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    """Dynamics.rk4_step: one classical Runge–Kutta 4 step under the constant torque τ. Each
+    element is summed as x + h/6·(k1 + 2k2 + 2k3 + k4) in numpy's order, into one workspace:
+    a dozen temporaries per stage would cost about as much as the terms' arithmetic."""
+    n = tau.shape[0]
+    M, L, Cv, g = np.empty((n, n)), np.empty((n, n)), np.empty(n), np.empty(n)
+    k, y = np.empty((4, 2 * n)), np.empty(2 * n)
+    _derivative_into(chain, x, tau, M, Cv, g, L, k[0])
+    for stage, c in ((1, 0.5 * h), (2, 0.5 * h), (3, h)):
+        for i in range(2 * n):
+            y[i] = x[i] + c * k[stage - 1, i]
+        _derivative_into(chain, y, tau, M, Cv, g, L, k[stage])
+    out = np.empty(2 * n)
+    w = h / 6.0
+    for i in range(2 * n):
+        out[i] = x[i] + w * (k[0, i] + 2.0 * k[1, i] + 2.0 * k[2, i] + k[3, i])
+    return out
 
 
 def validate(chain: Chain, plant: MultibodyPlant, rng_seed: int = 0, states: int = 8) -> None:
