@@ -107,7 +107,7 @@ def _first_terms(chain, opts, q, v, needed):
     if needed:
         return model_terms(chain, opts, q, v)
     n = q.shape[0]
-    return np.empty((n, n)), np.empty(n), np.empty(n), np.empty(n), np.empty((n, n)).T, np.empty(n)
+    return np.empty((n, n)), np.empty(n), np.empty(n), np.empty(n), np.empty((n, n)), np.empty(n)
 
 
 @numba.njit(cache=True)
