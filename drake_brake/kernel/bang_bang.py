@@ -4,8 +4,10 @@ CompiledLaw, the braking controller's) and the varying-inertia step of its predi
 included: bang_bang_step; the loop is kernel/varying_inertia.py's), with the rigid-body terms
 from kernel/chain.py instead of pydrake.
 
-Every operation follows the reference's order, so the two agree to rounding (LAPACK's eigh as
-numba calls it, kernel/linalg.py, the terms from the chain's recursions instead of Drake's):
+Every operation follows the reference's order, so the two agree to rounding (kernel/eigen.py's
+eigh and Cholesky solves instead of LAPACK's, the terms from the chain's recursions instead of
+Drake's; the law reads M's modes only through products Q(·)Qᵀ and per-mode magnitudes, so
+neither an eigenvector's sign nor the basis of a repeated eigenvalue's space is its business):
 tests/test_kernel_varying_inertia.py and tests/test_braking_controller.py hold them to 1e-9.
 Two things the reference computes are skipped where they cannot change a decision: the inertia
 ratio where below_ratio proves it under MAX_INERTIA_RATIO, the latch and the ratio at the
@@ -21,7 +23,8 @@ import numba
 import numpy as np
 
 from drake_brake.kernel.chain import chain_terms
-from drake_brake.kernel.linalg import eigh, mtv, mv
+from drake_brake.kernel.eigen import cholesky_into, eigh, eigvalsh, forward_substitute, solve_spd
+from drake_brake.kernel.linalg import mtv, mv
 
 SMOOTHINGS = ("none", "small_region", "oscillation_check")  # their index is the kernel's code
 # The laws whose prediction is compiled (joint damping's motion: kernel/damping.py), and those
@@ -94,9 +97,12 @@ def compensated(M, Cv, g, v, m_Q, Q, box_limit, smoothing, region_velocity, peri
 def largest_generalized_eigenvalue(A, B):
     """λ_max of A x = λ B x (A symmetric, B symmetric positive definite), as dynamics.py's
     dsygvd: by B's Cholesky factor, λ(L⁻¹ A L⁻ᵀ)."""
-    L_inv = np.linalg.inv(np.linalg.cholesky(B))
-    C = L_inv @ A @ L_inv.T
-    return np.linalg.eigvalsh(0.5 * (C + C.T))[-1]
+    n = A.shape[0]
+    L = np.empty((n, n))
+    if not cholesky_into(B, L):
+        raise np.linalg.LinAlgError("Matrix is not positive definite or not finite.")
+    C = forward_substitute(L, forward_substitute(L, A).T)  # L⁻¹ (L⁻¹ A)ᵀ = L⁻¹ A L⁻ᵀ
+    return eigvalsh(C)[-1]  # its lower triangle: eigh reads no other
 
 
 @numba.njit(cache=True)
@@ -158,7 +164,7 @@ def response(world, opts, q, v, model, latch, ratio):
     done = False
     if has_latch and latch:
         tau = u + Cv + g
-        v_next = v + period * np.linalg.solve(M, tau - Cv - g)
+        v_next = v + period * solve_spd(M, tau - Cv - g)
         done = np.max(np.abs(v_next)) <= rest_velocity
     M_w, Cv_w, g_w = np.empty((n, n)), np.empty(n), np.empty(n)
     chain_terms(*world, q, v, M_w, Cv_w, g_w)
@@ -166,7 +172,7 @@ def response(world, opts, q, v, model, latch, ratio):
     rho = 1.0
     if ratio and not below_ratio(M, M_w, MAX_INERTIA_RATIO):
         rho = largest_generalized_eigenvalue(M, M_w)
-    return Q, np.linalg.solve(M_w, u + (Cv - Cv_w) + (g - g_w)), done, rho
+    return Q, solve_spd(M_w, u + (Cv - Cv_w) + (g - g_w)), done, rho
 
 
 @numba.njit(cache=True)

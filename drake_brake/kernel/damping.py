@@ -18,7 +18,8 @@ import numpy as np
 from numba import njit
 
 from drake_brake.kernel.chain import chain_terms
-from drake_brake.kernel.linalg import eigh, mtv, mv
+from drake_brake.kernel.eigen import eigh
+from drake_brake.kernel.linalg import mtv, mv
 
 # braking.smoothing as integers (BrakingParams.smoothing: "none", "small_region",
 # "oscillation_check").
