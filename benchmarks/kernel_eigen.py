@@ -1,6 +1,6 @@
 """Cost of one symmetric eigendecomposition and one SPD solve of the arm's mass matrix, in njit
 loops: the kernels' own (drake_brake/kernel/eigen.py eigh, solve_spd) against numba's LAPACK
-bindings (np.linalg.eigh, np.linalg.solve) and kernel/linalg.py's direct dsyevd call.
+bindings (np.linalg.eigh, np.linalg.solve).
 
     python benchmarks/kernel_eigen.py [--model MODEL] [--calls 50000] [--repeats 15]
                                       [--clock thread|wall] [--json PATH]
@@ -23,7 +23,6 @@ import numpy as np
 
 from drake_brake.kernel.chain import ChainDynamics
 from drake_brake.kernel.eigen import eigh, solve_spd
-from drake_brake.kernel.linalg import eigh as dsyevd_eigh
 from drake_brake.robot import Robot
 
 DEFAULT_MODEL = "package://drake_brake_models/lwr4plus_drive.urdf"
@@ -36,15 +35,6 @@ def _lapack_eigh(Ms, b, calls):
     total = 0.0
     for i in range(calls):
         w, V = np.linalg.eigh(Ms[i % Ms.shape[0]])
-        total += w[0] + V[0, 0]
-    return total
-
-
-@numba.njit
-def _dsyevd_eigh(Ms, b, calls):
-    total = 0.0
-    for i in range(calls):
-        w, V = dsyevd_eigh(Ms[i % Ms.shape[0]])
         total += w[0] + V[0, 0]
     return total
 
@@ -76,7 +66,6 @@ def _kernel_solve(Ms, b, calls):
 
 ROWS = {
     "eigh numba LAPACK": _lapack_eigh,
-    "eigh dsyevd direct": _dsyevd_eigh,
     "eigh kernel": _kernel_eigh,
     "solve numba LAPACK": _lapack_solve,
     "solve_spd kernel": _kernel_solve,

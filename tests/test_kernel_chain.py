@@ -242,25 +242,3 @@ def test_rk4_step_equals_dynamics(drive_robot):
         )  # fmt: skip
     with pytest.raises(DrakeBrakeError, match="finite"):
         chain.rk4_step(np.full(14, np.nan), np.zeros(7), 1e-3)
-
-
-def test_eigh_is_numbas_to_the_bit():
-    """kernel/linalg.py's eigh (dsyevd without numba's workspace query) against numba's
-    np.linalg.eigh: the same eigenvalues and vectors bit for bit, on matrices asymmetric by
-    rounding too (both read the lower triangle), and the same errors."""
-    import numba
-
-    from drake_brake.kernel.linalg import eigh
-
-    numbas = numba.njit(lambda a: np.linalg.eigh(a))
-    rng = np.random.default_rng(0)
-    for n in (1, 2, 7, 9):
-        for _ in range(50):
-            B = rng.standard_normal((n, n))
-            A = B @ B.T + 0.1 * np.eye(n)
-            A[np.tril_indices(n, -1)] *= 1.0 + 1e-13 * rng.standard_normal(n * (n - 1) // 2)
-            (w, Q), (w_ref, Q_ref) = eigh(A), numbas(A)
-            np.testing.assert_array_equal(w, w_ref)
-            np.testing.assert_array_equal(Q, Q_ref)
-    with pytest.raises(np.linalg.LinAlgError):
-        eigh(np.full((3, 3), np.nan))
