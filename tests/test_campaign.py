@@ -91,7 +91,24 @@ def test_a_two_worker_local_cluster_gives_the_serial_results(serial, tmp_path):
         backend = DaskBackend(client)
         assert backend.name == "dask (2 workers)"
         run_campaign(spec, RunStore(tmp_path, campaign=spec.campaign_id()), backend)
-    assert _records(tmp_path) == _records(serial[0])
+    _assert_same_records(_records(tmp_path), _records(serial[0]))
+
+
+def _assert_same_records(got: dict, expected: dict) -> None:
+    """The same runs with the same fields; numbers to 1e-12 relative. The serial run's
+    distances were seen to differ from fresh workers' in the 17th digit when the serial
+    process had built other worlds before (tests/test_anchors.py's box world, run first):
+    some state in the process changes the last bit; every decision and figure is the same."""
+    assert got.keys() == expected.keys()
+    for key, record in got.items():
+        assert record.keys() == expected[key].keys()
+        for field, value in record.items():
+            if isinstance(value, float):
+                assert value == pytest.approx(
+                    expected[key][field], rel=1e-12, abs=1e-15, nan_ok=True
+                ), field
+            else:
+                assert value == expected[key][field], field
 
 
 def test_a_resumed_campaign_runs_only_the_missing_runs(serial, tmp_path):

@@ -209,9 +209,8 @@ def uniform_modal_motion(Q, v_Q, a_Q, t_stop, times):
             tau = min(times[k], t_stop[i])
             dq_Q[k, i] = v_Q[i] * tau + 0.5 * a_Q[i] * tau * tau
             v_Qt[k, i] = (v_Q[i] + a_Q[i] * tau) if times[k] < t_stop[i] else 0.0
-    # Summed here in a fixed order: `@` is BLAS's dgemm, whose kernel and so rounding depend on
-    # the operands' layouts and the process's BLAS threads (a dask worker's results differed
-    # from the serial run's in the 17th digit).
+    # Summed here in a fixed order: `@` would be BLAS's dgemm, whose kernel (and so rounding)
+    # depends on the operands' layouts and the library's threads.
     dq, v = np.zeros((K, n)), np.zeros((K, n))
     for k in range(K):
         for j in range(n):

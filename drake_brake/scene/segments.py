@@ -53,11 +53,21 @@ def segment_distances(p1, q1, p2, q2) -> np.ndarray:
 
 
 @numba.njit(cache=True)
+def _dot(u, v) -> float:
+    """u · v summed in index order (`@` would be BLAS's ddot, whose summation order is the
+    library's choice)."""
+    s = 0.0
+    for i in range(u.shape[0]):
+        s += u[i] * v[i]
+    return s
+
+
+@numba.njit(cache=True)
 def _segment_distance(p1, q1, p2, q2) -> float:
     """One row of segment_distances, the same steps in scalars."""
     d1, d2, r = q1 - p1, q2 - p2, p1 - p2
-    a, e = d1 @ d1, d2 @ d2
-    b, c, f = d1 @ d2, d1 @ r, d2 @ r
+    a, e = _dot(d1, d1), _dot(d2, d2)
+    b, c, f = _dot(d1, d2), _dot(d1, r), _dot(d2, r)
     denom = a * e - b * b
     safe_a = a if a > _EPS else 1.0
     safe_e = e if e > _EPS else 1.0
@@ -76,7 +86,7 @@ def _segment_distance(p1, q1, p2, q2) -> float:
     elif e <= _EPS:
         s = min(max(-c / safe_a, 0.0), 1.0)
     gap = (p1 + d1 * s) - (p2 + d2 * t)
-    return math.sqrt(gap @ gap)
+    return math.sqrt(_dot(gap, gap))
 
 
 @numba.njit(cache=True)
