@@ -58,10 +58,8 @@ class RunResult:
     safety_failures: dict = dataclasses.field(default_factory=dict)
     # {"separation": {...}} with moving obstacles: the ISO/TS 15066 terms (separation.py).
     separation: dict = dataclasses.field(default_factory=dict)
-    # Ticks whose prediction and d̂ together took longer than the control period (wall clock),
-    # and the simulated time of the first (None without one).
+    # Ticks whose prediction and d̂ together took longer than the control period (wall clock).
     tick_overruns: int = 0
-    first_overrun_time: float | None = None
     # The trigger's deadline figures (BrakingTrigger.report): ticks that held the previous d̂
     # (predictor.overrun: hold), whether the firing tick had missed the deadline, and the d̂ its
     # own (unused) prediction gave, m (NaN: none).
@@ -285,7 +283,6 @@ def collect(scenario: Scenario, h: Handles, context, *, wall_time: float) -> Run
         unmonitored_bodies=unmonitored_bodies(h.clearance),
         safety_failures=safety_failures(h),
         tick_overruns=h.trigger.overruns.count if h.trigger is not None else 0,
-        first_overrun_time=h.trigger.overruns.first_time if h.trigger is not None else None,
         **_deadline_report(h, context),
         kernels=_kernels(h),
     )

@@ -26,6 +26,7 @@ from drake_brake.braking import BrakingParams
 from drake_brake.checks import (
     MIN_CONTROL_PERIOD,
     MIN_PREDICTION_STEP,
+    OVERRUN_MODES,
     check_control_period,
     check_positive,
     check_vector,
@@ -37,7 +38,6 @@ from drake_brake.prediction import PREDICTOR_CLASSES
 from drake_brake.robot import DEFAULT_MODEL, resolve_model_path
 from drake_brake.scene import Scene, resolve_directives
 from drake_brake.scene.future import MODES as MOVING_MODES
-from drake_brake.systems.trigger import OVERRUN_MODES
 
 DIAGRAMS_DIR = Path(__file__).resolve().parents[1] / "diagrams"
 MAX_LATENCY_TICKS = 100

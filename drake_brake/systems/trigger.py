@@ -10,7 +10,7 @@ import numpy as np
 from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import EventStatus, LeafSystem
 
-from drake_brake.checks import check_control_period
+from drake_brake.checks import OVERRUN_MODES, check_control_period
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.scene import Clearance
 from drake_brake.scene.anchors import Anchors
@@ -25,9 +25,6 @@ if TYPE_CHECKING:
 # starts from this tick's) and what the summary reads (held ticks, the firing tick's overrun).
 FIRED, TIME_FIRED, PREDICTED_DISTANCE = 0, 1, 2
 HELD_RUN, HELD_TOTAL, FIRED_ON_OVERRUN, OWN_AT_FIRE, STOP_TIME, START = 3, 4, 5, 6, 7, 8
-# What a tick whose prediction missed the deadline does: fire (the default), or keep the
-# previous tick's d̂ lowered by how far the start state moved (BrakingTrigger, Deadline).
-OVERRUN_MODES = ("brake", "hold")
 # Safety factor on the first-order bound of a held d̂'s lowering (hold_lowering). Measured
 # (tests/test_trigger_hold.py, every pair of consecutive ticks before the trigger): without
 # noise (sphere, sphere_fast, plane) the bound holds as it is (at most 0.90 of it used); on
