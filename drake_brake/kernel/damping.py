@@ -172,7 +172,6 @@ def _segment(m_Q, Q, K_Q, v_Q, free, period, lock):
     if nf == 0:  # every mode locked: no motion left
         return np.zeros((n, 0)), np.zeros(0), np.zeros(0), np.zeros((0, 0)), sF, OK
     lam, U = eigh(S)
-    U = np.ascontiguousarray(U)
     lam = np.maximum(lam, 0.0)  # K_d ≥ 0: rounding only
     status = OK
     if not lock and lam[nf - 1] * period >= 2.0:
@@ -413,7 +412,6 @@ def damping_motion(M, u_min, u_max, v0, dt, damping, period, v_stop, smoothing, 
     after the step's start, whether at rest, and the status (DIVERGING_HOLD: no rows)."""
     n = v0.size
     m_Q, Q = eigh(M)
-    Q = np.ascontiguousarray(Q)  # one (C) layout for every kernel below: one compilation
     ts, dqs, vs, rows = saturated_phase(
         m_Q, Q, u_min, u_max, v0, dt, damping, period, smoothing, eps
     )
@@ -473,7 +471,6 @@ def damping_path(M, u_min, u_max, v0, t_limit, damping, period, v_stop, smoothin
     (t, Δq, q̇) from t = 0, the stop time (inf: moving at t_limit) and the status."""
     n = v0.size
     m_Q, Q = eigh(M)
-    Q = np.ascontiguousarray(Q)  # one (C) layout for every kernel below: one compilation
     ts, dqs, vs, rows = saturated_phase(
         m_Q, Q, u_min, u_max, v0, t_limit, damping, period, smoothing, eps
     )
@@ -498,7 +495,6 @@ def damping_torque(chain, box_limit, smoothing, eps, period, damping, q, v):
     chain_terms(*chain, q, v, M, Cv, g)
     if smoothing == SMOOTHING_OSCILLATION_CHECK:
         m_Q, Q = eigh(M)
-        Q = np.ascontiguousarray(Q)
     else:
         m_Q, Q = np.empty(0), np.empty((0, 0))
     bias = Cv + g

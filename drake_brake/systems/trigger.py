@@ -178,8 +178,8 @@ class BrakingTrigger(LeafSystem):
     speed bounds say how far they can have come since): the configurations measured at earlier
     ticks are discrete state too (scene/anchors.py), and spare the rows they bound above ε +
     margin: a prediction is mostly the tick before's moved by one period, so near ε only the
-    rows that may reach it are measured (sphere: 57 configurations measured in a run instead of
-    749; the decisions, and d̂ wherever it is ≤ ε + margin, unchanged).
+    rows that may reach it are measured (sphere: 56 configurations measured in a run instead of
+    748; the decisions, and d̂ wherever it is ≤ ε + margin, unchanged).
 
     Discrete state [fired (0/1), time_fired (s, NaN until fired), predicted_distance (m), then
     what a held tick needs of the tick before and the summary's figures: see the layout at the
@@ -347,8 +347,9 @@ class BrakingTrigger(LeafSystem):
         measured only where d̂ could reach ε (min_over_motion's `above`; all of them with
         `exact`): d̂ is exact when ≤ ε, and a lower bound above ε otherwise, so the decision is
         the one every row measured would give. Obstacles that move: each row against where
-        they will be (scene/future.py). `anchors` (fixed obstacles): the configurations
-        measured at earlier ticks bound rows too, and this tick's measured rows are added.
+        they will be (scene/future.py). `anchors` (fixed obstacles, or moving ones in
+        ``bounded`` mode): the configurations measured at earlier ticks bound rows too, and
+        this tick's measured rows are added.
         `headroom` m: exact up to ε + margin + headroom instead (_headroom)."""
         margin = self.noise_margin(prediction.stop_time)
         above = None if self.exact else self.threshold + margin + headroom
