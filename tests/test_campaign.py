@@ -96,9 +96,10 @@ def test_a_two_worker_local_cluster_gives_the_serial_results(serial, tmp_path):
 
 def _assert_same_records(got: dict, expected: dict) -> None:
     """The same runs with the same fields; numbers to 1e-12 relative. The serial run's
-    distances were seen to differ from fresh workers' in the 17th digit when the serial
-    process had built other worlds before (tests/test_anchors.py's box world, run first):
-    some state in the process changes the last bit; every decision and figure is the same."""
+    distances differ from fresh workers' in the 17th digit once the serial process has made a
+    coal.distance call (tests/test_anchors.py's box world, run first; a bare cylinder–box
+    coal.distance in a test of its own does the same, importing coal does not): coal changes
+    some process state that moves the last bit; every decision and figure is the same."""
     assert got.keys() == expected.keys()
     for key, record in got.items():
         assert record.keys() == expected[key].keys()
