@@ -9,7 +9,7 @@ import pytest
 from drake_brake.scene import Sphere
 from drake_brake.scene.anchors import Anchors
 from drake_brake.scene.clearance import joint_path_lengths, sparse_bound
-from drake_brake.scene.scan import anchor_bounds, path_travel
+from drake_brake.scene.scan import NO_BREAKS, anchor_bounds, motion_travel, path_travel
 
 
 def _motion(rng, rows):
@@ -31,6 +31,24 @@ def test_path_travel_is_the_joint_path_lengths_times_the_lever_arms():
     assert reversals > 10
     Q.flags.writeable = False  # the trigger's predictions are read-only
     assert path_travel(Q, V, t, r).shape == (29,)
+
+
+def test_motion_travel_is_path_travel_with_its_breaks_and_checks():
+    rng = np.random.default_rng(4)
+    r = rng.uniform(0.0, 1.0, 7)
+    Q, V, t = _motion(rng, 9)
+    L, bad, backwards = motion_travel(Q, V, t, r, NO_BREAKS)
+    np.testing.assert_array_equal(L, path_travel(Q, V, t, r))
+    assert (bad, backwards) == (-1, False)
+    t2 = np.concatenate([t[:5], t[5:] - t[5]])  # a second path from row 5, restarting at 0
+    L, bad, backwards = motion_travel(Q, V, t2, r, np.array([5]))
+    assert L[4] == -math.inf and np.all(np.isfinite(np.delete(L, 4)))
+    assert (bad, backwards) == (-1, False)
+    assert motion_travel(Q, V, t2, r, NO_BREAKS)[2]  # without the break, t goes back
+    for which, row in ((0, 3), (1, 6), (2, 2)):  # Q, V or t: the first row not finite
+        motion = [Q.copy(), V.copy(), t.copy()]
+        motion[which][row] = math.nan if which else math.inf
+        assert motion_travel(*motion, r, NO_BREAKS)[1] == row
 
 
 def test_anchor_bounds_are_the_anchors_bound_of_each_row():

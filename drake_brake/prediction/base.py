@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import abc
 import dataclasses
+import math
 
+import numba
 import numpy as np
 
 from drake_brake.braking import BrakingLaw, Propagation
@@ -26,19 +28,28 @@ class StateCheck:
         self._shape = (robot.n,)
         self._lo = robot.limits.position_lower - 1e-9
         self._hi = robot.limits.position_upper + 1e-9
+        # Compiled (or loaded from numba's cache) now, not at the first tick: this check and
+        # Prediction.non_finite's, for the arrays a prediction holds.
+        x = np.zeros(robot.n)
+        _valid(x, x, self._lo, self._hi)
+        _sums(np.zeros(1), np.zeros((1, robot.n)), np.zeros((1, robot.n)), np.zeros((0, 3)))
 
     def __call__(self, q, v) -> tuple[np.ndarray, np.ndarray]:
         q = np.asarray(q, dtype=float)
         v = np.asarray(v, dtype=float)
-        if (
-            q.shape == self._shape
-            and v.shape == self._shape
-            and np.isfinite(v).all()
-            and (q >= self._lo).all()  # False for NaN
-            and (q <= self._hi).all()
-        ):
+        if q.shape == self._shape and v.shape == self._shape and _valid(q, v, self._lo, self._hi):
             return q, v
         return self._robot.check_state(q, v, check_velocity=False)
+
+
+@numba.njit(cache=True)
+def _valid(q, v, lo, hi):
+    """StateCheck's fast path in one call (~0.5 µs against ~6 µs of numpy reductions): q within
+    [lo, hi] (False for NaN), v finite."""
+    for i in range(q.shape[0]):
+        if not lo[i] <= q[i] <= hi[i] or v[i] - v[i] != 0.0:
+            return False
+    return True
 
 
 def compiled_or_python(why: str, build) -> tuple[object | None, str]:
@@ -89,6 +100,28 @@ class Prediction:
     @property
     def final_ee(self) -> np.ndarray:
         return self.ee[-1]
+
+    def non_finite(self) -> str:
+        """The first field that is not finite ('' if none), or why the prediction is empty."""
+        arrays = (np.asarray(x, dtype=float) for x in (self.t, self.q, self.v, self.ee))
+        for name, x in zip(_ARRAYS, _sums(*arrays), strict=True):
+            if not math.isfinite(x):
+                return f"prediction.{name} is not finite"
+        if not math.isfinite(self.stop_time):
+            return "prediction.stop_time is not finite"
+        if len(self.q) == 0:
+            return "prediction.q is empty"
+        return ""
+
+
+_ARRAYS = ("t", "q", "v", "ee")
+
+
+@numba.njit(cache=True)
+def _sums(t, q, v, ee):
+    """Each array's sum, in one call: finite only if every entry is (an overflow of finite
+    entries to inf is refused too: conservative, the trigger brakes)."""
+    return np.sum(t), np.sum(q), np.sum(v), np.sum(ee)
 
 
 # name -> class, filled by register_predictor (prediction/__init__.py registers the shipped ones);

@@ -54,7 +54,7 @@ from pydrake.systems.framework import Diagram
 
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.scene import scan
-from drake_brake.scene.scan import anchor_bounds, path_travel
+from drake_brake.scene.scan import NO_BREAKS, anchor_bounds, motion_travel
 from drake_brake.scene.segments import axis_of, pair_lower_bounds
 
 # Drake shapes coal measures, as coal geometry (full lengths, like Drake's).
@@ -687,21 +687,21 @@ class Clearance:
                 f"Clearance: V must have the shape of Q {Q.shape} and t ({len(Q)},), got "
                 f"{V.shape} and {t.shape}"
             )
-        if not (np.isfinite(Q).all() and np.isfinite(V).all() and np.isfinite(t).all()):
-            bad = ~(np.isfinite(Q).all(1) & np.isfinite(V).all(1) & np.isfinite(t))
-            return math.nan, int(np.flatnonzero(bad)[0])
         if len(Q) == 0:
             raise DrakeBrakeError("Clearance: Q must have at least one row")
-        L = path_travel(Q, V, t, self.lever_arms)  # joint_path_lengths(Q, V, t) @ lever_arms
-        backwards = t[1:] < t[:-1]
         for b in breaks:
             if not (isinstance(b, int | np.integer) and 0 < b < len(Q)):
                 raise DrakeBrakeError(
                     f"Clearance: breaks must be row indices in [1, {len(Q) - 1}], got {b!r}"
                 )
-            L[b - 1] = -math.inf  # no motion: the segment's terms and limits vanish
-            backwards[b - 1] = False
-        if backwards.any():
+        # joint_path_lengths(Q, V, t) @ lever_arms, −inf where a break starts a new path (no
+        # motion: the segment's terms and limits vanish), with the checks, in one call.
+        L, bad, backwards = motion_travel(
+            Q, V, t, self.lever_arms, np.array(breaks, dtype=np.int64) if breaks else NO_BREAKS
+        )
+        if bad >= 0:
+            return math.nan, int(bad)
+        if backwards:
             raise DrakeBrakeError("Clearance: t must not decrease within a path")
         known: dict[int, float] = {}
         if above is not None and math.isfinite(above):

@@ -15,6 +15,8 @@ import math
 import numba
 import numpy as np
 
+NO_BREAKS = np.empty(0, dtype=np.int64)  # a prediction of one path
+
 
 @numba.njit(cache=True)
 def path_travel(Q, V, t, r):
@@ -33,6 +35,31 @@ def path_travel(Q, V, t, r):
             s += max(half * mean, abs(Q[i + 1, j] - Q[i, j])) * r[j]
         L[i] = s
     return L
+
+
+@numba.njit(cache=True)
+def motion_travel(Q, V, t, r, breaks):
+    """Clearance.min_over_motion's checks and travel in one call: (L, bad, backwards) with L
+    path_travel's, −inf at the segments that end at a break (a new path: no motion), bad the
+    first row with an entry that is not finite (−1: none; L is then not computed) and
+    backwards whether t decreases within a path. Breaks outside [1, rows) are skipped here
+    (the caller rejects them)."""
+    rows, n = Q.shape
+    for i in range(rows):
+        finite = t[i] - t[i] == 0.0
+        for j in range(n):
+            finite = finite and Q[i, j] - Q[i, j] == 0.0 and V[i, j] - V[i, j] == 0.0
+        if not finite:
+            return np.empty(0), i, False
+    L = path_travel(Q, V, t, r)
+    for b in breaks:
+        if 0 < b < rows:
+            L[b - 1] = -math.inf
+    backwards = False
+    for i in range(rows - 1):
+        if t[i + 1] < t[i] and L[i] > -math.inf:
+            backwards = True
+    return L, -1, backwards
 
 
 @numba.njit(cache=True)
@@ -119,4 +146,5 @@ def warm_up(n: int) -> None:
         for x in (Q, V, t):
             x.flags.writeable = writeable
         L = path_travel(Q, V, t, r)
+        motion_travel(Q, V, t, r, NO_BREAKS)
         sparse_scan(L, anchor_bounds(Q, np.zeros(2), anchors, r, 0.0), np.zeros(2), 0.0)

@@ -55,20 +55,6 @@ def _frozen(p: Prediction) -> Prediction:
     )
 
 
-def _non_finite(prediction: Prediction) -> str:
-    for name in ("t", "q", "v", "ee"):
-        x = np.asarray(getattr(prediction, name), dtype=float)
-        # One reduction (~1 µs): a sum is finite only if every entry is (an overflow to inf of
-        # finite entries is refused too: conservative, the trigger brakes).
-        if not math.isfinite(float(np.add.reduce(x, axis=None))):
-            return f"prediction.{name} is not finite"
-    if not math.isfinite(prediction.stop_time):
-        return "prediction.stop_time is not finite"
-    if len(prediction.q) == 0:
-        return "prediction.q is empty"
-    return ""
-
-
 class BrakingTrajectoryPredictor(LeafSystem):
     """Predicts, every ``period`` s, the braking trajectory from the measured state, and holds it.
 
@@ -126,7 +112,7 @@ class BrakingTrajectoryPredictor(LeafSystem):
         try:
             prediction = self.predictor.predict(x[: self._n], x[self._n :])
             elapsed = time.perf_counter() - start
-            error = _non_finite(prediction)
+            error = prediction.non_finite()
             if not error:
                 prediction = _frozen(prediction)
         except SAFETY_ERRORS as e:  # any failure must reach the trigger as "brake"
