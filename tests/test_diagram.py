@@ -190,11 +190,13 @@ def test_both_worlds_hold_the_same_geometry(sphere):
     names = []
     for w in worlds:
         inspector = w.scene_graph.model_inspector()
-        names.append(
-            sorted(inspector.GetName(g) for g in inspector.GetAllGeometryIds(Role.kProximity))
-        )
+        names.append(sorted(inspector.GetName(g) for g in inspector.GetAllGeometryIds()))
     assert names[0] == names[1]
     assert any("sphere" in n for n in names[0])
+    # The simulated world (robot_pushed False) has no contact: no geometry keeps the role.
+    sim, model = (w.scene_graph.model_inspector() for w in worlds)
+    assert sim.GetAllGeometryIds(Role.kProximity) == []
+    assert any("sphere" in model.GetName(g) for g in model.GetAllGeometryIds(Role.kProximity))
 
 
 def test_several_obstacles_at_once():

@@ -1,8 +1,8 @@
 """The world builder: the robot and the scene in a plant + SceneGraph, from a scenario's parts.
 
 Both the simulated world and the safety layer's own model of it are built here, so they cannot
-diverge: the simulated one filters robot–obstacle contact (the arm must pass through an obstacle
-when braking is off, to show how deep it would go), the model keeps those pairs to measure them.
+diverge: the simulated one has no contact (the arm must pass through an obstacle when braking is
+off, to show how deep it would go), the model keeps the robot–obstacle pairs to measure them.
 """
 
 from __future__ import annotations
@@ -127,9 +127,10 @@ def add_world(
     before_finalize: Callable[[MultibodyPlant, ModelInstanceIndex], None] | None = None,
 ) -> World:
     """Adds the robot and the obstacles (and the models of `directives`) to `builder`, on a
-    continuous plant. robot_pushed=False filters robot–obstacle contact (the simulated world);
-    True keeps the pairs (the safety layer's model, which measures them). `before_finalize`,
-    if given, may add to the plant (e.g. geometry of its own) before it is finalized."""
+    continuous plant. robot_pushed=False leaves no contact at all (the simulated world); True
+    keeps the robot–obstacle pairs (the safety layer's model, which measures them).
+    `before_finalize`, if given, may add to the plant (e.g. geometry of its own) before it is
+    finalized."""
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=0.0)
     instance = add_robot(plant, model=model, base_frame=base_frame)
     if directives:
@@ -162,13 +163,20 @@ def add_world(
         scene_graph.collision_filter_manager().Apply(
             CollisionFilterDeclaration().ExcludeWithin(obstacles_set)
         )
-    if not robot_pushed and obstacle_ids:
-        scene_graph.collision_filter_manager().Apply(
-            CollisionFilterDeclaration().ExcludeBetween(
-                plant.CollectRegisteredGeometries(robot_bodies), obstacles_set
-            )
-        )
+    if not robot_pushed:
+        _remove_contact(plant, scene_graph, inspector)
     return World(plant, scene_graph, instance, obstacles_set, moving)
+
+
+def _remove_contact(plant: MultibodyPlant, scene_graph: SceneGraph, inspector) -> None:
+    """No contact in the simulated world: every geometry loses its proximity role (it is drawn;
+    distances are measured on the safety model's geometry, runner.collect). Filtering every pair
+    would leave the plant updating SceneGraph's broad phase at each derivative evaluation for
+    nothing: measured 7–12 % of a sphere run."""
+    sources = inspector.GetAllSourceIds()
+    for g in inspector.GetAllGeometryIds(Role.kProximity):
+        source = next(s for s in sources if inspector.BelongsToSource(g, s))
+        scene_graph.RemoveRole(source, g, Role.kProximity)
 
 
 def _filter_base(plant, scene_graph, instance, moving_ids) -> None:
