@@ -12,8 +12,8 @@ latency it is told of (sensing/actuation.assumed_latency_ticks, by default the t
 no latency, resolution or noise they pass their inputs through unchanged, bit for bit.
 
 Two worlds come from one builder (scene/world.py). The simulated one is what the arm moves in:
-a continuous plant (the runner integrates it with error control), robot–obstacle contact
-filtered so that an unguarded run shows how deep the arm would go. The other is the safety
+a continuous plant (the runner integrates it with error control), without contact, so that an
+unguarded run shows how deep the arm would go. The other is the safety
 layer's own model of the arm and the scene (`SafetyModel`): its robot is the one the controllers,
 the braking law and the predictor compute with, and its SceneGraph is where the trigger's
 Clearance measures signed distances. The robot model, the law and the predictor are built once
