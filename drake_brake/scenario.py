@@ -271,9 +271,17 @@ def _validate_filter(f: Filter) -> None:
 
 
 def _default_simulator() -> SimulatorConfig:
-    # Error-controlled RK3, steps of at most one control period: a discrete plant at 1 ms is only
-    # accurate to a millimetre or two, too coarse to judge a stop 5 cm short of an obstacle.
-    return SimulatorConfig(integration_scheme="runge_kutta3", max_step_size=0.001, accuracy=1e-6)
+    # A continuous plant (a discrete one at 1 ms is only accurate to a millimetre or two, too
+    # coarse to judge a stop 5 cm short of an obstacle), RK2 in fixed 1 ms steps: within 1.2e-6
+    # rad and 4e-7 m (flange) of RK3 at 0.1 ms with error control on every shipped scenario, and
+    # friction down to a smoothing of 1e-4 rad/s (benchmarks/truth_integrator.py), with a third
+    # fewer derivative evaluations than RK3. Error control bought no accuracy there (RK3's was
+    # within 6e-10 rad); it took steps of 2e-16 s at event times past 1 s, and shrank its steps
+    # under friction. An arm of one's own may ask for it back: integration_scheme: runge_kutta3,
+    # use_error_control: true, accuracy: 1.0e-6.
+    return SimulatorConfig(
+        integration_scheme="runge_kutta2", max_step_size=0.001, use_error_control=False
+    )
 
 
 @dataclasses.dataclass

@@ -268,7 +268,7 @@ def test_validate_catches_values_set_in_code():
         s.validate()
 
 
-def test_the_default_simulator_is_error_controlled_rk3_at_the_control_period():
+def test_the_default_simulator_is_rk2_in_fixed_steps_of_the_control_period():
     sim = Scenario().simulator
-    assert (sim.integration_scheme, sim.max_step_size, sim.accuracy) == ("runge_kutta3", 1e-3, 1e-6)
-    assert sim.use_error_control
+    assert (sim.integration_scheme, sim.max_step_size) == ("runge_kutta2", 1e-3)
+    assert not sim.use_error_control

@@ -38,11 +38,15 @@ class JointFriction(LeafSystem):
     ``applied_generalized_force`` input. Only the simulated world has it (the truth): the safety
     layer does not model friction. Stateless, direct feedthrough from ``state`` (the plant's state
     output does not depend on its inputs, so the loop is not algebraic). The tanh makes the
-    Coulomb term smooth for the error-controlled integrator: below `smoothing` rad/s it fades
-    linearly to zero, so a joint at rest feels no static friction (no stiction). Near q̇ = 0 it
-    acts as a damping of coulomb/smoothing: on a light joint (the LWR's joint 7, 7e-5 kg·m²) that
-    is stiff for the explicit, error-controlled integrator (coulomb 5 N·m at 0.01 rad/s: a time
-    constant of 1e-7 s), so such runs crawl; keep coulomb/smoothing small on the distal joints.
+    Coulomb term smooth for the integrator: below `smoothing` rad/s it fades linearly to zero,
+    so a joint at rest feels no static friction (no stiction). Near q̇ = 0 it acts as a damping
+    of coulomb/smoothing, over the joint's inertia a rate λ; explicit steps of h stay stable
+    while h·λ < 2. With the drive train's rotors (lwr4plus_drive.urdf, the shipped scenarios:
+    M_ii ≥ 1.16 kg·m²) 5 N·m at 0.01 rad/s gives h·λ ≈ 0.4 at 1 ms, and the default's fixed
+    1 ms RK2 steps stayed within 6e-6 rad of a fine reference down to 5e-4 rad/s
+    (benchmarks/truth_integrator.py). On the data-sheet arm (lwr4plus.urdf, joint 7's M_77 =
+    7e-5 kg·m²) the same friction is stiff (a time constant of 1e-7 s): keep coulomb/smoothing
+    small on its distal joints.
     """
 
     def __init__(
