@@ -41,7 +41,7 @@ SCENARIOS = sorted(p.stem for p in (ROOT / "diagrams").glob("*.yaml"))
 STEP = 0.001  # s, the control period: no step is longer
 
 CONFIGS = {
-    "rk3 (default)": {
+    "rk3 err-ctrl": {
         "integration_scheme": "runge_kutta3",
         "max_step_size": STEP,
         "accuracy": 1e-6,
@@ -53,7 +53,7 @@ CONFIGS = {
         "use_error_control": False,
     },
     "bs3": {"integration_scheme": "bogacki_shampine3", "max_step_size": STEP, "accuracy": 1e-6},
-    "rk2 fixed": {"integration_scheme": "runge_kutta2", "max_step_size": STEP},
+    "rk2 (default)": {"integration_scheme": "runge_kutta2", "max_step_size": STEP},
     "euler fixed": {"integration_scheme": "explicit_euler", "max_step_size": STEP},
 }
 REFERENCE = "reference"
