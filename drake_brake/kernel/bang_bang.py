@@ -1,8 +1,9 @@
 """Simultaneous braking (Algorithm 2) compiled: its torque (BrakingLaw.__call__: law_torque,
 CompiledLaw, the braking controller's) and the varying-inertia step of its prediction
 (VaryingInertiaPredictor._bang_bang_step and _period_steps, a world arm and the hold latch
-included: bang_bang_step; the loop is kernel/varying_inertia.py's), with the rigid-body terms
-from kernel/chain.py instead of pydrake.
+included: the parts kernel/varying_inertia.py's bang_bang_rows takes a step with, writing into
+a workspace its loop allocates once), with the rigid-body terms from kernel/chain.py instead of
+pydrake.
 
 Every operation follows the reference's order, so the two agree to rounding (kernel/eigen.py's
 eigh and Cholesky solves instead of LAPACK's, the terms from the chain's recursions instead of
@@ -23,8 +24,15 @@ import numba
 import numpy as np
 
 from drake_brake.kernel.chain import chain_terms
-from drake_brake.kernel.eigen import cholesky_into, eigh, eigvalsh, forward_substitute, solve_spd
-from drake_brake.kernel.linalg import mtv, mv
+from drake_brake.kernel.eigen import (
+    cholesky_into,
+    eigh,
+    eigh_into,
+    eigvalsh,
+    forward_substitute,
+    solve_spd,
+)
+from drake_brake.kernel.linalg import max_abs, mtv, mtv_into, mv, mv_into
 
 SMOOTHINGS = ("none", "small_region", "oscillation_check")  # their index is the kernel's code
 # The laws whose prediction is compiled (joint damping's motion: kernel/damping.py), and those
@@ -39,10 +47,10 @@ SETTLING_TOLERANCE = 1e-9  # as prediction/varying_inertia.py
 
 
 @numba.njit(cache=True)
-def simultaneous_u(M, v, u_min, u_max):
-    """braking/simultaneous.py simultaneous_braking: r·(−M q̇) clipped to the box."""
+def simultaneous_u_into(M, v, u_min, u_max, u, tau):
+    """braking/simultaneous.py simultaneous_braking: r·(−M q̇) clipped to the box, into u; tau
+    (n,) workspace."""
     n = v.shape[0]
-    tau = np.empty(n)
     for i in range(n):
         s = 0.0
         for j in range(n):
@@ -61,36 +69,66 @@ def simultaneous_u(M, v, u_min, u_max):
             r = x
     if r == math.inf:
         r = 0.0
-    u = np.empty(n)
     for i in range(n):
         u[i] = min(max(r * tau[i], u_min[i]), u_max[i])
+
+
+@numba.njit(cache=True)
+def simultaneous_u(M, v, u_min, u_max):
+    """simultaneous_u_into in a new array."""
+    u = np.empty(v.shape[0])
+    simultaneous_u_into(M, v, u_min, u_max, u, np.empty(v.shape[0]))
     return u
 
 
 @numba.njit(cache=True)
-def smooth(u, v, m_Q, Q, smoothing, region_velocity, period):
-    """BrakingLaw.compensated's smoothing (braking/smoothing.py); the caller clips."""
+def smooth_into(u, v, m_Q, Q, smoothing, region_velocity, period, u_Q, p_Q):
+    """BrakingLaw.compensated's smoothing (braking/smoothing.py) of u, in place; the caller
+    clips. u_Q, p_Q (n,) workspace."""
     if smoothing == 1:  # small_region
-        return u * min(1.0, np.max(np.abs(v)) / region_velocity)
-    if smoothing == 2:  # oscillation_check (Algorithm 3)
-        u_Q = mtv(Q, u)
-        p_Q = m_Q * mtv(Q, v)
+        s = min(1.0, max_abs(v) / region_velocity)
+        for i in range(u.shape[0]):
+            u[i] = u[i] * s
+    elif smoothing == 2:  # oscillation_check (Algorithm 3)
+        mtv_into(Q, u, u_Q)
+        mtv_into(Q, v, p_Q)
         for i in range(u_Q.shape[0]):
-            if abs(p_Q[i]) <= period * abs(u_Q[i]):
-                u_Q[i] = -p_Q[i] / period
-        return mv(Q, u_Q)
-    return u
+            p = m_Q[i] * p_Q[i]
+            if abs(p) <= period * abs(u_Q[i]):
+                u_Q[i] = -p / period
+        mv_into(Q, u_Q, u)
+
+
+@numba.njit(cache=True)
+def compensated_into(M, Cv, g, v, m_Q, Q, box_limit, smoothing, region_velocity, period, u, W):
+    """BrakingLaw.compensated of simultaneous braking: ũ in the box of (C q̇, g), into u; W
+    (≥ 4, n) workspace."""
+    u_min, u_max = W[0], W[1]
+    for i in range(v.shape[0]):
+        bias = Cv[i] + g[i]
+        u_min[i] = -box_limit[i] - bias
+        u_max[i] = box_limit[i] - bias
+    simultaneous_u_into(M, v, u_min, u_max, u, W[2])
+    smooth_into(u, v, m_Q, Q, smoothing, region_velocity, period, W[2], W[3])
+    for i in range(v.shape[0]):  # as np.minimum(np.maximum(u, u_min), u_max), NaN kept
+        x = u[i]
+        lo, hi = u_min[i], u_max[i]
+        if x < lo or math.isnan(lo):
+            x = lo
+        if x > hi or math.isnan(hi):
+            x = hi
+        u[i] = x
 
 
 @numba.njit(cache=True)
 def compensated(M, Cv, g, v, m_Q, Q, box_limit, smoothing, region_velocity, period):
-    """BrakingLaw.compensated of simultaneous braking: ũ in the box of (C q̇, g)."""
-    bias = Cv + g
-    u_min, u_max = -box_limit - bias, box_limit - bias
-    u = simultaneous_u(M, v, u_min, u_max)
-    return np.minimum(
-        np.maximum(smooth(u, v, m_Q, Q, smoothing, region_velocity, period), u_min), u_max
+    """compensated_into in a new array."""
+    n = v.shape[0]
+    u = np.empty(n)
+    compensated_into(
+        M, Cv, g, v, m_Q, Q, box_limit, smoothing, region_velocity, period, u, np.empty((4, n))
     )
+    return u
 
 
 @numba.njit(cache=True)
@@ -129,16 +167,27 @@ def below_ratio(A, B, limit):
 
 
 @numba.njit(cache=True)
+def model_space(n):
+    """Arrays for model_terms_into: (M, C q̇, g, m_Q, Q, ũ), the types model_terms returns."""
+    return np.empty((n, n)), np.empty(n), np.empty(n), np.empty(n), np.empty((n, n)), np.empty(n)
+
+
+@numba.njit(cache=True)
+def model_terms_into(chain, opts, q, v, model, W):
+    """model_terms into model's arrays (model_space); W (≥ 5, n) workspace."""
+    M, Cv, g, m_Q, Q, u = model
+    chain_terms(*chain, q, v, M, Cv, g)
+    eigh_into(M, m_Q, Q, W[0])
+    compensated_into(M, Cv, g, v, m_Q, Q, opts[0], opts[1], opts[2], opts[3], u, W[1:])
+
+
+@numba.njit(cache=True)
 def model_terms(chain, opts, q, v):
     """The model's side of an evaluation at (q, v): (M, C q̇, g, m_Q, Q, ũ), ũ the law's
     compensated torque in the box of (C q̇, g)."""
-    box_limit, smoothing, region_velocity, period = opts[0], opts[1], opts[2], opts[3]
-    n = q.shape[0]
-    M, Cv, g = np.empty((n, n)), np.empty(n), np.empty(n)
-    chain_terms(*chain, q, v, M, Cv, g)
-    m_Q, Q = eigh(M)
-    u = compensated(M, Cv, g, v, m_Q, Q, box_limit, smoothing, region_velocity, period)
-    return M, Cv, g, m_Q, Q, u
+    model = model_space(q.shape[0])
+    model_terms_into(chain, opts, q, v, model, np.empty((5, q.shape[0])))
+    return model
 
 
 @numba.njit(cache=True)
@@ -176,6 +225,23 @@ def response(world, opts, q, v, model, latch, ratio):
 
 
 @numba.njit(cache=True)
+def response_into(world, opts, q, v, model, latch, ratio, a, W):
+    """response's (done, ρ), its q̈ into a; W (≥ 1, n) workspace. The world arm's (a payload
+    range's ends) by response itself."""
+    if opts[7]:
+        _, a_w, done, rho = response(world, opts, q, v, model, latch, ratio)
+        a[:] = a_w
+        return done, rho
+    m_Q, Q, u = model[3], model[4], model[5]
+    x = W[0]
+    mtv_into(Q, u, x)
+    for i in range(x.shape[0]):
+        x[i] = x[i] / m_Q[i]
+    mv_into(Q, x, a)
+    return False, 1.0
+
+
+@numba.njit(cache=True)
 def law_torque(chain, box_limit, smoothing, region_velocity, period, q, v):
     """BrakingLaw.__call__ at (q, v) with the chain's terms: (τ, M, C q̇, g)."""
     n = q.shape[0]
@@ -191,35 +257,26 @@ def law_torque(chain, box_limit, smoothing, region_velocity, period, q, v):
 
 
 @numba.njit(cache=True)
-def modal_stop_times(v_Q, a_Q):
-    t = np.empty(v_Q.shape[0])
+def stop_times_into(v_Q, a_Q, t):
+    """Each mode's time to rest under its constant deceleration (inf: not decelerating)."""
     for i in range(v_Q.shape[0]):
         v, a = v_Q[i], a_Q[i]
         t[i] = 0.0 if v == 0.0 else (-v / a if v * a < 0.0 else math.inf)
+
+
+@numba.njit(cache=True)
+def modal_stop_times(v_Q, a_Q):
+    t = np.empty(v_Q.shape[0])
+    stop_times_into(v_Q, a_Q, t)
     return t
 
 
 @numba.njit(cache=True)
-def uniform_modal_motion(Q, v_Q, a_Q, t_stop, times):
-    """closed_forms.uniform_modal_motion: rows (K, n) of Δq and q̇."""
-    K, n = times.shape[0], v_Q.shape[0]
-    dq_Q, v_Qt = np.empty((K, n)), np.empty((K, n))
-    for k in range(K):
-        for i in range(n):
-            tau = min(times[k], t_stop[i])
-            dq_Q[k, i] = v_Q[i] * tau + 0.5 * a_Q[i] * tau * tau
-            v_Qt[k, i] = (v_Q[i] + a_Q[i] * tau) if times[k] < t_stop[i] else 0.0
-    # Summed here in a fixed order: `@` would be BLAS's dgemm, whose kernel (and so rounding)
-    # depends on the operands' layouts and the library's threads.
-    dq, v = np.zeros((K, n)), np.zeros((K, n))
-    for k in range(K):
-        for j in range(n):
-            a = b = 0.0
-            for i in range(n):
-                a += dq_Q[k, i] * Q[j, i]
-                b += v_Qt[k, i] * Q[j, i]
-            dq[k, j], v[k, j] = a, b
-    return dq, v
+def modal_rates_into(Q, v, a, v_Q, a_Q, t_stop):
+    """Qᵀq̇, Qᵀq̈ and their modes' stop times into v_Q, a_Q, t_stop."""
+    mtv_into(Q, v, v_Q)
+    mtv_into(Q, a, a_Q)
+    stop_times_into(v_Q, a_Q, t_stop)
 
 
 @numba.njit(cache=True)
@@ -229,32 +286,78 @@ def uniform_modal_step(Q, v_Q, a_Q, t_stop, t):
     return mv(Q, tau * (v_Q + 0.5 * a_Q * tau)), mv(Q, (v_Q + a_Q * tau) * moving)
 
 
-@numba.njit(cache=True)
-def sample_times(span, step):
-    """VaryingInertiaPredictor._sample_times (Python's round, half to even: np.rint)."""
-    k = max(MIN_SAMPLES_PER_STEP, int(np.rint(2.0 * span / step)))
-    times = (span / k) * np.arange(1.0, k + 1.0)
-    times[-1] = span
-    return times
+# The rows of workspace (STEP_ROWS, n) kernel/varying_inertia.py's bang_bang_rows takes: its
+# own 6, and midpoint_into's 11 after them.
+STEP_ROWS = 17
 
 
 @numba.njit(cache=True)
-def midpoint_deceleration(chain, world, opts, q, v, Q, v_Q, a_Q, a, t_stop, dt):
-    """_bang_bang_step's midpoint rule: a_Q re-evaluated at the step's predicted middle, except
-    for the modes at rest by then; modes the law settles within a period keep the start's."""
+def midpoint_into(chain, world, opts, q, v, Q, v_Q, a_Q, a, t_stop, dt, mid, W):
+    """_bang_bang_step's midpoint rule, into a_Q: a_Q re-evaluated at the step's predicted
+    middle, except for the modes at rest by then; modes the law settles within a period keep
+    the start's. The middle's model terms go into mid (model_space); W (≥ 11, n) workspace."""
     t_mid = 0.5 * min(dt, np.max(t_stop))
-    dq, v_mid = uniform_modal_step(Q, v_Q, a_Q, t_stop, t_mid)
-    Q_mid, a_mid, _, _ = acceleration(chain, world, opts, q + dq, v_mid, False, False)
-    a_Qm, v_Qm = mtv(Q_mid, a_mid), mtv(Q_mid, v_mid)
-    a_start = mtv(Q_mid, a)
-    for i in range(a_Qm.shape[0]):
+    dq, v_mid, q_mid, a_mid, s1, s2 = W[0], W[1], W[2], W[3], W[4], W[5]
+    n = q.shape[0]
+    for i in range(n):  # uniform_modal_step
+        ts = t_stop[i]
+        tau = ts if ts <= t_mid else t_mid
+        s1[i] = tau * (v_Q[i] + 0.5 * a_Q[i] * tau)
+        s2[i] = (v_Q[i] + a_Q[i] * tau) * (1.0 if ts > t_mid else 0.0)
+    mv_into(Q, s1, dq)
+    mv_into(Q, s2, v_mid)
+    for i in range(n):
+        q_mid[i] = q[i] + dq[i]
+    model_terms_into(chain, opts, q_mid, v_mid, mid, W[6:])
+    response_into(world, opts, q_mid, v_mid, mid, False, False, a_mid, W[6:])
+    Q_mid = mid[4]
+    a_Qm, v_Qm, a_start, x, a_mixed = s1, s2, W[6], W[7], W[8]
+    mtv_into(Q_mid, a_mid, a_Qm)
+    mtv_into(Q_mid, v_mid, v_Qm)
+    mtv_into(Q_mid, a, a_start)
+    for i in range(n):
         if abs(a_Qm[i]) * opts[3] >= abs(v_Qm[i]) * (1.0 - SETTLING_TOLERANCE):
             a_Qm[i] = a_start[i]
-    a_mixed = mtv(Q, mv(Q_mid, a_Qm))
-    for i in range(a_Q.shape[0]):
+    mv_into(Q_mid, a_Qm, x)
+    mtv_into(Q, x, a_mixed)
+    for i in range(n):
         if not t_stop[i] <= t_mid:
             a_Q[i] = a_mixed[i]
-    return a_Q
+
+
+@numba.njit(cache=True)
+def step_samples(span, step):
+    """VaryingInertiaPredictor._sample_times' count: every Δ/2 and at least
+    MIN_SAMPLES_PER_STEP (Python's round, half to even: np.rint); the last sample at the
+    step's end."""
+    return max(MIN_SAMPLES_PER_STEP, int(np.rint(2.0 * span / step)))
+
+
+@numba.njit(cache=True)
+def uniform_rows(Q, v_Q, a_Q, t_stop, span, k, t, off, T, Dq, Vs, row0, dq_last, W):
+    """closed_forms.uniform_modal_motion at _sample_times(span)'s k times, written as the
+    prediction's rows row0 … row0 + k − 1: T = t + time, Dq = off + Δq, Vs = q̇; dq_last the
+    last row's Δq. W (≥ 2, n) workspace. The modal rows are mapped back in a fixed-order loop,
+    not BLAS's dgemm (whose rounding depends on layouts and the process's BLAS threads)."""
+    n = v_Q.shape[0]
+    h = span / k
+    dq_Q, v_Qt = W[0], W[1]
+    for r in range(k):
+        time = span if r == k - 1 else h * (r + 1.0)
+        for i in range(n):
+            tau = min(time, t_stop[i])
+            dq_Q[i] = v_Q[i] * tau + 0.5 * a_Q[i] * tau * tau
+            v_Qt[i] = (v_Q[i] + a_Q[i] * tau) if time < t_stop[i] else 0.0
+        row = row0 + r
+        T[row] = t + time
+        for j in range(n):
+            a = b = 0.0
+            for i in range(n):
+                a += dq_Q[i] * Q[j, i]
+                b += v_Qt[i] * Q[j, i]
+            dq_last[j] = a
+            Dq[row, j] = off[j] + a
+            Vs[row, j] = b
 
 
 @numba.njit(cache=True)
@@ -263,32 +366,6 @@ def at_rest_now(v):
     V = np.empty((1, v.shape[0]))
     V[0, :] = v
     return np.zeros(1), np.zeros((1, v.shape[0])), V, True
-
-
-@numba.njit(cache=True)
-def bang_bang_step(chain, world, opts, q, v, dt, model):
-    """VaryingInertiaPredictor._bang_bang_step: (t, Δq, q̇) rows after the step's start and
-    whether at rest. opts = (box_limit, smoothing, region_velocity, period, step, midpoint,
-    v_stop, has_world, has_latch, rest_velocity); model: model_terms at (q, v)."""
-    Q, a, done, ratio = response(world, opts, q, v, model, True, True)
-    if done:
-        return at_rest_now(v)
-    if opts[7] and ratio > MAX_INERTIA_RATIO:
-        return period_steps(chain, world, opts, q, v, dt, Q, a)
-    v_Q, a_Q = mtv(Q, v), mtv(Q, a)
-    t_stop = modal_stop_times(v_Q, a_Q)
-    if opts[5]:
-        a_Q = midpoint_deceleration(chain, world, opts, q, v, Q, v_Q, a_Q, a, t_stop, dt)
-        t_stop = modal_stop_times(v_Q, a_Q)
-    last = np.max(t_stop)
-    if last <= dt:
-        times = sample_times(last, opts[4])
-        dq, V = uniform_modal_motion(Q, v_Q, a_Q, t_stop, times)
-        V[-1, :] = 0.0
-        return times, dq, V, True
-    times = sample_times(dt, opts[4])
-    dq, V = uniform_modal_motion(Q, v_Q, a_Q, t_stop, times)
-    return times, dq, V, np.max(np.abs(V[-1])) <= opts[6]
 
 
 @numba.njit(cache=True)

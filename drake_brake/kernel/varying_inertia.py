@@ -14,13 +14,25 @@ import numba
 import numpy as np
 
 from drake_brake.kernel.bang_bang import (
+    MAX_INERTIA_RATIO,
     MIN_SAMPLES_PER_STEP,
-    bang_bang_step,
+    STEP_ROWS,
+    at_rest_now,
     law_options,
+    midpoint_into,
+    modal_rates_into,
+    model_space,
     model_terms,
+    model_terms_into,
+    period_steps,
+    response_into,
+    step_samples,
+    stop_times_into,
+    uniform_rows,
 )
 from drake_brake.kernel.chain import chain_terms
 from drake_brake.kernel.damping import OK, damping_motion
+from drake_brake.kernel.linalg import max_abs
 
 BANG_BANG, DAMPING = 0, 1  # the step a prediction takes (its law's propagation)
 
@@ -82,21 +94,81 @@ def _append(T, Dq, Vs, rows, t, q, q0, t_rel, dq, V):
 
 
 @numba.njit(cache=True)
+def _advanced(T, Dq, Vs, rows, t, q, v, q0, t_rel, dq, V):
+    """A step's rows from bang_bang.py's allocating branches appended, (q, v) moved to its end
+    in place: the buffers and the row count."""
+    T, Dq, Vs, rows = _append(T, Dq, Vs, rows, t, q, q0, t_rel, dq, V)
+    for j in range(q.shape[0]):
+        q[j] = q[j] + dq[-1, j]
+        v[j] = V[-1, j]
+    return T, Dq, Vs, rows
+
+
+@numba.njit(cache=True)
+def bang_bang_rows(chain, world, opts, q, v, dt, model, mid, W, buffers, rows, t, q0):
+    """VaryingInertiaPredictor._bang_bang_step: its rows appended to buffers (T, Δq, q̇) after
+    the step's start at t, (q, v) moved to its end in place: (buffers, rows, the step's length,
+    at rest). model: model_terms at (q, v); mid (model_space) and W (STEP_ROWS, n): workspace.
+    opts = (box_limit, smoothing, region_velocity, period, step, midpoint, v_stop, has_world,
+    has_latch, rest_velocity)."""
+    T, Dq, Vs = buffers
+    a, v_Q, a_Q, t_stop, off, dq_last = W[0], W[1], W[2], W[3], W[4], W[5]
+    done, ratio = response_into(world, opts, q, v, model, True, True, a, W[6:])
+    if done or (opts[7] and ratio > MAX_INERTIA_RATIO):  # rare: allocating
+        if done:
+            t_rel, dq, V, at_rest = at_rest_now(v)
+        else:
+            t_rel, dq, V, at_rest = period_steps(chain, world, opts, q, v, dt, model[4], a.copy())
+        T, Dq, Vs, rows = _advanced(T, Dq, Vs, rows, t, q, v, q0, t_rel, dq, V)
+        return (T, Dq, Vs), rows, t_rel[-1], at_rest
+    Q = model[4]
+    modal_rates_into(Q, v, a, v_Q, a_Q, t_stop)
+    if opts[5]:
+        midpoint_into(chain, world, opts, q, v, Q, v_Q, a_Q, a, t_stop, dt, mid, W[6:])
+        stop_times_into(v_Q, a_Q, t_stop)
+    last = np.max(t_stop)
+    span = last if last <= dt else dt
+    k = step_samples(span, opts[4])
+    T, Dq, Vs = _grown(T, rows + k), _grown(Dq, rows + k), _grown(Vs, rows + k)
+    for j in range(q.shape[0]):
+        off[j] = q[j] - q0[j]
+    uniform_rows(Q, v_Q, a_Q, t_stop, span, k, t, off, T, Dq, Vs, rows, dq_last, W[6:])
+    rows += k
+    if last <= dt:  # every mode at rest within the step
+        Vs[rows - 1, :] = 0.0
+        at_rest = True
+    else:
+        at_rest = max_abs(Vs[rows - 1]) <= opts[6]
+    for j in range(q.shape[0]):
+        q[j] = q[j] + dq_last[j]
+        v[j] = Vs[rows - 1, j]
+    return (T, Dq, Vs), rows, span, at_rest
+
+
+@numba.njit(cache=True)
 def predict_bang_bang(chain, world, opts, window, max_time, q, v, first):
     """VaryingInertiaPredictor.predict's loop for a bang-bang law: rows (t, q, q̇) and the stop
     time (inf if still moving at max_time). first: the model's side of the evaluation at (q, v)
-    (bang_bang.model_terms), which every path of a payload range shares."""
+    (bang_bang.model_terms), which every path of a payload range shares. Its workspace is
+    allocated once per call (at n = 7 an allocation costs about as much as a product)."""
     T, Dq, Vs, stop = _start(window, max_time, opts[6], q, v)
-    rows, q0, t = 1, q.copy(), 0.0
+    n = q.shape[0]
+    start, mid, W = model_space(n), model_space(n), np.empty((STEP_ROWS, n))
+    buffers, rows, q0, t = (T, Dq, Vs), 1, q.copy(), 0.0
+    q, v = q.copy(), v.copy()  # moved in place
     while stop == math.inf and t < max_time - 1e-12:
-        model = first if rows == 1 else model_terms(chain, opts, q, v)
-        t_rel, dq, V, at_rest = bang_bang_step(
-            chain, world, opts, q, v, min(window, max_time - t), model
-        )
-        T, Dq, Vs, rows = _append(T, Dq, Vs, rows, t, q, q0, t_rel, dq, V)
-        q, v, t = q + dq[-1], V[-1].copy(), t + t_rel[-1]
+        model = first
+        if rows > 1:
+            model_terms_into(chain, opts, q, v, start, W)
+            model = start
+        buffers, rows, span, at_rest = bang_bang_rows(
+            chain, world, opts, q, v, min(window, max_time - t), model, mid, W, buffers, rows,
+            t, q0,
+        )  # fmt: skip
+        t = t + span
         if at_rest:
             stop = t
+    T, Dq, Vs = buffers
     return T[:rows].copy(), q0 + Dq[:rows], Vs[:rows].copy(), stop
 
 
