@@ -46,7 +46,7 @@ MAX_INERTIA_RATIO = 2.0  # as prediction/varying_inertia.py
 SETTLING_TOLERANCE = 1e-9  # as prediction/varying_inertia.py
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def simultaneous_u_into(M, v, u_min, u_max, u, tau):
     """braking/simultaneous.py simultaneous_braking: r·(−M q̇) clipped to the box, into u; tau
     (n,) workspace."""
@@ -81,7 +81,7 @@ def simultaneous_u(M, v, u_min, u_max):
     return u
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def smooth_into(u, v, m_Q, Q, smoothing, region_velocity, period, u_Q, p_Q):
     """BrakingLaw.compensated's smoothing (braking/smoothing.py) of u, in place; the caller
     clips. u_Q, p_Q (n,) workspace."""
@@ -99,7 +99,7 @@ def smooth_into(u, v, m_Q, Q, smoothing, region_velocity, period, u_Q, p_Q):
         mv_into(Q, u_Q, u)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def compensated_into(M, Cv, g, v, m_Q, Q, box_limit, smoothing, region_velocity, period, u, W):
     """BrakingLaw.compensated of simultaneous braking: ũ in the box of (C q̇, g), into u; W
     (≥ 4, n) workspace."""
@@ -166,28 +166,37 @@ def below_ratio(A, B, limit):
     return True
 
 
-@numba.njit(cache=True)
-def model_space(n):
-    """Arrays for model_terms_into: (M, C q̇, g, m_Q, Q, ũ), the types model_terms returns."""
-    return np.empty((n, n)), np.empty(n), np.empty(n), np.empty(n), np.empty((n, n)), np.empty(n)
-
-
-@numba.njit(cache=True)
-def model_terms_into(chain, opts, q, v, model, W):
-    """model_terms into model's arrays (model_space); W (≥ 5, n) workspace."""
-    M, Cv, g, m_Q, Q, u = model
+@numba.njit(cache=True, inline="always")
+def model_terms_into(chain, opts, q, v, mats, vecs, W):
+    """model_terms into mats (2, n, n): M, Q and vecs (4, n): C q̇, g, m_Q, ũ; W (≥ 5, n)
+    workspace. (An evaluation as two arrays: at n = 7 each array a call takes costs about a
+    mat-vec product in reference counts.)"""
+    M, Q, Cv, g, m_Q, u = mats[0], mats[1], vecs[0], vecs[1], vecs[2], vecs[3]
     chain_terms(*chain, q, v, M, Cv, g)
     eigh_into(M, m_Q, Q, W[0])
     compensated_into(M, Cv, g, v, m_Q, Q, opts[0], opts[1], opts[2], opts[3], u, W[1:])
 
 
 @numba.njit(cache=True)
+def evaluation(chain, opts, q, v):
+    """model_terms_into's (mats, vecs) at (q, v), new arrays."""
+    n = q.shape[0]
+    mats, vecs = np.empty((2, n, n)), np.empty((4, n))
+    model_terms_into(chain, opts, q, v, mats, vecs, np.empty((5, n)))
+    return mats, vecs
+
+
+@numba.njit(cache=True)
+def as_model(mats, vecs):
+    """(mats, vecs) as model_terms' tuple (M, C q̇, g, m_Q, Q, ũ): views."""
+    return mats[0], vecs[0], vecs[1], vecs[2], mats[1], vecs[3]
+
+
+@numba.njit(cache=True)
 def model_terms(chain, opts, q, v):
     """The model's side of an evaluation at (q, v): (M, C q̇, g, m_Q, Q, ũ), ũ the law's
     compensated torque in the box of (C q̇, g)."""
-    model = model_space(q.shape[0])
-    model_terms_into(chain, opts, q, v, model, np.empty((5, q.shape[0])))
-    return model
+    return as_model(*evaluation(chain, opts, q, v))
 
 
 @numba.njit(cache=True)
@@ -224,21 +233,21 @@ def response(world, opts, q, v, model, latch, ratio):
     return Q, solve_spd(M_w, u + (Cv - Cv_w) + (g - g_w)), done, rho
 
 
-@numba.njit(cache=True)
-def response_into(world, opts, q, v, model, latch, ratio, a, W):
-    """response's (done, ρ), its q̈ into a; W (≥ 1, n) workspace. The world arm's (a payload
-    range's ends) by response itself."""
-    if opts[7]:
-        _, a_w, done, rho = response(world, opts, q, v, model, latch, ratio)
-        a[:] = a_w
-        return done, rho
-    m_Q, Q, u = model[3], model[4], model[5]
-    x = W[0]
+@numba.njit(cache=True, inline="always")
+def modal_response_into(m_Q, Q, u, a, x):
+    """response's q̈ without a world arm, M⁻¹ũ = Q (Qᵀũ / m_Q), into a; x (n,) workspace."""
     mtv_into(Q, u, x)
     for i in range(x.shape[0]):
         x[i] = x[i] / m_Q[i]
     mv_into(Q, x, a)
-    return False, 1.0
+
+
+@numba.njit(cache=True)
+def world_response_into(world, opts, q, v, mats, vecs, latch, ratio, a):
+    """response's (done, ρ) with a world arm, its q̈ into a."""
+    _, a_w, done, rho = response(world, opts, q, v, as_model(mats, vecs), latch, ratio)
+    a[:] = a_w
+    return done, rho
 
 
 @numba.njit(cache=True)
@@ -256,7 +265,7 @@ def law_torque(chain, box_limit, smoothing, region_velocity, period, q, v):
     return tau, M, Cv, g
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def stop_times_into(v_Q, a_Q, t):
     """Each mode's time to rest under its constant deceleration (inf: not decelerating)."""
     for i in range(v_Q.shape[0]):
@@ -271,7 +280,7 @@ def modal_stop_times(v_Q, a_Q):
     return t
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def modal_rates_into(Q, v, a, v_Q, a_Q, t_stop):
     """Qᵀq̇, Qᵀq̈ and their modes' stop times into v_Q, a_Q, t_stop."""
     mtv_into(Q, v, v_Q)
@@ -286,37 +295,41 @@ def uniform_modal_step(Q, v_Q, a_Q, t_stop, t):
     return mv(Q, tau * (v_Q + 0.5 * a_Q * tau)), mv(Q, (v_Q + a_Q * tau) * moving)
 
 
-# The rows of workspace (STEP_ROWS, n) kernel/varying_inertia.py's bang_bang_rows takes: its
-# own 6, and midpoint_into's 11 after them.
-STEP_ROWS = 17
+# The rows of workspace (STEP_ROWS, n) kernel/varying_inertia.py's step takes: its own 9, and
+# the midpoint's helpers' 5 after them.
+STEP_ROWS = 14
 
 
-@numba.njit(cache=True)
-def midpoint_into(chain, world, opts, q, v, Q, v_Q, a_Q, a, t_stop, dt, mid, W):
-    """_bang_bang_step's midpoint rule, into a_Q: a_Q re-evaluated at the step's predicted
-    middle, except for the modes at rest by then; modes the law settles within a period keep
-    the start's. The middle's model terms go into mid (model_space); W (≥ 11, n) workspace."""
+@numba.njit(cache=True, inline="always")
+def midpoint_state(q, Q, v_Q, a_Q, t_stop, dt, q_mid, v_mid, W):
+    """_bang_bang_step's midpoint rule, its first part: the step's predicted middle (t_mid,
+    returned) by uniform_modal_step, its state into q_mid, v_mid; W (≥ 3, n) workspace."""
     t_mid = 0.5 * min(dt, np.max(t_stop))
-    dq, v_mid, q_mid, a_mid, s1, s2 = W[0], W[1], W[2], W[3], W[4], W[5]
-    n = q.shape[0]
-    for i in range(n):  # uniform_modal_step
+    s1, s2, dq = W[0], W[1], W[2]
+    for i in range(q.shape[0]):
         ts = t_stop[i]
-        tau = ts if ts <= t_mid else t_mid
+        tau = ts if ts <= t_mid else t_mid  # np.minimum(t_stop, t_mid)
         s1[i] = tau * (v_Q[i] + 0.5 * a_Q[i] * tau)
         s2[i] = (v_Q[i] + a_Q[i] * tau) * (1.0 if ts > t_mid else 0.0)
     mv_into(Q, s1, dq)
     mv_into(Q, s2, v_mid)
-    for i in range(n):
+    for i in range(q.shape[0]):
         q_mid[i] = q[i] + dq[i]
-    model_terms_into(chain, opts, q_mid, v_mid, mid, W[6:])
-    response_into(world, opts, q_mid, v_mid, mid, False, False, a_mid, W[6:])
-    Q_mid = mid[4]
-    a_Qm, v_Qm, a_start, x, a_mixed = s1, s2, W[6], W[7], W[8]
+    return t_mid
+
+
+@numba.njit(cache=True, inline="always")
+def midpoint_mix(period, Q, Q_mid, a, a_mid, v_mid, a_Q, t_stop, t_mid, W):
+    """The midpoint rule's second part, into a_Q: the modes still moving at t_mid take the
+    middle's deceleration (a_mid, in the middle's basis Q_mid), except the modes the law
+    settles within a period there, which keep the start's (a); W (≥ 5, n) workspace."""
+    a_Qm, v_Qm, a_start, x, a_mixed = W[0], W[1], W[2], W[3], W[4]
     mtv_into(Q_mid, a_mid, a_Qm)
     mtv_into(Q_mid, v_mid, v_Qm)
     mtv_into(Q_mid, a, a_start)
+    n = a_Q.shape[0]
     for i in range(n):
-        if abs(a_Qm[i]) * opts[3] >= abs(v_Qm[i]) * (1.0 - SETTLING_TOLERANCE):
+        if abs(a_Qm[i]) * period >= abs(v_Qm[i]) * (1.0 - SETTLING_TOLERANCE):
             a_Qm[i] = a_start[i]
     mv_into(Q_mid, a_Qm, x)
     mtv_into(Q, x, a_mixed)
@@ -325,7 +338,7 @@ def midpoint_into(chain, world, opts, q, v, Q, v_Q, a_Q, a, t_stop, dt, mid, W):
             a_Q[i] = a_mixed[i]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def step_samples(span, step):
     """VaryingInertiaPredictor._sample_times' count: every Δ/2 and at least
     MIN_SAMPLES_PER_STEP (Python's round, half to even: np.rint); the last sample at the
@@ -333,7 +346,7 @@ def step_samples(span, step):
     return max(MIN_SAMPLES_PER_STEP, int(np.rint(2.0 * span / step)))
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def uniform_rows(Q, v_Q, a_Q, t_stop, span, k, t, off, T, Dq, Vs, row0, dq_last, W):
     """closed_forms.uniform_modal_motion at _sample_times(span)'s k times, written as the
     prediction's rows row0 … row0 + k − 1: T = t + time, Dq = off + Δq, Vs = q̇; dq_last the

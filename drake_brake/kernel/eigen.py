@@ -23,7 +23,7 @@ EPS = 2.0**-52
 MAX_SWEEPS = 60  # QL iterations per eigenvalue; two or three is the rule at n = 7
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _householder(V, d, e, i, h, scale):
     """tred2's step i: row i − 1's Householder reflection applied to V[:i, :i] (d its row,
     scaled; h its squared norm); e[i] the subdiagonal left, d[i] the reflection's h."""
@@ -61,7 +61,7 @@ def _householder(V, d, e, i, h, scale):
     d[i] = h
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _accumulate(V, d):
     """tred2's last part: V the product of the reflections (their vectors in V's columns)."""
     n = V.shape[0]
@@ -86,7 +86,7 @@ def _accumulate(V, d):
     V[n - 1, n - 1] = 1.0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def tridiagonalize(V, d, e):
     """tred2: V (holding the symmetric matrix, its lower triangle read) overwritten by the
     orthogonal Q of A = Q T Qᵀ, d T's diagonal, e[1:] its subdiagonal (e[0] = 0)."""
@@ -114,7 +114,7 @@ def tridiagonalize(V, d, e):
     e[0] = 0.0
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _ql_sweep(W, d, e, lo, m):
     """One implicit QL iteration with Wilkinson's shift on the unreduced block d[lo : m + 1],
     its rotations applied to W's rows (the vectors: contiguous, the loop vectorised); returns
@@ -157,7 +157,7 @@ def _ql_sweep(W, d, e, lo, m):
     return shift
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def tridiagonal_ql(W, d, e):
     """tql2: the tridiagonal (d, e[1:]) diagonalised, W (tridiagonalize's Qᵀ) turned into the
     eigenvectors as rows; d the eigenvalues, unsorted. False if one failed to converge."""
@@ -183,7 +183,7 @@ def tridiagonal_ql(W, d, e):
     return True
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _transpose(V):
     n = V.shape[0]
     for i in range(n):
@@ -193,7 +193,7 @@ def _transpose(V):
             V[j, i] = t
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _sort_ascending(W, d):
     """d ascending, W's rows along (selection sort: n swaps at most)."""
     n = d.shape[0]
@@ -213,7 +213,7 @@ def _sort_ascending(W, d):
                 W[k, j] = t
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _load(A, V, flip):
     """V = A, or P A P with P the reversal (flip), from A's lower triangle either way."""
     n = A.shape[0]
@@ -226,7 +226,7 @@ def _load(A, V, flip):
             V[j, i] = a
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def _reverse_rows(V):
     n = V.shape[0]
     for i in range(n // 2):

@@ -11,26 +11,51 @@ import numba
 import numpy as np
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def mv_into(A, x, out):
-    """out = A @ x (out must not be x)."""
+    """out = A @ x (out must not be x). Each sum runs over j in order from 0.0, as a dot
+    product's loop: four rows' sums at a time, in registers (at n = 7 a lone sum waits on its
+    adds' latency, and sums kept in `out` on its stores)."""
     n, m = A.shape
-    for i in range(n):
+    i = 0
+    while i + 3 < n:
+        s0 = s1 = s2 = s3 = 0.0
+        for j in range(m):
+            xj = x[j]
+            s0 += A[i, j] * xj
+            s1 += A[i + 1, j] * xj
+            s2 += A[i + 2, j] * xj
+            s3 += A[i + 3, j] * xj
+        out[i], out[i + 1], out[i + 2], out[i + 3] = s0, s1, s2, s3
+        i += 4
+    for r in range(i, n):
         s = 0.0
         for j in range(m):
-            s += A[i, j] * x[j]
-        out[i] = s
+            s += A[r, j] * x[j]
+        out[r] = s
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def mtv_into(A, x, out):
-    """out = A.T @ x (out must not be x)."""
+    """out = A.T @ x (out must not be x); each sum over i in order from 0.0, four at a time,
+    as mv_into's."""
     n, m = A.shape
-    for j in range(m):
+    j = 0
+    while j + 3 < m:
+        s0 = s1 = s2 = s3 = 0.0
+        for i in range(n):
+            xi = x[i]
+            s0 += A[i, j] * xi
+            s1 += A[i, j + 1] * xi
+            s2 += A[i, j + 2] * xi
+            s3 += A[i, j + 3] * xi
+        out[j], out[j + 1], out[j + 2], out[j + 3] = s0, s1, s2, s3
+        j += 4
+    for c in range(j, m):
         s = 0.0
         for i in range(n):
-            s += A[i, j] * x[i]
-        out[j] = s
+            s += A[i, c] * x[i]
+        out[c] = s
 
 
 @numba.njit(cache=True)
@@ -49,7 +74,7 @@ def mtv(A, x):
     return out
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def max_abs(x):
     """np.max(np.abs(x)) of a non-empty x, NaN included, without the temporary."""
     m = abs(x[0])

@@ -18,17 +18,18 @@ from drake_brake.kernel.bang_bang import (
     MIN_SAMPLES_PER_STEP,
     STEP_ROWS,
     at_rest_now,
+    evaluation,
     law_options,
-    midpoint_into,
+    midpoint_mix,
+    midpoint_state,
     modal_rates_into,
-    model_space,
-    model_terms,
+    modal_response_into,
     model_terms_into,
     period_steps,
-    response_into,
     step_samples,
     stop_times_into,
     uniform_rows,
+    world_response_into,
 )
 from drake_brake.kernel.chain import chain_terms
 from drake_brake.kernel.damping import OK, damping_motion
@@ -104,35 +105,59 @@ def _advanced(T, Dq, Vs, rows, t, q, v, q0, t_rel, dq, V):
     return T, Dq, Vs, rows
 
 
-@numba.njit(cache=True)
-def bang_bang_rows(chain, world, opts, q, v, dt, model, mid, W, buffers, rows, t, q0):
+@numba.njit(cache=True, inline="always")
+def _rates(chain, world, opts, q, v, dt, mats, vecs, mid_mats, mid_vecs, W):
+    """_bang_bang_step's accelerations: q̈ at the start into W[0] and, unless the latch is done
+    or the world far lighter (done, ρ returned: the caller's branches), the modal q̇, q̈ (the
+    midpoint rule's) and the modes' stop times into W[1], W[2], W[3]. The evaluation at the
+    start in (mats, vecs), the middle's into (mid_mats, mid_vecs) (model_terms_into's)."""
+    a, v_Q, a_Q, t_stop = W[0], W[1], W[2], W[3]
+    Q = mats[1]
+    done, ratio = False, 1.0
+    if opts[7]:
+        done, ratio = world_response_into(world, opts, q, v, mats, vecs, True, True, a)
+        if done or ratio > MAX_INERTIA_RATIO:
+            return done, ratio
+    else:
+        modal_response_into(vecs[2], Q, vecs[3], a, W[6])
+    modal_rates_into(Q, v, a, v_Q, a_Q, t_stop)
+    if opts[5]:  # midpoint
+        q_mid, v_mid, a_mid = W[6], W[7], W[8]
+        t_mid = midpoint_state(q, Q, v_Q, a_Q, t_stop, dt, q_mid, v_mid, W[9:])
+        model_terms_into(chain, opts, q_mid, v_mid, mid_mats, mid_vecs, W[9:])
+        if opts[7]:
+            world_response_into(world, opts, q_mid, v_mid, mid_mats, mid_vecs, False, False, a_mid)
+        else:
+            modal_response_into(mid_vecs[2], mid_mats[1], mid_vecs[3], a_mid, W[9])
+        midpoint_mix(opts[3], Q, mid_mats[1], a, a_mid, v_mid, a_Q, t_stop, t_mid, W[9:])
+        stop_times_into(v_Q, a_Q, t_stop)
+    return done, ratio
+
+
+@numba.njit(cache=True, inline="always")
+def _step(chain, world, opts, q, v, dt, mats, vecs, mid_mats, mid_vecs, W, buffers, rows, t, q0):
     """VaryingInertiaPredictor._bang_bang_step: its rows appended to buffers (T, Δq, q̇) after
     the step's start at t, (q, v) moved to its end in place: (buffers, rows, the step's length,
-    at rest). model: model_terms at (q, v); mid (model_space) and W (STEP_ROWS, n): workspace.
-    opts = (box_limit, smoothing, region_velocity, period, step, midpoint, v_stop, has_world,
+    at rest). (mats, vecs): the evaluation at (q, v); W (STEP_ROWS, n) workspace. opts =
+    (box_limit, smoothing, region_velocity, period, step, midpoint, v_stop, has_world,
     has_latch, rest_velocity)."""
     T, Dq, Vs = buffers
-    a, v_Q, a_Q, t_stop, off, dq_last = W[0], W[1], W[2], W[3], W[4], W[5]
-    done, ratio = response_into(world, opts, q, v, model, True, True, a, W[6:])
+    done, ratio = _rates(chain, world, opts, q, v, dt, mats, vecs, mid_mats, mid_vecs, W)
     if done or (opts[7] and ratio > MAX_INERTIA_RATIO):  # rare: allocating
         if done:
             t_rel, dq, V, at_rest = at_rest_now(v)
         else:
-            t_rel, dq, V, at_rest = period_steps(chain, world, opts, q, v, dt, model[4], a.copy())
+            t_rel, dq, V, at_rest = period_steps(chain, world, opts, q, v, dt, mats[1], W[0].copy())
         T, Dq, Vs, rows = _advanced(T, Dq, Vs, rows, t, q, v, q0, t_rel, dq, V)
         return (T, Dq, Vs), rows, t_rel[-1], at_rest
-    Q = model[4]
-    modal_rates_into(Q, v, a, v_Q, a_Q, t_stop)
-    if opts[5]:
-        midpoint_into(chain, world, opts, q, v, Q, v_Q, a_Q, a, t_stop, dt, mid, W[6:])
-        stop_times_into(v_Q, a_Q, t_stop)
+    v_Q, a_Q, t_stop, off, dq_last = W[1], W[2], W[3], W[4], W[5]
     last = np.max(t_stop)
     span = last if last <= dt else dt
     k = step_samples(span, opts[4])
     T, Dq, Vs = _grown(T, rows + k), _grown(Dq, rows + k), _grown(Vs, rows + k)
     for j in range(q.shape[0]):
         off[j] = q[j] - q0[j]
-    uniform_rows(Q, v_Q, a_Q, t_stop, span, k, t, off, T, Dq, Vs, rows, dq_last, W[6:])
+    uniform_rows(mats[1], v_Q, a_Q, t_stop, span, k, t, off, T, Dq, Vs, rows, dq_last, W[6:])
     rows += k
     if last <= dt:  # every mode at rest within the step
         Vs[rows - 1, :] = 0.0
@@ -149,21 +174,21 @@ def bang_bang_rows(chain, world, opts, q, v, dt, model, mid, W, buffers, rows, t
 def predict_bang_bang(chain, world, opts, window, max_time, q, v, first):
     """VaryingInertiaPredictor.predict's loop for a bang-bang law: rows (t, q, q̇) and the stop
     time (inf if still moving at max_time). first: the model's side of the evaluation at (q, v)
-    (bang_bang.model_terms), which every path of a payload range shares. Its workspace is
-    allocated once per call (at n = 7 an allocation costs about as much as a product)."""
+    (bang_bang.evaluation), which every path of a payload range shares. The workspace is
+    allocated once per call, and the steps inlined here: at n = 7 an allocation, or an array
+    handed to a call (its reference count), costs about as much as a mat-vec product."""
     T, Dq, Vs, stop = _start(window, max_time, opts[6], q, v)
     n = q.shape[0]
-    start, mid, W = model_space(n), model_space(n), np.empty((STEP_ROWS, n))
+    mats, vecs = first[0].copy(), first[1].copy()  # overwritten at each step's start
+    mid_mats, mid_vecs, W = np.empty((2, n, n)), np.empty((4, n)), np.empty((STEP_ROWS, n))
     buffers, rows, q0, t = (T, Dq, Vs), 1, q.copy(), 0.0
     q, v = q.copy(), v.copy()  # moved in place
     while stop == math.inf and t < max_time - 1e-12:
-        model = first
         if rows > 1:
-            model_terms_into(chain, opts, q, v, start, W)
-            model = start
-        buffers, rows, span, at_rest = bang_bang_rows(
-            chain, world, opts, q, v, min(window, max_time - t), model, mid, W, buffers, rows,
-            t, q0,
+            model_terms_into(chain, opts, q, v, mats, vecs, W)
+        buffers, rows, span, at_rest = _step(
+            chain, world, opts, q, v, min(window, max_time - t), mats, vecs, mid_mats, mid_vecs,
+            W, buffers, rows, t, q0,
         )  # fmt: skip
         t = t + span
         if at_rest:
@@ -174,12 +199,12 @@ def predict_bang_bang(chain, world, opts, window, max_time, q, v, first):
 
 @numba.njit(cache=True)
 def _first_terms(chain, opts, q, v, needed):
-    """model_terms at (q, v) where a path takes a step from there (needed), else arrays of the
+    """evaluation at (q, v) where a path takes a step from there (needed), else arrays of the
     same types that no one reads: a path at rest takes none, and skips the evaluation."""
     if needed:
-        return model_terms(chain, opts, q, v)
+        return evaluation(chain, opts, q, v)
     n = q.shape[0]
-    return np.empty((n, n)), np.empty(n), np.empty(n), np.empty(n), np.empty((n, n)), np.empty(n)
+    return np.empty((2, n, n)), np.empty((4, n))
 
 
 @numba.njit(cache=True)
