@@ -26,6 +26,7 @@ import numpy as np
 from drake_brake.kernel.chain import chain_terms
 from drake_brake.kernel.eigen import (
     cholesky_into,
+    cholesky_solve_into,
     eigh,
     eigh_into,
     eigvalsh,
@@ -150,8 +151,14 @@ def below_ratio(A, B, limit):
     test λ_max(B⁻¹A) by that over λ_min(B), far inside the 1e-6 margin: where it says True,
     largest_generalized_eigenvalue is below `limit` too. A fifth of its cost."""
     n = A.shape[0]
+    return below_ratio_into(A, B, limit, np.empty((n, n)))
+
+
+@numba.njit(cache=True, inline="always")
+def below_ratio_into(A, B, limit, L):
+    """below_ratio with its factor's workspace L (n, n)."""
+    n = A.shape[0]
     c = limit * (1.0 - 1e-6)
-    L = np.empty((n, n))
     for i in range(n):
         for j in range(i + 1):
             s = c * B[i, j] - A[i, j]
@@ -242,11 +249,39 @@ def modal_response_into(m_Q, Q, u, a, x):
     mv_into(Q, x, a)
 
 
-@numba.njit(cache=True)
-def world_response_into(world, opts, q, v, mats, vecs, latch, ratio, a):
-    """response's (done, ρ) with a world arm, its q̈ into a."""
-    _, a_w, done, rho = response(world, opts, q, v, as_model(mats, vecs), latch, ratio)
-    a[:] = a_w
+@numba.njit(cache=True, inline="always")
+def _solve_spd_into(A, b, L, x):
+    """solve_spd(A, b) into x; L (n, n) workspace."""
+    if not cholesky_into(A, L):
+        raise np.linalg.LinAlgError("Matrix is not positive definite or not finite.")
+    cholesky_solve_into(L, b, x)
+
+
+@numba.njit(cache=True, inline="always")
+def world_response_into(world, opts, q, v, mats, vecs, latch, ratio, a, w_mats, w_vecs):
+    """response's (done, ρ) with a world arm, its q̈ into a; w_mats (2, n, n), w_vecs (4, n)
+    workspace. The same operations as response's, in the same order."""
+    period, has_latch, rest_velocity = opts[3], opts[8], opts[9]
+    M, Cv, g, u = mats[0], vecs[0], vecs[1], vecs[3]
+    M_w, L, Cv_w, g_w, b, x = w_mats[0], w_mats[1], w_vecs[0], w_vecs[1], w_vecs[2], w_vecs[3]
+    n = q.shape[0]
+    done = False
+    if has_latch and latch:
+        for i in range(n):
+            tau = u[i] + Cv[i] + g[i]
+            b[i] = tau - Cv[i] - g[i]
+        _solve_spd_into(M, b, L, x)
+        for i in range(n):
+            x[i] = v[i] + period * x[i]  # v_next
+        done = max_abs(x) <= rest_velocity
+    chain_terms(*world, q, v, M_w, Cv_w, g_w)
+    # ρ is only compared with MAX_INERTIA_RATIO: computed where the cheap proof fails.
+    rho = 1.0
+    if ratio and not below_ratio_into(M, M_w, MAX_INERTIA_RATIO, L):
+        rho = largest_generalized_eigenvalue(M, M_w)
+    for i in range(n):
+        b[i] = u[i] + (Cv[i] - Cv_w[i]) + (g[i] - g_w[i])
+    _solve_spd_into(M_w, b, L, a)
     return done, rho
 
 

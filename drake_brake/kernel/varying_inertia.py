@@ -106,16 +106,19 @@ def _advanced(T, Dq, Vs, rows, t, q, v, q0, t_rel, dq, V):
 
 
 @numba.njit(cache=True, inline="always")
-def _rates(chain, world, opts, q, v, dt, mats, vecs, mid_mats, mid_vecs, W):
+def _rates(chain, world, opts, q, v, dt, mats, vecs, mid_mats, mid_vecs, W, w_mats, w_vecs):
     """_bang_bang_step's accelerations: q̈ at the start into W[0] and, unless the latch is done
     or the world far lighter (done, ρ returned: the caller's branches), the modal q̇, q̈ (the
     midpoint rule's) and the modes' stop times into W[1], W[2], W[3]. The evaluation at the
-    start in (mats, vecs), the middle's into (mid_mats, mid_vecs) (model_terms_into's)."""
+    start in (mats, vecs), the middle's into (mid_mats, mid_vecs) (model_terms_into's); w_mats,
+    w_vecs: the world arm's workspace."""
     a, v_Q, a_Q, t_stop = W[0], W[1], W[2], W[3]
     Q = mats[1]
     done, ratio = False, 1.0
     if opts[7]:
-        done, ratio = world_response_into(world, opts, q, v, mats, vecs, True, True, a)
+        done, ratio = world_response_into(
+            world, opts, q, v, mats, vecs, True, True, a, w_mats, w_vecs
+        )
         if done or ratio > MAX_INERTIA_RATIO:
             return done, ratio
     else:
@@ -126,7 +129,9 @@ def _rates(chain, world, opts, q, v, dt, mats, vecs, mid_mats, mid_vecs, W):
         t_mid = midpoint_state(q, Q, v_Q, a_Q, t_stop, dt, q_mid, v_mid, W[9:])
         model_terms_into(chain, opts, q_mid, v_mid, mid_mats, mid_vecs, W[9:])
         if opts[7]:
-            world_response_into(world, opts, q_mid, v_mid, mid_mats, mid_vecs, False, False, a_mid)
+            world_response_into(
+                world, opts, q_mid, v_mid, mid_mats, mid_vecs, False, False, a_mid, w_mats, w_vecs
+            )
         else:
             modal_response_into(mid_vecs[2], mid_mats[1], mid_vecs[3], a_mid, W[9])
         midpoint_mix(opts[3], Q, mid_mats[1], a, a_mid, v_mid, a_Q, t_stop, t_mid, W[9:])
@@ -135,14 +140,17 @@ def _rates(chain, world, opts, q, v, dt, mats, vecs, mid_mats, mid_vecs, W):
 
 
 @numba.njit(cache=True, inline="always")
-def _step(chain, world, opts, q, v, dt, mats, vecs, mid_mats, mid_vecs, W, buffers, rows, t, q0):
+def _step(chain, world, opts, q, v, dt, mats, vecs, mid, W, buffers, rows, t, q0):
     """VaryingInertiaPredictor._bang_bang_step: its rows appended to buffers (T, Δq, q̇) after
     the step's start at t, (q, v) moved to its end in place: (buffers, rows, the step's length,
-    at rest). (mats, vecs): the evaluation at (q, v); W (STEP_ROWS, n) workspace. opts =
+    at rest). (mats, vecs): the evaluation at (q, v); W (STEP_ROWS, n) and mid (the middle's
+    evaluation, the world arm's: _rates' mid_mats, mid_vecs, w_mats, w_vecs) workspace. opts =
     (box_limit, smoothing, region_velocity, period, step, midpoint, v_stop, has_world,
     has_latch, rest_velocity)."""
     T, Dq, Vs = buffers
-    done, ratio = _rates(chain, world, opts, q, v, dt, mats, vecs, mid_mats, mid_vecs, W)
+    done, ratio = _rates(
+        chain, world, opts, q, v, dt, mats, vecs, mid[0], mid[1], W, mid[2], mid[3]
+    )
     if done or (opts[7] and ratio > MAX_INERTIA_RATIO):  # rare: allocating
         if done:
             t_rel, dq, V, at_rest = at_rest_now(v)
@@ -180,15 +188,16 @@ def predict_bang_bang(chain, world, opts, window, max_time, q, v, first):
     T, Dq, Vs, stop = _start(window, max_time, opts[6], q, v)
     n = q.shape[0]
     mats, vecs = first[0].copy(), first[1].copy()  # overwritten at each step's start
-    mid_mats, mid_vecs, W = np.empty((2, n, n)), np.empty((4, n)), np.empty((STEP_ROWS, n))
+    mid = np.empty((2, n, n)), np.empty((4, n)), np.empty((2, n, n)), np.empty((4, n))
+    W = np.empty((STEP_ROWS, n))
     buffers, rows, q0, t = (T, Dq, Vs), 1, q.copy(), 0.0
     q, v = q.copy(), v.copy()  # moved in place
     while stop == math.inf and t < max_time - 1e-12:
         if rows > 1:
             model_terms_into(chain, opts, q, v, mats, vecs, W)
         buffers, rows, span, at_rest = _step(
-            chain, world, opts, q, v, min(window, max_time - t), mats, vecs, mid_mats, mid_vecs,
-            W, buffers, rows, t, q0,
+            chain, world, opts, q, v, min(window, max_time - t), mats, vecs, mid, W, buffers,
+            rows, t, q0,
         )  # fmt: skip
         t = t + span
         if at_rest:
