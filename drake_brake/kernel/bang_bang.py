@@ -52,11 +52,9 @@ def simultaneous_u_into(M, v, u_min, u_max, u, tau):
     """braking/simultaneous.py simultaneous_braking: r·(−M q̇) clipped to the box, into u; tau
     (n,) workspace."""
     n = v.shape[0]
+    mv_into(M, v, tau)
     for i in range(n):
-        s = 0.0
-        for j in range(n):
-            s += M[i, j] * v[j]
-        tau[i] = -s
+        tau[i] = -tau[i]
     r = math.inf
     for i in range(n):
         t = tau[i]
@@ -398,14 +396,10 @@ def uniform_rows(Q, v_Q, a_Q, t_stop, span, k, t, off, T, Dq, Vs, row0, dq_last,
             v_Qt[i] = (v_Q[i] + a_Q[i] * tau) if time < t_stop[i] else 0.0
         row = row0 + r
         T[row] = t + time
+        mv_into(Q, dq_Q, dq_last)
+        mv_into(Q, v_Qt, Vs[row])
         for j in range(n):
-            a = b = 0.0
-            for i in range(n):
-                a += dq_Q[i] * Q[j, i]
-                b += v_Qt[i] * Q[j, i]
-            dq_last[j] = a
-            Dq[row, j] = off[j] + a
-            Vs[row, j] = b
+            Dq[row, j] = off[j] + dq_last[j]
 
 
 @numba.njit(cache=True)
