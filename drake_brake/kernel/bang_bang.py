@@ -1,9 +1,15 @@
 """Simultaneous braking (Algorithm 2) compiled: its torque (BrakingLaw.__call__: law_torque,
 CompiledLaw, the braking controller's) and the varying-inertia step of its prediction
 (VaryingInertiaPredictor._bang_bang_step and _period_steps, a world arm and the hold latch
-included: the parts kernel/varying_inertia.py's bang_bang_rows takes a step with, writing into
-a workspace its loop allocates once), with the rigid-body terms from kernel/chain.py instead of
-pydrake.
+included: the parts kernel/varying_inertia.py's _step takes a step with), with the rigid-body
+terms from kernel/chain.py instead of pydrake.
+
+The step's parts (the _into functions) write into a workspace its loop allocates once, and are
+inlined into that loop (inline="always", arrays for arguments, an evaluation as two arrays): at
+n = 7 an allocation, or an array handed to a call that is not inlined (a reference-count pair),
+costs about as much as a mat-vec product. They compute the same operations in the same order as
+the allocating forms (model_terms, compensated, response), bit for bit
+(tests/test_kernel_linalg.py).
 
 Every operation follows the reference's order, so the two agree to rounding (kernel/eigen.py's
 eigh and Cholesky solves instead of LAPACK's, the terms from the chain's recursions instead of
