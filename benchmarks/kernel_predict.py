@@ -12,8 +12,9 @@ before the trigger fires. The baseline's kernel modules (git show BASELINE:drake
 are loaded as another package, so both kernels run on the same states and arguments in one
 process. Rows: the median over --repeats loops, interleaved (a burst of other load falls on
 both), of µs per call: in an njit loop over the states (--calls calls each), and from Python
-(the predictor's own call, CompiledVaryingInertia / CompiledRange). The ratio is old / new; the
-largest difference of their rows is printed too (0 where the two compute the same operations).
+(the predictor's own call, CompiledVaryingInertia / CompiledRange, the baseline's class with
+the same attributes for old). The ratio is old / new; the largest difference of their rows is
+printed too (0 where the two compute the same operations).
 JSON (default benchmarks/results/kernel_predict.json): the same figures.
 """
 
@@ -79,17 +80,27 @@ def njit_loop(predict):
     return loop
 
 
-def python_loop(predict, args, Qs, Vs, passes):
+def python_loop(kernel, Qs, Vs, passes):
+    """The predictor's own call (what a tick makes): kernel(q, v)."""
     total = 0.0
     for _ in range(passes):
         for q, v in zip(Qs, Vs, strict=True):
-            total += predict(*args, q, v)[0].shape[0]
+            total += kernel(q, v)[0].shape[0]
     return total
 
 
+def as_module_kernel(kernel, module):
+    """The kernel object (CompiledVaryingInertia or CompiledRange) with the same attributes but
+    the module's class: its call runs the module's loop."""
+    other = object.__new__(getattr(module, type(kernel).__name__))
+    other.__dict__.update(kernel.__dict__)
+    return other
+
+
 def scenario_case(name: str, count: int):
-    """(the kernel's name, its arguments before (q, v), the states (Qs, Vs)) of the scenario's
-    predictor, the states taken evenly along its run before the trigger."""
+    """(the kernel object, its compiled function's name, that function's arguments before
+    (q, v), the states (Qs, Vs)) of the scenario's predictor, the states taken evenly along its
+    run before the trigger."""
     scenario = load_scenario(name, override=OVERRIDES.get(name, ""))
     result = run(scenario)
     _, handles = make_diagram(scenario)
@@ -99,8 +110,8 @@ def scenario_case(name: str, count: int):
     Qs = np.ascontiguousarray(np.asarray(result.q)[ticks], dtype=float)
     Vs = np.ascontiguousarray(np.asarray(result.v)[ticks], dtype=float)
     if isinstance(k, new.CompiledRange):
-        return "predict_range", (k._chain, k._worlds, k._opts, k._window, k._max_time), Qs, Vs
-    return "predict_path", (k._chain, k._world, k._opts, k._window, k._max_time), Qs, Vs
+        return k, "predict_range", (k._chain, k._worlds, k._opts, k._window, k._max_time), Qs, Vs
+    return k, "predict_path", (k._chain, k._world, k._opts, k._window, k._max_time), Qs, Vs
 
 
 def largest_difference(fn_a, fn_b, args, Qs, Vs) -> float:
@@ -116,19 +127,20 @@ def largest_difference(fn_a, fn_b, args, Qs, Vs) -> float:
     return worst
 
 
-def time_case(fns: dict, args, Qs, Vs, calls: int, repeats: int, clock) -> dict:
-    """µs per call, {kernel: {"njit": median, "python": median}}, the loops interleaved."""
+def time_case(fns: dict, kernels: dict, args, Qs, Vs, calls: int, repeats: int, clock) -> dict:
+    """µs per call, {label: {"njit": median, "python": median}}, the loops interleaved: fns'
+    compiled function in an njit loop, kernels' object from Python."""
     passes = max(1, calls // len(Qs))
     loops = {label: njit_loop(fn) for label, fn in fns.items()}
     for loop in loops.values():
         loop(args, Qs, Vs, 1)  # compiled outside the timing
     times = {label: {"njit": [], "python": []} for label in fns}
     for _ in range(repeats):
-        for label, fn in fns.items():
+        for label in fns:
             start = clock()
             loops[label](args, Qs, Vs, passes)
             middle = clock()
-            python_loop(fn, args, Qs, Vs, passes)
+            python_loop(kernels[label], Qs, Vs, passes)
             end = clock()
             per = 1e-3 / (passes * len(Qs))  # ns → µs per call
             times[label]["njit"].append((middle - start) * per)
@@ -153,9 +165,10 @@ def main() -> None:
     print(f"old: {args.baseline} ({sha[:10]}), new: this source")
     print(f"{'scenario':12s} {'kernel':14s} {'loop':7s} {'old':>8s} {'new':>8s} {'old/new':>8s}")
     for name in args.scenarios.split(","):
-        kernel, kargs, Qs, Vs = scenario_case(name, args.states)
+        k, kernel, kargs, Qs, Vs = scenario_case(name, args.states)
         fns = {"old": getattr(old, kernel), "new": getattr(new, kernel)}
-        timed = time_case(fns, kargs, Qs, Vs, args.calls, args.repeats, clock)
+        kernels = {"old": as_module_kernel(k, old), "new": k}
+        timed = time_case(fns, kernels, kargs, Qs, Vs, args.calls, args.repeats, clock)
         diff = largest_difference(fns["old"], fns["new"], kargs, Qs, Vs)
         rows[name] = {"kernel": kernel, "max_difference": diff, **timed}
         for loop in ("njit", "python"):

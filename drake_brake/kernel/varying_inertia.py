@@ -230,6 +230,13 @@ def predict_path(chain, world, opts, window, max_time, q, v):
 
 
 @numba.njit(cache=True)
+def predict_model_path(chain, opts, window, max_time, q, v):
+    """predict_path on the model's own arm (no world arm: opts' has_world False), the chain
+    handed over once: from Python each array argument costs its unboxing (~0.2 µs)."""
+    return predict_path(chain, chain, opts, window, max_time, q, v)
+
+
+@numba.njit(cache=True)
 def _zero_signs_differ(a, b):
     """Whether a and b (equal as numbers) differ in the sign of a zero: q + 0.0 turns −0.0 into
     +0.0, and the reference's end paths start from that."""
@@ -342,9 +349,14 @@ class CompiledVaryingInertia:
                 self._chain, self._opts, self._damping, self._window, self._max_time, q, v
             )
             return t, Q, V, float(stop), status
-        t, Q, V, stop = predict_path(
-            self._chain, self._world, self._opts, self._window, self._max_time, q, v
-        )
+        if self._world is self._chain:
+            t, Q, V, stop = predict_model_path(
+                self._chain, self._opts, self._window, self._max_time, q, v
+            )
+        else:
+            t, Q, V, stop = predict_path(
+                self._chain, self._world, self._opts, self._window, self._max_time, q, v
+            )
         return t, Q, V, float(stop), OK
 
 
