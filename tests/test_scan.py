@@ -95,6 +95,33 @@ def test_without_anchors_the_compiled_walk_is_sparse_bound(clearance):
     assert min(lengths) == 1 and max(lengths) >= 3  # some walks measure the first row only
 
 
+def test_the_walk_is_exact_wherever_it_is_at_most_above(clearance):
+    """min_over_motion(above=) — the walk alone, no every-row pass after it — equals the
+    every-row bound where that is ≤ above (the trigger fires on it), and is a lower bound
+    > above elsewhere, measuring fewer rows than all."""
+    rng = np.random.default_rng(5)
+    exact = fewer = 0
+    for _ in range(80):
+        Q, V, t = _motion(rng, int(rng.integers(2, 25)))
+        full = clearance.min_over_motion(Q, V, t)[0]
+        above = full + float(rng.uniform(-0.05, 0.05))
+        measured = {}
+        L = path_travel(Q, V, t, clearance.lever_arms)
+        got = clearance._sparse_bound(Q, L, above, measured)[0]
+        reference = sparse_bound(
+            len(Q), L.tolist(), above, {}, lambda r, Q=Q: clearance.distance(Q[r])
+        )
+        assert got == reference[0]
+        if full <= above:
+            exact += 1
+            assert got == pytest.approx(full, abs=1e-12)
+        else:
+            assert above < got <= full + 1e-12
+        assert clearance.min_over_motion(Q, V, t, above=above)[0] == got
+        fewer += len(measured) < len(Q)
+    assert exact >= 20 and fewer >= 20
+
+
 def test_with_anchors_the_walk_keeps_its_guarantee(clearance):
     """With anchors near the path (some ticks' worth), min_over_motion's d̂ is still exact
     wherever the every-row bound is ≤ above and a lower bound > above elsewhere; the rows
@@ -116,7 +143,7 @@ def test_with_anchors_the_walk_keeps_its_guarantee(clearance):
         )
         free = clearance._sparse_bound(Q, path_travel(Q, V, t, clearance.lever_arms), above, {})
         if got[0] <= above:
-            exact += 1  # min_over_motion's _min_rows then gives the every-row bound
+            exact += 1  # the every-row bound itself (test above)
             assert free[0] <= above  # the walk never ends lower than it would measuring
         else:
             assert above < got[0] <= full + 1e-12

@@ -318,32 +318,51 @@ def sparse_bound(
     rows: int, L: list[float], above: float, known: dict[int, float], measure
 ) -> tuple[float, int]:
     """A lower bound G ≤ _min_rows' result F (Clearance._min_rows), from the rows the motion
-    bound cannot clear; measure(row): row's distance, m (NaN kept).
+    bound cannot clear, and F itself when F ≤ `above`; measure(row): row's distance, m (NaN
+    kept).
 
     Along a joined path no monitored point travels further than L_a + … + L_{i−1} from row a
     to row i, so d_i ≥ d_a − that travel (1-Lipschitz, min_over_motion). A row whose bound
-    from the last measured row a is > `above` is not measured and takes that bound; every
-    term of F's formula is then taken no larger than it is, so G ≤ F, and the terms of the
-    skipped rows (and of the segments between them) are > `above`. Measured rows' exact
-    distances go into `known` for _min_rows. The reference of scene/scan.py's compiled walk
+    from the last known row a is > `above` is not measured and takes that bound; every term of
+    F's formula is then taken no larger than it is, so G ≤ F. Should a segment next to such a
+    row fall to ≤ `above`, the row is measured and the walk starts again: at the end every term
+    ≤ `above` is one of measured rows, an exact term of F, so G = F when G ≤ `above`. Measured
+    rows' exact distances go into `known`. The reference of scene/scan.py's compiled walk
     (which also takes the anchors' bounds)."""
+    while True:
+        best, best_row, row = _sparse_pass(rows, L, above, known)
+        if row < 0:
+            return best, best_row
+        d = known[row] = measure(row)
+        if d != d:
+            return math.nan, row
+
+
+def _sparse_pass(rows: int, L: list[float], above: float, known: dict[int, float]):
+    """One walk of sparse_bound over the rows known so far: (best, best_row, the row to
+    measure before it can go on, or −1)."""
     best, best_row, previous, anchor = math.inf, 0, math.inf, math.nan
+    bounded_before = False
     for row in range(rows):
         back = L[row - 1] if row else -math.inf
         anchor = anchor - back if back > -math.inf else math.nan  # NaN: measure
-        if anchor > above:
+        bounded = row not in known
+        if not bounded:
+            d = known[row]
+        elif anchor > above:
             d = anchor
         else:
-            d = anchor = known[row] = measure(row)
-            if d != d:
-                return math.nan, row
+            return best, best_row, row
+        anchor = d
         if d < best:
             best, best_row = d, row
         segment = 0.5 * (previous + d - back)  # +inf when not joined
+        if not segment > above and (bounded or bounded_before):
+            return best, best_row, row if bounded else row - 1
         if segment < best:
             best, best_row = segment, row - 1
-        previous = d
-    return best, best_row
+        previous, bounded_before = d, bounded
+    return best, best_row, -1
 
 
 @dataclass(frozen=True)
@@ -703,12 +722,9 @@ class Clearance:
             return math.nan, int(bad)
         if backwards:
             raise DrakeBrakeError("Clearance: t must not decrease within a path")
-        known: dict[int, float] = {}
         if above is not None and math.isfinite(above):
-            bound = self._sparse_bound(Q, L, float(above), known, anchors)
-            if not bound[0] <= above:  # NaN returns too
-                return bound
-        return self._min_rows(Q, L.tolist(), known)
+            return self._sparse_bound(Q, L, float(above), {}, anchors)  # exact where ≤ above
+        return self._min_rows(Q, L.tolist())
 
     def _sparse_bound(
         self, Q, L: np.ndarray, above: float, known: dict[int, float], anchors=None

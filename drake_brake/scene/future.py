@@ -121,9 +121,8 @@ class FutureClearance:
             def measure(row: int) -> float:
                 return self.row_distance(Q[row], now, float(t[row]))
 
-            bound = self._sparse_bound(Q, t, L, now, float(above), known, measure, anchors)
-            if not bound[0] <= above:  # NaN returns too
-                return bound
+            # Exact where ≤ above (scan.sparse_scan), a lower bound > above elsewhere.
+            return self._sparse_bound(Q, t, L, now, float(above), known, measure, anchors)
         return self._min_rows(Q, t, L, now, known)
 
     def _sparse_bound(self, Q, t, L, now, above, known, measure, anchors):

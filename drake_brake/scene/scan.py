@@ -90,22 +90,24 @@ def sparse_scan(L, P, D, above):
     next), next ≥ 0 the row that must be measured before the walk can go on (best and best_row
     are not the answer yet), −1 once it is done.
 
-    A row whose motion bound is ≤ `above` takes its prior where that is > `above`; should a
-    segment next to such a row then fall to ≤ `above`, the row is measured instead (its
-    distance is no less than the prior), so priors never make the walk end lower than it would
-    measuring. Without priors this is sparse_bound exactly."""
+    A row not measured takes a bound where that is > `above`: the travel from the last row
+    known (1-Lipschitz), else its prior. Should a segment next to such a row fall to ≤ `above`,
+    the row is measured instead. So every term ≤ `above` at the end is one of rows measured,
+    and since no term is larger than its exact value, the result is _min_rows' exactly when it
+    is ≤ `above`, and a lower bound > `above` otherwise. Without priors this is sparse_bound
+    exactly."""
     best, best_row, previous, anchor = math.inf, 0, math.inf, math.nan
-    prior_before = False
+    bounded_before = False
     for row in range(len(D)):
         back = L[row - 1] if row else -math.inf
         anchor = anchor - back if back > -math.inf else math.nan
-        prior = False
+        bounded = True
         if D[row] == D[row]:
-            d = D[row]
+            d, bounded = D[row], False
         elif anchor > above:
             d = anchor
         elif P[row] > above:
-            d, prior = P[row], True
+            d = P[row]
         else:
             return best, best_row, row
         anchor = d
@@ -113,13 +115,13 @@ def sparse_scan(L, P, D, above):
             best, best_row = d, row
         segment = 0.5 * (previous + d - back)
         if not segment > above:
-            if prior:
+            if bounded:
                 return best, best_row, row
-            if prior_before:
+            if bounded_before:
                 return best, best_row, row - 1
         if segment < best:
             best, best_row = segment, row - 1
-        previous, prior_before = d, prior
+        previous, bounded_before = d, bounded
     return best, best_row, -1
 
 
