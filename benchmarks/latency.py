@@ -229,6 +229,10 @@ def measure(
         # The prediction alone against its model evaluations.
         "predict_overhead_median": float(np.median(ratio[:, 1])),
         "real_time_factor": float(np.median([r.summary["real_time_factor"] for r in runs])),
+        # Every tick of the three runs over the period (the runs' own count, summary's
+        # tick_overruns), not only the timed ones.
+        "run_overruns": [int(r.summary["tick_overruns"]) for r in runs],
+        "run_ticks": [int(r.summary["prediction_ticks"]) for r in runs],
         "kernels": result.summary.get("kernels", {}),
     }
 
@@ -238,12 +242,14 @@ def print_table(rows: list[dict], clock_name: str) -> None:
         f"{clock_name} clock per tick (predict + d̂), ms median / p99 / max; K model evaluations "
         "and S distance configurations per tick (median); kernel = their bare calls, model + "
         "distance (median); overhead = tick / kernel, predict = predict / model kernel (median); "
-        "RTF = simulated s per wall s of Simulator.AdvanceTo (median of 3 runs)"
+        "RTF = simulated s per wall s of Simulator.AdvanceTo (median of 3 runs); in runs = "
+        "every tick of the 3 runs over the period (of all their ticks)"
     )
     head = (
         f"{'scenario':16s} {'predictor':16s} {'K':>4s} {'S':>4s} {'predict ms':>14s} "
         f"{'distance ms':>14s} {'tick ms (med/p99/max)':>23s} {'overruns':>10s} "
-        f"{'kernel ms':>11s} {'overhead':>8s} {'predict':>7s} {'RTF':>5s}  prediction"
+        f"{'kernel ms':>11s} {'overhead':>8s} {'predict':>7s} {'RTF':>5s} {'in runs':>10s}  "
+        "prediction"
     )
     print(head)
     print("-" * len(head))
@@ -256,7 +262,8 @@ def print_table(rows: list[dict], clock_name: str) -> None:
             f"{r['tick_ms_median']:6.3f}/{r['tick_ms_p99']:6.3f}/{r['tick_ms_max']:7.3f} "
             f"{r['overruns']:4d}/{r['timed_ticks']:<5d} {r['kernel_model_ms_median']:5.3f}+"
             f"{r['kernel_distance_ms_median']:5.3f} {r['overhead_median']:8.2f} "
-            f"{r['predict_overhead_median']:7.2f} {r['real_time_factor']:5.2f}  "
+            f"{r['predict_overhead_median']:7.2f} {r['real_time_factor']:5.2f} "
+            f"{sum(r['run_overruns']):4d}/{sum(r['run_ticks']):<5d}  "
             f"{r['kernels'].get('predictor', '')}"
         )
 

@@ -514,3 +514,33 @@ def test_with_hold_d_hat_is_refined_only_where_the_decision_left_time(clearance,
         monkeypatch.undo()
         assert not own.late
         assert own.d == pytest.approx(expected, abs=1e-12)
+
+
+def test_a_rest_within_the_threshold_decides_the_tick_before_its_exact_d_hat(
+    clearance, monkeypatch
+):
+    """A path whose last row (its rest) is itself within ε + margin fires on that measurement:
+    the tick's time is the decision's, the exact d̂ computed after it (the robot brakes first
+    and records after); elsewhere the whole d̂ counts, as before."""
+    import drake_brake.systems.trigger as trigger
+
+    clock = [0.0]
+    monkeypatch.setattr(trigger.time, "perf_counter", lambda: clock[0])
+    for path, late in ((NEAR, False), (FAR, True)):
+        prediction = result(path)
+        dut = BrakingTrigger(
+            clearance=clearance, threshold=THRESHOLD, period=0.001, deadline=0.001,
+            max_prediction_age=math.inf,
+        )  # fmt: skip
+
+        def slow_bound(*args, _bound=dut.bound, **kwargs):
+            clock[0] += 0.003  # the whole d̂ takes 3 ms
+            return _bound(*args, **kwargs)
+
+        dut.bound = slow_bound
+        context = dut.CreateDefaultContext()
+        dut.GetInputPort("prediction").FixValue(context, prediction)
+        own = dut._own(context, dut.empty_anchors(), True, None)
+        assert own.late is late
+        assert own.d == pytest.approx(bound(clearance, prediction, above=THRESHOLD), abs=1e-12)
+    assert own.d > THRESHOLD and bound(clearance, result(NEAR)) < THRESHOLD

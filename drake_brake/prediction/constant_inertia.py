@@ -84,6 +84,19 @@ class ConstantInertiaPredictor(Predictor):
         self._damping = law.damping if self._is_damping else None
         self._period = law.control_period
         self._lock = law.params.smoothing == "oscillation_check"
+        if self.compiled and self._is_damping:
+            self._warm_up()
+
+    def _warm_up(self) -> None:
+        """The damping kernel compiled (or loaded from numba's cache) now, not at the first
+        tick that brakes (32 ms on the plane scenario); any state will do, so whatever it
+        raises there says nothing of the law (a too-stiff one raises at predict's own state)."""
+        from drake_brake.kernel.varying_inertia import warm_up_state
+
+        try:
+            self.predict(*warm_up_state(self.robot))
+        except DrakeBrakeError:
+            pass
 
     def predict(self, q, v) -> Prediction:
         q, v = self._check(q, v)

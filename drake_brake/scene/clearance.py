@@ -548,9 +548,13 @@ class Clearance:
         X_WO = query_object.GetPoseInWorld(pair.obstacle) if pair.moving else None
         if pair.lower_bound(X_WR.translation(), X_WO) >= limit:
             return math.inf
-        pair = pair.at(query_object)
         X = coal.Transform3s(X_WR.rotation().matrix(), X_WR.translation())
-        args = (pair.robot_shape, X, pair.obstacle_shape, pair.obstacle_tf)
+        X_O = (
+            pair.obstacle_tf
+            if X_WO is None
+            else coal.Transform3s(X_WO.rotation().matrix(), X_WO.translation())
+        )
+        args = (pair.robot_shape, X, pair.obstacle_shape, X_O)
         d = coal.distance(*args, self._coal_request, coal.DistanceResult())
         if d < 0.0:  # a penetration: EPA at 1e-6 m (at 1e-9 it may fail, _LOOSE_EPA)
             d = coal.distance(*args, _LOOSE_EPA, coal.DistanceResult())
@@ -675,7 +679,14 @@ class Clearance:
         return self._min_rows(Q, [-math.inf] * max(len(Q) - 1, 0))
 
     def min_over_motion(
-        self, Q, V, t, breaks: Sequence[int] = (), above: float | None = None, anchors=None
+        self,
+        Q,
+        V,
+        t,
+        breaks: Sequence[int] = (),
+        above: float | None = None,
+        anchors=None,
+        known: dict[int, float] | None = None,
     ) -> tuple[float, int]:
         """A lower bound on the signed distance over the whole motion through the rows (t, Q, V)
         (N ≥ 1; s, rad, rad/s), not only at them; and the row (or segment's first row) where it
@@ -695,7 +706,8 @@ class Clearance:
         needed. A row is then measured only where the bound could reach it (_sparse_bound):
         the result is the exact one when that is ≤ `above`, else a lower bound > `above`.
         `anchors` (scene/anchors.py, with `above`): configurations measured before, which spare
-        the rows they bound above `above`; the rows measured here are added to them.
+        the rows they bound above `above`; the rows measured here are added to them. `known`
+        (with `above`): rows already measured (row -> exact distance), not measured again.
 
         (For penetration the Lipschitz argument holds for convex pairs; where the bound is
         positive the robot is clear, which is what the trigger needs.)"""
@@ -723,7 +735,8 @@ class Clearance:
         if backwards:
             raise DrakeBrakeError("Clearance: t must not decrease within a path")
         if above is not None and math.isfinite(above):
-            return self._sparse_bound(Q, L, float(above), {}, anchors)  # exact where ≤ above
+            known = {} if known is None else known
+            return self._sparse_bound(Q, L, float(above), known, anchors)  # exact where ≤ above
         return self._min_rows(Q, L.tolist())
 
     def _sparse_bound(

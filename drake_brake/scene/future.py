@@ -89,6 +89,7 @@ class FutureClearance:
         now: float,
         above: float | None = None,
         anchors=None,
+        known: dict[int, float] | None = None,
     ) -> tuple[float, int]:
         """(d̂, row) as Clearance.min_over_motion, for obstacles that move (the module's bound),
         rows culled as there (Clearance._min_rows' argument, with L_i + v_max·Δt_i); NaN and
@@ -97,7 +98,8 @@ class FutureClearance:
         same L_i: d_{i+1} ≥ d_i − L_i holds for moving obstacles too), the result exact when
         ≤ `above`, else a lower bound > `above`. `anchors` (scene/anchors.py; ``bounded`` mode
         only, with `above`): rows measured at earlier ticks, against the reachable sets of
-        their own τ, spare the rows they bound above `above`; this call's are added."""
+        their own τ, spare the rows they bound above `above`; this call's are added. `known`
+        (with `above`): rows already measured at `now` (row -> distance), not measured again."""
         Q, V, t = (np.asarray(x, dtype=float) for x in (Q, V, t))
         if Q.ndim != 2 or len(Q) == 0 or V.shape != Q.shape or t.shape != Q.shape[:1]:
             raise DrakeBrakeError(
@@ -115,7 +117,7 @@ class FutureClearance:
                     f"FutureClearance: breaks must be row indices in [1, {len(Q) - 1}], got {b!r}"
                 )
             L[b - 1] = -math.inf  # no motion joins a break
-        known: dict[int, float] = {}
+        known = {} if known is None or above is None else known
         if above is not None and math.isfinite(above):
 
             def measure(row: int) -> float:

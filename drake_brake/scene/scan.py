@@ -127,8 +127,10 @@ def sparse_scan(L, P, D, above):
 
 def walk(L, P, above: float, known: dict, measure) -> tuple[float, int]:
     """sparse_scan to its end, measuring (measure(row): its distance, m) each row it asks for,
-    into `known`; (NaN, row) for a NaN distance."""
+    into `known` (rows already in it are not measured again); (NaN, row) for a NaN distance."""
     D = np.full(len(P), math.nan)
+    for row, d in known.items():
+        D[row] = d
     while True:
         best, best_row, row = sparse_scan(L, P, D, above)
         if row < 0:

@@ -306,8 +306,14 @@ class BrakingTrigger(LeafSystem):
                 return _NONE
             start = time.perf_counter()
             x0 = np.concatenate([prediction.q[0], prediction.v[0]])
-            d = self.bound(prediction, now=result.time, anchors=anchors)
-            spent = result.compute_time + (time.perf_counter() - start)
+            known: dict[int, float] = {}
+            # The decision's time: up to here when a path's rest alone fires (_end_fires).
+            decided = self._end_fires(prediction, result.time, anchors, known)
+            if decided:
+                spent = result.compute_time + (time.perf_counter() - start)
+            d = self.bound(prediction, now=result.time, anchors=anchors, known=known)
+            if not decided:
+                spent = result.compute_time + (time.perf_counter() - start)
             headroom = self._headroom(old, x0, prediction.stop_time)
             if headroom > 0.0 and d > self.threshold and spent < REFINE_BEFORE * self.period:
                 d = self._refined(d, prediction, result, anchors, headroom, start)
@@ -319,6 +325,33 @@ class BrakingTrigger(LeafSystem):
         except SAFETY_ERRORS as e:  # whatever went wrong, the answer is "brake"
             self.failures.record(context.get_time(), e)
             return _NONE
+
+    def _end_fires(self, prediction, now: float, anchors, known: dict[int, float]) -> bool:
+        """Whether a path's last row (its rest) is itself ≤ ε + margin: then d̂ ≤ ε whatever
+        the rest of the motion gives, and the tick fires on that one measurement; its exact d̂
+        is computed after the decision (bound(), `known` sparing the rows measured here), as
+        the robot commands the brake first and records d̂ after. Only where the anchors
+        (static obstacles, or moving ones in ``bounded`` mode) do not already clear that row:
+        elsewhere the tick pays nothing for it. The measured rows go into `known`."""
+        if anchors is None:
+            return False
+        above = self.threshold + self.noise_margin(prediction.stop_time)
+        future = self.future
+        for row in [b - 1 for b in prediction.breaks] + [len(prediction.q) - 1]:
+            q, t_i = prediction.q[row], float(prediction.t[row])
+            if future is None:
+                if anchors.bound(q) > above:
+                    continue
+                d = self.clearance.distance(q)
+            else:
+                tau = now + future.reaction_time + t_i
+                if anchors.bound(q, tau, future.v_max) > above:
+                    continue
+                d = future.row_distance(q, now, t_i)
+            known[row] = d
+            if not d > above:  # NaN fires too
+                return True
+        return False
 
     def _refined(self, d, prediction, result, anchors, headroom: float, start: float) -> float:
         """d̂ made exact up to ε + margin + headroom, for a late next tick to hold, where this
@@ -341,7 +374,13 @@ class BrakingTrigger(LeafSystem):
         return 2.0 * self.max_held_ticks * lowering if math.isfinite(lowering) else 0.0
 
     def bound(
-        self, prediction, *, now: float, anchors: Anchors | None = None, headroom: float = 0.0
+        self,
+        prediction,
+        *,
+        now: float,
+        anchors: Anchors | None = None,
+        headroom: float = 0.0,
+        known: dict[int, float] | None = None,
     ) -> float:
         """d̂ of a prediction made at `now`, m: the motion bound less the noise margin. Rows are
         measured only where d̂ could reach ε (min_over_motion's `above`; all of them with
@@ -350,7 +389,8 @@ class BrakingTrigger(LeafSystem):
         they will be (scene/future.py). `anchors` (fixed obstacles, or moving ones in
         ``bounded`` mode): the configurations measured at earlier ticks bound rows too, and
         this tick's measured rows are added.
-        `headroom` m: exact up to ε + margin + headroom instead (_headroom)."""
+        `headroom` m: exact up to ε + margin + headroom instead (_headroom). `known`: rows
+        already measured (row -> distance; _end_fires')."""
         margin = self.noise_margin(prediction.stop_time)
         above = None if self.exact else self.threshold + margin + headroom
         if self.future is not None:
@@ -362,10 +402,11 @@ class BrakingTrigger(LeafSystem):
                 now=now,
                 above=above,
                 anchors=anchors,
+                known=known,
             )
             return float(d) - margin  # NaN propagates
         d, _ = self.clearance.min_over_motion(
-            prediction.q, prediction.v, prediction.t, prediction.breaks, above, anchors
+            prediction.q, prediction.v, prediction.t, prediction.breaks, above, anchors, known
         )
         return float(d) - margin  # NaN propagates
 
