@@ -15,6 +15,7 @@ from drake_brake.errors import DrakeBrakeError
 from drake_brake.scene import Clearance
 from drake_brake.scene.anchors import Anchors
 from drake_brake.scene.future import FutureClearance
+from drake_brake.scene.scan import anchor_bounds
 from drake_brake.systems.failsafe import SAFETY_ERRORS, FailureLog
 from drake_brake.systems.predictor import NO_PREDICTION, PredictionResult
 
@@ -337,17 +338,20 @@ class BrakingTrigger(LeafSystem):
             return False
         above = self.threshold + self.noise_margin(prediction.stop_time)
         future = self.future
-        for row in [b - 1 for b in prediction.breaks] + [len(prediction.q) - 1]:
-            q, t_i = prediction.q[row], float(prediction.t[row])
+        ends = [b - 1 for b in prediction.breaks] + [len(prediction.q) - 1]
+        Q, t = prediction.q[ends], prediction.t[ends]
+        # The anchors' bounds of the ends in one compiled call (scene/scan.py).
+        tau, v_max = (
+            (0.0 * t, 0.0) if future is None else (now + future.reaction_time + t, future.v_max)
+        )
+        cleared = anchor_bounds(Q, tau, anchors.rows, self.clearance.lever_arms, v_max) > above
+        for row, q, t_i, skip in zip(ends, Q, t, cleared, strict=True):
+            if skip:
+                continue
             if future is None:
-                if anchors.bound(q) > above:
-                    continue
                 d = self.clearance.distance(q)
             else:
-                tau = now + future.reaction_time + t_i
-                if anchors.bound(q, tau, future.v_max) > above:
-                    continue
-                d = future.row_distance(q, now, t_i)
+                d = future.row_distance(q, now, float(t_i))
             known[row] = d
             if not d > above:  # NaN fires too
                 return True
