@@ -582,3 +582,24 @@ def test_min_over_motion_breaks_and_bad_input(sphere_world):
     c.min_over_motion(Q, V, t[[0, 1, 0]], breaks=(2,))  # a new path restarts at t = 0
     with pytest.raises(DrakeBrakeError, match=r"V must have the shape of Q"):
         c.min_over_motion(Q, V[:2], t)
+
+
+def test_a_nan_pair_distance_is_the_configurations_whatever_the_others(
+    obstacle_clearance, monkeypatch
+):
+    """One pair's NaN (a broken query) is the configuration's distance, for fixed and grown
+    obstacles alike, even where the other pairs measure finite: the trigger brakes on it."""
+    _, c = obstacle_clearance([Box(center=[0.45, 0.3, 0.5], size=[0.2, 0.3, 0.4]), SPHERE])
+    q = np.zeros(c.n)
+    assert math.isfinite(c.distance(q)) and math.isfinite(c.min_with_offsets(q, {}))
+    measure = c._coal_distance
+    calls = []
+
+    def nan_first(query_object, pair, limit=math.inf):
+        calls.append(pair)
+        return math.nan if len(calls) == 1 else measure(query_object, pair, limit)
+
+    monkeypatch.setattr(c, "_coal_distance", nan_first)
+    assert math.isnan(c.distance(q)) and calls
+    calls.clear()
+    assert math.isnan(c.min_with_offsets(q, {})) and calls

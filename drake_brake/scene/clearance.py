@@ -531,13 +531,16 @@ class Clearance:
         best = math.inf
         if self._drake_pairs:
             for r in query_object.ComputeSignedDistancePairwiseClosestPoints(max_distance=bound):
-                if not r.distance >= best:  # smaller, or NaN (kept: the trigger brakes on NaN)
-                    best = r.distance
+                if r.distance != r.distance:
+                    return math.nan  # kept: the trigger brakes on NaN
+                best = min(best, r.distance)
         if self._coal_pairs:
             limit = min(best, bound)
             for pair in self._coal_pairs:
                 d = self._coal_distance(query_object, pair, limit)
-                if not d >= best:
+                if d != d:
+                    return math.nan
+                if d < best:
                     best = d
                     limit = min(best, bound)
         return best
@@ -573,20 +576,24 @@ class Clearance:
         best = math.inf
         robot = self._drake_robot_ids
         grown = max(offsets.values(), default=0.0)
+        # coal's pairs first (their bounds cull most of them): any pair's distance bounds the
+        # minimum, so SceneGraph's query then skips the sphere pairs farther than it.
+        if self._coal_pairs:
+            best = self._coal_min_with_offsets(query_object, offsets, best, bound)
+            if best != best:
+                return math.nan  # kept: the trigger brakes on NaN
         if self._drake_pairs:
             pairs = query_object.ComputeSignedDistancePairwiseClosestPoints(
-                max_distance=bound + grown
+                max_distance=min(best, bound) + grown
             )
             for r in pairs:
                 d = r.distance
-                if d - grown >= best:  # no offset can bring it below (NaN goes on: kept)
+                if d != d:
+                    return math.nan
+                if d - grown >= best:  # no offset can bring it below
                     continue
                 obstacle = r.id_B if r.id_A in robot else r.id_A
-                d -= offsets.get(obstacle, 0.0)
-                if not d >= best:
-                    best = d
-        if self._coal_pairs:
-            best = self._coal_min_with_offsets(query_object, offsets, best, bound)
+                best = min(best, d - offsets.get(obstacle, 0.0))
         return best
 
     def _coal_min_with_offsets(self, query_object, offsets: dict, best: float, bound: float):
