@@ -762,9 +762,7 @@ class Clearance:
                 anchors.add(Q[row], d)
         return result
 
-    def _min_rows(
-        self, Q, L: list[float], known: dict[int, float] | None = None
-    ) -> tuple[float, int]:
+    def _min_rows(self, Q, L: list[float]) -> tuple[float, int]:
         """min(min_i d_i, min_i (d_i + d_{i+1} − L_i)/2) (L_i = −inf: rows i, i+1 not joined),
         measuring row i only below a limit ℓ_i, past which it cannot change the result.
 
@@ -772,8 +770,7 @@ class Clearance:
         term so far (B ≥ F, the final result) and ℓ_i = max(B, 2B + L_{i−1} − d_{i−1},
         B + L_i): row i's term is ≥ B; the segment before it, ≥ (ℓ_i + d_{i−1} − L_{i−1})/2
         ≥ B; the one after, ≥ (B + L_i + d_{i+1} − L_i)/2 ≥ F as every d ≥ F. So a culled row
-        only enters terms ≥ F, each taken no larger than it is: the minimum is F exactly.
-        `known`: rows already measured (row -> exact distance), not measured again."""
+        only enters terms ≥ F, each taken no larger than it is: the minimum is F exactly."""
         if len(Q) == 0:
             raise DrakeBrakeError("Clearance: Q must have at least one row")
         if not np.isfinite(Q).all():
@@ -784,7 +781,7 @@ class Clearance:
             back, ahead = reach[row], reach[row + 1]
             # max() keeps `best` over a NaN (inf − inf: nothing measured yet, nothing culled).
             limit = max(best, 2.0 * best + back - previous, best + ahead)
-            d = known[row] if known and row in known else self._min_at(q, limit)
+            d = self._min_at(q, limit)
             if d != d:
                 return math.nan, row
             d = min(d, limit)  # culled: d ≥ limit is all that is known

@@ -117,15 +117,15 @@ class FutureClearance:
                     f"FutureClearance: breaks must be row indices in [1, {len(Q) - 1}], got {b!r}"
                 )
             L[b - 1] = -math.inf  # no motion joins a break
-        known = {} if known is None or above is None else known
         if above is not None and math.isfinite(above):
 
             def measure(row: int) -> float:
                 return self.row_distance(Q[row], now, float(t[row]))
 
             # Exact where ≤ above (scan.sparse_scan), a lower bound > above elsewhere.
+            known = {} if known is None else known
             return self._sparse_bound(Q, t, L, now, float(above), known, measure, anchors)
-        return self._min_rows(Q, t, L, now, known)
+        return self._min_rows(Q, t, L, now)
 
     def _sparse_bound(self, Q, t, L, now, above, known, measure, anchors):
         """sparse_bound, compiled (scan.walk), with the anchors' bounds (``bounded`` mode)."""
@@ -139,21 +139,15 @@ class FutureClearance:
             anchors.add(Q[row], d, tau[row])
         return result
 
-    def _min_rows(
-        self, Q, t, L: list[float], now: float, known: dict[int, float] | None = None
-    ) -> tuple[float, int]:
+    def _min_rows(self, Q, t, L: list[float], now: float) -> tuple[float, int]:
         """min(min_i d_i, min_i (d_i + d_{i+1} − L_i)/2), each row measured only below the
-        limit past which it cannot change the result (the argument of Clearance._min_rows);
-        `known`: rows already measured exactly (row -> distance), not measured again."""
+        limit past which it cannot change the result (the argument of Clearance._min_rows)."""
         best, best_row, previous = math.inf, 0, math.inf
         reach = [-math.inf, *L, -math.inf]
         for row, (q, t_i) in enumerate(zip(Q, t, strict=True)):
             back, ahead = reach[row], reach[row + 1]
             limit = max(best, 2.0 * best + back - previous, best + ahead)
-            if known and row in known:
-                d = known[row]
-            else:
-                d = self.row_distance(q, now, float(t_i), limit)
+            d = self.row_distance(q, now, float(t_i), limit)
             if d != d:
                 return math.nan, row
             d = min(d, limit)
