@@ -9,7 +9,13 @@ import pytest
 from drake_brake.scene import Sphere
 from drake_brake.scene.anchors import Anchors
 from drake_brake.scene.clearance import joint_path_lengths, sparse_bound
-from drake_brake.scene.scan import NO_BREAKS, anchor_bounds, motion_travel, path_travel
+from drake_brake.scene.scan import (
+    NO_BREAKS,
+    anchor_bounds,
+    backward_bounds,
+    motion_travel,
+    path_travel,
+)
 
 
 def _motion(rng, rows):
@@ -159,3 +165,54 @@ def test_with_anchors_the_walk_keeps_its_guarantee(clearance):
             else above < d_hat <= full + 1e-12
         )
     assert exact >= 10 and spared >= 10
+
+
+def test_backward_bounds_are_each_rows_best_from_the_measured_rows_after_it():
+    """backward_bounds against max over the measured rows j ≥ i of its path of d_j − the
+    travel from i to j, breaks (−inf) ending a path, P's NaN kept."""
+    rng = np.random.default_rng(6)
+    for _ in range(50):
+        rows = int(rng.integers(1, 15))
+        L = rng.uniform(0.0, 0.05, rows - 1)
+        L[rng.random(rows - 1) < 0.2] = -math.inf
+        D = np.where(rng.random(rows) < 0.3, rng.uniform(0.0, 0.5, rows), math.nan)
+        P = np.where(rng.random(rows) < 0.5, rng.uniform(0.0, 0.3, rows), -math.inf)
+        P[rng.random(rows) < 0.05] = math.nan
+        expected = P.copy()
+        for i in range(rows):
+            travel = 0.0
+            for j in range(i, rows):
+                if j > i:
+                    if L[j - 1] == -math.inf:
+                        break
+                    travel += L[j - 1]
+                if not math.isnan(D[j]) and not math.isnan(P[i]):
+                    expected[i] = max(expected[i], D[j] - travel)
+        got = backward_bounds(L, P, D)
+        np.testing.assert_allclose(got, expected, rtol=0, atol=1e-14)
+        assert np.array_equal(np.isnan(got), np.isnan(P))
+
+
+def test_a_row_known_before_the_walk_spares_the_rows_it_bounds(clearance):
+    """A row measured before the walk (the trigger's path rest) bounds the rows before it
+    too: the walk stays exact wherever it is ≤ above, a lower bound > above elsewhere, and
+    some walks measure fewer rows than they would without it."""
+    rng = np.random.default_rng(8)
+    exact = spared = 0
+    for _ in range(80):
+        Q, V, t = _motion(rng, int(rng.integers(2, 25)))
+        full = clearance.min_over_motion(Q, V, t)[0]
+        above = full + float(rng.uniform(-0.3, 0.05))  # far below it: rows to spare
+        L = path_travel(Q, V, t, clearance.lever_arms)
+        rest = {len(Q) - 1: clearance.distance(Q[-1])}
+        known = dict(rest)
+        got = clearance._sparse_bound(Q, L, above, known)[0]
+        if full <= above:
+            exact += 1
+            assert got == pytest.approx(full, abs=1e-12)
+        else:
+            assert above < got <= full + 1e-12
+        alone = {}
+        clearance._sparse_bound(Q, L, above, alone)
+        spared += len(known) < len(alone | rest)
+    assert exact >= 8 and spared >= 10

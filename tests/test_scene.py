@@ -592,14 +592,14 @@ def test_a_nan_pair_distance_is_the_configurations_whatever_the_others(
     _, c = obstacle_clearance([Box(center=[0.45, 0.3, 0.5], size=[0.2, 0.3, 0.4]), SPHERE])
     q = np.zeros(c.n)
     assert math.isfinite(c.distance(q)) and math.isfinite(c.min_with_offsets(q, {}))
-    measure = c._coal_distance
+    measure = c._coal_exact
     calls = []
 
-    def nan_first(query_object, pair, limit=math.inf):
+    def nan_first(pair, X_R, X_O):
         calls.append(pair)
-        return math.nan if len(calls) == 1 else measure(query_object, pair, limit)
+        return math.nan if len(calls) == 1 else measure(pair, X_R, X_O)
 
-    monkeypatch.setattr(c, "_coal_distance", nan_first)
+    monkeypatch.setattr(c, "_coal_exact", nan_first)
     assert math.isnan(c.distance(q)) and calls
     calls.clear()
     assert math.isnan(c.min_with_offsets(q, {})) and calls

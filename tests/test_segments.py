@@ -46,7 +46,9 @@ def test_the_compiled_pair_bounds_match_the_numpy_segments():
     axes[-1, 3] = np.inf
     offset = rng.uniform(0.0, 0.3, n)
     out = np.zeros(n)
-    pair_lower_bounds(centre, axis, ia, ib, axes, offset, out)
+    X = np.zeros((g, 3, 4))  # the poses: only the axis (z column) and origin count
+    X[:, :, 2], X[:, :, 3] = axis, centre
+    pair_lower_bounds(X, ia, ib, axes, offset, out)
     h_a, r_a, h_b, r_b = axes.T
     a0, a1 = centre[ia] - axis[ia] * h_a[:, None], centre[ia] + axis[ia] * h_a[:, None]
     b0, b1 = centre[ib] - axis[ib] * h_b[:, None], centre[ib] + axis[ib] * h_b[:, None]

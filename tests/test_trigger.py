@@ -59,11 +59,13 @@ def result(Q, V=None, breaks=()):
     return PredictionResult(prediction, "", 1e-4, time=0.0)
 
 
-def bound(clearance, res, above=None):
+def bound(clearance, res, above=None, rest=False):
     """The trigger's d̂ for a PredictionResult, straight from the Clearance (every row measured
-    unless `above`, the trigger's ε + margin, is given)."""
+    unless `above`, the trigger's ε + margin, is given); `rest`: its last row measured first,
+    as a tick without anchors that clear it does (BrakingTrigger._end_fires)."""
     p = res.prediction
-    return clearance.min_over_motion(p.q, p.v, p.t, p.breaks, above=above)[0]
+    known = {len(p.q) - 1: clearance.distance(p.q[-1])} if rest else None
+    return clearance.min_over_motion(p.q, p.v, p.t, p.breaks, above=above, known=known)[0]
 
 
 FAR = [UPRIGHT, tilted(-0.1), tilted(-0.2)]  # tilting away from the sphere
@@ -111,7 +113,8 @@ def test_far_prediction_does_not_fire(clearance):
     simulator.AdvanceTo(0.0035)
     fired, time_fired, d = outputs(dut, context)
     assert fired == 0.0 and math.isnan(time_fired)
-    assert d == pytest.approx(bound(clearance, result(FAR), above=THRESHOLD), abs=1e-12)
+    # The first tick measures the rest first (_end_fires), and it bounds the rows before it.
+    assert d == pytest.approx(bound(clearance, result(FAR), THRESHOLD, rest=True), abs=1e-12)
     # Tilting away, the rows' closest is row 0; the motion bound is below it (0.1 rad of joint
     # 2 between rows may move a point by 0.093 m), and still far from ε. Far from ε the rows
     # the motion bound clears are not measured: d̂ is then a lower bound of every row's.
@@ -306,7 +309,7 @@ def test_a_declared_state_error_lowers_d_hat_by_its_margin(clearance):
     margin = 3.0 * np.linalg.norm(clearance.lever_arms * (sigma_q + sigma_v * stop))
     assert noisy.noise_margin(stop) == pytest.approx(margin, rel=1e-12) and margin > 1e-3
     assert outputs(noisy, context)[2] == pytest.approx(
-        bound(clearance, far, above=THRESHOLD + margin) - margin, abs=1e-12
+        bound(clearance, far, above=THRESHOLD + margin, rest=True) - margin, abs=1e-12
     )
     # A prediction that clears ε by less than the margin fires only with it.
     threshold = bound(clearance, far) - 0.5 * margin
@@ -542,5 +545,6 @@ def test_a_rest_within_the_threshold_decides_the_tick_before_its_exact_d_hat(
         dut.GetInputPort("prediction").FixValue(context, prediction)
         own = dut._own(context, dut.empty_anchors(), True, None)
         assert own.late is late
-        assert own.d == pytest.approx(bound(clearance, prediction, above=THRESHOLD), abs=1e-12)
+        expected = bound(clearance, prediction, above=THRESHOLD, rest=True)
+        assert own.d == pytest.approx(expected, abs=1e-12)
     assert own.d > THRESHOLD and bound(clearance, result(NEAR)) < THRESHOLD

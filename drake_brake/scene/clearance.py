@@ -15,6 +15,11 @@ Clearance's own; the distances from whichever of two implementations is exact fo
   distance at all between a HalfSpace and anything but a sphere; coal agrees with the closed
   forms to 1e-9 m there. Such pairs are culled by their bounding spheres before coal is asked.
 
+With moving obstacles (min_with_offsets, scene/future.py) every pair's lower bound from the
+shapes' axis segments comes first, in one compiled call, and pairs are measured in its order
+(SceneGraph's single-pair query, or coal) until no later one can be closer: a person's many
+parts mostly cost a bound each, and their poses are read once per time.
+
 Every pair is queried once when the Clearance is built, so a shape pair Drake cannot measure is
 rejected then, naming both geometries, not while the trigger runs.
 
@@ -145,49 +150,65 @@ class _CoalPair:
         return float(np.linalg.norm(p_OR)) - self.robot_radius - self.obstacle_radius
 
 
-class _CoalIndex:
-    """The coal pairs' geometries, each posed once per configuration, and their axis-segment
-    lower bounds (segments.pair_lower_bounds): what Clearance culls the coal pairs with. Fixed
-    obstacles are posed here once; the robot's geometries and moving obstacles per query."""
+class _PairIndex:
+    """Every pair's geometries, posed once per configuration, and their axis-segment lower
+    bounds (segments.pair_lower_bounds; a sphere is a point and its radius, so a sphere pair's
+    bound is its distance): the order min_with_offsets measures pairs in, and where it stops.
+    Fixed obstacles are posed here once, the robot's geometries per configuration, the moving
+    obstacles once per time (their poses depend on nothing else, ObstaclePoses)."""
 
-    def __init__(self, pairs: list[_CoalPair], inspector: SceneGraphInspector, query_object):
+    def __init__(self, pairs: list[GeometryPair], inspector: SceneGraphInspector, query_object,
+                 moving: set):  # fmt: skip
         geometries = sorted(
-            {g for c in pairs for g in (c.robot, c.obstacle)}, key=lambda g: g.get_value()
+            {g for p in pairs for g in (p.robot, p.obstacle)}, key=lambda g: g.get_value()
         )
         at = {g: i for i, g in enumerate(geometries)}
-        self.ia = np.array([at[c.robot] for c in pairs], dtype=np.int64)
-        self.ib = np.array([at[c.obstacle] for c in pairs], dtype=np.int64)
-        fixed = {c.obstacle for c in pairs if not c.moving}
-        self.posed = [(i, g) for i, g in enumerate(geometries) if g not in fixed]
+        self.ia = np.array([at[p.robot] for p in pairs], dtype=np.int64)
+        self.ib = np.array([at[p.obstacle] for p in pairs], dtype=np.int64)
+        robot = {p.robot for p in pairs}
+        self.robot = [(i, g) for i, g in enumerate(geometries) if g in robot]
+        self.moving = [(i, g) for i, g in enumerate(geometries) if g in moving]
         self.axes = np.array(
-            [(*axis_of(inspector.GetShape(c.robot), c.robot_radius),
-              *axis_of(inspector.GetShape(c.obstacle), c.obstacle_radius))
-             for c in pairs], dtype=float,
+            [(*_axis(inspector.GetShape(p.robot)), *_axis(inspector.GetShape(p.obstacle)))
+             for p in pairs], dtype=float,
         ).reshape(len(pairs), 4)  # fmt: skip
         # The obstacles that may carry an offset (FutureClearance's growth), per pair.
-        self.obstacles = sorted({c.obstacle for c in pairs}, key=lambda g: g.get_value())
+        self.obstacles = sorted({p.obstacle for p in pairs}, key=lambda g: g.get_value())
         where = {g: i for i, g in enumerate(self.obstacles)}
-        self.io = np.array([where[c.obstacle] for c in pairs], dtype=np.int64)
-        self.centre = np.zeros((len(geometries), 3))
-        self.axis = np.zeros((len(geometries), 3))
+        self.io = np.array([where[p.obstacle] for p in pairs], dtype=np.int64)
+        self.X = np.zeros((len(geometries), 3, 4))  # X_WG of each geometry: [R | p]
         for i, g in enumerate(geometries):
-            self._pose(i, query_object.GetPoseInWorld(g))
+            self.X[i] = query_object.GetPoseInWorld(g).GetAsMatrix34()
+        self.time = math.nan  # the moving obstacles' poses are those at this time, s
         self.lower = np.zeros(len(pairs))
-        self.lower_bounds(query_object, {})  # compiles (or loads) the kernel now, not in a run
+        self.lower_bounds(query_object, {}, math.nan)  # compiles (or loads) the kernel now
 
-    def _pose(self, i: int, X_WG) -> None:
-        M = X_WG.GetAsMatrix34()
-        self.centre[i] = M[:, 3]
-        self.axis[i] = M[:, 2]  # the shape's z axis: a cylinder's or capsule's axis
-
-    def lower_bounds(self, query_object, offsets: dict) -> tuple[np.ndarray, np.ndarray]:
-        """(lower bound per pair, offset per pair), m, at the query's configuration."""
-        for i, g in self.posed:
-            self._pose(i, query_object.GetPoseInWorld(g))
+    def lower_bounds(
+        self, query_object, offsets: dict, time: float
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """(lower bound per pair, offset per pair), m, at the query's configuration, its
+        context at `time` s (NaN: poses the moving obstacles whatever the time)."""
+        X = self.X
+        for i, g in self.robot:
+            X[i] = query_object.GetPoseInWorld(g).GetAsMatrix34()
+        if not time == self.time:
+            for i, g in self.moving:
+                X[i] = query_object.GetPoseInWorld(g).GetAsMatrix34()
+            self.time = time
         grow = np.array([offsets.get(g, 0.0) for g in self.obstacles]) if offsets else None
         offset = grow[self.io] if offsets else np.zeros(len(self.io))
-        pair_lower_bounds(self.centre, self.axis, self.ia, self.ib, self.axes, offset, self.lower)
+        pair_lower_bounds(X, self.ia, self.ib, self.axes, offset, self.lower)
         return self.lower, offset
+
+    def transform(self, k: int, robot: bool) -> coal.Transform3s:
+        """Pair k's robot (or obstacle) geometry pose, as coal wants it."""
+        X = self.X[self.ia[k] if robot else self.ib[k]]
+        return coal.Transform3s(X[:, :3], X[:, 3])
+
+
+def _axis(shape) -> tuple[float, float]:
+    """(half length, radius) of the segment a shape lies within (segments.axis_of)."""
+    return axis_of(shape, bounding_radius(shape))
 
 
 def _point_to_line(p: np.ndarray, origin: np.ndarray, axis: np.ndarray) -> float:
@@ -419,11 +440,14 @@ class Clearance:
             g for g in inspector.GetAllGeometryIds() if inspector.BelongsToSource(g, source)
         }
         self._coal_pairs = self._make_coal_pairs(inspector)
-        self._coal_index = _CoalIndex(
-            self._coal_pairs, inspector, self._query_port.Eval(self._sg_context)
-        )
-        coal_ids = {(c.robot, c.obstacle) for c in self._coal_pairs}
+        coal_ids = {(c.robot, c.obstacle): c for c in self._coal_pairs}
         self._drake_pairs = [p for p in self.pairs if (p.robot, p.obstacle) not in coal_ids]
+        # Per pair of self.pairs: its _CoalPair, or None where SceneGraph measures it.
+        self._coal_of = [coal_ids.get((p.robot, p.obstacle)) for p in self.pairs]
+        moving = {p.obstacle for p in self.pairs if p.obstacle not in self._anchored}
+        self._index = _PairIndex(
+            self.pairs, inspector, self._query_port.Eval(self._sg_context), moving
+        )
         self._drake_robot_ids = {p.robot for p in self._drake_pairs}
         self._coal_request = distance_request()
         self._keep_only_pairs()
@@ -557,7 +581,11 @@ class Clearance:
             if X_WO is None
             else coal.Transform3s(X_WO.rotation().matrix(), X_WO.translation())
         )
-        args = (pair.robot_shape, X, pair.obstacle_shape, X_O)
+        return self._coal_exact(pair, X, X_O)
+
+    def _coal_exact(self, pair: _CoalPair, X_R, X_O) -> float:
+        """coal's signed distance of a pair posed at X_R, X_O (coal.Transform3s)."""
+        args = (pair.robot_shape, X_R, pair.obstacle_shape, X_O)
         d = coal.distance(*args, self._coal_request, coal.DistanceResult())
         if d < 0.0:  # a penetration: EPA at 1e-6 m (at 1e-9 it may fail, _LOOSE_EPA)
             d = coal.distance(*args, _LOOSE_EPA, coal.DistanceResult())
@@ -567,50 +595,39 @@ class Clearance:
         """min over the pairs at robot positions q (n,) of (distance − offsets[obstacle]), m:
         each obstacle geometry grown by its offset (≥ 0; 0 where absent; scene/future.py's
         bounded mode), counting only what is below `bound` (inf if nothing is). NaN kept (q not
-        finite gives NaN)."""
+        finite gives NaN).
+
+        The pairs are measured in the order of their lower bounds (_PairIndex, every pair's at
+        once), each by what is exact for it (SceneGraph's pair query, or coal), until the next
+        bound is no lower than the best so far: that pair and every later one cannot be closer."""
         q = np.asarray(q, dtype=float)
         if not np.all(np.isfinite(q)):
             return math.nan
         self.plant.SetPositions(self._plant_context, self.robot_instance, q)
         query_object = self._query_port.Eval(self._sg_context)
+        lower, offset = self._index.lower_bounds(query_object, offsets, self._context.get_time())
+        if math.isnan(lower.max(initial=-math.inf)):
+            return math.nan  # a pose that is not finite: the trigger brakes on NaN
         best = math.inf
-        robot = self._drake_robot_ids
-        grown = max(offsets.values(), default=0.0)
-        # coal's pairs first (their bounds cull most of them): any pair's distance bounds the
-        # minimum, so SceneGraph's query then skips the sphere pairs farther than it.
-        if self._coal_pairs:
-            best = self._coal_min_with_offsets(query_object, offsets, best, bound)
-            if best != best:
+        for k in np.argsort(lower):
+            limit = min(best, bound)
+            if lower[k] >= limit:
+                break  # sorted: no later pair can be closer
+            d = self._pair_distance(query_object, int(k)) - offset[k]
+            if d != d:
                 return math.nan  # kept: the trigger brakes on NaN
-        if self._drake_pairs:
-            pairs = query_object.ComputeSignedDistancePairwiseClosestPoints(
-                max_distance=min(best, bound) + grown
-            )
-            for r in pairs:
-                d = r.distance
-                if d != d:
-                    return math.nan
-                if d - grown >= best:  # no offset can bring it below
-                    continue
-                obstacle = r.id_B if r.id_A in robot else r.id_A
-                best = min(best, d - offsets.get(obstacle, 0.0))
+            best = min(best, d)
         return best
 
-    def _coal_min_with_offsets(self, query_object, offsets: dict, best: float, bound: float):
-        """min_with_offsets over the coal pairs: every pair's lower bound at once (its shapes'
-        axis segments less their radii, segments.py; each geometry posed once), coal asked only
-        where it may be below the best, closest bound first."""
-        pairs, index = self._coal_pairs, self._coal_index
-        lower, offset = index.lower_bounds(query_object, offsets)
-        for k in np.argsort(lower):
-            if not lower[k] < min(best, bound):
-                if math.isfinite(lower[k]):
-                    break  # sorted: no later pair can be closer
-                continue
-            d = self._coal_distance(query_object, pairs[k], min(best, bound) + offset[k])
-            if not d - offset[k] >= best:
-                best = d - offset[k]
-        return best
+    def _pair_distance(self, query_object, k: int) -> float:
+        """Pair k's (of self.pairs) signed distance at the index's poses: coal's or
+        SceneGraph's."""
+        pair = self._coal_of[k]
+        if pair is not None:
+            X_O = self._index.transform(k, False) if pair.moving else pair.obstacle_tf
+            return self._coal_exact(pair, self._index.transform(k, True), X_O)
+        p = self.pairs[k]
+        return query_object.ComputeSignedDistancePairClosestPoints(p.robot, p.obstacle).distance
 
     def pair_distances(self, q) -> dict[GeometryPair, float]:
         """Every pair's signed distance at robot positions q (n,), m (for tests and reports)."""

@@ -86,6 +86,24 @@ def _still_parts() -> tuple[RigidTransform, ...]:
     )
 
 
+@functools.lru_cache(maxsize=8)
+def _right_arm(shoulder: float, forearm: float) -> tuple[RigidTransform, ...]:
+    """X_OG of the upper arm, forearm and cup at these pitches (rad, _angles): cached, as the
+    poses are read at every distance query and the arm holds still outside the reach."""
+    right = np.array([0.0, -SHOULDER_Y, SHOULDER_HEIGHT])
+    upper = _limb(right, shoulder, UPPER_ARM)
+    elbow = right + upper.rotation().col(2) * UPPER_ARM
+    lower = _limb(elbow, forearm, FOREARM)
+    grip = elbow + lower.rotation().col(2) * FOREARM
+    return upper, lower, RigidTransform(grip)
+
+
+@functools.lru_cache(maxsize=8)
+def _floor_pose(x: float, y: float, heading: float) -> RigidTransform:
+    """X_WO of a person standing at (x, y) m facing `heading` rad (cached like _right_arm)."""
+    return RigidTransform(RollPitchYaw(0.0, 0.0, heading), [x, y, 0.0])
+
+
 @register_obstacle
 @dataclasses.dataclass
 class Person(Obstacle):
@@ -118,7 +136,7 @@ class Person(Obstacle):
 
     def X_WO(self, t: float = 0.0) -> RigidTransform:
         x, y = self.position
-        return RigidTransform(RollPitchYaw(0.0, 0.0, self.heading), [x, y, 0.0])
+        return _floor_pose(float(x), float(y), float(self.heading))
 
     def collision_shape(self):
         return self.parts()[0][1], self.X_OG_at(0.0)[0]
@@ -144,12 +162,7 @@ class Person(Obstacle):
 
     def X_OG_at(self, t: float):
         shoulder, forearm, _, _ = self._angles(t)
-        right = np.array([0.0, -SHOULDER_Y, SHOULDER_HEIGHT])
-        upper = _limb(right, shoulder, UPPER_ARM)
-        elbow = right + upper.rotation().col(2) * UPPER_ARM
-        lower = _limb(elbow, forearm, FOREARM)
-        grip = elbow + lower.rotation().col(2) * FOREARM
-        return [*_still_parts(), upper, lower, RigidTransform(grip)]
+        return [*_still_parts(), *_right_arm(shoulder, forearm)]
 
     def peak_speed(self) -> float:
         """m/s: the walk's peak plus the reach's bound (the shoulder's rate times the farthest

@@ -125,12 +125,34 @@ def sparse_scan(L, P, D, above):
     return best, best_row, -1
 
 
+@numba.njit(cache=True)
+def backward_bounds(L, P, D):
+    """P with each row's bound from the measured rows after it on its path (D: NaN where not
+    measured): d_i ≥ d_j − (L_i + … + L_{j−1}), the travel bound run backwards (1-Lipschitz
+    either way; for moving obstacles the segment's L holds both ways, scene/future.py). A copy;
+    P's NaN kept (a row that is not finite)."""
+    out = P.copy()
+    b = -math.inf
+    for row in range(len(D) - 1, -1, -1):
+        if D[row] == D[row] and D[row] > b:
+            b = D[row]
+        if b > out[row]:
+            out[row] = b
+        if row:
+            b = b - L[row - 1] if L[row - 1] > -math.inf else -math.inf  # a break: a new path
+    return out
+
+
 def walk(L, P, above: float, known: dict, measure) -> tuple[float, int]:
     """sparse_scan to its end, measuring (measure(row): its distance, m) each row it asks for,
-    into `known` (rows already in it are not measured again); (NaN, row) for a NaN distance."""
+    into `known` (rows already in it are not measured again); (NaN, row) for a NaN distance.
+    Rows known before the walk bound the rows before them too (backward_bounds): a path's rest,
+    measured first (the trigger's _end_fires), spares the rows it clears."""
     D = np.full(len(P), math.nan)
     for row, d in known.items():
         D[row] = d
+    if known:
+        P = backward_bounds(L, P, D)
     while True:
         best, best_row, row = sparse_scan(L, P, D, above)
         if row < 0:
@@ -151,4 +173,6 @@ def warm_up(n: int) -> None:
             x.flags.writeable = writeable
         L = path_travel(Q, V, t, r)
         motion_travel(Q, V, t, r, NO_BREAKS)
-        sparse_scan(L, anchor_bounds(Q, np.zeros(2), anchors, r, 0.0), np.zeros(2), 0.0)
+        P = anchor_bounds(Q, np.zeros(2), anchors, r, 0.0)
+        sparse_scan(L, P, np.zeros(2), 0.0)
+        backward_bounds(L, P, np.zeros(2))

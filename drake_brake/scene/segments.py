@@ -90,13 +90,14 @@ def _segment_distance(p1, q1, p2, q2) -> float:
 
 
 @numba.njit(cache=True)
-def pair_lower_bounds(centre, axis, ia, ib, axes, offset, out) -> None:
+def pair_lower_bounds(X, ia, ib, axes, offset, out) -> None:
     """out[k] = segment distance of pair k's axes less both radii and offset[k]: geometry g
-    posed by centre[g] and its unit z axis[g] (G, 3); pair k the geometries ia[k], ib[k] with
-    axes[k] = (half length, radius) of each (axis_of); a half-space's inf radius gives -inf."""
+    posed by X[g] (G, 3, 4: X_WG's [R | p], its axis R's z column); pair k the geometries
+    ia[k], ib[k] with axes[k] = (half length, radius) of each (axis_of); a half-space's inf
+    radius gives -inf."""
     for k in range(len(ia)):
         i, j = ia[k], ib[k]
         h_a, r_a, h_b, r_b = axes[k, 0], axes[k, 1], axes[k, 2], axes[k, 3]
-        a0, a1 = centre[i] - axis[i] * h_a, centre[i] + axis[i] * h_a
-        b0, b1 = centre[j] - axis[j] * h_b, centre[j] + axis[j] * h_b
+        a0, a1 = X[i, :, 3] - X[i, :, 2] * h_a, X[i, :, 3] + X[i, :, 2] * h_a
+        b0, b1 = X[j, :, 3] - X[j, :, 2] * h_b, X[j, :, 3] + X[j, :, 2] * h_b
         out[k] = _segment_distance(a0, a1, b0, b1) - r_a - r_b - offset[k]
