@@ -71,7 +71,7 @@ class Recorder:
 
     def __enter__(self):
         terms, eigh, min_at = dynamics.Dynamics.terms, dynamics._eigh, Clearance._min_at
-        offsets = Clearance.min_with_offsets
+        offsets = Clearance.min_grown
         self._saved = terms, eigh, min_at, offsets, coal.distance
         distance = coal.distance
 
@@ -92,22 +92,22 @@ class Recorder:
             self.distances.append((clearance, np.array(q), bound, []))
             return min_at(clearance, q, bound)
 
-        def rec_offsets(clearance, q, offsets, bound=math.inf):
+        def rec_offsets(clearance, q, offset, bound=math.inf):
             # Moving obstacles (scene/future.py): one configuration, replayed as _min_at's calls
             # with the bound grown by the largest offset.
-            grown = bound + max(offsets.values(), default=0.0)
+            grown = bound + float(np.max(offset, initial=0.0))
             self.distances.append((clearance, np.array(q), grown, []))
-            return min_with_offsets(clearance, q, offsets, bound)
+            return min_with_offsets(clearance, q, offset, bound)
 
         min_with_offsets = offsets
         dynamics.Dynamics.terms, dynamics._eigh, Clearance._min_at = rec_terms, rec_eigh, rec_min_at
-        Clearance.min_with_offsets = rec_offsets
+        Clearance.min_grown = rec_offsets
         coal.distance = rec_coal
         return self
 
     def __exit__(self, *exc):
         dynamics.Dynamics.terms, dynamics._eigh, Clearance._min_at = self._saved[:3]
-        Clearance.min_with_offsets, coal.distance = self._saved[3:]
+        Clearance.min_grown, coal.distance = self._saved[3:]
 
 
 CLOCKS = {"wall": time.perf_counter, "thread": time.thread_time}

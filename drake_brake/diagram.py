@@ -226,6 +226,9 @@ def make_model(scenario: Scenario) -> SafetyModel:
         robot_instance=world.robot_instance,
         bodies=scenario.robot.monitored_bodies or None,
     )
+    if world.moving is not None:
+        moving = world.moving
+        clearance.pose_moving_by(list(zip(moving.obstacles, moving.geometry_ids, strict=True)))
     return SafetyModel(robot=robot, clearance=clearance, diagram=diagram, moving=world.moving)
 
 

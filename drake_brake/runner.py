@@ -97,15 +97,15 @@ def make_simulator(
     h.nominal.latch(h.nominal.GetMyMutableContextFromRoot(context))  # the logs' τ at t = 0
     if h.trigger is not None:
         simulator.set_monitor(_StopAfterRest(diagram, h, scenario, context))
-        if h.trigger.deadline is not None:
-            _warm_up(h, scenario)
+        _warm_up(h, scenario)
     return simulator
 
 
 def _warm_up(h: Handles, scenario: Scenario) -> None:
     """One prediction and distance check from the initial state at rest, before the run: the
-    first tick's deadline then does not pay their one-time costs (first calls measured at up
-    to 4.6 ms against 0.2–0.3 ms after), as on the robot, warmed up before the arm is enabled."""
+    first tick (its deadline, its overrun count) then does not pay their one-time costs (first
+    calls measured at up to 4.6 ms against 0.2–0.3 ms after), as on the robot, warmed up
+    before the arm is enabled."""
     x0 = np.concatenate([scenario.motion.initial, np.zeros(h.plant.num_velocities())])
     result = h.predictor.predict(x0)
     if result.prediction is not None:  # none: the first tick fails, and fires, anyway

@@ -40,15 +40,16 @@ def test_a_predictor_ending_in_system_exit_brakes_the_run_and_is_reported(after_
     scenario = load_scenario("sphere", override=override)
     r = run(scenario, predictor_factory=lambda robot, law: FailingPredictor(robot=robot, law=law))
     s = r.summary
-    # Calls 1 and 2 are at t = 0 (initialization and the first periodic update): the 100th
-    # call is at tick 98, long before the sphere would have been near.
-    assert s["braked"] and s["trigger_time_s"] == pytest.approx(0.098)
+    # Call 1 is the run's warm-up (runner._warm_up), calls 2 and 3 are at t = 0
+    # (initialization and the first periodic update): the 100th call is at tick 97, long
+    # before the sphere would have been near.
+    assert s["braked"] and s["trigger_time_s"] == pytest.approx(0.097)
     failure = s["safety_failures"]["predictor"]
     # Predicting after the trigger, every tick from then on failed (the last logged tick's
     # update is never run: the run ends at rest + settle); by default it stops at the latch.
-    ticks = round((r.t[-1] - 0.098) / 0.001) if after_trigger else 1
+    ticks = round((r.t[-1] - 0.097) / 0.001) if after_trigger else 1
     assert failure["count"] == ticks
-    assert failure["first"].startswith("t = 0.0980 s: SystemExit: SetPositions()")
+    assert failure["first"].startswith("t = 0.0970 s: SystemExit: SetPositions()")
     assert "WARNING: the predictor failed on" in format_summary(s)
     assert not s["collided"]
 

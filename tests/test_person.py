@@ -8,6 +8,7 @@ import pytest
 from pydrake.geometry import Cylinder, Sphere
 from scipy.optimize import minimize
 
+from drake_brake.errors import DrakeBrakeError
 from drake_brake.scene import Person
 from drake_brake.scene.person import SHOULDER_HEIGHT, STATURE
 
@@ -151,3 +152,27 @@ def test_the_grown_minimum_culls_exactly(person_clearance):
             bound = brute + 0.05
             assert clearance.min_with_offsets(q, grown, bound) == pytest.approx(brute, abs=1e-12)
             assert clearance.min_with_offsets(q, grown, brute - 0.01) >= brute - 0.01
+
+
+def test_the_hot_paths_poses_give_scenegraphs_distances(obstacle_clearance):
+    """min_grown with the robot posed by the compiled chain and the person by its own poses
+    (Clearance.pose_moving_by, as the diagram's safety model) equals the SceneGraph-posed
+    path; a person posed elsewhere than SceneGraph's is refused."""
+    person = Person(position=[-0.9, 0.1], heading=0.2, reach_times=[0.2, 1.0])
+    w, fast = obstacle_clearance([person])
+    _, slow = obstacle_clearance([person])
+    fast.pose_moving_by(list(zip(w.moving.obstacles, w.moving.geometry_ids, strict=True)))
+    slow._robot_poses = None
+    assert fast._robot_poses is not None and fast._index.sources is not None
+    rng = np.random.default_rng(9)
+    rates = fast.pair_offsets({p.obstacle: 1.6 for p in fast.pairs})
+    for t in (0.0, 0.5, 1.2):
+        fast.set_time(t)
+        slow.set_time(t)
+        for q in [*CONFIGURATIONS, *rng.uniform(-1.5, 1.5, (6, 7))]:
+            grow = rates * float(rng.uniform(0.0, 0.2))
+            d = fast.min_grown(q, grow)
+            assert d == pytest.approx(slow.min_grown(q, grow), abs=1e-12)
+    elsewhere = Person(position=[-0.5, 0.1], heading=0.2, reach_times=[0.2, 1.0])
+    with pytest.raises(DrakeBrakeError, match="obstacle 'person' is posed 0.4 m away"):
+        fast.pose_moving_by([(elsewhere, w.moving.geometry_ids[0])])

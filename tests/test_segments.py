@@ -1,6 +1,8 @@
 """segments.py: the axis-segment distance (a lower bound the Clearance culls coal pairs with)
 against brute force, and the bound below coal's distances."""
 
+import math
+
 import numpy as np
 from pydrake.geometry import Box, Cylinder
 
@@ -48,7 +50,11 @@ def test_the_compiled_pair_bounds_match_the_numpy_segments():
     out = np.zeros(n)
     X = np.zeros((g, 3, 4))  # the poses: only the axis (z column) and origin count
     X[:, :, 2], X[:, :, 3] = axis, centre
-    pair_lower_bounds(X, ia, ib, axes, offset, out)
+    order = pair_lower_bounds(X, ia, ib, axes, offset, out)
+    np.testing.assert_array_equal(out[order], np.sort(out))
+    bad = X.copy()
+    bad[ia[0], 0, 3] = math.nan  # a pose that is not finite: no order
+    assert len(pair_lower_bounds(bad, ia, ib, axes, offset, np.zeros(n))) == 0
     h_a, r_a, h_b, r_b = axes.T
     a0, a1 = centre[ia] - axis[ia] * h_a[:, None], centre[ia] + axis[ia] * h_a[:, None]
     b0, b1 = centre[ib] - axis[ib] * h_b[:, None], centre[ib] + axis[ib] * h_b[:, None]

@@ -413,6 +413,37 @@ def chain_terms(
 
 
 @numba.njit(cache=True)
+def frame_poses_into(parent, X_PF, axis, X_MC, q, body, X_CF, w, out):
+    """out[f] = X_WF (3×4) of frames fixed on the chain's bodies at q: frame f on body body[f]
+    (−1: the world) at X_CF[f] in it; w: a (n, _ROWS, 3) workspace (forward kinematics only,
+    as chain_terms places its bodies)."""
+    for k in range(q.shape[0]):
+        _place(k, parent[k], X_PF, axis, X_MC, q[k], w)
+    for f in range(body.shape[0]):
+        k = body[f]
+        for i in range(3):
+            for j in range(4):
+                if k < 0:
+                    out[f, i, j] = X_CF[f, i, j]
+                    continue
+                e = w[k, _P, i] if j == 3 else 0.0
+                for d in range(3):
+                    e += w[k, i, d] * X_CF[f, d, j]
+                out[f, i, j] = e
+
+
+def body_groups(plant: MultibodyPlant) -> dict:
+    """The chain body (velocity index; −1: the world) that moves each body index of the plant,
+    welded bodies with the body they are welded to (chain_from_plant's grouping)."""
+    return _groups(plant, _check_joints(plant))[0]
+
+
+def workspace(chain: Chain) -> np.ndarray:
+    """frame_poses_into's workspace for `chain`."""
+    return np.empty((chain.n, _ROWS, 3))
+
+
+@numba.njit(cache=True)
 def _finite_terms(
     parent, X_PF, axis, X_MC, mass, p_CoCcm_C, I_CCcm_C, reflected, damping, gravity, q, v, M, Cv, g
 ):

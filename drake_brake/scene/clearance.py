@@ -59,6 +59,7 @@ from pydrake.systems.framework import Diagram
 
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.scene import scan
+from drake_brake.scene.robot_poses import RobotPoses, robot_poses
 from drake_brake.scene.scan import NO_BREAKS, anchor_bounds, motion_travel
 from drake_brake.scene.segments import axis_of, pair_lower_bounds
 
@@ -154,8 +155,9 @@ class _PairIndex:
     """Every pair's geometries, posed once per configuration, and their axis-segment lower
     bounds (segments.pair_lower_bounds; a sphere is a point and its radius, so a sphere pair's
     bound is its distance): the order min_with_offsets measures pairs in, and where it stops.
-    Fixed obstacles are posed here once, the robot's geometries per configuration, the moving
-    obstacles once per time (their poses depend on nothing else, ObstaclePoses)."""
+    Fixed obstacles are posed here once; the robot's geometries per configuration (by the
+    compiled chain, robot_poses.py, where it models the plant; else read from SceneGraph); the
+    moving obstacles once per time (their poses depend on nothing else, ObstaclePoses)."""
 
     def __init__(self, pairs: list[GeometryPair], inspector: SceneGraphInspector, query_object,
                  moving: set):  # fmt: skip
@@ -167,38 +169,50 @@ class _PairIndex:
         self.ib = np.array([at[p.obstacle] for p in pairs], dtype=np.int64)
         robot = {p.robot for p in pairs}
         self.robot = [(i, g) for i, g in enumerate(geometries) if g in robot]
+        self.robot_rows = np.array([i for i, _ in self.robot], dtype=np.int64)
         self.moving = [(i, g) for i, g in enumerate(geometries) if g in moving]
         self.axes = np.array(
             [(*_axis(inspector.GetShape(p.robot)), *_axis(inspector.GetShape(p.obstacle)))
              for p in pairs], dtype=float,
         ).reshape(len(pairs), 4)  # fmt: skip
-        # The obstacles that may carry an offset (FutureClearance's growth), per pair.
-        self.obstacles = sorted({p.obstacle for p in pairs}, key=lambda g: g.get_value())
-        where = {g: i for i, g in enumerate(self.obstacles)}
-        self.io = np.array([where[p.obstacle] for p in pairs], dtype=np.int64)
         self.X = np.zeros((len(geometries), 3, 4))  # X_WG of each geometry: [R | p]
         for i, g in enumerate(geometries):
             self.X[i] = query_object.GetPoseInWorld(g).GetAsMatrix34()
+        self._robot_X = np.zeros((len(self.robot), 3, 4))
+        self.sources = None  # (rows of each part, obstacle) that pose the moving ones
+        self.row_of = at
         self.time = math.nan  # the moving obstacles' poses are those at this time, s
         self.lower = np.zeros(len(pairs))
-        self.lower_bounds(query_object, {}, math.nan)  # compiles (or loads) the kernel now
+        self.lower_bounds(np.zeros(len(pairs)))  # compiles (or loads) the kernel now
 
-    def lower_bounds(
-        self, query_object, offsets: dict, time: float
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """(lower bound per pair, offset per pair), m, at the query's configuration, its
-        context at `time` s (NaN: poses the moving obstacles whatever the time)."""
-        X = self.X
+    def pose_robot(self, query_object, q, poses: RobotPoses | None) -> None:
+        """The robot's geometries at q: by `poses`, or SceneGraph's (its positions set at q)."""
+        if poses is not None:
+            poses.into(q, self._robot_X)
+            self.X[self.robot_rows] = self._robot_X
+            return
         for i, g in self.robot:
-            X[i] = query_object.GetPoseInWorld(g).GetAsMatrix34()
-        if not time == self.time:
+            self.X[i] = query_object.GetPoseInWorld(g).GetAsMatrix34()
+
+    def pose_moving(self, query_object, time: float) -> None:
+        """The moving obstacles at the query's time, `time` s, unless already there: from
+        their own poses where given (Clearance.pose_moving_by), else SceneGraph's."""
+        if time == self.time:
+            return
+        if self.sources is not None:
+            for rows, obstacle in self.sources:
+                for i, X_WG in zip(rows, obstacle.geometry_poses(time), strict=True):
+                    if i >= 0:
+                        self.X[i] = X_WG.GetAsMatrix34()
+        else:
             for i, g in self.moving:
-                X[i] = query_object.GetPoseInWorld(g).GetAsMatrix34()
-            self.time = time
-        grow = np.array([offsets.get(g, 0.0) for g in self.obstacles]) if offsets else None
-        offset = grow[self.io] if offsets else np.zeros(len(self.io))
-        pair_lower_bounds(X, self.ia, self.ib, self.axes, offset, self.lower)
-        return self.lower, offset
+                self.X[i] = query_object.GetPoseInWorld(g).GetAsMatrix34()
+        self.time = time
+
+    def lower_bounds(self, offset: np.ndarray) -> np.ndarray:
+        """The pairs in increasing order of their lower bound (self.lower, m, at the poses
+        set, less each pair's offset, m); empty if a bound is NaN (a pose not finite)."""
+        return pair_lower_bounds(self.X, self.ia, self.ib, self.axes, offset, self.lower)
 
     def transform(self, k: int, robot: bool) -> coal.Transform3s:
         """Pair k's robot (or obstacle) geometry pose, as coal wants it."""
@@ -448,6 +462,16 @@ class Clearance:
         self._index = _PairIndex(
             self.pairs, inspector, self._query_port.Eval(self._sg_context), moving
         )
+        # Only min_with_offsets (moving obstacles) poses the robot by the kernel.
+        self._robot_poses = None
+        if moving:
+            q0 = plant.GetPositions(self._plant_context)
+            robot = [g for _, g in self._index.robot]
+            self._robot_poses = robot_poses(
+                plant, self._plant_context, self._query_port.Eval(self._sg_context), inspector,
+                robot,
+            )  # fmt: skip
+            plant.SetPositions(self._plant_context, q0)
         self._drake_robot_ids = {p.robot for p in self._drake_pairs}
         self._coal_request = distance_request()
         self._keep_only_pairs()
@@ -462,6 +486,33 @@ class Clearance:
         that follow; fixed obstacles do not depend on it."""
         if t != self._context.get_time():  # setting it again would recompute their poses
             self._context.SetTime(t)
+
+    def pose_moving_by(self, obstacles: Sequence[tuple[object, Sequence[GeometryId]]]) -> None:
+        """Poses the moving obstacles' geometries for min_with_offsets from each obstacle's
+        own geometry_poses(t) (scene/obstacle.py; one geometry per part, at the identity in
+        its frame: world.add_moving_obstacles), not SceneGraph's pose update, which then runs
+        only when a SceneGraph pair is measured. Checked here against SceneGraph's poses
+        (DrakeBrakeError if they differ: they are the same functions of time)."""
+        index = self._index
+        sources = [
+            ([index.row_of.get(g, -1) for g in ids], obstacle) for obstacle, ids in obstacles
+        ]
+        query_object = self._query_port.Eval(self._sg_context)
+        time = self._context.get_time()
+        for t in (0.0, 0.7, 1.9):
+            self.set_time(t)
+            for obstacle, ids in obstacles:
+                for g, X_WG in zip(ids, obstacle.geometry_poses(t), strict=True):
+                    error = np.max(np.abs(
+                        query_object.GetPoseInWorld(g).GetAsMatrix34() - X_WG.GetAsMatrix34()
+                    ))  # fmt: skip
+                    if not error <= 1e-12:
+                        raise DrakeBrakeError(
+                            f"Clearance: obstacle '{obstacle.name}' is posed {error:.3g} m "
+                            f"away from SceneGraph's pose of its geometry at t = {t} s"
+                        )
+        self.set_time(time)
+        index.sources, index.time = sources, math.nan
 
     def _robot_bodies(self, bodies: Sequence[str] | None) -> list:
         plant, instance = self.plant, self.robot_instance
@@ -595,24 +646,42 @@ class Clearance:
         """min over the pairs at robot positions q (n,) of (distance − offsets[obstacle]), m:
         each obstacle geometry grown by its offset (≥ 0; 0 where absent; scene/future.py's
         bounded mode), counting only what is below `bound` (inf if nothing is). NaN kept (q not
-        finite gives NaN).
+        finite gives NaN). min_grown with pair_offsets(offsets)."""
+        return self.min_grown(q, self.pair_offsets(offsets), bound)
+
+    def pair_offsets(self, offsets: dict) -> np.ndarray:
+        """Each pair's (self.pairs') obstacle offset from `offsets` (geometry -> m; 0 where
+        absent): min_grown's argument."""
+        return np.array([offsets.get(p.obstacle, 0.0) for p in self.pairs], dtype=float)
+
+    def min_grown(self, q, offset: np.ndarray, bound: float = math.inf) -> float:
+        """min_with_offsets with the offsets per pair (pair_offsets), the hot path.
 
         The pairs are measured in the order of their lower bounds (_PairIndex, every pair's at
         once), each by what is exact for it (SceneGraph's pair query, or coal), until the next
-        bound is no lower than the best so far: that pair and every later one cannot be closer."""
-        q = np.asarray(q, dtype=float)
-        if not np.all(np.isfinite(q)):
-            return math.nan
-        self.plant.SetPositions(self._plant_context, self.robot_instance, q)
+        bound is no lower than the best so far: that pair and every later one cannot be closer.
+        SceneGraph gets the robot's positions only if one of its pairs is measured."""
+        index, poses = self._index, self._robot_poses
+        placed = poses is None  # SceneGraph poses the robot: its positions first
+        if placed:
+            q = np.asarray(q, dtype=float)
+            if not np.all(np.isfinite(q)):
+                return math.nan
+            self.plant.SetPositions(self._plant_context, self.robot_instance, q)
         query_object = self._query_port.Eval(self._sg_context)
-        lower, offset = self._index.lower_bounds(query_object, offsets, self._context.get_time())
-        if math.isnan(lower.max(initial=-math.inf)):
+        index.pose_robot(query_object, q, poses)  # q not finite: NaN poses, no order below
+        index.pose_moving(query_object, self._context.get_time())
+        order, lower = index.lower_bounds(offset), index.lower
+        if len(order) == 0:
             return math.nan  # a pose that is not finite: the trigger brakes on NaN
         best = math.inf
-        for k in np.argsort(lower):
-            limit = min(best, bound)
-            if lower[k] >= limit:
+        for k in order:
+            if lower[k] >= min(best, bound):
                 break  # sorted: no later pair can be closer
+            pair = self._coal_of[k]
+            if pair is None and not placed:
+                self.plant.SetPositions(self._plant_context, self.robot_instance, q)
+                placed = True
             d = self._pair_distance(query_object, int(k)) - offset[k]
             if d != d:
                 return math.nan  # kept: the trigger brakes on NaN
@@ -621,7 +690,7 @@ class Clearance:
 
     def _pair_distance(self, query_object, k: int) -> float:
         """Pair k's (of self.pairs) signed distance at the index's poses: coal's or
-        SceneGraph's."""
+        SceneGraph's (its positions set)."""
         pair = self._coal_of[k]
         if pair is not None:
             X_O = self._index.transform(k, False) if pair.moving else pair.obstacle_tf

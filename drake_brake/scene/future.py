@@ -27,8 +27,8 @@ from collections.abc import Sequence
 import numpy as np
 
 from drake_brake.errors import DrakeBrakeError
-from drake_brake.scene.clearance import Clearance, joint_path_lengths
-from drake_brake.scene.scan import anchor_bounds, walk
+from drake_brake.scene.clearance import Clearance
+from drake_brake.scene.scan import NO_BREAKS, anchor_bounds, motion_travel, walk
 
 MODES = ("known", "bounded")
 
@@ -67,17 +67,16 @@ class FutureClearance:
         self.latency = float(latency)
         self.reaction_time = float(reaction_time)
         self.v_max = max(self.speed_bounds.values(), default=0.0)  # m/s, between rows
+        self._rates = clearance.pair_offsets(self.speed_bounds)  # m/s per pair: its growth
 
     def row_distance(self, q, now: float, t_i: float, bound: float = math.inf) -> float:
         """m: the signed distance bound of the arm at q, t_i s into a prediction made at `now`
         (only what is below `bound` counts: inf if nothing is)."""
         if self.mode == "known":
             self.clearance.set_time(now + self.latency + t_i)
-            return self.clearance.min_with_offsets(q, {}, bound)
+            return self.clearance.min_grown(q, 0.0 * self._rates, bound)
         self.clearance.set_time(now)
-        grow = self.reaction_time + t_i
-        offsets = {g: v * grow for g, v in self.speed_bounds.items()}
-        return self.clearance.min_with_offsets(q, offsets, bound)
+        return self.clearance.min_grown(q, self._rates * (self.reaction_time + t_i), bound)
 
     def min_over_motion(
         self,
@@ -106,17 +105,19 @@ class FutureClearance:
                 f"FutureClearance: Q (N ≥ 1, n), V like Q and t (N,), got {Q.shape}, "
                 f"{V.shape}, {t.shape}"
             )
-        bad = ~(np.isfinite(Q).all(1) & np.isfinite(V).all(1) & np.isfinite(t))
-        if bad.any() or not math.isfinite(now):
-            return math.nan, int(np.flatnonzero(bad)[0]) if bad.any() else 0
-        L = (joint_path_lengths(Q, V, t) @ self.clearance.lever_arms).tolist() if len(Q) > 1 else []
-        L = [x + self.v_max * abs(b - a) for x, a, b in zip(L, t[:-1], t[1:], strict=True)]
         for b in breaks:
             if not (isinstance(b, int | np.integer) and 0 < b < len(Q)):
                 raise DrakeBrakeError(
                     f"FutureClearance: breaks must be row indices in [1, {len(Q) - 1}], got {b!r}"
                 )
-            L[b - 1] = -math.inf  # no motion joins a break
+        # The lever-arm travel plus v_max·Δt, −inf where a break starts a new path (no motion
+        # joins it), with the checks, in one compiled call.
+        L, bad, _ = motion_travel(
+            Q, V, t, self.clearance.lever_arms,
+            np.array(breaks, dtype=np.int64) if len(breaks) else NO_BREAKS, self.v_max,
+        )  # fmt: skip
+        if bad >= 0 or not math.isfinite(now):
+            return math.nan, max(int(bad), 0)
         if above is not None and math.isfinite(above):
 
             def measure(row: int) -> float:
@@ -125,7 +126,7 @@ class FutureClearance:
             # Exact where ≤ above (scan.sparse_scan), a lower bound > above elsewhere.
             known = {} if known is None else known
             return self._sparse_bound(Q, t, L, now, float(above), known, measure, anchors)
-        return self._min_rows(Q, t, L, now)
+        return self._min_rows(Q, t, L.tolist(), now)
 
     def _sparse_bound(self, Q, t, L, now, above, known, measure, anchors):
         """sparse_bound, compiled (scan.walk), with the anchors' bounds (``bounded`` mode)."""

@@ -71,10 +71,22 @@ class Obstacle:
             object.__setattr__(self, "_path", OffsetPath(self.motion))
         return self._path(t)
 
-    def geometry_poses(self, t: float) -> list[RigidTransform]:
-        """X_WG of each part at time t, s: the motion's offset, then X_WO, then X_OG_at(t)."""
-        X_WO = RigidTransform(self.offset(t)) @ self.X_WO(t)
-        return [X_WO @ X_OG for X_OG in self.X_OG_at(t)]
+    def geometry_poses(self, t: float) -> tuple[RigidTransform, ...]:
+        """X_WG of each part at time t, s: the motion's offset, then X_WO, then X_OG_at(t).
+        The last four times' are kept: the safety layer's Clearance and its SceneGraph source
+        (ObstaclePoses) both ask for the tick's time."""
+        cache = getattr(self, "_poses", None)
+        if cache is None:
+            cache = {}
+            object.__setattr__(self, "_poses", cache)
+        poses = cache.get(t)
+        if poses is None:
+            X_WO = RigidTransform(self.offset(t)) @ self.X_WO(t)
+            poses = tuple(X_WO @ X_OG for X_OG in self.X_OG_at(t))
+            if len(cache) >= 4:
+                cache.pop(next(iter(cache)))
+            cache[t] = poses
+        return poses
 
     def peak_speed(self) -> float:
         """m/s, the largest speed of any point of the obstacle: the motion's (a translation moves

@@ -1,8 +1,7 @@
 """The trigger's row scan, compiled: the per-tick arithmetic of Clearance.min_over_motion with
 `above` (the travel between rows, the anchors' bounds, clearance.sparse_bound's walk), so that
 Python is left with only the SceneGraph queries. clearance.joint_path_lengths and sparse_bound
-stay the reference (tests/test_scan.py holds these to them); moving obstacles (scene/future.py)
-use the reference, their rows being measured at their own times.
+stay the reference (tests/test_scan.py holds these to them).
 
 Self-contained (no kernel inlined from another file), so numba's own cache next to this file
 cannot go stale.
@@ -38,12 +37,13 @@ def path_travel(Q, V, t, r):
 
 
 @numba.njit(cache=True)
-def motion_travel(Q, V, t, r, breaks):
+def motion_travel(Q, V, t, r, breaks, v_max=0.0):
     """Clearance.min_over_motion's checks and travel in one call: (L, bad, backwards) with L
-    path_travel's, −inf at the segments that end at a break (a new path: no motion), bad the
-    first row with an entry that is not finite (−1: none; L is then not computed) and
-    backwards whether t decreases within a path. Breaks outside [1, rows) are skipped here
-    (the caller rejects them)."""
+    path_travel's plus v_max·|Δt| (obstacles that move at ≤ v_max m/s, scene/future.py), −inf
+    at the segments that end at a break (a new path: no motion), bad the first row with an
+    entry that is not finite (−1: none; L is then not computed) and backwards whether t
+    decreases within a path. Breaks outside [1, rows) are skipped here (the caller rejects
+    them)."""
     rows, n = Q.shape
     for i in range(rows):
         finite = t[i] - t[i] == 0.0
@@ -52,6 +52,9 @@ def motion_travel(Q, V, t, r, breaks):
         if not finite:
             return np.empty(0), i, False
     L = path_travel(Q, V, t, r)
+    if v_max > 0.0:
+        for i in range(rows - 1):
+            L[i] += v_max * abs(t[i + 1] - t[i])
     for b in breaks:
         if 0 < b < rows:
             L[b - 1] = -math.inf
@@ -173,6 +176,7 @@ def warm_up(n: int) -> None:
             x.flags.writeable = writeable
         L = path_travel(Q, V, t, r)
         motion_travel(Q, V, t, r, NO_BREAKS)
+        motion_travel(Q, V, t, r, NO_BREAKS, 1.0)
         P = anchor_bounds(Q, np.zeros(2), anchors, r, 0.0)
         sparse_scan(L, P, np.zeros(2), 0.0)
         backward_bounds(L, P, np.zeros(2))

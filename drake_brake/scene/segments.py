@@ -52,20 +52,32 @@ def segment_distances(p1, q1, p2, q2) -> np.ndarray:
     return np.linalg.norm(gap, axis=1)
 
 
-@numba.njit(cache=True)
+# The compiled bounds work on 3-tuples: no array is allocated per pair (allocating the
+# segments' temporaries cost 0.35 µs a pair, 32 µs for a person against the arm).
+
+
+@numba.njit(cache=True, inline="always")
 def _dot(u, v) -> float:
     """u · v summed in index order (`@` would be BLAS's ddot, whose summation order is the
     library's choice)."""
-    s = 0.0
-    for i in range(u.shape[0]):
-        s += u[i] * v[i]
-    return s
+    return u[0] * v[0] + u[1] * v[1] + u[2] * v[2]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
+def _axpy(p, d, s):
+    """p + d·s, 3-tuples."""
+    return (p[0] + d[0] * s, p[1] + d[1] * s, p[2] + d[2] * s)
+
+
+@numba.njit(cache=True, inline="always")
+def _sub(u, v):
+    return (u[0] - v[0], u[1] - v[1], u[2] - v[2])
+
+
+@numba.njit(cache=True, inline="always")
 def _segment_distance(p1, q1, p2, q2) -> float:
-    """One row of segment_distances, the same steps in scalars."""
-    d1, d2, r = q1 - p1, q2 - p2, p1 - p2
+    """One row of segment_distances, the same steps in scalars (3-tuples)."""
+    d1, d2, r = _sub(q1, p1), _sub(q2, p2), _sub(p1, p2)
     a, e = _dot(d1, d1), _dot(d2, d2)
     b, c, f = _dot(d1, d2), _dot(d1, r), _dot(d2, r)
     denom = a * e - b * b
@@ -85,19 +97,32 @@ def _segment_distance(p1, q1, p2, q2) -> float:
         t = min(max(f / safe_e, 0.0), 1.0) if e > _EPS else 0.0
     elif e <= _EPS:
         s = min(max(-c / safe_a, 0.0), 1.0)
-    gap = (p1 + d1 * s) - (p2 + d2 * t)
+    gap = _sub(_axpy(p1, d1, s), _axpy(p2, d2, t))
     return math.sqrt(_dot(gap, gap))
 
 
+@numba.njit(cache=True, inline="always")
+def _ends(X, g, h):
+    """The axis segment's ends of geometry g posed by X[g], half length h."""
+    x, y, z = X[g, 0, 3], X[g, 1, 3], X[g, 2, 3]
+    u, v, w = X[g, 0, 2] * h, X[g, 1, 2] * h, X[g, 2, 2] * h
+    return (x - u, y - v, z - w), (x + u, y + v, z + w)
+
+
 @numba.njit(cache=True)
-def pair_lower_bounds(X, ia, ib, axes, offset, out) -> None:
+def pair_lower_bounds(X, ia, ib, axes, offset, out):
     """out[k] = segment distance of pair k's axes less both radii and offset[k]: geometry g
     posed by X[g] (G, 3, 4: X_WG's [R | p], its axis R's z column); pair k the geometries
     ia[k], ib[k] with axes[k] = (half length, radius) of each (axis_of); a half-space's inf
-    radius gives -inf."""
+    radius gives -inf. Returns the pairs in increasing order of out (argsort), or an empty
+    array if an entry is NaN (a pose not finite)."""
+    nan = False
     for k in range(len(ia)):
-        i, j = ia[k], ib[k]
         h_a, r_a, h_b, r_b = axes[k, 0], axes[k, 1], axes[k, 2], axes[k, 3]
-        a0, a1 = X[i, :, 3] - X[i, :, 2] * h_a, X[i, :, 3] + X[i, :, 2] * h_a
-        b0, b1 = X[j, :, 3] - X[j, :, 2] * h_b, X[j, :, 3] + X[j, :, 2] * h_b
+        a0, a1 = _ends(X, ia[k], h_a)
+        b0, b1 = _ends(X, ib[k], h_b)
         out[k] = _segment_distance(a0, a1, b0, b1) - r_a - r_b - offset[k]
+        nan = nan or out[k] != out[k]
+    if nan:
+        return np.empty(0, dtype=np.int64)
+    return np.argsort(out)

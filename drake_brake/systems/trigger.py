@@ -467,8 +467,11 @@ class BrakingTrigger(LeafSystem):
     def warm_up(self, prediction: Prediction) -> None:
         """Bounds `prediction` once, outside any Context, so that the first tick's deadline
         does not pay the distance query's one-time costs (measured: 4.6 ms on a first call
-        against 0.3 ms after; on the robot this happens before the arm is enabled)."""
+        against 0.3 ms after; on the robot this happens before the arm is enabled); and every
+        pair once, so that no shape pair's first coal call comes in a run (coffee's first
+        cylinder pairs took 0.3 ms more in the first run of a process)."""
         self.bound(prediction, now=0.0)
+        self.clearance.pair_distances(prediction.q[-1])
 
     def report(self, context) -> dict:
         """The deadline's figures in ``context`` (for the summary): held ticks, whether the
