@@ -232,6 +232,8 @@ def measure(
         # Every tick of the three runs over the period (the runs' own count, summary's
         # tick_overruns), not only the timed ones.
         "run_overruns": [int(r.summary["tick_overruns"]) for r in runs],
+        # Of those, the ticks over the period in the thread's CPU time too (the rest: stalls).
+        "run_overruns_cpu": [int(r.summary["tick_overruns_cpu"]) for r in runs],
         "run_ticks": [int(r.summary["prediction_ticks"]) for r in runs],
         "kernels": result.summary.get("kernels", {}),
     }
@@ -243,12 +245,13 @@ def print_table(rows: list[dict], clock_name: str) -> None:
         "and S distance configurations per tick (median); kernel = their bare calls, model + "
         "distance (median); overhead = tick / kernel, predict = predict / model kernel (median); "
         "RTF = simulated s per wall s of Simulator.AdvanceTo (median of 3 runs); in runs = "
-        "every tick of the 3 runs over the period (of all their ticks)"
+        "every tick of the 3 runs over the period (of all their ticks), and of those (in "
+        "brackets) the ones over it in the thread's CPU time too"
     )
     head = (
         f"{'scenario':16s} {'predictor':16s} {'K':>4s} {'S':>4s} {'predict ms':>14s} "
         f"{'distance ms':>14s} {'tick ms (med/p99/max)':>23s} {'overruns':>10s} "
-        f"{'kernel ms':>11s} {'overhead':>8s} {'predict':>7s} {'RTF':>5s} {'in runs':>10s}  "
+        f"{'kernel ms':>11s} {'overhead':>8s} {'predict':>7s} {'RTF':>5s} {'in runs (CPU)':>14s}  "
         "prediction"
     )
     print(head)
@@ -263,7 +266,8 @@ def print_table(rows: list[dict], clock_name: str) -> None:
             f"{r['overruns']:4d}/{r['timed_ticks']:<5d} {r['kernel_model_ms_median']:5.3f}+"
             f"{r['kernel_distance_ms_median']:5.3f} {r['overhead_median']:8.2f} "
             f"{r['predict_overhead_median']:7.2f} {r['real_time_factor']:5.2f} "
-            f"{sum(r['run_overruns']):4d}/{sum(r['run_ticks']):<5d}  "
+            f"{sum(r['run_overruns']):4d}/{sum(r['run_ticks']):<5d}"
+            f"({sum(r['run_overruns_cpu']):2d})  "
             f"{r['kernels'].get('predictor', '')}"
         )
 

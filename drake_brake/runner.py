@@ -60,6 +60,7 @@ class RunResult:
     separation: dict = dataclasses.field(default_factory=dict)
     # Ticks whose prediction and d̂ together took longer than the control period (wall clock).
     tick_overruns: int = 0
+    tick_overruns_cpu: int = 0  # of those, over the period in the thread's CPU time too
     # The trigger's deadline figures (BrakingTrigger.report): ticks that held the previous d̂
     # (predictor.overrun: hold), whether the firing tick had missed the deadline, and the d̂ its
     # own (unused) prediction gave, m (NaN: none).
@@ -283,6 +284,7 @@ def collect(scenario: Scenario, h: Handles, context, *, wall_time: float) -> Run
         unmonitored_bodies=unmonitored_bodies(h.clearance),
         safety_failures=safety_failures(h),
         tick_overruns=h.trigger.overruns.count if h.trigger is not None else 0,
+        tick_overruns_cpu=h.trigger.cpu_overruns.count if h.trigger is not None else 0,
         **_deadline_report(h, context),
         kernels=_kernels(h),
     )
@@ -463,8 +465,10 @@ def _compute_summary(r: RunResult) -> dict:
         # counted, and how (predictor.overrun; None without the deadline).
         "deadline_enforced": s.predictor.deadline,
         "overrun_mode": s.predictor.overrun if s.predictor.deadline else None,
-        # Ticks whose prediction and d̂ together overran the period.
+        # Ticks whose prediction and d̂ together overran the period (wall clock), and of those
+        # the ones over it in the thread's CPU time too (the rest: the machine's stalls).
         "tick_overruns": r.tick_overruns,
+        "tick_overruns_cpu": r.tick_overruns_cpu,
         "kernels": r.kernels,
         **_overrun_stop(r),
     }
@@ -665,7 +669,8 @@ def format_summary(summary: dict) -> str:
         f"{f('prediction_compute_ms_median', ' ms', '{:.3f}')} median, "
         f"{f('prediction_compute_ms_p99', ' ms', '{:.3f}')} p99, "
         f"{summary['prediction_overruns']} of {summary['prediction_ticks']} ticks over the period"
-        f" ({summary['tick_overruns']} with d̂)" + _deadline_text(summary),
+        f" ({summary['tick_overruns']} with d̂, {summary['tick_overruns_cpu']} of them in CPU "
+        "time)" + _deadline_text(summary),
     ]
     kernels = summary.get("kernels")
     if kernels:

@@ -100,9 +100,13 @@ def test_perfect_sensing_and_actuation_change_nothing(sphere):
     simulator.AdvanceTo(sphere.duration)
     with_io = collect(sphere, h, simulator.get_context(), wall_time=0.0).summary
     assert make_diagram(sphere)[1].measured_state is None
-    timing = {"wall_time_s", "real_time_factor", "recording", "tick_overruns"} | {
-        k for k in bypassed if k.startswith("prediction_")
-    }
+    timing = {
+        "wall_time_s",
+        "real_time_factor",
+        "recording",
+        "tick_overruns",
+        "tick_overruns_cpu",
+    } | {k for k in bypassed if k.startswith("prediction_")}
     assert {k: v for k, v in with_io.items() if k not in timing} == {
         k: v for k, v in bypassed.items() if k not in timing
     }

@@ -424,10 +424,35 @@ def test_with_a_deadline_an_overrunning_prediction_brakes_at_once():
         assert summary["trigger_time_s"] == fired_at
         assert summary["prediction_overruns"] == summary["prediction_ticks"]
         assert summary["tick_overruns"] == summary["prediction_ticks"]
+        assert summary["tick_overruns_cpu"] == 0  # asleep: the wall's time, not the CPU's
         # With the deadline the stop is the overrun's; without, nothing fired.
         assert summary["stopped_by_overrun"] is deadline
         assert summary["false_stop_by_overrun"] is deadline  # the arm at rest, far from ε
         assert summary["held_ticks"] == 0
+
+
+class _Busy(_Slow):
+    """_Slow, but computing for its 3 ms (CPU time) instead of sleeping."""
+
+    name = "busy_stub"
+
+    def predict(self, q, v):
+        end = time.thread_time() + 0.003
+        while time.thread_time() < end:
+            pass
+        return self.inner.predict(q, v)
+
+
+def test_a_tick_over_the_period_in_cpu_time_is_counted_apart_from_the_machines_stalls():
+    """tick_overruns counts the wall clock's overruns; tick_overruns_cpu those of them that
+    the computation itself made (a sleeping predictor makes none: see above)."""
+    summary = run(
+        load_scenario("sphere", override="{duration: 0.02}"),
+        predictor_factory=lambda robot, law: _Busy(robot=robot, law=law),
+    ).summary
+    assert summary["tick_overruns"] == summary["prediction_ticks"] > 0
+    assert summary["tick_overruns_cpu"] == summary["tick_overruns"]
+    assert "of them in CPU time" in format_summary(summary)
 
 
 class _Clock:

@@ -688,6 +688,20 @@ class Clearance:
             best = min(best, d)
         return best
 
+    def warm_up(self, q) -> None:
+        """Measures every pair once at q (n,) by each way a query may take (pair_distances',
+        min_grown's), so that no first call of a shape pair or of a path comes in a run
+        (measured: coffee's first coal pair in min_grown took 0.5 ms more in a process's
+        first run)."""
+        self.pair_distances(q)
+        self.plant.SetPositions(self._plant_context, self.robot_instance, q)
+        query_object = self._query_port.Eval(self._sg_context)
+        self._index.pose_robot(query_object, q, self._robot_poses)
+        self._index.pose_moving(query_object, self._context.get_time())
+        for k in range(len(self.pairs)):
+            self._pair_distance(query_object, k)
+        self.min_grown(q, np.zeros(len(self.pairs)))
+
     def _pair_distance(self, query_object, k: int) -> float:
         """Pair k's (of self.pairs) signed distance at the index's poses: coal's or
         SceneGraph's (its positions set)."""

@@ -27,6 +27,9 @@ class PredictionResult:
     error: str = ""  # empty when prediction is not None
     compute_time: float = math.nan  # s, wall time of the predict call
     time: float = -math.inf  # s, simulation time of the state it was predicted from
+    # s, the thread's CPU time of the predict call: the wall time less what the machine took
+    # away (another process, the hypervisor), which a real-time controller would not see.
+    compute_cpu_time: float = math.nan
 
     def __copy__(self) -> PredictionResult:
         return self
@@ -108,18 +111,18 @@ class BrakingTrajectoryPredictor(LeafSystem):
 
     def predict(self, x: np.ndarray) -> PredictionResult:
         """The result for the state x = [q; v]; never raises."""
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.thread_time()
         try:
             prediction = self.predictor.predict(x[: self._n], x[self._n :])
-            elapsed = time.perf_counter() - start
+            elapsed, cpu = time.perf_counter() - start, time.thread_time() - cpu
             error = prediction.non_finite()
             if not error:
                 prediction = _frozen(prediction)
         except SAFETY_ERRORS as e:  # any failure must reach the trigger as "brake"
             return PredictionResult(None, f"{type(e).__name__}: {e}", time.perf_counter() - start)
         if error:
-            return PredictionResult(None, error, elapsed)
-        return PredictionResult(prediction, "", elapsed)
+            return PredictionResult(None, error, elapsed, compute_cpu_time=cpu)
+        return PredictionResult(prediction, "", elapsed, compute_cpu_time=cpu)
 
     def _update(self, context, state) -> EventStatus:
         if self._fired.HasValue(context) and self._fired.Eval(context)[0] > 0.5:
@@ -139,7 +142,11 @@ class BrakingTrajectoryPredictor(LeafSystem):
             self.failures.record(context.get_time(), result.error)
         # (Built directly: dataclasses.replace costs ~5 µs a tick.)
         result = PredictionResult(
-            result.prediction, result.error, result.compute_time, context.get_time()
+            result.prediction,
+            result.error,
+            result.compute_time,
+            context.get_time(),
+            result.compute_cpu_time,
         )
         state.get_mutable_abstract_state(self._result).set_value(result)
         return EventStatus.Succeeded()

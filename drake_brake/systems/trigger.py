@@ -172,8 +172,11 @@ class BrakingTrigger(LeafSystem):
     update at initialization has no deadline: the arm, at rest and not yet commanded, waits for
     its first d̂, as the robot would be enabled only once there is one. Without a deadline,
     simulated time waits for the computation. Either way the ticks longer than the period are
-    counted (``overruns``, for the summary); report() gives the held ticks and whether the
-    firing tick was late, with its own d̂ (was the stop a false one).
+    counted (``overruns``, for the summary), and of those the ones whose thread CPU time was
+    longer too (``cpu_overruns``: the rest are the machine's stalls, another process or the
+    hypervisor, which the deadline counts as the robot's controller would not see them);
+    report() gives the held ticks and whether the firing tick was late, with its own d̂ (was
+    the stop a false one).
 
     Anchors (without ``exact``; fixed obstacles, or moving ones in ``bounded`` mode, where their
     speed bounds say how far they can have come since): the configurations measured at earlier
@@ -236,6 +239,7 @@ class BrakingTrigger(LeafSystem):
         # Ticks whose prediction and d̂ together took longer than the period (wall clock); with
         # a deadline each of them fired.
         self.overruns = FailureLog()
+        self.cpu_overruns = FailureLog()  # of those, the ticks over the period in CPU time too
         # s; a prediction made longer ago than this is stale. Half a period by default: only the
         # prediction of the same tick counts (inf: accept any, for a test holding one input).
         self.max_prediction_age = _prediction_age(max_prediction_age, self.period)
@@ -305,27 +309,41 @@ class BrakingTrigger(LeafSystem):
             stale = context.get_time() - result.time > self.max_prediction_age
             if stale or not math.isfinite(prediction.stop_time) or len(prediction.q) == 0:
                 return _NONE
-            start = time.perf_counter()
+            start, cpu = time.perf_counter(), time.thread_time()
             x0 = np.concatenate([prediction.q[0], prediction.v[0]])
             known: dict[int, float] = {}
             # The decision's time: up to here when a path's rest alone fires (_end_fires).
             decided = self._end_fires(prediction, result.time, anchors, known)
             if decided:
-                spent = result.compute_time + (time.perf_counter() - start)
+                spent, cpu = self._spent(result, start, cpu)
             d = self.bound(prediction, now=result.time, anchors=anchors, known=known)
             if not decided:
-                spent = result.compute_time + (time.perf_counter() - start)
+                spent, cpu = self._spent(result, start, cpu)
             headroom = self._headroom(old, x0, prediction.stop_time)
             if headroom > 0.0 and d > self.threshold and spent < REFINE_BEFORE * self.period:
                 d = self._refined(d, prediction, result, anchors, headroom, start)
             if spent > self.period:  # NaN: no prediction made this tick (held after the latch)
-                self.overruns.record(context.get_time(), f"the tick took {1e3 * spent:.3f} ms")
+                self.overruns.record(
+                    context.get_time(),
+                    f"the tick took {1e3 * spent:.3f} ms ({1e3 * cpu:.3f} ms of CPU time)",
+                )
+                if cpu > self.period:
+                    self.cpu_overruns.record(context.get_time(), f"{1e3 * cpu:.3f} ms of CPU")
             late = deadline and self.deadline is not None and not spent <= self.deadline
             # Only a measured overrun may hold: NaN (none made this tick) has nothing to hold.
             return _Own(d, late, late and math.isfinite(spent), x0, float(prediction.stop_time))
         except SAFETY_ERRORS as e:  # whatever went wrong, the answer is "brake"
             self.failures.record(context.get_time(), e)
             return _NONE
+
+    @staticmethod
+    def _spent(result, start: float, cpu: float) -> tuple[float, float]:
+        """(wall, CPU) s of the tick so far: the prediction's and this update's since
+        (start, cpu), perf_counter's and thread_time's."""
+        return (
+            result.compute_time + (time.perf_counter() - start),
+            result.compute_cpu_time + (time.thread_time() - cpu),
+        )
 
     def _end_fires(self, prediction, now: float, anchors, known: dict[int, float]) -> bool:
         """Whether a path's last row (its rest) is itself ≤ ε + margin: then d̂ ≤ ε whatever
@@ -468,10 +486,9 @@ class BrakingTrigger(LeafSystem):
         """Bounds `prediction` once, outside any Context, so that the first tick's deadline
         does not pay the distance query's one-time costs (measured: 4.6 ms on a first call
         against 0.3 ms after; on the robot this happens before the arm is enabled); and every
-        pair once, so that no shape pair's first coal call comes in a run (coffee's first
-        cylinder pairs took 0.3 ms more in the first run of a process)."""
+        pair once (Clearance.warm_up)."""
         self.bound(prediction, now=0.0)
-        self.clearance.pair_distances(prediction.q[-1])
+        self.clearance.warm_up(prediction.q[-1])
 
     def report(self, context) -> dict:
         """The deadline's figures in ``context`` (for the summary): held ticks, whether the
