@@ -6,8 +6,10 @@ diagrams/ call it; tests reuse it.
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import dataclasses
+import gc
 import math
 import time
 
@@ -155,6 +157,23 @@ class _StopAfterRest:
         return EventStatus.DidNothing()
 
 
+@contextlib.contextmanager
+def frozen_heap():
+    """Within it, the objects that existed when it began (the diagrams and models built
+    before: ~190,000 in a run) are out of the garbage collector's passes (gc.freeze), so that a
+    collection within a control tick traverses only what the run itself allocated, as a
+    real-time process would set itself up: a generation-1 pass over them took 1.05 ms in a
+    sphere_real tick, the whole period. Given back after (gc.unfreeze, unless frozen before),
+    so that a campaign's finished runs are still collected."""
+    frozen_before = gc.get_freeze_count() > 0
+    gc.freeze()
+    try:
+        yield
+    finally:
+        if not frozen_before:
+            gc.unfreeze()
+
+
 def run(
     scenario: Scenario,
     *,
@@ -178,9 +197,10 @@ def run(
         start_recording(meshcat, scenario)
     simulator.Initialize()
     first_frame = simulator.get_context().Clone() if meshcat is not None else None
-    start = time.perf_counter()
-    simulator.AdvanceTo(scenario.duration)
-    wall_time = time.perf_counter() - start
+    with frozen_heap():
+        start = time.perf_counter()
+        simulator.AdvanceTo(scenario.duration)
+        wall_time = time.perf_counter() - start
     result = collect(scenario, h, simulator.get_context(), wall_time=wall_time)
     if meshcat is not None:
         result.recording_html = _with_numbers(finish_recording(meshcat, h, first_frame), result)

@@ -11,10 +11,12 @@ from drake_brake.scene.anchors import Anchors
 from drake_brake.scene.clearance import joint_path_lengths, sparse_bound
 from drake_brake.scene.scan import (
     NO_BREAKS,
+    Unfinished,
     anchor_bounds,
     backward_bounds,
     motion_travel,
     path_travel,
+    walk,
 )
 
 
@@ -216,3 +218,30 @@ def test_a_row_known_before_the_walk_spares_the_rows_it_bounds(clearance):
         clearance._sparse_bound(Q, L, above, alone)
         spared += len(known) < len(alone | rest)
     assert exact >= 8 and spared >= 10
+
+
+def test_a_walk_past_its_stop_at_is_unfinished_and_keeps_what_it_measured(clearance):
+    """stop_at (perf_counter s; the hold's refinement, out of time at the period's end): no row
+    is measured past it, the walk raises Unfinished, and the rows measured before stay
+    anchors; None never stops it."""
+    rng = np.random.default_rng(11)
+    Q, V, t = _motion(rng, 12)
+    full = clearance.min_over_motion(Q, V, t)[0]
+    L = path_travel(Q, V, t, clearance.lever_arms)
+    calls = []
+
+    def measure(row):
+        calls.append(row)
+        return clearance.distance(Q[row])
+
+    with pytest.raises(Unfinished):
+        walk(L, np.full(len(Q), -math.inf), full + 1.0, {}, measure, stop_at=0.0)
+    assert calls == []
+    anchors = Anchors(clearance.lever_arms, Anchors.empty(7))
+    known = {len(Q) - 1: clearance.distance(Q[-1])}
+    with pytest.raises(Unfinished):
+        clearance.min_over_motion(
+            Q, V, t, above=full + 1.0, anchors=anchors, known=known, stop_at=0.0
+        )
+    assert anchors.bound(Q[-1]) == pytest.approx(known[len(Q) - 1], abs=1e-12)
+    assert walk(L, np.full(len(Q), -math.inf), full + 1.0, {}, measure)[0] == pytest.approx(full)

@@ -475,13 +475,14 @@ def test_with_hold_d_hat_is_exact_up_to_a_headroom(clearance):
 
 
 class _Clock:
-    """time.perf_counter for the trigger: each call returns the next of `times`, s."""
+    """time.perf_counter for the trigger: each call returns the next of `times`, s, the last
+    from then on (the refinement's walk reads it before each row, scan.walk's stop_at)."""
 
     def __init__(self, *times):
         self.times = list(times)
 
     def __call__(self):
-        return self.times.pop(0)
+        return self.times.pop(0) if len(self.times) > 1 else self.times[0]
 
 
 def test_with_hold_d_hat_is_refined_only_where_the_decision_left_time(clearance, monkeypatch):
@@ -501,7 +502,7 @@ def test_with_hold_d_hat_is_refined_only_where_the_decision_left_time(clearance,
     old[8:] = start + 0.02  # a lowering large enough that the headroom reaches the exact d̂
     for times, expected in (
         ((0.0, 0.0002, 0.0004), exact),  # refined, in time
-        ((0.0, 0.0002, 0.0012), plain),  # refined too late: abandoned
+        ((0.0, 0.0002, 0.0012), plain),  # past the period before a row: abandoned
         ((0.0, 0.0006), plain),  # the decision took over half the period: not refined
     ):
         dut = BrakingTrigger(

@@ -15,10 +15,13 @@ Clearance's own; the distances from whichever of two implementations is exact fo
   distance at all between a HalfSpace and anything but a sphere; coal agrees with the closed
   forms to 1e-9 m there. Such pairs are culled by their bounding spheres before coal is asked.
 
-With moving obstacles (min_with_offsets, scene/future.py) every pair's lower bound from the
-shapes' axis segments comes first, in one compiled call, and pairs are measured in its order
+With moving obstacles (min_grown, scene/future.py) every pair's lower bound from the shapes'
+axis segments comes first, in one compiled call, and pairs are measured in its order
 (SceneGraph's single-pair query, or coal) until no later one can be closer: a person's many
-parts mostly cost a bound each, and their poses are read once per time.
+parts mostly cost a bound each. The poses for it: the robot's from q by the compiled chain
+(robot_poses.py, checked against SceneGraph's), the moving obstacles' from their own poses once
+per time (pose_moving_by, checked too); SceneGraph is given the robot's positions only when one
+of its pairs is measured.
 
 Every pair is queried once when the Clearance is built, so a shape pair Drake cannot measure is
 rejected then, naming both geometries, not while the trigger runs.
@@ -154,7 +157,7 @@ class _CoalPair:
 class _PairIndex:
     """Every pair's geometries, posed once per configuration, and their axis-segment lower
     bounds (segments.pair_lower_bounds; a sphere is a point and its radius, so a sphere pair's
-    bound is its distance): the order min_with_offsets measures pairs in, and where it stops.
+    bound is its distance): the order min_grown measures pairs in, and where it stops.
     Fixed obstacles are posed here once; the robot's geometries per configuration (by the
     compiled chain, robot_poses.py, where it models the plant; else read from SceneGraph); the
     moving obstacles once per time (their poses depend on nothing else, ObstaclePoses)."""
@@ -462,7 +465,7 @@ class Clearance:
         self._index = _PairIndex(
             self.pairs, inspector, self._query_port.Eval(self._sg_context), moving
         )
-        # Only min_with_offsets (moving obstacles) poses the robot by the kernel.
+        # Only min_grown (moving obstacles) poses the robot by the kernel.
         self._robot_poses = None
         if moving:
             q0 = plant.GetPositions(self._plant_context)
@@ -488,7 +491,7 @@ class Clearance:
             self._context.SetTime(t)
 
     def pose_moving_by(self, obstacles: Sequence[tuple[object, Sequence[GeometryId]]]) -> None:
-        """Poses the moving obstacles' geometries for min_with_offsets from each obstacle's
+        """Poses the moving obstacles' geometries for min_grown from each obstacle's
         own geometry_poses(t) (scene/obstacle.py; one geometry per part, at the identity in
         its frame: world.add_moving_obstacles), not SceneGraph's pose update, which then runs
         only when a SceneGraph pair is measured. Checked here against SceneGraph's poses
@@ -794,6 +797,7 @@ class Clearance:
         above: float | None = None,
         anchors=None,
         known: dict[int, float] | None = None,
+        stop_at: float | None = None,
     ) -> tuple[float, int]:
         """A lower bound on the signed distance over the whole motion through the rows (t, Q, V)
         (N ≥ 1; s, rad, rad/s), not only at them; and the row (or segment's first row) where it
@@ -815,6 +819,8 @@ class Clearance:
         `anchors` (scene/anchors.py, with `above`): configurations measured before, which spare
         the rows they bound above `above`; the rows measured here are added to them. `known`
         (with `above`): rows already measured (row -> exact distance), not measured again.
+        `stop_at` (with `above`; perf_counter s): scan.Unfinished once past it with a row left to
+        measure (the rows measured stay anchors).
 
         (For penetration the Lipschitz argument holds for convex pairs; where the bound is
         positive the robot is clear, which is what the trigger needs.)"""
@@ -843,11 +849,12 @@ class Clearance:
             raise DrakeBrakeError("Clearance: t must not decrease within a path")
         if above is not None and math.isfinite(above):
             known = {} if known is None else known
-            return self._sparse_bound(Q, L, float(above), known, anchors)  # exact where ≤ above
+            # Exact where ≤ above.
+            return self._sparse_bound(Q, L, float(above), known, anchors, stop_at)
         return self._min_rows(Q, L.tolist())
 
     def _sparse_bound(
-        self, Q, L: np.ndarray, above: float, known: dict[int, float], anchors=None
+        self, Q, L: np.ndarray, above: float, known: dict[int, float], anchors=None, stop_at=None
     ) -> tuple[float, int]:
         """sparse_bound with rows measured by _min_at (its walk compiled: scene/scan.py); with
         `anchors`, rows they bound above `above` are not measured, and the rows measured are
@@ -856,11 +863,12 @@ class Clearance:
             P = np.full(len(Q), -math.inf)
         else:
             P = anchor_bounds(Q, np.zeros(len(Q)), anchors.rows, self.lever_arms, 0.0)
-        result = scan.walk(L, P, above, known, lambda row: self._min_at(Q[row]))
-        if anchors is not None:
-            for row, d in known.items():
-                anchors.add(Q[row], d)
-        return result
+        try:
+            return scan.walk(L, P, above, known, lambda row: self._min_at(Q[row]), stop_at)
+        finally:  # unfinished too: what was measured is exact
+            if anchors is not None:
+                for row, d in known.items():
+                    anchors.add(Q[row], d)
 
     def _min_rows(self, Q, L: list[float]) -> tuple[float, int]:
         """min(min_i d_i, min_i (d_i + d_{i+1} − L_i)/2) (L_i = −inf: rows i, i+1 not joined),

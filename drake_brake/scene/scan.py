@@ -10,6 +10,7 @@ cannot go stale.
 from __future__ import annotations
 
 import math
+import time
 
 import numba
 import numpy as np
@@ -146,11 +147,16 @@ def backward_bounds(L, P, D):
     return out
 
 
-def walk(L, P, above: float, known: dict, measure) -> tuple[float, int]:
+class Unfinished(Exception):
+    """The walk had a row left to measure at its `stop_at` (a refinement out of time)."""
+
+
+def walk(L, P, above: float, known: dict, measure, stop_at=None) -> tuple[float, int]:
     """sparse_scan to its end, measuring (measure(row): its distance, m) each row it asks for,
     into `known` (rows already in it are not measured again); (NaN, row) for a NaN distance.
     Rows known before the walk bound the rows before them too (backward_bounds): a path's rest,
-    measured first (the trigger's _end_fires), spares the rows it clears."""
+    measured first (the trigger's _end_fires), spares the rows it clears. Unfinished if a row
+    is left to measure once time.perf_counter() is past `stop_at` (None: never)."""
     D = np.full(len(P), math.nan)
     for row, d in known.items():
         D[row] = d
@@ -160,6 +166,8 @@ def walk(L, P, above: float, known: dict, measure) -> tuple[float, int]:
         best, best_row, row = sparse_scan(L, P, D, above)
         if row < 0:
             return best, best_row
+        if stop_at is not None and time.perf_counter() > stop_at:
+            raise Unfinished
         D[row] = known[row] = d = measure(row)
         if d != d:
             return math.nan, row

@@ -15,7 +15,7 @@ from drake_brake.errors import DrakeBrakeError
 from drake_brake.scene import Clearance
 from drake_brake.scene.anchors import Anchors
 from drake_brake.scene.future import FutureClearance
-from drake_brake.scene.scan import anchor_bounds
+from drake_brake.scene.scan import Unfinished, anchor_bounds
 from drake_brake.systems.failsafe import SAFETY_ERRORS, FailureLog
 from drake_brake.systems.predictor import NO_PREDICTION, PredictionResult
 
@@ -378,8 +378,16 @@ class BrakingTrigger(LeafSystem):
     def _refined(self, d, prediction, result, anchors, headroom: float, start: float) -> float:
         """d̂ made exact up to ε + margin + headroom, for a late next tick to hold, where this
         tick's decision left the time (it is made, and its lateness judged, before this):
-        kept only if it too was done within the period, as the robot would abandon it."""
-        refined = self.bound(prediction, now=result.time, anchors=anchors, headroom=headroom)
+        abandoned at the end of the period (no row is measured past it, as the robot would
+        have to go on to the next tick; the rows measured until then stay anchors), and kept
+        only if it was done within it."""
+        stop_at = start + self.period - result.compute_time  # perf_counter s: the period's end
+        try:
+            refined = self.bound(
+                prediction, now=result.time, anchors=anchors, headroom=headroom, stop_at=stop_at
+            )
+        except Unfinished:
+            return d
         if result.compute_time + (time.perf_counter() - start) <= self.period:
             return max(d, refined)  # both lower bounds of the exact one (or it)
         return d
@@ -403,6 +411,7 @@ class BrakingTrigger(LeafSystem):
         anchors: Anchors | None = None,
         headroom: float = 0.0,
         known: dict[int, float] | None = None,
+        stop_at: float | None = None,
     ) -> float:
         """d̂ of a prediction made at `now`, m: the motion bound less the noise margin. Rows are
         measured only where d̂ could reach ε (min_over_motion's `above`; all of them with
@@ -412,7 +421,8 @@ class BrakingTrigger(LeafSystem):
         ``bounded`` mode): the configurations measured at earlier ticks bound rows too, and
         this tick's measured rows are added.
         `headroom` m: exact up to ε + margin + headroom instead (_headroom). `known`: rows
-        already measured (row -> distance; _end_fires')."""
+        already measured (row -> distance; _end_fires'). `stop_at` (perf_counter s):
+        scan.Unfinished with a row left to measure past it (_refined)."""
         margin = self.noise_margin(prediction.stop_time)
         above = None if self.exact else self.threshold + margin + headroom
         if self.future is not None:
@@ -425,10 +435,18 @@ class BrakingTrigger(LeafSystem):
                 above=above,
                 anchors=anchors,
                 known=known,
+                stop_at=stop_at,
             )
             return float(d) - margin  # NaN propagates
         d, _ = self.clearance.min_over_motion(
-            prediction.q, prediction.v, prediction.t, prediction.breaks, above, anchors, known
+            prediction.q,
+            prediction.v,
+            prediction.t,
+            prediction.breaks,
+            above,
+            anchors,
+            known,
+            stop_at,
         )
         return float(d) - margin  # NaN propagates
 
