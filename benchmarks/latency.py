@@ -64,15 +64,14 @@ class Recorder:
     """Records, while active, the kernel calls a tick makes: (plant, q, v) per model
     evaluation, M per eigendecomposition, (clearance, q, bound, coal calls) per distance
     configuration, its coal calls the arguments of each coal.distance it made (shapes,
-    transforms, request: what Clearance._coal_distance asked, after its culling)."""
+    transforms, request: what the Clearance asked coal, after its culling)."""
 
     def __init__(self):
         self.models, self.eighs, self.distances = [], [], []
 
     def __enter__(self):
-        terms, eigh, min_at = dynamics.Dynamics.terms, dynamics._eigh, Clearance._min_at
-        offsets = Clearance.min_grown
-        self._saved = terms, eigh, min_at, offsets, coal.distance
+        terms, eigh, grown = dynamics.Dynamics.terms, dynamics._eigh, Clearance.min_grown
+        self._saved = terms, eigh, grown, coal.distance
         distance = coal.distance
 
         def rec_coal(*args):
@@ -88,26 +87,19 @@ class Recorder:
             self.eighs.append(np.array(M))
             return eigh(M)
 
-        def rec_min_at(clearance, q, bound=math.inf):
-            self.distances.append((clearance, np.array(q), bound, []))
-            return min_at(clearance, q, bound)
+        def rec_grown(clearance, q, offset, bound=math.inf):
+            # Every configuration goes through min_grown (fixed obstacles with zero offsets):
+            # replayed as one all-pairs query with the bound grown by the largest offset.
+            limit = bound + float(np.max(offset, initial=0.0))
+            self.distances.append((clearance, np.array(q), limit, []))
+            return grown(clearance, q, offset, bound)
 
-        def rec_offsets(clearance, q, offset, bound=math.inf):
-            # Moving obstacles (scene/future.py): one configuration, replayed as _min_at's calls
-            # with the bound grown by the largest offset.
-            grown = bound + float(np.max(offset, initial=0.0))
-            self.distances.append((clearance, np.array(q), grown, []))
-            return min_with_offsets(clearance, q, offset, bound)
-
-        min_with_offsets = offsets
-        dynamics.Dynamics.terms, dynamics._eigh, Clearance._min_at = rec_terms, rec_eigh, rec_min_at
-        Clearance.min_grown = rec_offsets
-        coal.distance = rec_coal
+        dynamics.Dynamics.terms, dynamics._eigh = rec_terms, rec_eigh
+        Clearance.min_grown, coal.distance = rec_grown, rec_coal
         return self
 
     def __exit__(self, *exc):
-        dynamics.Dynamics.terms, dynamics._eigh, Clearance._min_at = self._saved[:3]
-        Clearance.min_grown, coal.distance = self._saved[3:]
+        dynamics.Dynamics.terms, dynamics._eigh, Clearance.min_grown, coal.distance = self._saved
 
 
 CLOCKS = {"wall": time.perf_counter, "thread": time.thread_time}

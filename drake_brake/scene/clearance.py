@@ -5,23 +5,23 @@ The obstacles are every proximity geometry in the SceneGraph that is not on the 
 forever on some capsule–capsule pairs). The poses come from SceneGraph, in a context of the
 Clearance's own; the distances from whichever of two implementations is exact for the pair:
 
-- a pair with a sphere on either side: SceneGraph's ComputeSignedDistancePairwiseClosestPoints
-  (analytic in Drake), once per configuration, its collision filters leaving exactly those pairs;
-  its broad phase skips what is far (`min_along` passes the best distance so far as max_distance);
+- a pair with a sphere on either side: SceneGraph's ComputeSignedDistancePairClosestPoints
+  (analytic in Drake), its collision filters leaving exactly those pairs;
 - every other pair (cylinder, capsule, box, ellipsoid against box, cylinder, half-space, ...):
   coal. Drake 1.51 measures those with GJK, and its cylinder–box and capsule–box distances
   over-estimate (0.5 mm in benchmarks/distances.py, 19 mm in a case reported in issue 8: the
   unsafe direction), and it has no
   distance at all between a HalfSpace and anything but a sphere; coal agrees with the closed
-  forms to 1e-9 m there. Such pairs are culled by their bounding spheres before coal is asked.
+  forms to 1e-9 m there.
 
-With moving obstacles (min_grown, scene/future.py) every pair's lower bound from the shapes'
-axis segments comes first, in one compiled call, and pairs are measured in its order
-(SceneGraph's single-pair query, or coal) until no later one can be closer: a person's many
-parts mostly cost a bound each. The poses for it: the robot's from q by the compiled chain
-(robot_poses.py, checked against SceneGraph's), the moving obstacles' from their own poses once
-per time (pose_moving_by, checked too); SceneGraph is given the robot's positions only when one
-of its pairs is measured.
+A configuration's distance (min_grown; with obstacles grown by offsets for scene/future.py):
+every pair's lower bound from the shapes' axis segments first, in one compiled call, then the
+pairs in its order, each measured as above, until no later one can be closer: most pairs cost a
+bound each (a person's 90 against the arm). The poses for it: the robot's from q by the
+compiled chain (robot_poses.py, checked against SceneGraph's; SceneGraph's own where the chain
+does not model the robot), moving obstacles' from their own poses once per time
+(pose_moving_by, checked too); SceneGraph is given the robot's positions only when one of its
+pairs is measured.
 
 Every pair is queried once when the Clearance is built, so a shape pair Drake cannot measure is
 rejected then, naming both geometries, not while the trigger runs.
@@ -127,8 +127,6 @@ class _CoalPair:
     obstacle: GeometryId
     robot_shape: object  # coal geometry
     obstacle_shape: object
-    robot_radius: float  # m, the robot shape's bounding radius
-    obstacle_radius: float  # m, the obstacle's (inf for a half-space)
     # The obstacle's pose: in world, and as coal wants it; fixed unless `moving` (then the pose
     # at the context's time is read at every query, _coal_distance).
     X_WO: object
@@ -142,16 +140,6 @@ class _CoalPair:
         X_WO = query_object.GetPoseInWorld(self.obstacle)
         tf = coal.Transform3s(X_WO.rotation().matrix(), X_WO.translation())
         return dataclasses.replace(self, X_WO=X_WO, obstacle_tf=tf)
-
-    def lower_bound(self, p_WR: np.ndarray, X_WO=None) -> float:
-        """A distance the pair cannot be closer than, from the robot shape's origin p_WR alone:
-        its bounding sphere against the obstacle's (or, for a half-space, against the plane);
-        X_WO: the obstacle's pose, when not self.X_WO (moving)."""
-        X_WO = self.X_WO if X_WO is None else X_WO
-        p_OR = p_WR - X_WO.translation()
-        if math.isinf(self.obstacle_radius):  # a half-space: z ≤ 0 in its frame
-            return float(X_WO.rotation().col(2) @ p_OR) - self.robot_radius
-        return float(np.linalg.norm(p_OR)) - self.robot_radius - self.obstacle_radius
 
 
 class _PairIndex:
@@ -465,16 +453,13 @@ class Clearance:
         self._index = _PairIndex(
             self.pairs, inspector, self._query_port.Eval(self._sg_context), moving
         )
-        # Only min_grown (moving obstacles) poses the robot by the kernel.
-        self._robot_poses = None
-        if moving:
-            q0 = plant.GetPositions(self._plant_context)
-            robot = [g for _, g in self._index.robot]
-            self._robot_poses = robot_poses(
-                plant, self._plant_context, self._query_port.Eval(self._sg_context), inspector,
-                robot,
-            )  # fmt: skip
-            plant.SetPositions(self._plant_context, q0)
+        q0 = plant.GetPositions(self._plant_context)
+        robot = [g for _, g in self._index.robot]
+        self._robot_poses = robot_poses(
+            plant, self._plant_context, self._query_port.Eval(self._sg_context), inspector, robot
+        )
+        plant.SetPositions(self._plant_context, q0)
+        self._no_offsets = np.zeros(len(self.pairs))
         self._drake_robot_ids = {p.robot for p in self._drake_pairs}
         self._coal_request = distance_request()
         self._keep_only_pairs()
@@ -562,8 +547,6 @@ class Clearance:
                         p.obstacle,
                         _COAL_SHAPES[type(a)](a),
                         _COAL_SHAPES[type(b)](b),
-                        bounding_radius(a),
-                        bounding_radius(b),
                         X_WO,
                         coal.Transform3s(X_WO.rotation().matrix(), X_WO.translation()),
                         p.obstacle not in self._anchored,
@@ -604,31 +587,12 @@ class Clearance:
 
     def _min_at(self, q: np.ndarray, bound: float = math.inf) -> float:
         """Smallest pair distance at q that is below `bound` (inf if none; NaN kept)."""
-        self.plant.SetPositions(self._plant_context, self.robot_instance, q)
-        query_object = self._query_port.Eval(self._sg_context)
-        best = math.inf
-        if self._drake_pairs:
-            for r in query_object.ComputeSignedDistancePairwiseClosestPoints(max_distance=bound):
-                if r.distance != r.distance:
-                    return math.nan  # kept: the trigger brakes on NaN
-                best = min(best, r.distance)
-        if self._coal_pairs:
-            limit = min(best, bound)
-            for pair in self._coal_pairs:
-                d = self._coal_distance(query_object, pair, limit)
-                if d != d:
-                    return math.nan
-                if d < best:
-                    best = d
-                    limit = min(best, bound)
-        return best
+        return self.min_grown(q, self._no_offsets, bound)
 
-    def _coal_distance(self, query_object, pair: _CoalPair, limit: float = math.inf) -> float:
-        """coal's signed distance of one pair (inf when its lower bound is ≥ limit)."""
+    def _coal_distance(self, query_object, pair: _CoalPair) -> float:
+        """coal's signed distance of one pair at SceneGraph's poses (pair_distances')."""
         X_WR = query_object.GetPoseInWorld(pair.robot)
         X_WO = query_object.GetPoseInWorld(pair.obstacle) if pair.moving else None
-        if pair.lower_bound(X_WR.translation(), X_WO) >= limit:
-            return math.inf
         X = coal.Transform3s(X_WR.rotation().matrix(), X_WR.translation())
         X_O = (
             pair.obstacle_tf
@@ -675,7 +639,7 @@ class Clearance:
         index.pose_robot(query_object, q, poses)  # q not finite: NaN poses, no order below
         index.pose_moving(query_object, self._context.get_time())
         order, lower = index.lower_bounds(offset), index.lower
-        if len(order) == 0:
+        if len(order) < len(lower):
             return math.nan  # a pose that is not finite: the trigger brakes on NaN
         best = math.inf
         for k in order:
@@ -784,7 +748,7 @@ class Clearance:
     def min_along(self, Q) -> tuple[float, int]:
         """The smallest distance along Q (N ≥ 1 rows) and its row; NaN and the first non-finite
         row if Q has one. Equals min(distances_along(Q)), but each row is measured only against
-        the best so far, so SceneGraph's broad phase skips the pairs that cannot be closer."""
+        the best so far, so the pairs whose bounds cannot be closer are not measured."""
         Q = self._check_rows(Q)
         return self._min_rows(Q, [-math.inf] * max(len(Q) - 1, 0))
 
@@ -819,11 +783,9 @@ class Clearance:
         `anchors` (scene/anchors.py, with `above`): configurations measured before, which spare
         the rows they bound above `above`; the rows measured here are added to them. `known`
         (with `above`): rows already measured (row -> exact distance), not measured again.
-        `stop_at` (with `above`; perf_counter s): scan.Unfinished once past it with a row left to
-        measure (the rows measured stay anchors).
-
-        (For penetration the Lipschitz argument holds for convex pairs; where the bound is
-        positive the robot is clear, which is what the trigger needs.)"""
+        `stop_at` (with `above`): scan.walk's (the rows measured stay anchors). (For
+        penetration the Lipschitz argument holds for convex pairs; where the bound is positive
+        the robot is clear, which is what the trigger needs.)"""
         Q = self._check_rows(Q)
         V, t = np.asarray(V, dtype=float), np.asarray(t, dtype=float)
         if V.shape != Q.shape or t.shape != Q.shape[:1]:
@@ -833,13 +795,12 @@ class Clearance:
             )
         if len(Q) == 0:
             raise DrakeBrakeError("Clearance: Q must have at least one row")
-        for b in breaks:
+        for b in breaks:  # (motion_travel skips those outside, these are refused)
             if not (isinstance(b, int | np.integer) and 0 < b < len(Q)):
                 raise DrakeBrakeError(
                     f"Clearance: breaks must be row indices in [1, {len(Q) - 1}], got {b!r}"
                 )
-        # joint_path_lengths(Q, V, t) @ lever_arms, −inf where a break starts a new path (no
-        # motion: the segment's terms and limits vanish), with the checks, in one call.
+        # The travel (−inf where a break starts a new path), with the checks, in one call.
         L, bad, backwards = motion_travel(
             Q, V, t, self.lever_arms, np.array(breaks, dtype=np.int64) if breaks else NO_BREAKS
         )
@@ -847,9 +808,8 @@ class Clearance:
             return math.nan, int(bad)
         if backwards:
             raise DrakeBrakeError("Clearance: t must not decrease within a path")
-        if above is not None and math.isfinite(above):
+        if above is not None and math.isfinite(above):  # exact where ≤ above
             known = {} if known is None else known
-            # Exact where ≤ above.
             return self._sparse_bound(Q, L, float(above), known, anchors, stop_at)
         return self._min_rows(Q, L.tolist())
 
