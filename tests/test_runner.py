@@ -555,3 +555,23 @@ def test_compiled_kernels_decide_as_python(name, override):
     assert fast["trigger_time_s"] == python["trigger_time_s"]
     for key in ("min_distance_m", "final_distance_m", "predicted_distance_at_trigger_m"):
         assert fast[key] == pytest.approx(python[key], abs=1e-9), key
+
+
+def test_a_run_keeps_what_was_built_before_it_out_of_the_collectors_passes():
+    """runner.frozen_heap: frozen within (gc.freeze), given back after, and a freeze made
+    before it is left as it was."""
+    import gc
+
+    from drake_brake.runner import frozen_heap
+
+    assert gc.get_freeze_count() == 0
+    with frozen_heap():
+        assert gc.get_freeze_count() > 0
+    assert gc.get_freeze_count() == 0
+    gc.freeze()
+    try:
+        with frozen_heap():
+            pass
+        assert gc.get_freeze_count() > 0
+    finally:
+        gc.unfreeze()
