@@ -127,9 +127,8 @@ class _CoalPair:
     obstacle: GeometryId
     robot_shape: object  # coal geometry
     obstacle_shape: object
-    # The obstacle's pose: in world, and as coal wants it; fixed unless `moving` (then the pose
-    # at the context's time is read at every query, _coal_distance).
-    X_WO: object
+    # The obstacle's pose as coal wants it; fixed unless `moving` (then the pose at the
+    # context's time is read at every query).
     obstacle_tf: object
     moving: bool = False
 
@@ -139,7 +138,7 @@ class _CoalPair:
             return self
         X_WO = query_object.GetPoseInWorld(self.obstacle)
         tf = coal.Transform3s(X_WO.rotation().matrix(), X_WO.translation())
-        return dataclasses.replace(self, X_WO=X_WO, obstacle_tf=tf)
+        return dataclasses.replace(self, obstacle_tf=tf)
 
 
 class _PairIndex:
@@ -460,7 +459,6 @@ class Clearance:
         )
         plant.SetPositions(self._plant_context, q0)
         self._no_offsets = np.zeros(len(self.pairs))
-        self._drake_robot_ids = {p.robot for p in self._drake_pairs}
         self._coal_request = distance_request()
         self._keep_only_pairs()
         self._check_supported(inspector)
@@ -547,7 +545,6 @@ class Clearance:
                         p.obstacle,
                         _COAL_SHAPES[type(a)](a),
                         _COAL_SHAPES[type(b)](b),
-                        X_WO,
                         coal.Transform3s(X_WO.rotation().matrix(), X_WO.translation()),
                         p.obstacle not in self._anchored,
                     )
