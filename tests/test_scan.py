@@ -12,6 +12,7 @@ from drake_brake.scene.clearance import joint_path_lengths, sparse_bound
 from drake_brake.scene.scan import (
     NO_BREAKS,
     Unfinished,
+    WalkClock,
     anchor_bounds,
     backward_bounds,
     motion_travel,
@@ -221,9 +222,9 @@ def test_a_row_known_before_the_walk_spares_the_rows_it_bounds(clearance):
 
 
 def test_a_walk_past_its_stop_at_is_unfinished_and_keeps_what_it_measured(clearance):
-    """stop_at (perf_counter s; the hold's refinement, out of time at the period's end): no row
-    is measured past it, the walk raises Unfinished, and the rows measured before stay
-    anchors; None never stops it."""
+    """WalkClock.stop_at (perf_counter s; the hold's refinement, out of time at the period's
+    end): no row is measured past it, the walk raises Unfinished, and the rows measured before
+    stay anchors; None never stops it, and `within` says when a row first came within."""
     rng = np.random.default_rng(11)
     Q, V, t = _motion(rng, 12)
     full = clearance.min_over_motion(Q, V, t)[0]
@@ -235,13 +236,17 @@ def test_a_walk_past_its_stop_at_is_unfinished_and_keeps_what_it_measured(cleara
         return clearance.distance(Q[row])
 
     with pytest.raises(Unfinished):
-        walk(L, np.full(len(Q), -math.inf), full + 1.0, {}, measure, stop_at=0.0)
+        walk(L, np.full(len(Q), -math.inf), full + 1.0, {}, measure, WalkClock(stop_at=0.0))
     assert calls == []
     anchors = Anchors(clearance.lever_arms, Anchors.empty(7))
     known = {len(Q) - 1: clearance.distance(Q[-1])}
     with pytest.raises(Unfinished):
         clearance.min_over_motion(
-            Q, V, t, above=full + 1.0, anchors=anchors, known=known, stop_at=0.0
+            Q, V, t, above=full + 1.0, anchors=anchors, known=known, clock=WalkClock(0.0)
         )
     assert anchors.bound(Q[-1]) == pytest.approx(known[len(Q) - 1], abs=1e-12)
-    assert walk(L, np.full(len(Q), -math.inf), full + 1.0, {}, measure)[0] == pytest.approx(full)
+    clock = WalkClock()
+    assert walk(L, np.full(len(Q), -math.inf), full + 1.0, {}, measure, clock)[0] == pytest.approx(
+        full
+    )
+    assert clock.within is not None  # its first row was within `above` already

@@ -549,3 +549,37 @@ def test_a_rest_within_the_threshold_decides_the_tick_before_its_exact_d_hat(
         expected = bound(clearance, prediction, above=THRESHOLD, rest=True)
         assert own.d == pytest.approx(expected, abs=1e-12)
     assert own.d > THRESHOLD and bound(clearance, result(NEAR)) < THRESHOLD
+
+
+def test_a_row_within_the_threshold_met_in_the_walk_decides_the_tick_there(clearance, monkeypatch):
+    """A path whose rest is clear but a row on the way is within ε + margin fires on that
+    row's measurement: the tick's time is taken there (scan.WalkClock.within), not after the
+    rows the walk measures next for the exact d̂ (past the period here: late without it)."""
+    import drake_brake.systems.trigger as trigger
+
+    clock = [0.0]
+    monkeypatch.setattr(trigger.time, "perf_counter", lambda: clock[0])
+    measure = Clearance._min_at
+
+    def slow(self, q, bound=math.inf):
+        clock[0] += 0.0003  # each configuration 0.3 ms
+        return measure(self, q, bound)
+
+    monkeypatch.setattr(Clearance, "_min_at", slow)
+    through = [tilted(-0.2), tilted(TILT), tilted(0.4 * TILT), tilted(0.0), tilted(-0.2)]
+    assert bound(clearance, result(through)) < THRESHOLD < clearance.distance(through[-1])
+    for path, late in ((through, False), (FAR, False)):  # FAR: fewer rows, within the period
+        dut = BrakingTrigger(
+            clearance=clearance, threshold=THRESHOLD, period=0.001, deadline=0.001,
+            max_prediction_age=math.inf,
+        )  # fmt: skip
+        context = dut.CreateDefaultContext()
+        dut.GetInputPort("prediction").FixValue(context, result(path))
+        clock[0] = 0.0
+        own = dut._own(context, dut.empty_anchors(), True, None)
+        measured = round(clock[0] / 0.0003)
+        assert own.late is late
+        if path is through:
+            assert own.d < THRESHOLD and measured >= 4  # fired; the walk went on past 1 ms
+            assert clock[0] > 0.001
+    monkeypatch.setattr(Clearance, "_min_at", measure)

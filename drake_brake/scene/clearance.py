@@ -758,7 +758,7 @@ class Clearance:
         above: float | None = None,
         anchors=None,
         known: dict[int, float] | None = None,
-        stop_at: float | None = None,
+        clock=None,
     ) -> tuple[float, int]:
         """A lower bound on the signed distance over the whole motion through the rows (t, Q, V)
         (N ≥ 1; s, rad, rad/s), not only at them; and the row (or segment's first row) where it
@@ -780,7 +780,7 @@ class Clearance:
         `anchors` (scene/anchors.py, with `above`): configurations measured before, which spare
         the rows they bound above `above`; the rows measured here are added to them. `known`
         (with `above`): rows already measured (row -> exact distance), not measured again.
-        `stop_at` (with `above`): scan.walk's (the rows measured stay anchors). (For
+        `clock` (with `above`): scan.walk's (the rows measured stay anchors). (For
         penetration the Lipschitz argument holds for convex pairs; where the bound is positive
         the robot is clear, which is what the trigger needs.)"""
         Q = self._check_rows(Q)
@@ -807,11 +807,11 @@ class Clearance:
             raise DrakeBrakeError("Clearance: t must not decrease within a path")
         if above is not None and math.isfinite(above):  # exact where ≤ above
             known = {} if known is None else known
-            return self._sparse_bound(Q, L, float(above), known, anchors, stop_at)
+            return self._sparse_bound(Q, L, float(above), known, anchors, clock)
         return self._min_rows(Q, L.tolist())
 
     def _sparse_bound(
-        self, Q, L: np.ndarray, above: float, known: dict[int, float], anchors=None, stop_at=None
+        self, Q, L: np.ndarray, above: float, known: dict[int, float], anchors=None, clock=None
     ) -> tuple[float, int]:
         """sparse_bound with rows measured by _min_at (its walk compiled: scene/scan.py); with
         `anchors`, rows they bound above `above` are not measured, and the rows measured are
@@ -821,7 +821,7 @@ class Clearance:
         else:
             P = anchor_bounds(Q, np.zeros(len(Q)), anchors.rows, self.lever_arms, 0.0)
         try:
-            return scan.walk(L, P, above, known, lambda row: self._min_at(Q[row]), stop_at)
+            return scan.walk(L, P, above, known, lambda row: self._min_at(Q[row]), clock)
         finally:  # unfinished too: what was measured is exact
             if anchors is not None:
                 for row, d in known.items():

@@ -89,7 +89,7 @@ class FutureClearance:
         above: float | None = None,
         anchors=None,
         known: dict[int, float] | None = None,
-        stop_at: float | None = None,
+        clock=None,
     ) -> tuple[float, int]:
         """(d̂, row) as Clearance.min_over_motion, for obstacles that move (the module's bound),
         rows culled as there (Clearance._min_rows' argument, with L_i + v_max·Δt_i); NaN and
@@ -100,7 +100,7 @@ class FutureClearance:
         only, with `above`): rows measured at earlier ticks, against the reachable sets of
         their own τ, spare the rows they bound above `above`; this call's are added. `known`
         (with `above`): rows already measured at `now` (row -> distance), not measured again.
-        `stop_at`: as Clearance.min_over_motion's."""
+        `clock`: as Clearance.min_over_motion's."""
         Q, V, t = (np.asarray(x, dtype=float) for x in (Q, V, t))
         if Q.ndim != 2 or len(Q) == 0 or V.shape != Q.shape or t.shape != Q.shape[:1]:
             raise DrakeBrakeError(
@@ -127,17 +127,17 @@ class FutureClearance:
 
             # Exact where ≤ above (scan.sparse_scan), a lower bound > above elsewhere.
             known = {} if known is None else known
-            return self._sparse_bound(Q, t, L, now, float(above), known, measure, anchors, stop_at)
+            return self._sparse_bound(Q, t, L, now, float(above), known, measure, anchors, clock)
         return self._min_rows(Q, t, L.tolist(), now)
 
-    def _sparse_bound(self, Q, t, L, now, above, known, measure, anchors, stop_at=None):
+    def _sparse_bound(self, Q, t, L, now, above, known, measure, anchors, clock=None):
         """sparse_bound, compiled (scan.walk), with the anchors' bounds (``bounded`` mode)."""
         if anchors is None or self.mode != "bounded":
-            return walk(L, np.full(len(Q), -math.inf), above, known, measure, stop_at)
+            return walk(L, np.full(len(Q), -math.inf), above, known, measure, clock)
         tau = now + self.reaction_time + t  # the time each row's reachable set stands for
         P = anchor_bounds(Q, tau, anchors.rows, self.clearance.lever_arms, self.v_max)
         try:
-            return walk(L, P, above, known, measure, stop_at)
+            return walk(L, P, above, known, measure, clock)
         finally:  # unfinished too: what was measured is exact
             for row, d in known.items():
                 anchors.add(Q[row], d, tau[row])

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import dataclass
 
 import numba
 import numpy as np
@@ -148,15 +149,26 @@ def backward_bounds(L, P, D):
 
 
 class Unfinished(Exception):
-    """The walk had a row left to measure at its `stop_at` (a refinement out of time)."""
+    """The walk had a row left to measure past its clock's stop_at (a refinement out of time)."""
 
 
-def walk(L, P, above: float, known: dict, measure, stop_at=None) -> tuple[float, int]:
+@dataclass
+class WalkClock:
+    """A walk's time (walk's `clock`). `stop_at` (time.perf_counter s; None: never): Unfinished
+    with a row left to measure past it. `within`, set by the walk: (perf_counter, thread_time)
+    s when a row it measured first came ≤ `above` (NaN too): from then the result is known to
+    be ≤ above, whatever the rest gives (the trigger fires on it); None if none did."""
+
+    stop_at: float | None = None
+    within: tuple[float, float] | None = None
+
+
+def walk(L, P, above: float, known: dict, measure, clock=None) -> tuple[float, int]:
     """sparse_scan to its end, measuring (measure(row): its distance, m) each row it asks for,
     into `known` (rows already in it are not measured again); (NaN, row) for a NaN distance.
     Rows known before the walk bound the rows before them too (backward_bounds): a path's rest,
-    measured first (the trigger's _end_fires), spares the rows it clears. Unfinished if a row
-    is left to measure once time.perf_counter() is past `stop_at` (None: never)."""
+    measured first (the trigger's _end_fires), spares the rows it clears. `clock`: a
+    WalkClock, its stop_at kept and its `within` set."""
     D = np.full(len(P), math.nan)
     for row, d in known.items():
         D[row] = d
@@ -166,9 +178,11 @@ def walk(L, P, above: float, known: dict, measure, stop_at=None) -> tuple[float,
         best, best_row, row = sparse_scan(L, P, D, above)
         if row < 0:
             return best, best_row
-        if stop_at is not None and time.perf_counter() > stop_at:
+        if clock is not None and clock.stop_at is not None and time.perf_counter() > clock.stop_at:
             raise Unfinished
         D[row] = known[row] = d = measure(row)
+        if clock is not None and clock.within is None and not d > above:
+            clock.within = (time.perf_counter(), time.thread_time())
         if d != d:
             return math.nan, row
 

@@ -15,7 +15,7 @@ from drake_brake.errors import DrakeBrakeError
 from drake_brake.scene import Clearance
 from drake_brake.scene.anchors import Anchors
 from drake_brake.scene.future import FutureClearance
-from drake_brake.scene.scan import Unfinished, anchor_bounds
+from drake_brake.scene.scan import Unfinished, WalkClock, anchor_bounds
 from drake_brake.systems.failsafe import SAFETY_ERRORS, FailureLog
 from drake_brake.systems.predictor import NO_PREDICTION, PredictionResult
 
@@ -312,13 +312,16 @@ class BrakingTrigger(LeafSystem):
             start, cpu = time.perf_counter(), time.thread_time()
             x0 = np.concatenate([prediction.q[0], prediction.v[0]])
             known: dict[int, float] = {}
-            # The decision's time: up to here when a path's rest alone fires (_end_fires).
+            # The decision's time: up to here when a path's rest alone fires (_end_fires), else
+            # when the walk measured a first row within ε + margin (it fires whatever the rest
+            # gives: the robot brakes then, d̂ is recorded after), else the end of the walk.
             decided = self._end_fires(prediction, result.time, anchors, known)
             if decided:
                 spent, cpu = self._spent(result, start, cpu)
-            d = self.bound(prediction, now=result.time, anchors=anchors, known=known)
+            clock = WalkClock()  # a measured row within ε + margin decides the tick there too
+            d = self.bound(prediction, now=result.time, anchors=anchors, known=known, clock=clock)
             if not decided:
-                spent, cpu = self._spent(result, start, cpu)
+                spent, cpu = self._spent(result, start, cpu, clock.within)
             headroom = self._headroom(old, x0, prediction.stop_time)
             if headroom > 0.0 and d > self.threshold and spent < REFINE_BEFORE * self.period:
                 d = self._refined(d, prediction, result, anchors, headroom, start)
@@ -337,13 +340,11 @@ class BrakingTrigger(LeafSystem):
             return _NONE
 
     @staticmethod
-    def _spent(result, start: float, cpu: float) -> tuple[float, float]:
-        """(wall, CPU) s of the tick so far: the prediction's and this update's since
-        (start, cpu), perf_counter's and thread_time's."""
-        return (
-            result.compute_time + (time.perf_counter() - start),
-            result.compute_cpu_time + (time.thread_time() - cpu),
-        )
+    def _spent(result, start: float, cpu: float, at=None) -> tuple[float, float]:
+        """(wall, CPU) s of the tick until `at` ((perf_counter, thread_time); None: now): the
+        prediction's and this update's since (start, cpu)."""
+        wall_at, cpu_at = (time.perf_counter(), time.thread_time()) if at is None else at
+        return result.compute_time + (wall_at - start), result.compute_cpu_time + (cpu_at - cpu)
 
     def _end_fires(self, prediction, now: float, anchors, known: dict[int, float]) -> bool:
         """Whether a path's last row (its rest) is itself ≤ ε + margin: then d̂ ≤ ε whatever
@@ -381,10 +382,10 @@ class BrakingTrigger(LeafSystem):
         abandoned at the end of the period (no row is measured past it, as the robot would
         have to go on to the next tick; the rows measured until then stay anchors), and kept
         only if it was done within it."""
-        stop_at = start + self.period - result.compute_time  # perf_counter s: the period's end
+        clock = WalkClock(stop_at=start + self.period - result.compute_time)  # the period's end
         try:
             refined = self.bound(
-                prediction, now=result.time, anchors=anchors, headroom=headroom, stop_at=stop_at
+                prediction, now=result.time, anchors=anchors, headroom=headroom, clock=clock
             )
         except Unfinished:
             return d
@@ -411,7 +412,7 @@ class BrakingTrigger(LeafSystem):
         anchors: Anchors | None = None,
         headroom: float = 0.0,
         known: dict[int, float] | None = None,
-        stop_at: float | None = None,
+        clock: WalkClock | None = None,
     ) -> float:
         """d̂ of a prediction made at `now`, m: the motion bound less the noise margin. Rows are
         measured only where d̂ could reach ε (min_over_motion's `above`; all of them with
@@ -421,8 +422,8 @@ class BrakingTrigger(LeafSystem):
         ``bounded`` mode): the configurations measured at earlier ticks bound rows too, and
         this tick's measured rows are added.
         `headroom` m: exact up to ε + margin + headroom instead (_headroom). `known`: rows
-        already measured (row -> distance; _end_fires'). `stop_at` (perf_counter s):
-        scan.Unfinished with a row left to measure past it (_refined)."""
+        already measured (row -> distance; _end_fires'). `clock`: scan.walk's (its stop_at
+        for _refined, its `within` for the decision's time, _own)."""
         margin = self.noise_margin(prediction.stop_time)
         above = None if self.exact else self.threshold + margin + headroom
         if self.future is not None:
@@ -435,7 +436,7 @@ class BrakingTrigger(LeafSystem):
                 above=above,
                 anchors=anchors,
                 known=known,
-                stop_at=stop_at,
+                clock=clock,
             )
             return float(d) - margin  # NaN propagates
         d, _ = self.clearance.min_over_motion(
@@ -446,7 +447,7 @@ class BrakingTrigger(LeafSystem):
             above,
             anchors,
             known,
-            stop_at,
+            clock,
         )
         return float(d) - margin  # NaN propagates
 
