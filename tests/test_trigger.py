@@ -62,7 +62,7 @@ def result(Q, V=None, breaks=()):
 def bound(clearance, res, above=None, rest=False):
     """The trigger's d̂ for a PredictionResult, straight from the Clearance (every row measured
     unless `above`, the trigger's ε + margin, is given); `rest`: its last row measured first,
-    as a tick without anchors that clear it does (BrakingTrigger._end_fires)."""
+    as a tick without anchors that clear it does (BrakingTrigger._rests_first)."""
     p = res.prediction
     known = {len(p.q) - 1: clearance.distance(p.q[-1])} if rest else None
     return clearance.min_over_motion(p.q, p.v, p.t, p.breaks, above=above, known=known)[0]
@@ -113,7 +113,7 @@ def test_far_prediction_does_not_fire(clearance):
     simulator.AdvanceTo(0.0035)
     fired, time_fired, d = outputs(dut, context)
     assert fired == 0.0 and math.isnan(time_fired)
-    # The first tick measures the rest first (_end_fires), and it bounds the rows before it.
+    # The first tick measures the rest first (_rests_first), and it bounds the rows before it.
     assert d == pytest.approx(bound(clearance, result(FAR), THRESHOLD, rest=True), abs=1e-12)
     # Tilting away, the rows' closest is row 0; the motion bound is below it (0.1 rad of joint
     # 2 between rows may move a point by 0.093 m), and still far from ε. Far from ε the rows

@@ -68,13 +68,14 @@ class FutureClearance:
         self.reaction_time = float(reaction_time)
         self.v_max = max(self.speed_bounds.values(), default=0.0)  # m/s, between rows
         self._rates = clearance.pair_offsets(self.speed_bounds)  # m/s per pair: its growth
+        self._still = np.zeros_like(self._rates)  # ``known`` mode: no growth
 
     def row_distance(self, q, now: float, t_i: float, bound: float = math.inf) -> float:
         """m: the signed distance bound of the arm at q, t_i s into a prediction made at `now`
         (only what is below `bound` counts: inf if nothing is)."""
         if self.mode == "known":
             self.clearance.set_time(now + self.latency + t_i)
-            return self.clearance.min_grown(q, 0.0 * self._rates, bound)
+            return self.clearance.min_grown(q, self._still, bound)
         self.clearance.set_time(now)
         return self.clearance.min_grown(q, self._rates * (self.reaction_time + t_i), bound)
 

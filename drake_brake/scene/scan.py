@@ -167,7 +167,7 @@ def walk(L, P, above: float, known: dict, measure, clock=None) -> tuple[float, i
     """sparse_scan to its end, measuring (measure(row): its distance, m) each row it asks for,
     into `known` (rows already in it are not measured again); (NaN, row) for a NaN distance.
     Rows known before the walk bound the rows before them too (backward_bounds): a path's rest,
-    measured first (the trigger's _end_fires), spares the rows it clears. `clock`: a
+    measured first (the trigger's _rests_first), spares the rows it clears. `clock`: a
     WalkClock, its stop_at kept and its `within` set."""
     D = np.full(len(P), math.nan)
     for row, d in known.items():

@@ -312,16 +312,13 @@ class BrakingTrigger(LeafSystem):
             start, cpu = time.perf_counter(), time.thread_time()
             x0 = np.concatenate([prediction.q[0], prediction.v[0]])
             known: dict[int, float] = {}
-            # The decision's time: up to here when a path's rest alone fires (_end_fires), else
-            # when the walk measured a first row within ε + margin (it fires whatever the rest
-            # gives: the robot brakes then, d̂ is recorded after), else the end of the walk.
-            decided = self._end_fires(prediction, result.time, anchors, known)
-            if decided:
-                spent, cpu = self._spent(result, start, cpu)
-            clock = WalkClock()  # a measured row within ε + margin decides the tick there too
+            # The decision's time: when a measured row first comes within ε + margin (the tick
+            # fires whatever the rest gives: the robot brakes then, d̂ is recorded after), a
+            # path's rest measured first (_rests_first) or a row of the walk; else the walk's end.
+            clock = WalkClock()
+            self._rests_first(prediction, result.time, anchors, known, clock)
             d = self.bound(prediction, now=result.time, anchors=anchors, known=known, clock=clock)
-            if not decided:
-                spent, cpu = self._spent(result, start, cpu, clock.within)
+            spent, cpu = self._spent(result, start, cpu, clock.within)
             headroom = self._headroom(old, x0, prediction.stop_time)
             if headroom > 0.0 and d > self.threshold and spent < REFINE_BEFORE * self.period:
                 d = self._refined(d, prediction, result, anchors, headroom, start)
@@ -346,15 +343,15 @@ class BrakingTrigger(LeafSystem):
         wall_at, cpu_at = (time.perf_counter(), time.thread_time()) if at is None else at
         return result.compute_time + (wall_at - start), result.compute_cpu_time + (cpu_at - cpu)
 
-    def _end_fires(self, prediction, now: float, anchors, known: dict[int, float]) -> bool:
-        """Whether a path's last row (its rest) is itself ≤ ε + margin: then d̂ ≤ ε whatever
-        the rest of the motion gives, and the tick fires on that one measurement; its exact d̂
-        is computed after the decision (bound(), `known` sparing the rows measured here), as
-        the robot commands the brake first and records d̂ after. Only where the anchors
-        (static obstacles, or moving ones in ``bounded`` mode) do not already clear that row:
-        elsewhere the tick pays nothing for it. The measured rows go into `known`."""
+    def _rests_first(self, prediction, now: float, anchors, known: dict, clock) -> None:
+        """Measures each path's last row (its rest) first, where the anchors (static obstacles,
+        or moving ones in ``bounded`` mode) do not already clear it (elsewhere the tick pays
+        nothing for it): one within ε + margin is d̂ ≤ ε whatever the rest of the motion gives,
+        so the tick fires there (clock.within, as scan.walk sets it) and its exact d̂ is
+        computed after (bound(), `known` sparing the rows measured here, which also bound the
+        rows before them), as the robot commands the brake first and records d̂ after."""
         if anchors is None:
-            return False
+            return
         above = self.threshold + self.noise_margin(prediction.stop_time)
         future = self.future
         ends = [b - 1 for b in prediction.breaks] + [len(prediction.q) - 1]
@@ -373,8 +370,8 @@ class BrakingTrigger(LeafSystem):
                 d = future.row_distance(q, now, float(t_i))
             known[row] = d
             if not d > above:  # NaN fires too
-                return True
-        return False
+                clock.within = (time.perf_counter(), time.thread_time())
+                return
 
     def _refined(self, d, prediction, result, anchors, headroom: float, start: float) -> float:
         """d̂ made exact up to ε + margin + headroom, for a late next tick to hold, where this
