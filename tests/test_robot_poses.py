@@ -69,3 +69,14 @@ def test_a_plant_the_chain_does_not_model_gets_none():
     plant_context = plant.GetMyMutableContextFromRoot(context)
     inspector = scene_graph.model_inspector()
     assert robot_poses(plant, plant_context, query_object, inspector, [g]) is None
+
+
+def test_building_them_leaves_the_plants_positions_as_they_were(clearance):
+    plant, context = clearance.plant, clearance._plant_context
+    q = np.linspace(-0.5, 0.5, 7)
+    plant.SetPositions(context, q)
+    query_object = clearance._query_port.Eval(clearance._sg_context)
+    inspector = clearance.scene_graph.model_inspector()
+    geometries = [g for _, g in clearance._index.robot]
+    assert robot_poses(plant, context, query_object, inspector, geometries) is not None
+    np.testing.assert_array_equal(plant.GetPositions(context), q)

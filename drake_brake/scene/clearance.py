@@ -452,12 +452,10 @@ class Clearance:
         self._index = _PairIndex(
             self.pairs, inspector, self._query_port.Eval(self._sg_context), moving
         )
-        q0 = plant.GetPositions(self._plant_context)
         robot = [g for _, g in self._index.robot]
         self._robot_poses = robot_poses(
             plant, self._plant_context, self._query_port.Eval(self._sg_context), inspector, robot
         )
-        plant.SetPositions(self._plant_context, q0)
         self._no_offsets = np.zeros(len(self.pairs))
         self._coal_request = distance_request()
         self._keep_only_pairs()

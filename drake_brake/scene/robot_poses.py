@@ -55,8 +55,8 @@ def robot_poses(
 ) -> RobotPoses | None:
     """RobotPoses of `geometries` (on the plant's bodies), or None where the chain kernel does
     not model the plant (a joint it lacks, more than the robot's positions) or its poses differ
-    from SceneGraph's by more than TOLERANCE at STATES random configurations. Sets the plant's
-    positions in `plant_context` (the caller's: its queries set them again)."""
+    from SceneGraph's by more than TOLERANCE at STATES random configurations. The plant's
+    positions in `plant_context` are as they were after."""
     try:
         chain = chain_from_plant(plant)
         group = body_groups(plant)
@@ -83,7 +83,9 @@ def robot_poses(
         X_CG[f, :, :3] = R.T @ X_WG[:, :3]
         X_CG[f, :, 3] = R.T @ (X_WG[:, 3] - p)
     poses = RobotPoses(chain, body, X_CG)
-    return poses if _agrees(poses, plant, plant_context, query_object, geometries) else None
+    agrees = _agrees(poses, plant, plant_context, query_object, geometries)
+    plant.SetPositions(plant_context, q0)
+    return poses if agrees else None
 
 
 def _agrees(poses, plant, plant_context, query_object, geometries) -> bool:
