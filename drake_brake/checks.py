@@ -20,6 +20,15 @@ MIN_CONTROL_PERIOD = 1e-4
 # s, the finest varying-inertia step Δ: 0.14 s per prediction of a 0.16 s stop at 1e-4 (1e-9
 # would be 10⁸ steps per prediction, hours per tick).
 MIN_PREDICTION_STEP = 1e-4
+# m: the largest size or coordinate a scene's obstacle may have. An arm's cell is a few metres
+# across; past this bound a value is a slip (1e308 overflows Drake's shape and pose arithmetic)
+# rather than a place, and distances keep float64's precision far below a threshold ε.
+MAX_SCENE_LENGTH = 100.0
+# m/s, the fastest an obstacle may move (a walking person: 1.6; a thrown ball: ~30), and s, the
+# latest time a motion's waypoint may have (the longest run: 1e6 ticks of 0.1 s); both keep a
+# motion's poses finite.
+MAX_SCENE_SPEED = 100.0
+MAX_SCENE_TIME = 1e5
 
 
 def finite(x) -> bool:
@@ -71,6 +80,27 @@ def check_vector(field: str, v, size: int = 3) -> np.ndarray:
         a = np.zeros(0)
     if a.shape != (size,) or not np.all(np.isfinite(a)):
         raise DrakeBrakeError(f"{field} must be {size} finite numbers, got {plain(v)}")
+    return a
+
+
+def check_size(field: str, x) -> float:
+    """A length of an obstacle (a radius, an edge): in (0, MAX_SCENE_LENGTH] m."""
+    require(
+        finite(x) and 0.0 < x <= MAX_SCENE_LENGTH,
+        f"{field} must be in (0, {MAX_SCENE_LENGTH:g}] m",
+        x,
+    )
+    return float(x)
+
+
+def check_point(field: str, v, size: int = 3) -> np.ndarray:
+    """A position in the scene: `size` coordinates, each within ±MAX_SCENE_LENGTH m."""
+    a = check_vector(field, v, size)
+    if not np.all(np.abs(a) <= MAX_SCENE_LENGTH):
+        raise DrakeBrakeError(
+            f"{field} must have every coordinate in [-{MAX_SCENE_LENGTH:g}, "
+            f"{MAX_SCENE_LENGTH:g}] m, got {plain(v)}"
+        )
     return a
 
 

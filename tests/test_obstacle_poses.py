@@ -32,9 +32,29 @@ def walking(**kwargs):
             "{times: [0, 1, 1], offsets: [[0, 0, 0], [0, 0, 1], [0, 0, 2]]}",
             r"motion\.times must be strictly increasing \(s\).*times\[2\] = 1.0 ≤ times\[1\]",
         ),
-        ("{times: [-1, 1], offsets: [[0, 0, 0], [0, 0, 1]]}", r"motion\.times must be .*≥ 0 s"),
+        ("{times: [-1, 1], offsets: [[0, 0, 0], [0, 0, 1]]}", r"motion\.times must be in \[0, "),
+        (
+            "{times: [0, 1.0e308], offsets: [[0, 0, 0], [0, 0, 1]]}",
+            r"motion\.times must be in \[0, 100000\] s",
+        ),
+        (
+            "{velocity: [0, 0, 1.0e308]}",
+            r"motion\.velocity must be ≤ 1000 m/s, got \[0\.0, 0\.0, 1e",
+        ),
+        ("{velocity: [0, 0, 101]}", r"motion: its peak speed must be ≤ 100 m/s, got 101 m/s"),
+        (
+            "{times: [0, 1.0e-9], offsets: [[0, 0, 0], [0, 0, 1]]}",
+            r"motion\.times must be strictly increasing \(s\), by more than 1e-06 s",
+        ),
+        (
+            "{velocity: [0, 0, 1], speed_bound: 1.0e308}",
+            r"motion\.speed_bound must be in \[0, 100\] m/s",
+        ),
         ("{times: [0, 1], offsets: [[0, 0, 0]]}", r"motion\.offsets: needs one offset per time"),
-        ("{velocity: [0, 0, 1], speed_bound: -2}", r"motion\.speed_bound must be ≥ 0 m/s"),
+        (
+            "{velocity: [0, 0, 1], speed_bound: -2}",
+            r"motion\.speed_bound must be in \[0, 100\] m/s \(or -1",
+        ),
         ("{velocity: [0, 0, 1], profile: cubic}", r"motion\.profile: unknown 'cubic'; allowed"),
         ("{speed_bound: 1.0}", r"motion: needs a velocity \(m/s, 3 numbers\) or waypoints"),
         (
@@ -42,6 +62,10 @@ def walking(**kwargs):
             r"motion: give either velocity or times and offsets",
         ),
         ("{velocit: [0, 0, 1]}", r"motion\.velocit: unknown key; allowed: velocity, times"),
+        (
+            "{times: [0, 1], offsets: [[0, 0, 0], [0, 0, 1.0e308]]}",
+            r"motion\.offsets\[1\] must have every coordinate in \[-100, 100\] m",
+        ),
     ],
 )
 def test_a_bad_motion_is_refused_naming_the_field(motion, match):
@@ -56,6 +80,10 @@ def test_bad_moving_mode_and_person_fields():
         load_scenario("sphere", override="scene: {obstacles: [!Person {reach_angle: 2.0}]}")
     with pytest.raises(DrakeBrakeError, match=r"reach_times must be \[start, end\] s"):
         load_scenario("sphere", override="scene: {obstacles: [!Person {reach_times: [1, 0]}]}")
+    with pytest.raises(
+        DrakeBrakeError, match=r"position must have every coordinate in \[-100, 100"
+    ):
+        load_scenario("sphere", override="scene: {obstacles: [!Person {position: [1.0e308, 0]}]}")
 
 
 def test_offsets_and_peak_speeds():

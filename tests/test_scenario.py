@@ -108,11 +108,15 @@ def test_round_trip_through_yaml():
         ),
         (
             "scene: {obstacles: [!Sphere {radius: -0.1}]}",
-            r"scene\.obstacles\[0\]\.radius must be > 0 m, got -0\.1",
+            r"scene\.obstacles\[0\]\.radius must be in \(0, 100\] m, got -0\.1",
+        ),
+        (
+            "scene: {obstacles: [!Sphere {radius: 1.0e308}]}",
+            r"scene\.obstacles\[0\]\.radius must be in \(0, 100\] m, got 1e\+308",
         ),
         (
             "scene: {obstacles: [!Box {size: [0.1, 0, 0.1]}]}",
-            r"scene\.obstacles\[0\]\.size: every edge must be > 0 m",
+            r"scene\.obstacles\[0\]\.size\[1\] must be in \(0, 100\] m, got 0",
         ),
         (
             "scene: {obstacles: [!Plane {normal: [0, 0, 0]}]}",
@@ -241,7 +245,7 @@ def test_what_needs_the_robot_is_checked_when_the_diagram_is_built(override, mat
 def test_bad_file_names_the_file(tmp_path):
     path = tmp_path / "bad.yaml"
     path.write_text("name: bad\nscene: {obstacles: [!Sphere {radius: -1}]}\n")
-    with pytest.raises(DrakeBrakeError, match=r"scene\.obstacles\[0\]\.radius must be > 0 m"):
+    with pytest.raises(DrakeBrakeError, match=r"scene\.obstacles\[0\]\.radius must be in \(0, "):
         load_scenario(path)
     path.write_text("nme: bad\n")
     with pytest.raises(DrakeBrakeError, match=r"bad\.yaml: nme: unknown key"):

@@ -306,11 +306,17 @@ def test_unsupported_pair_is_rejected_at_construction(tmp_path):
 @pytest.mark.parametrize(
     "obstacle, match",
     [
-        (Sphere(radius=-0.1), r"obst\.radius must be > 0 m, got -0\.1"),
+        (Sphere(radius=-0.1), r"obst\.radius must be in \(0, 100\] m, got -0\.1"),
+        (Sphere(radius=1e308), r"obst\.radius must be in \(0, 100\] m, got 1e\+308"),
+        (Sphere(center=[0, 0, 1e308]), r"obst\.center must have every coordinate in \[-100, 100\]"),
         (Sphere(center=[0, 0]), r"obst\.center must be 3 finite numbers"),
-        (Box(size=[0.1, 0, 0.1]), r"obst\.size: every edge must be > 0 m"),
+        (Box(size=[0.1, 0, 0.1]), r"obst\.size\[1\] must be in \(0, 100\] m, got 0"),
+        (Box(size=[1e308, 1, 1]), r"obst\.size\[0\] must be in \(0, 100\] m, got 1e\+308"),
+        (Box(center=[-101, 0, 0]), r"obst\.center must have every coordinate in \[-100, 100\]"),
         (Plane(normal=[0, 0, 0]), r"obst\.normal must be non-zero"),
-        (Plane(extent=0.0), r"obst\.extent must be > 0 m"),
+        (Plane(normal=[0, 0, 1e308]), r"obst\.normal must be non-zero and of finite length"),
+        (Plane(point=[0, 0, -1e308]), r"obst\.point must have every coordinate in \[-100, 100\]"),
+        (Plane(extent=0.0), r"obst\.extent must be in \(0, 100\] m"),
         (Sphere(name=""), r"obst\.name must be non-empty"),
     ],
 )

@@ -8,8 +8,7 @@ from matplotlib.patches import Rectangle
 from pydrake.geometry import Box as BoxShape
 from pydrake.math import RigidTransform, RollPitchYaw
 
-from drake_brake.checks import check_vector
-from drake_brake.errors import DrakeBrakeError
+from drake_brake.checks import check_point, check_size, check_vector
 from drake_brake.scene.obstacle import PLOT_STYLE, Obstacle, register_obstacle
 
 
@@ -22,15 +21,15 @@ def _vec(*values: float):
 class Box(Obstacle):
     name: str = "box"
     center: list[float] = _vec(0.0, 0.0, 0.0)  # m, world frame
-    size: list[float] = _vec(0.1, 0.1, 0.1)  # m, full edge lengths, each > 0
+    size: list[float] = _vec(0.1, 0.1, 0.1)  # m, full edge lengths, each in (0, 100]
     rpy: list[float] = _vec(0.0, 0.0, 0.0)  # rad, roll-pitch-yaw of the box in world
 
     def check(self, field: str) -> None:
-        check_vector(f"{field}.center", self.center)
+        check_point(f"{field}.center", self.center)
         check_vector(f"{field}.rpy", self.rpy)
-        size = check_vector(f"{field}.size", self.size)
-        if not np.all(size > 0.0):
-            raise DrakeBrakeError(f"{field}.size: every edge must be > 0 m, got {self.size}")
+        check_vector(f"{field}.size", self.size)
+        for i, edge in enumerate(self.size):
+            check_size(f"{field}.size[{i}]", edge)
         super().check(field)
 
     def X_WO(self, t: float = 0.0) -> RigidTransform:

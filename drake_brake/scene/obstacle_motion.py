@@ -20,11 +20,12 @@ import math
 import numpy as np
 from pydrake.trajectories import PiecewisePolynomial
 
-from drake_brake.checks import check_vector, finite
+from drake_brake.checks import MAX_SCENE_SPEED, MAX_SCENE_TIME, check_point, check_vector, finite
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.motion import PEAK_VELOCITY_FACTOR, minimum_jerk_trajectory
 
 PROFILES = ("minimum_jerk", "linear")
+MIN_WAYPOINT_GAP = 1e-6  # s
 
 
 @dataclasses.dataclass
@@ -47,7 +48,9 @@ class ObstacleMotion:
                 f"{field}: give either velocity or times and offsets (waypoints), not both"
             )
         if self.velocity:
-            check_vector(f"{field}.velocity", self.velocity)
+            if not np.all(np.abs(check_vector(f"{field}.velocity", self.velocity)) <= 1e3):
+                # |v|² must not overflow in the speed check below.
+                raise DrakeBrakeError(f"{field}.velocity must be ≤ 1000 m/s, got {self.velocity}")
         elif not self.times:
             raise DrakeBrakeError(
                 f"{field}: needs a velocity (m/s, 3 numbers) or waypoints (times, offsets)"
@@ -58,10 +61,16 @@ class ObstacleMotion:
             raise DrakeBrakeError(
                 f"{field}.profile: unknown '{self.profile}'; allowed: {', '.join(PROFILES)}"
             )
-        if not (finite(self.speed_bound) and (self.speed_bound >= 0 or self.speed_bound == -1)):
+        if not self.peak_speed() <= MAX_SCENE_SPEED:
             raise DrakeBrakeError(
-                f"{field}.speed_bound must be ≥ 0 m/s (or -1: the motion's own peak speed), "
-                f"got {self.speed_bound}"
+                f"{field}: its peak speed must be ≤ {MAX_SCENE_SPEED:g} m/s, got "
+                f"{self.peak_speed():.6g} m/s (velocity, or offsets over times)"
+            )
+        bound = self.speed_bound
+        if not (finite(bound) and (0 <= bound <= MAX_SCENE_SPEED or bound == -1)):
+            raise DrakeBrakeError(
+                f"{field}.speed_bound must be in [0, {MAX_SCENE_SPEED:g}] m/s (or -1: the "
+                f"motion's own peak speed), got {bound}"
             )
 
     def _check_waypoints(self, field: str) -> None:
@@ -71,14 +80,18 @@ class ObstacleMotion:
                 f"got {len(self.offsets)}"
             )
         for i, p in enumerate(self.offsets):
-            check_vector(f"{field}.offsets[{i}]", p)
+            check_point(f"{field}.offsets[{i}]", p)
         times = self.times
-        if not all(finite(x) for x in times) or times[0] < 0:
-            raise DrakeBrakeError(f"{field}.times must be finite and ≥ 0 s, got {times}")
+        if not all(finite(x) and 0 <= x <= MAX_SCENE_TIME for x in times):
+            raise DrakeBrakeError(
+                f"{field}.times must be in [0, {MAX_SCENE_TIME:g}] s, got {times}"
+            )
         for i in range(1, len(times)):
-            if not times[i] > times[i - 1]:
+            # Drake's trajectories need their breaks apart by more than rounding.
+            if not times[i] > times[i - 1] + MIN_WAYPOINT_GAP:
                 raise DrakeBrakeError(
-                    f"{field}.times must be strictly increasing (s), got {times} "
+                    f"{field}.times must be strictly increasing (s), by more than "
+                    f"{MIN_WAYPOINT_GAP:g} s, got {times} "
                     f"(times[{i}] = {times[i]} ≤ times[{i - 1}] = {times[i - 1]})"
                 )
 

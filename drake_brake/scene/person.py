@@ -30,7 +30,7 @@ from matplotlib.patches import Circle, Rectangle
 from pydrake.geometry import Cylinder, Sphere
 from pydrake.math import RigidTransform, RollPitchYaw
 
-from drake_brake.checks import check_vector, finite
+from drake_brake.checks import check_point, finite
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.motion import PEAK_VELOCITY_FACTOR
 from drake_brake.scene.obstacle import PLOT_STYLE, Obstacle, register_obstacle
@@ -115,7 +115,7 @@ class Person(Obstacle):
     reach_angle: float = 1.0  # rad, in [0, π/2]: the shoulder's rise at the end of the reach
 
     def check(self, field: str) -> None:
-        check_vector(f"{field}.position", self.position, 2)
+        check_point(f"{field}.position", self.position, 2)
         if not finite(self.heading):
             raise DrakeBrakeError(
                 f"{field}.heading must be a finite angle (rad), got {self.heading}"

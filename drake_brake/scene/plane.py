@@ -8,7 +8,7 @@ from pydrake.geometry import Box as BoxShape
 from pydrake.geometry import HalfSpace
 from pydrake.math import RigidTransform
 
-from drake_brake.checks import check_positive, check_vector
+from drake_brake.checks import check_point, check_size, check_vector
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.scene.obstacle import Obstacle, register_obstacle
 
@@ -29,14 +29,18 @@ class Plane(Obstacle):
     name: str = "plane"
     point: list[float] = _vec(0.0, 0.0, 0.0)  # m, a point of the plane
     normal: list[float] = _vec(0.0, 0.0, 1.0)  # unitless, non-zero; towards the free side
-    extent: float = 4.0  # m, > 0, edge of the drawn square (drawing only)
+    extent: float = 4.0  # m, in (0, 100], edge of the drawn square (drawing only)
 
     def check(self, field: str) -> None:
-        check_vector(f"{field}.point", self.point)
+        check_point(f"{field}.point", self.point)
         normal = check_vector(f"{field}.normal", self.normal)
-        if not np.linalg.norm(normal) > 1e-9:
-            raise DrakeBrakeError(f"{field}.normal must be non-zero, got {self.normal}")
-        check_positive(f"{field}.extent", self.extent, "m")
+        with np.errstate(over="ignore"):  # 1e308's square overflows: refused below
+            length = np.linalg.norm(normal)
+        if not 1e-9 < length < np.inf:
+            raise DrakeBrakeError(
+                f"{field}.normal must be non-zero and of finite length, got {self.normal}"
+            )
+        check_size(f"{field}.extent", self.extent)
         super().check(field)
 
     def unit_normal(self) -> np.ndarray:

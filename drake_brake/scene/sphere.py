@@ -8,7 +8,7 @@ from matplotlib.patches import Circle
 from pydrake.geometry import Sphere as SphereShape
 from pydrake.math import RigidTransform
 
-from drake_brake.checks import check_positive, check_vector
+from drake_brake.checks import check_point, check_size
 from drake_brake.scene.obstacle import PLOT_STYLE, Obstacle, register_obstacle
 
 
@@ -17,11 +17,11 @@ from drake_brake.scene.obstacle import PLOT_STYLE, Obstacle, register_obstacle
 class Sphere(Obstacle):
     name: str = "sphere"
     center: list[float] = dataclasses.field(default_factory=lambda: [0.0, 0.0, 0.0])  # m, world
-    radius: float = 0.1  # m, > 0
+    radius: float = 0.1  # m, in (0, 100]
 
     def check(self, field: str) -> None:
-        check_vector(f"{field}.center", self.center)
-        check_positive(f"{field}.radius", self.radius, "m")
+        check_point(f"{field}.center", self.center)
+        check_size(f"{field}.radius", self.radius)
         super().check(field)
 
     def X_WO(self, t: float = 0.0) -> RigidTransform:
