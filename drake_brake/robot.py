@@ -20,8 +20,9 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex
 
 from drake_brake.errors import DrakeBrakeError
+from drake_brake.paths import shipped, what_is
 
-MODELS_DIR = Path(__file__).resolve().parents[1] / "models"
+MODELS_DIR = shipped("models")
 MODELS_PACKAGE = "drake_brake_models"
 DEFAULT_MODEL = f"package://{MODELS_PACKAGE}/lwr4plus.urdf"
 DEFAULTS_SUFFIX = ".robot.yaml"
@@ -51,8 +52,11 @@ def resolve_path(path: str, *, field: str, suffixes: tuple[str, ...], kind: str)
         file = MODELS_DIR / rest
     else:
         file = Path(path).expanduser()
-    if not file.is_file():
+    found = what_is(file)
+    if found == "missing":
         raise DrakeBrakeError(f"{field}: no such file '{path}' (resolved to {file})")
+    if found is not None:
+        raise DrakeBrakeError(f"{field}: '{path}' is {found}; give {kind}")
     if not file.name.lower().endswith(suffixes):
         raise DrakeBrakeError(f"{field}: '{path}' must be {kind}")
     return file
@@ -115,15 +119,17 @@ def add_robot(
     """Parses the robot into an unfinalized plant and welds its base frame (default: the model's
     defaults file's) to the world."""
     path = resolve_model_path(model)
-    base_frame = _frame(
-        base_frame, load_defaults(model).base_frame, field="robot.base_frame", model=model
-    )
+    # Parsed before its defaults are read: a broken model is named as such, not as a model
+    # whose defaults file is missing.
     try:
         (instance,) = make_parser(plant).AddModels(str(path))
     except ValueError as e:
         raise DrakeBrakeError(f"robot model: '{model}' holds more than one model") from e
     except RuntimeError as e:
         raise DrakeBrakeError(f"robot model: cannot parse '{model}': {e}") from e
+    base_frame = _frame(
+        base_frame, load_defaults(model).base_frame, field="robot.base_frame", model=model
+    )
     if not plant.HasFrameNamed(base_frame, instance):
         raise DrakeBrakeError(f"robot model: '{model}' has no base frame '{base_frame}'")
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(base_frame, instance))

@@ -34,12 +34,17 @@ from drake_brake.checks import (
     require,
 )
 from drake_brake.errors import DrakeBrakeError
+from drake_brake.paths import read_limited, shipped, what_is
 from drake_brake.prediction import PREDICTOR_CLASSES
 from drake_brake.robot import DEFAULT_MODEL, resolve_model_path
 from drake_brake.scene import Scene, resolve_directives
 from drake_brake.scene.future import MODES as MOVING_MODES
 
-DIAGRAMS_DIR = Path(__file__).resolve().parents[1] / "diagrams"
+DIAGRAMS_DIR = shipped("diagrams")
+# Bytes of a scenario file or text. A scenario is a page of settings (the shipped ones are a few
+# KB) and PyYAML parses about a megabyte a second: above the limit a file is a mistake (a log, a
+# data file) that would stall the command for minutes, not a scenario.
+MAX_SCENARIO_BYTES = 1_000_000
 MAX_LATENCY_TICKS = 100
 # Control ticks a run may last: every tick is logged (~0.7 KB in memory, 0.23 KB in
 # trajectory.npz), so 1e6 ticks (1000 s at 1 kHz) cost ~0.7 GB.
@@ -695,13 +700,15 @@ def resolve_scenario_path(name_or_path: str | Path | None) -> Path:
     if name_or_path is None:
         return default_scenario_path()
     path = Path(name_or_path).expanduser()
-    if path.is_file():
+    found = what_is(path)
+    if found is None:
         return path
-    if path.is_dir():
-        raise DrakeBrakeError(f"scenario: '{name_or_path}' is a folder; give a scenario YAML file")
-    shipped = DIAGRAMS_DIR / f"{name_or_path}.yaml"
-    if not path.suffix and shipped.is_file():
-        return shipped
+    shipped_file = DIAGRAMS_DIR / f"{name_or_path}.yaml"
+    if found == "missing" and not path.suffix and "/" not in str(name_or_path):
+        if what_is(shipped_file) is None:
+            return shipped_file
+    if found != "missing":
+        raise DrakeBrakeError(f"scenario: '{name_or_path}' is {found}; give a scenario YAML file")
     available = ", ".join(sorted(p.stem for p in DIAGRAMS_DIR.glob("*.yaml")))
     raise DrakeBrakeError(
         f"scenario: no such file '{name_or_path}'; give a path or one of: {available}"
@@ -719,18 +726,20 @@ def load_scenario(
         text = _read_text(file)
     else:
         source = "scenario text"
+        _check_text_size(text, source)
     scenario = _load(text, source, None)
+    _check_text_size(override, "--scenario-text")
     if override.strip():
         scenario = _load(override, "--scenario-text", scenario)
     return scenario.validate()
 
 
 def _read_text(file: Path) -> str:
-    """The scenario file's text; a binary or non-UTF-8 file is refused, naming it."""
-    try:
-        data = file.read_bytes()
-    except OSError as e:
-        raise DrakeBrakeError(f"scenario: cannot read '{file}': {e.strerror}") from e
+    """The scenario file's text; a binary or non-UTF-8 file is refused, naming it, and so is
+    one above MAX_SCENARIO_BYTES or anything that is not a regular file (a FIFO, a device)."""
+    data = read_limited(
+        file, limit=MAX_SCENARIO_BYTES, field="scenario", what="a scenario YAML file"
+    )
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as e:
@@ -744,6 +753,14 @@ def _read_text(file: Path) -> str:
             "give a scenario YAML file"
         )
     return text
+
+
+def _check_text_size(text: str, source: str) -> None:
+    size = len(text.encode("utf-8", "surrogatepass"))
+    if size > MAX_SCENARIO_BYTES:
+        raise DrakeBrakeError(
+            f"{source}: {size:,} bytes; at most {MAX_SCENARIO_BYTES:,} allowed in a scenario"
+        )
 
 
 def scenario_to_yaml(scenario: Scenario) -> str:

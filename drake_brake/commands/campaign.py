@@ -11,7 +11,6 @@ DIR/runs.jsonl as they finish; a rerun with the same DIR skips them.
 
 from __future__ import annotations
 
-import argparse
 import math
 import shutil
 import signal
@@ -36,9 +35,11 @@ from drake_brake.campaign.store import RunStore
 from drake_brake.campaign.table import combination_rows, format_generation, format_table
 from drake_brake.commands.common import (
     ArgumentError,
+    Parser,
     Terminated,
     check_writable,
     guarded,
+    output_lock,
     path_arg,
 )
 from drake_brake.diagram import make_diagram
@@ -48,8 +49,8 @@ MAX_N = 100_000
 MAX_WORKERS = 1024
 
 
-def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+def _parser() -> Parser:
+    p = Parser(
         prog="drake-brake campaign",
         description="Random scenarios that collide unguarded, run guarded over a grid of "
         "controllers × predictors × imperfections, serially or on Dask.",
@@ -155,23 +156,38 @@ def main(argv: Sequence[str] | None = None) -> int:
     spec, combinations = _spec(args)
     store = RunStore(out, campaign=spec.campaign_id())
     store.load()  # refuses another campaign's runs.jsonl before anything is written
-    print(
-        f"campaign {spec.campaign_id()}: {spec.n} scenarios (seed {spec.params.seed}) × "
-        f"(unguarded + {len(combinations)} combinations) → {out}/",
-        flush=True,
-    )
-    try:
-        result = _execute(args, spec, store, workers)
-    except (Terminated, KeyboardInterrupt) as e:
-        # Unlike a simulate run, a campaign keeps what it did: every finished run is a line.
+    with output_lock(out, "--out"):
         print(
-            f"\ninterrupted: the finished runs are kept in {store.path}; run the same command "
-            "again to resume",
-            file=sys.stderr,
+            f"campaign {spec.campaign_id()}: {spec.n} scenarios (seed {spec.params.seed}) × "
+            f"(unguarded + {len(combinations)} combinations) → {out}/",
+            flush=True,
         )
-        return 128 + (signal.Signals[str(e)].value if isinstance(e, Terminated) else 2)
-    _write(out, spec, result)
+        try:
+            result = _execute(args, spec, store, workers)
+        except (Terminated, KeyboardInterrupt) as e:
+            # Unlike a simulate run, a campaign keeps what it did: every finished run is a line.
+            print(
+                f"\ninterrupted: the finished runs are kept in {store.path}; run the same "
+                "command again to resume",
+                file=sys.stderr,
+            )
+            return 128 + (signal.Signals[str(e)].value if isinstance(e, Terminated) else 2)
+        _check_kept(args, result)
+        _write(out, spec, result)
     return 0
+
+
+def _check_kept(args, result) -> None:
+    """Refuses a campaign that kept no scenario (nothing to run, nothing written), saying why
+    each candidate was dropped."""
+    if any(g.text is not None for g in result.generated.values()):
+        return
+    drawn, dropped = result.drawn_dropped()
+    reasons = "; ".join(f"{count}: {reason}" for reason, count in sorted(dropped.items()))
+    raise ArgumentError(
+        f"--template: no scenario could be drawn from '{args.template or 'sphere'}': all "
+        f"{drawn} candidates were dropped ({reasons}); give another template (or --seed)"
+    )
 
 
 def _execute(args, spec: CampaignSpec, store: RunStore, workers: int | None):

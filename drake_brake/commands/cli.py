@@ -6,18 +6,21 @@ errors in the input (DrakeBrakeError) print one line naming the field and exit w
 
 from __future__ import annotations
 
+import importlib
 import sys
 from collections.abc import Sequence
 
-from drake_brake.commands import campaign, figures, report, simulate, validate
 from drake_brake.commands.common import EXIT_BAD_INPUT, guarded
 
+# name -> (module of this package, one line of help). A command's module (and pydrake with it) is
+# imported only when that command runs: `--help` answers at once, and Ctrl-C during the imports
+# ends as cleanly as during a run.
 COMMANDS = {
-    "simulate": (simulate.main, "run a scenario: summary, plots, Meshcat recording"),
-    "validate": (validate.main, "prediction accuracy and compute time campaign"),
-    "figures": (figures.main, "draw the thesis' braking figures 3.1, 3.6, 3.7, 3.9"),
-    "report": (report.main, "stopping time/distance report vs the time-optimal stop"),
-    "campaign": (campaign.main, "random colliding scenarios over a grid, on Dask"),
+    "simulate": ("simulate", "run a scenario: summary, plots, Meshcat recording"),
+    "validate": ("validate", "prediction accuracy and compute time campaign"),
+    "figures": ("figures", "draw the thesis' braking figures 3.1, 3.6, 3.7, 3.9"),
+    "report": ("report", "stopping time/distance report vs the time-optimal stop"),
+    "campaign": ("campaign", "random colliding scenarios over a grid, on Dask"),
 }
 DEFAULT_COMMAND = "simulate"
 
@@ -33,6 +36,11 @@ def _usage() -> str:
     return "\n".join(lines)
 
 
+def command_main(name: str):
+    """The main(argv) of command `name` (its module imported now)."""
+    return importlib.import_module(f"drake_brake.commands.{COMMANDS[name][0]}").main
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv and argv[0] in ("-h", "--help"):
@@ -45,7 +53,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_BAD_INPUT
     else:
         command = DEFAULT_COMMAND
-    return guarded(COMMANDS[command][0])(argv)
+    return guarded(lambda args: command_main(command)(args))(argv)
 
 
 if __name__ == "__main__":

@@ -1,17 +1,26 @@
-"""What every command shares: bad input ends in one line and exit code 2; output paths are
-checked before a run."""
+"""What every command shares: bad input ends in one line and exit code 2; a signal ends a run in
+one line; output paths are checked before a run and locked while it writes."""
 
 from __future__ import annotations
 
+import argparse
+import contextlib
+import errno
+import fcntl
+import os
+import re
+import shutil
 import signal
 import sys
 import tempfile
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 
 from drake_brake.errors import DrakeBrakeError
+from drake_brake.paths import NAME_MAX, what_is
 
 EXIT_BAD_INPUT = 2
+PATH_MAX = 4096  # bytes of a whole path on Linux
 
 
 class ArgumentError(DrakeBrakeError):
@@ -39,7 +48,8 @@ def _on_termination() -> None:
 
 def guarded(main: Callable[[Sequence[str] | None], int]) -> Callable[[Sequence[str] | None], int]:
     """Wraps a command's main so that bad input ends in one clear line and exit code 2, and a
-    SIGTERM or SIGHUP ends it cleanly (its temp folders removed) with 128 + the signal."""
+    SIGTERM, SIGHUP or SIGINT (Ctrl-C) ends it cleanly (its temp folders removed) in one line
+    with 128 + the signal."""
 
     def wrapper(argv: Sequence[str] | None = None) -> int:
         _on_termination()
@@ -51,10 +61,46 @@ def guarded(main: Callable[[Sequence[str] | None], int]) -> Callable[[Sequence[s
         except Terminated as e:
             print(f"terminated ({e}): nothing written", file=sys.stderr)
             return 128 + signal.Signals[str(e)].value
+        except KeyboardInterrupt:
+            # After the terminal's "^C", on a line of its own.
+            start = "\n" if sys.stderr.isatty() else ""
+            print(f"{start}interrupted (SIGINT): nothing written", file=sys.stderr)
+            return 128 + signal.SIGINT
 
     wrapper.__doc__ = main.__doc__
     wrapper.__wrapped__ = main
     return wrapper
+
+
+class Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose errors are ArgumentError (one line, exit 2, via `guarded`)
+    instead of argparse's usage text. A value that starts with '-' (a negative number list,
+    `--sweep-threshold -0.1,0.05`) reads as a flag to argparse: the message says how to pass
+    it (`--flag=VALUE`)."""
+
+    def parse_args(self, args=None, namespace=None):
+        self._argv = list(sys.argv[1:] if args is None else args)
+        return super().parse_args(self._argv, namespace)
+
+    def error(self, message):
+        expected = re.match(r"argument (--[\w-]+)(?:/-\w)?: expected one argument", message)
+        if expected:
+            flag = expected.group(1)
+            argv = getattr(self, "_argv", [])
+            after = argv[argv.index(flag) + 1] if flag in argv[:-1] else None
+            if after is not None and after.startswith("-"):
+                raise ArgumentError(
+                    f"{flag}: needs a value; '{after}' reads as an option (write "
+                    f"{flag}={after} for a value that starts with '-')"
+                )
+            raise ArgumentError(f"{flag}: needs a value ({self._help_of(flag)})")
+        raise ArgumentError(f"{self.prog}: {message} (see {self.prog} --help)")
+
+    def _help_of(self, flag: str) -> str:
+        for action in self._actions:
+            if flag in action.option_strings and action.help:
+                return action.help.replace("%%", "%")
+        return "see --help"
 
 
 def path_arg(text: str | None, flag: str) -> Path | None:
@@ -66,19 +112,104 @@ def path_arg(text: str | None, flag: str) -> Path | None:
     return Path(text)
 
 
+def shown(path: Path | str) -> str:
+    """A path for a message: a very long one shortened, with its length."""
+    text = str(path)
+    return text if len(text) <= 80 else f"{text[:40]}…{text[-20:]} ({len(text)} characters)"
+
+
 def check_writable(path: Path, flag: str, *, folder: bool) -> None:
     """Raises DrakeBrakeError naming `flag` unless `path` (a file, or a folder) could be written:
-    checked before a run, so a bad path costs no run and leaves no half-written output."""
+    checked before a run, so a bad path costs no run and leaves no half-written output. A path
+    that does not exist yet is made for real in a scratch folder beside it, and removed: the
+    file system itself says whether its names are too long or its folder is read-only."""
     path = Path(path)
-    if folder and path.exists() and not path.is_dir():
-        raise DrakeBrakeError(f"{flag}: '{path}' exists and is not a folder")
-    if not folder and path.is_dir():
-        raise DrakeBrakeError(f"{flag}: '{path}' is a folder; give a file path")
-    existing = path if folder and path.is_dir() else path.parent
-    while not existing.exists():
-        existing = existing.parent
+    found = what_is(path)
+    want = "a folder path" if folder else "a file path"
+    if found == "a folder":
+        if not folder:
+            raise ArgumentError(f"{flag}: '{shown(path)}' is a folder; give a file path")
+        _try_writing(path, (), flag, folder=False)
+        return
+    if found is None or (not folder and found in ("a character device", "a named pipe (FIFO)")):
+        if folder:
+            raise ArgumentError(f"{flag}: '{shown(path)}' exists and is not a folder")
+        if not os.access(path, os.W_OK):
+            raise ArgumentError(f"{flag}: '{shown(path)}' exists and is read-only")
+        return
+    if found != "missing":
+        raise ArgumentError(f"{flag}: '{shown(path)}' is {found}; give {want}")
+    if len(os.fsencode(path.absolute())) > PATH_MAX:
+        raise ArgumentError(f"{flag}: '{shown(path)}' is longer than {PATH_MAX} bytes")
+    existing, rest = path.parent, [path.name]
+    while what_is(existing) == "missing" and existing.parent != existing:
+        existing, rest = existing.parent, [existing.name, *rest]
+    kind = what_is(existing)
+    if kind != "a folder":
+        raise ArgumentError(
+            f"{flag}: cannot make '{shown(path)}': '{shown(existing)}' is {kind or 'a file'}, "
+            "not a folder"
+        )
+    _try_writing(existing, rest, flag, folder=folder)
+
+
+def _try_writing(existing: Path, rest, flag: str, *, folder: bool) -> None:
+    """Makes `rest` (names below the existing folder `existing`; the last one a folder, or a
+    file) inside a scratch folder there, then removes the scratch folder."""
+    rest = [name for name in rest if name not in ("", ".", "..")]
     try:
-        with tempfile.TemporaryFile(dir=existing):
-            pass
+        scratch = Path(tempfile.mkdtemp(dir=existing, prefix=".drake_brake-check-"))
     except OSError as e:
-        raise DrakeBrakeError(f"{flag}: cannot write under '{existing}' ({e.strerror})") from e
+        raise ArgumentError(f"{flag}: cannot write under '{shown(existing)}' ({e.strerror})") from e
+    try:
+        if rest:
+            target = scratch.joinpath(*rest)
+            target.parent.mkdir(parents=True, exist_ok=True)
+            if folder:
+                target.mkdir()
+            else:
+                target.touch()
+    except OSError as e:
+        if e.errno == errno.ENAMETOOLONG:
+            longest = max(rest, key=lambda name: len(os.fsencode(name)))
+            raise ArgumentError(
+                f"{flag}: the name '{shown(longest)}' is too long for the file system (at most "
+                f"{NAME_MAX} bytes per name)"
+            ) from None
+        raise ArgumentError(
+            f"{flag}: cannot make '{shown(existing.joinpath(*rest))}' ({e.strerror})"
+        ) from None
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
+
+
+@contextlib.contextmanager
+def output_lock(out: Path, flag: str) -> Iterator[None]:
+    """Holds --out for one run: another run that asks for the same folder meanwhile is refused
+    (its outputs would replace this one's without a word). The folder is made here if needed,
+    and removed again at the end if it is still empty (a run that wrote nothing)."""
+    out = Path(out)
+    made = [p for p in (out, *out.parents) if not p.exists()]
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        fd = os.open(out, os.O_RDONLY | os.O_DIRECTORY)
+    except OSError as e:
+        raise ArgumentError(f"{flag}: cannot make '{shown(out)}' ({e.strerror})") from e
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise ArgumentError(
+                f"{flag}: another run is writing into '{shown(out)}'; wait for it to end or "
+                f"give another {flag}"
+            ) from None
+        except OSError:  # a file system without locks (some network ones): run unlocked
+            pass
+        try:
+            yield
+        finally:
+            for folder in made:  # deepest first
+                with contextlib.suppress(OSError):
+                    folder.rmdir()  # only if empty
+    finally:
+        os.close(fd)

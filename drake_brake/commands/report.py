@@ -1,4 +1,4 @@
-"""`drake-brake report`: the stopping report (issue 12) — every braking law's stopping time and
+"""`drake-brake report`: the stopping report — every braking law's stopping time and
 distance over ISO 10218-1 Annex B's grid (33 / 66 / 100 % of speed, payload and extension), split
 into reaction and braking, against the torque-limited time-optimal stop (TOPP-RA); a Markdown page
 with PNG curves, JSON, CSV and a state file that reproduces one reported stop.
@@ -9,7 +9,6 @@ runs 100 % payload and extension only, at every speed.
 
 from __future__ import annotations
 
-import argparse
 import shlex
 import shutil
 import sys
@@ -17,10 +16,11 @@ import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
-from drake_brake.commands.common import ArgumentError, check_writable
+from drake_brake.braking import law_names
+from drake_brake.commands.common import ArgumentError, Parser, check_writable, output_lock
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.report import ReportParams, replay, replayed, report_rows, write_report
-from drake_brake.report.grid import DRIVE_MODEL
+from drake_brake.report.grid import DIRECTIONS, DRIVE_MODEL
 from drake_brake.robot import Robot
 
 DEFAULT_OUT = "out/report"
@@ -39,15 +39,22 @@ NUMBER_FLAGS = {
 }
 
 
-class _Parser(argparse.ArgumentParser):
-    """Argument errors become DrakeBrakeError, so the cli reports them and exits 2."""
+def _list_help(flag: str) -> str:
+    """What a list flag takes, and its default (ReportParams')."""
+    if flag == "--directions":
+        return f"comma-separated, of: {', '.join(DIRECTIONS)} (default: both)"
+    if flag == "--laws":
+        return f"comma-separated, of: {', '.join(law_names())} (default: all)"
+    what = {
+        "--speeds": "of every joint's velocity limit",
+        "--payloads": "of --rated-payload",
+        "--extensions": "of the flange's largest horizontal reach",
+    }[flag]
+    return f"comma-separated fractions {what}, each in (0, 1] (default 0.33,0.66,1)"
 
-    def error(self, message):
-        raise ArgumentError(f"report: {message}")
 
-
-def _parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="drake-brake report", description=__doc__.split("\n\n")[0])
+def _parser() -> Parser:
+    p = Parser(prog="drake-brake report", description=__doc__.split("\n\n")[0])
     p.add_argument(
         "--robot", default=DRIVE_MODEL, help="robot model (default: the drive-train LWR)"
     )
@@ -59,7 +66,7 @@ def _parser() -> argparse.ArgumentParser:
         help="brake again from a report's stop.json and print what it gave then and now",
     )
     for flag in LIST_FLAGS:
-        p.add_argument(flag, help="comma-separated; fractions in (0, 1] or names")
+        p.add_argument(flag, help=_list_help(flag))
     p.add_argument("--rated-payload", type=float, help="kg (default 7, the LWR 4+'s)")
     p.add_argument("--limit-scale", type=float, help="fraction of τ_max braking may use (0.5)")
     p.add_argument("--latency", type=float, help="s, sensing + actuation (default 0.002)")
@@ -119,15 +126,15 @@ def main(argv: Sequence[str] | None = None) -> int:
             file=sys.stderr,
         )
 
-    rows = report_rows(params, progress=progress)
     command = shlex.join(["drake-brake", "report", *argv])
-    out.mkdir(parents=True, exist_ok=True)
-    # Written into a scratch folder, then moved into place: no half-written report.
-    with tempfile.TemporaryDirectory(dir=out, prefix=".report-") as scratch:
-        written = write_report(Path(scratch), params, rows, command)
-        for path in written.values():
-            shutil.move(path, out / path.name)
-            print(out / path.name)
+    with output_lock(out, "--out"):
+        rows = report_rows(params, progress=progress)
+        # Written into a scratch folder, then moved into place: no half-written report.
+        with tempfile.TemporaryDirectory(dir=out, prefix=".report-") as scratch:
+            written = write_report(Path(scratch), params, rows, command)
+            for path in written.values():
+                shutil.move(path, out / path.name)
+                print(out / path.name)
     return 0
 
 

@@ -1,18 +1,23 @@
 """`drake-brake simulate`: run a scenario, print its summary, write plots and a Meshcat recording.
 
     drake-brake simulate [SCENARIO] [--scenario-text OVERRIDE] [--json PATH] [--out DIR]
-                         [--meshcat] [--sweep-threshold EPS,EPS,...]
+                         [--meshcat] [--sweep-threshold EPS,EPS,...] [--no-plots]
+                         [--no-recording]
 
 SCENARIO is a YAML file or the name of one in diagrams/ (default: sphere). Everything is validated
 before anything is written; outputs are written to a temporary folder and moved into --out at the
-end, so bad input leaves no files behind.
+end, so bad input leaves no files behind. While a run writes into --out, another run asking for
+the same folder is refused.
+
+Meshcat serves a run live only with --meshcat; without it, a Meshcat on localhost that says
+nothing only renders the recording (none with --no-recording).
 """
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import json
+import logging
 import math
 import shutil
 import sys
@@ -20,9 +25,17 @@ import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 
-from pydrake.geometry import Meshcat
+from pydrake.geometry import Meshcat, MeshcatParams
 
-from drake_brake.commands.common import ArgumentError, check_writable, guarded, path_arg
+from drake_brake.checks import MAX_SCENE_LENGTH
+from drake_brake.commands.common import (
+    ArgumentError,
+    Parser,
+    check_writable,
+    guarded,
+    output_lock,
+    path_arg,
+)
 from drake_brake.diagram import make_diagram
 from drake_brake.runner import RunResult, format_summary, run
 from drake_brake.scenario import load_scenario, scenario_to_yaml
@@ -31,8 +44,8 @@ from drake_brake.trajectory import TRAJECTORY_FILE, write_trajectory
 RECORDING_FILE = "recording.html"
 
 
-def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+def _parser() -> Parser:
+    p = Parser(
         prog="drake-brake simulate",
         description="Run a scenario: summary, PNG plots and a Meshcat recording (HTML).",
     )
@@ -57,6 +70,11 @@ def _parser() -> argparse.ArgumentParser:
         help="run once per threshold ε (m), e.g. 0.05,0.10,0.15 (Table 6.3)",
     )
     p.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    p.add_argument(
+        "--no-recording",
+        action="store_true",
+        help="no Meshcat recording (and no Meshcat at all without --meshcat)",
+    )
     return p
 
 
@@ -75,8 +93,11 @@ def _parse_sweep(text: str | None) -> list[float] | None:
         raise ArgumentError(
             f"--sweep-threshold: expected comma-separated numbers ≥ 0 (m), got '{text}'"
         ) from None
-    if not all(math.isfinite(x) and x >= 0.0 for x in values):
-        raise ArgumentError(f"--sweep-threshold: every threshold ε must be ≥ 0 m, got '{text}'")
+    if not all(math.isfinite(x) and 0.0 <= x <= MAX_SCENE_LENGTH for x in values):
+        raise ArgumentError(
+            f"--sweep-threshold: every threshold ε must be in [0, {MAX_SCENE_LENGTH:g}] m, "
+            f"got '{text}'"
+        )
     folders = [_sweep_folder(x) for x in values]
     if len(set(folders)) < len(folders):  # each run's outputs go to eps_<ε to the mm>/
         raise ArgumentError(
@@ -145,7 +166,7 @@ def _run_one(scenario, sub: str, args, tmp, out: Path) -> dict:
     under tmp()/sub, its summary printed and returned with the paths they will have under out.
     (tmp() makes the temp folder on its first call: only once a run is done, so that a run
     killed mid-way leaves none behind.)"""
-    meshcat = Meshcat()  # localhost only; it also renders the recording's HTML
+    meshcat = _meshcat(live=args.meshcat) if args.meshcat or not args.no_recording else None
     if args.meshcat:
         print(f"Meshcat: {meshcat.web_url()}  (open it to watch the run)", flush=True)
         if sys.stdin.isatty():  # a person is there: let them open the page first
@@ -167,6 +188,27 @@ def _run_one(scenario, sub: str, args, tmp, out: Path) -> dict:
     if args.meshcat:
         _wait_for_viewer(meshcat)
     return summary
+
+
+class _NotListening(logging.Filter):
+    """Drops Meshcat's "listening for connections" line: a Meshcat that only renders the
+    recording has nothing to be connected to."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return not record.getMessage().startswith("Meshcat listening")
+
+
+def _meshcat(*, live: bool) -> Meshcat:
+    """A Meshcat on localhost; announced (its URL) only when it serves the run live."""
+    params = MeshcatParams(host="localhost")
+    if live:
+        return Meshcat(params)
+    logger, quiet = logging.getLogger("drake"), _NotListening()
+    logger.addFilter(quiet)
+    try:
+        return Meshcat(params)
+    finally:
+        logger.removeFilter(quiet)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -200,20 +242,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             made.append(Path(tempfile.mkdtemp(prefix=f"drake_brake_{scenario.name}_")))
         return made[0]
 
-    summaries: list[dict] = []
     try:
-        for sub, sc in scenarios:
-            summaries.append(_run_one(sc, sub, args, tmp, out))
-        document = summaries[0] if sweep is None else {"sweep": "threshold_m", "runs": summaries}
-        if sweep is not None:
-            print(format_sweep(summaries))
-            if not args.no_plots:
-                from drake_brake.plots import plot_sweep
-
-                plot_sweep(summaries, tmp())
-        (tmp() / "summary.json").write_text(json.dumps(document, indent=2) + "\n")
-        _clear_previous(out)
-        _move_into(tmp(), out)
+        with output_lock(out, "--out"):
+            document = _run_all(scenarios, sweep is not None, args, tmp, out)
+            _clear_previous(out)
+            _move_into(tmp(), out)
         if args.json is not None:
             args.json.parent.mkdir(parents=True, exist_ok=True)
             args.json.write_text(json.dumps(document, indent=2) + "\n")
@@ -222,6 +255,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         for folder in made:
             shutil.rmtree(folder, ignore_errors=True)
     return 0
+
+
+def _run_all(scenarios, sweep: bool, args, tmp, out: Path) -> dict:
+    """Runs every (sub, scenario) into tmp(); returns the summary document, also written there."""
+    summaries = [_run_one(sc, sub, args, tmp, out) for sub, sc in scenarios]
+    document = {"sweep": "threshold_m", "runs": summaries} if sweep else summaries[0]
+    if sweep:
+        print(format_sweep(summaries))
+        if not args.no_plots:
+            from drake_brake.plots import plot_sweep
+
+            plot_sweep(summaries, tmp())
+    (tmp() / "summary.json").write_text(json.dumps(document, indent=2) + "\n")
+    return document
 
 
 def _show_progress(scenario, sub: str, t: float, wall: float) -> None:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -20,15 +19,15 @@ from drake_brake.accuracy import (
     run,
     write_json,
 )
-from drake_brake.commands.common import check_writable, guarded
+from drake_brake.commands.common import Parser, check_writable, guarded
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.prediction import PREDICTORS
 from drake_brake.prediction.varying_inertia import SCHEMES
 from drake_brake.robot import DEFAULT_MODEL, resolve_model_path
 
 
-def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+def _parser() -> Parser:
+    p = Parser(
         prog="drake-brake validate",
         description="Prediction accuracy and compute time campaign (thesis §4.4).",
     )
@@ -59,9 +58,9 @@ def _parser() -> argparse.ArgumentParser:
 
 def check_output_paths(json_path: Path | None, plots: Path | None) -> None:
     if json_path is not None:
+        check_writable(json_path, "--json", folder=False)
         if not json_path.parent.is_dir():
             raise DrakeBrakeError(f"--json: directory '{json_path.parent}' does not exist")
-        check_writable(json_path, "--json", folder=False)
     if plots is not None:
         check_writable(plots, "--plots", folder=True)
 
