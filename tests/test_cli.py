@@ -1,5 +1,8 @@
 """The command line: dispatch, and unwritable output paths refused before any run."""
 
+import os
+import signal
+
 import pytest
 
 from drake_brake.commands import cli, common
@@ -38,6 +41,49 @@ def test_unwritable_output_exits_2_naming_the_flag(argv, flag, capsys, tmp_path,
     assert list(tmp_path.iterdir()) == []
 
 
+LONG_NAME = "x" * 300
+
+
+@pytest.mark.parametrize(
+    "command",
+    [
+        ["simulate", "--no-plots"],
+        ["report", "--quick"],
+        ["campaign", "--n", "1", "--serial"],
+    ],
+)
+@pytest.mark.parametrize(
+    "out, message",
+    [
+        ("loop", "--out: 'loop' is a symlink loop; give a folder path"),
+        ("file", "--out: 'file' exists and is not a folder"),
+        ("file/out", "--out: cannot make 'file/out': 'file' is a file, not a folder"),
+        (LONG_NAME, "--out: 'xxxxxxxxxxxxxxxxxxxx…(300 characters)' is a name too long"),
+        (f"{LONG_NAME}/out", "--out: 'xxxxxxxxxxxxxxxxxxxx…(300 characters)/out' is a name too"),
+    ],
+)
+def test_a_bad_out_exits_2_before_the_run(command, out, message, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "loop").symlink_to("loop")
+    (tmp_path / "file").write_text("")
+    assert cli.main([*command, "--out", out]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: {message}") and err.count("\n") == 1, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file", "loop"]
+
+
+@pytest.mark.parametrize("flag", ["--json", "--plots"])
+def test_validate_refuses_an_output_in_a_symlink_loop(flag, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "loop").symlink_to("loop")
+    assert cli.main(["validate", "--states", "1", flag, "loop"]) == 2
+    kind = "file" if flag == "--json" else "folder"
+    assert (
+        capsys.readouterr().err == f"error: {flag}: 'loop' is a symlink loop; give a {kind} path\n"
+    )
+    assert [p.name for p in tmp_path.iterdir()] == ["loop"]
+
+
 def test_check_writable(tmp_path):
     common.check_writable(tmp_path / "new" / "deeper", "--out", folder=True)  # creatable
     common.check_writable(tmp_path / "x.json", "--json", folder=False)
@@ -49,12 +95,18 @@ def test_check_writable(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]  # nothing created
 
 
-def test_a_killed_run_leaves_no_temp_folder_and_no_output(tmp_path):
-    """SIGTERM (what `timeout` and a scheduler send) mid-run: the command ends with 128 + 15,
-    says so, and leaves neither a drake_brake_* temp folder nor a half-written --out. The run
-    is a long one: it reports its progress on stderr first."""
-    import os
-    import signal
+@pytest.mark.parametrize(
+    "signum, said",
+    [
+        (signal.SIGTERM, "terminated (SIGTERM): nothing written\n"),
+        (signal.SIGINT, "interrupted (SIGINT): nothing written\n"),
+    ],
+)
+def test_a_killed_run_leaves_no_temp_folder_and_no_output(tmp_path, signum, said):
+    """SIGTERM (what `timeout` and a scheduler send) or SIGINT (Ctrl-C) mid-run: the command
+    ends with 128 + the signal, says so in one line, and leaves neither a drake_brake_* temp
+    folder nor a half-written --out. The run is a long one: it reports its progress on stderr
+    first."""
     import subprocess
     import sys
 
@@ -72,12 +124,12 @@ def test_a_killed_run_leaves_no_temp_folder_and_no_output(tmp_path):
         for line in process.stderr:  # the first progress line, after 10 s of the run
             if "s simulated" in line:
                 break
-        process.send_signal(signal.SIGTERM)
+        process.send_signal(signum)
         err = process.stderr.read()
-        assert process.wait(timeout=120) == 128 + signal.SIGTERM
+        assert process.wait(timeout=120) == 128 + signum
     finally:
         process.kill()
-    assert "terminated (SIGTERM): nothing written" in err
+    assert err.endswith(said) and "Traceback" not in err, err
     assert list(temp.iterdir()) == [] and not out.exists()
 
 
@@ -105,8 +157,13 @@ def test_show_progress_line(capsys):
 
 
 def _inputs(folder):
-    """Bad scenario files, each (name, bytes)."""
+    """Bad scenario files, each (name, bytes); a FIFO and a folder."""
+    from drake_brake.scenario import MAX_SCENARIO_BYTES
+
+    os.mkfifo(folder / "fifo")
+    (folder / "folder").mkdir()
     files = {
+        "big.yaml": b"name: big\n" + b"#" * (MAX_SCENARIO_BYTES - 10) + b"\n",
         "binary.yaml": b"\x7fELF\x02\x01\x01\x00\xd0\xff",
         "latin1.yaml": "name: caf\xe9\n".encode("latin-1"),
         "nul.yaml": b"name: a\x00b\n",
@@ -141,6 +198,32 @@ BAD_INPUT = [
     (["--json", " "], "--json: must be a path, got ' '"),
     (["--sweep-threshold", "0.05,,0.1"], "--sweep-threshold: entry 2 of '0.05,,0.1' is empty"),
     (["--sweep-threshold", "0.05,0.0501"], "thresholds must differ by at least 1 mm"),
+    (["--sweep-threshold", "1e308"], "every threshold ε must be in [0, 100] m, got '1e308'"),
+    (
+        ["--sweep-threshold", "-0.1,0.05"],
+        "--sweep-threshold: needs a value; '-0.1,0.05' reads as an option (write "
+        "--sweep-threshold=-0.1,0.05 for a value that starts with '-')",
+    ),
+    (["--sweep-threshold=-0.1,0.05"], "every threshold ε must be in [0, 100] m, got '-0.1,0.05'"),
+    (
+        ["--scenario-text", "scene: {obstacles: [!Sphere {radius: 1.0e308}]}"],
+        "scene.obstacles[0].radius must be in (0, 100] m, got 1e+308",
+    ),
+    (["{inputs}/big.yaml"], "big.yaml' has 1,000,001 bytes; at most 1,000,000 allowed"),
+    (["--scenario-text", "#" * 1_000_001], "--scenario-text: 1,000,001 bytes; at most 1,000,000"),
+    (["/dev/zero"], "scenario: '/dev/zero' is a character device; give a scenario YAML file"),
+    (["{inputs}/fifo"], "fifo' is a named pipe (FIFO); give a scenario YAML file"),
+    (
+        ["--scenario-text", "robot: {model: /dev/zero}"],
+        "robot model: '/dev/zero' is a character device; give a URDF (.urdf) or SDFormat",
+    ),
+    (["--scenario-text", "robot: {model: {inputs}/fifo}"], "fifo' is a named pipe (FIFO); give a"),
+    (["--scenario-text", "robot: {model: {inputs}/folder}"], "folder' is a folder; give a URDF"),
+    (
+        ["--scenario-text", "robot: {model: {inputs}/broken.urdf}"],
+        "robot model: cannot parse '{inputs}/broken.urdf': {inputs}/broken.urdf:1: error: "
+        "Failed to parse XML file",
+    ),
     (["--scenario-text", "control_period: 1.0e-7"], "control_period must be in [0.0001, 0.1] s"),
     (
         ["--scenario-text", "control_period: 0.1"],
@@ -184,12 +267,14 @@ def test_bad_input_exits_2_names_the_field_and_writes_nothing(
     )
     models = Path(__file__).parents[1] / "models"
     (inputs / "continuous.robot.yaml").write_text((models / "lwr4plus.robot.yaml").read_text())
+    (inputs / "broken.urdf").write_text(urdf[: len(urdf) // 2])  # and no broken.robot.yaml
     monkeypatch.chdir(tmp_path)  # where --out '' would have written
     argv = [a.replace("{inputs}", str(inputs)) for a in args]
     flags = [] if "--out" in args or "--json" in args else ["--out", "out", "--json", "s.json"]
     assert cli.main(["simulate", *argv, *flags]) == 2
     err = capsys.readouterr().err
-    assert err.startswith("error: ") and message in err, err
+    assert err.startswith("error: ") and message.replace("{inputs}", str(inputs)) in err, err
+    assert err.count("\n") == 1, err
     assert list(tmp_path.iterdir()) == []
 
 
@@ -265,3 +350,89 @@ def test_a_normal_start_is_not_flagged_and_the_unmeasured_base_is_named():
     # The base is welded to the world: the plant filters it against the anchored obstacles.
     assert s["unmonitored_bodies"] == ["lwr_link_0"]
     assert "not measured: lwr_link_0" in format_summary(s) and "WARNING" not in format_summary(s)
+
+
+def test_a_run_into_an_out_another_run_holds_is_refused(tmp_path, capsys):
+    """Two runs into one --out: the second is refused before it simulates, and leaves the
+    first one's folder as it is (before the lock, both ended 0 and one's outputs vanished)."""
+    from drake_brake.commands.common import output_lock
+
+    out = tmp_path / "out"
+    argv = ["simulate", "--no-plots", "--scenario-text", "duration: 0.02", "--out", str(out)]
+    with output_lock(out, "--out"):  # what the first run holds while it runs
+        (out / "summary.json").write_text("the first run's")
+        assert cli.main(argv) == 2
+        assert [p.name for p in out.iterdir()] == ["summary.json"]
+    assert capsys.readouterr().err == (
+        f"error: --out: another run is writing into '{out}'; wait for it to end or give "
+        "another --out\n"
+    )
+    assert (out / "summary.json").read_text() == "the first run's"
+
+
+def test_without_meshcat_a_run_starts_no_announced_meshcat(tmp_path, caplog, capsys):
+    """The recording's Meshcat says nothing (it serves no one); --meshcat's says where it is."""
+    import logging
+
+    from drake_brake.commands.simulate import _meshcat
+
+    argv = ["simulate", "--no-plots", "--scenario-text", "duration: 0.02", "--out", str(tmp_path)]
+    with caplog.at_level(logging.INFO, logger="drake"):
+        assert cli.main(argv) == 0
+        assert (tmp_path / "recording.html").is_file()
+        assert not [r for r in caplog.records if "Meshcat" in r.getMessage()]
+        live = _meshcat(live=True)
+    assert [r.getMessage() for r in caplog.records] == [
+        f"Meshcat listening for connections at {live.web_url()}"
+    ]
+    assert live.web_url().startswith("http://localhost:")  # never on every interface
+
+
+def test_no_recording_starts_no_meshcat(tmp_path, monkeypatch):
+    from drake_brake.commands import simulate
+
+    def refused(**kwargs):
+        raise AssertionError("a Meshcat was started")
+
+    monkeypatch.setattr(simulate, "_meshcat", refused)
+    argv = ["--no-plots", "--no-recording", "--scenario-text", "duration: 0.02", "--out"]
+    assert simulate.main([*argv, str(tmp_path)]) == 0
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "scenario.yaml",
+        "summary.json",
+        "trajectory.npz",
+    ]
+
+
+def test_a_campaign_that_keeps_no_scenario_says_why_and_writes_nothing(tmp_path, capsys):
+    """ε = 1.5 m: every candidate starts within it (or has its obstacle at the base)."""
+    from drake_brake.scenario import DIAGRAMS_DIR
+
+    template = tmp_path / "wide.yaml"
+    text = (DIAGRAMS_DIR / "sphere.yaml").read_text()
+    template.write_text(text.replace("threshold: 0.05", "threshold: 1.5"))
+    out = tmp_path / "out"
+    argv = ["campaign", "--n", "1", "--serial", "--template", str(template), "--out", str(out)]
+    assert cli.main(argv) == 2
+    err = capsys.readouterr().err.splitlines()[-1]
+    assert err.startswith(
+        f"error: --template: no scenario could be drawn from '{template}': all 200 candidates "
+        "were dropped ("
+    )
+    assert "starts within ε (+ margin) or in collision" in err
+    assert err.endswith("); give another template (or --seed)")
+    assert not out.exists()
+
+
+def test_report_help_describes_its_lists(capsys):
+    from drake_brake.braking import law_names
+    from drake_brake.report.grid import DIRECTIONS
+
+    with pytest.raises(SystemExit) as exit:
+        cli.main(["report", "--help"])
+    assert exit.value.code == 0
+    text = " ".join(capsys.readouterr().out.split())
+    assert f"--laws LAWS comma-separated, of: {', '.join(law_names())}" in text
+    assert f"--directions DIRECTIONS comma-separated, of: {', '.join(DIRECTIONS)}" in text
+    assert "--speeds SPEEDS comma-separated fractions of every joint's velocity limit" in text
+    assert "issue" not in text
