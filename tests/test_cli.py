@@ -436,3 +436,16 @@ def test_report_help_describes_its_lists(capsys):
     assert f"--directions DIRECTIONS comma-separated, of: {', '.join(DIRECTIONS)}" in text
     assert "--speeds SPEEDS comma-separated fractions of every joint's velocity limit" in text
     assert "issue" not in text
+
+
+@pytest.mark.parametrize(
+    "name, kind",
+    [("/dev/zero", "a character device"), ("fifo", "a named pipe (FIFO)"), ("gone", "missing")],
+)
+def test_report_replay_names_what_is_not_a_state_file(name, kind, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    os.mkfifo("fifo")  # reading it would wait for a writer for ever
+    assert cli.main(["report", "--replay", name]) == 2
+    assert capsys.readouterr().err == (
+        f"error: --replay: '{name}' is {kind}; give a report's stop.json\n"
+    )

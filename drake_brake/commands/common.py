@@ -113,9 +113,9 @@ def path_arg(text: str | None, flag: str) -> Path | None:
 
 
 def shown(path: Path | str) -> str:
-    """A path for a message: a very long one shortened, with its length."""
-    text = str(path)
-    return text if len(text) <= 80 else f"{text[:40]}…{text[-20:]} ({len(text)} characters)"
+    """A path for a message, each very long name in it shortened (with its length)."""
+    names = str(path).split("/")
+    return "/".join(n if len(n) <= 40 else f"{n[:20]}…({len(n)} characters)" for n in names)
 
 
 def check_writable(path: Path, flag: str, *, folder: bool) -> None:

@@ -19,6 +19,7 @@ from pathlib import Path
 from drake_brake.braking import law_names
 from drake_brake.commands.common import ArgumentError, Parser, check_writable, output_lock
 from drake_brake.errors import DrakeBrakeError
+from drake_brake.paths import what_is
 from drake_brake.report import ReportParams, replay, replayed, report_rows, write_report
 from drake_brake.report.grid import DIRECTIONS, DRIVE_MODEL
 from drake_brake.robot import Robot
@@ -139,6 +140,9 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 def _replay(path: Path) -> int:
+    found = what_is(path)  # /dev/zero or a FIFO would never finish being read
+    if found is not None:
+        raise ArgumentError(f"--replay: '{path}' is {found}; give a report's stop.json")
     try:
         log, state = replay(path)
     except DrakeBrakeError as e:
