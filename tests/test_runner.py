@@ -156,7 +156,7 @@ BAD_INPUT = [
     (["--scenario-text", "thershold: 0.1"], "thershold: unknown key"),
     (
         ["--scenario-text", "scene: {obstacles: [!Sphere {radius: -0.2}]}"],
-        "scene.obstacles[0].radius must be > 0 m",
+        "scene.obstacles[0].radius must be in (0, 100] m, got -0.2",
     ),
     (["--scenario-text", "threshold: -0.05"], "threshold (ε) must be ≥ 0 m"),
     (
