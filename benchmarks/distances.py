@@ -8,7 +8,7 @@ exact distance is in (0, 0.3) m: Drake's ComputeSignedDistancePairClosestPoints,
 and the oracle (closed forms for spheres and half-spaces; for a box, the convex program
 min over points x of the shape of the point-to-box distance, solved by SLSQP). The table gives
 the largest over-estimate (the unsafe direction) and under-estimate of each against the oracle;
-drake_brake's Clearance uses coal for every pair without a sphere (scene/clearance.py).
+drake_brake's Clearance uses coal for every pair without a sphere (distance/pairs.py).
 """
 
 from __future__ import annotations
@@ -35,7 +35,7 @@ from pydrake.geometry import (
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from scipy.optimize import minimize
 
-from drake_brake.scene.clearance import distance_request
+from drake_brake.distance.shapes import distance_request
 
 DEFAULT_JSON = Path(__file__).resolve().parent / "results" / "distances.json"
 ROBOT_SHAPES = {  # from models/lwr4plus.urdf

@@ -10,9 +10,9 @@ import numpy as np
 from drake_brake.errors import DrakeBrakeError
 
 MAX_CONTROL_PERIOD = 0.1  # s
-# What a tick whose prediction missed the deadline does: fire (the default), or keep the
-# previous tick's d̂ lowered by how far the start state moved (systems/trigger.py, Deadline).
-# Here, not in the trigger, so that the scenario's check needs no system.
+# What a tick whose prediction missed the deadline does (safety/deadline.py): fire (the
+# default), or hold the previous tick's d̂, lowered (experimental). Here, not in the trigger, so
+# that the scenario's check needs no system.
 OVERRUN_MODES = ("brake", "hold")
 # s, 10 kHz: below it a run of a few seconds is millions of ticks, each with a prediction (a
 # run that never ends, in practice; 1e-7 s did not finish in hours).

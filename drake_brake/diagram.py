@@ -23,6 +23,7 @@ here and handed to the systems.
 from __future__ import annotations
 
 import dataclasses
+import logging
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -33,20 +34,21 @@ from pydrake.systems.primitives import LogVectorOutput, VectorLogSink
 
 from drake_brake.braking import BrakingLaw, make_law
 from drake_brake.braking.latch import HoldLatch
+from drake_brake.distance import Clearance, DistanceBound, RowTiming
 from drake_brake.dynamics import Dynamics
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.prediction import Predictor, make_predictor
 from drake_brake.prediction.payload_range import PayloadRangePredictor, end_predictor
 from drake_brake.robot import Robot, load_defaults
+from drake_brake.safety import BrakingTrigger, NoiseMargin
+from drake_brake.safety.deadline import EXPERIMENTAL
 from drake_brake.scenario import Scenario
-from drake_brake.scene import Clearance, add_world
-from drake_brake.scene.future import FutureClearance
+from drake_brake.scene import add_world
 from drake_brake.scene.world import MovingObstacles
 from drake_brake.systems import (
     ActuationDelay,
     BrakingController,
     BrakingTrajectoryPredictor,
-    BrakingTrigger,
     JointFriction,
     MeasuredState,
     NominalController,
@@ -225,6 +227,7 @@ def make_model(scenario: Scenario) -> SafetyModel:
         scene_graph=world.scene_graph,
         robot_instance=world.robot_instance,
         bodies=scenario.robot.monitored_bodies or None,
+        compiled=scenario.compiled,
     )
     if world.moving is not None:
         moving = world.moving
@@ -645,42 +648,49 @@ def add_state_estimator(
 def make_trigger(
     scenario: Scenario, clearance: Clearance, error, *, moving: MovingObstacles | None = None
 ) -> BrakingTrigger:
-    """The scenario's BrakingTrigger: ε, the control period, the state error's margin, the
-    period as a deadline with predictor.deadline (what an overrun does: predictor.overrun), and
-    the moving obstacles' future."""
-    return BrakingTrigger(
+    """The scenario's BrakingTrigger: ε, the control period, d̂'s bound on the model's scene
+    (with where moving obstacles can be, row_timing), the state error's margin, the period as a
+    deadline with predictor.deadline (what an overrun does: predictor.overrun)."""
+    predictor = scenario.predictor
+    if predictor.deadline and predictor.overrun == "hold":
+        logging.getLogger("drake_brake").warning("WARNING: %s", EXPERIMENTAL)
+    bound = DistanceBound(
         clearance=clearance,
+        timing=row_timing(scenario, clearance, moving),
+        compiled=scenario.compiled,
+    )
+    return BrakingTrigger(
+        bound=bound,
         threshold=scenario.threshold,
         period=scenario.control_period,
-        state_error=error,
-        deadline=scenario.control_period if scenario.predictor.deadline else None,
-        overrun=scenario.predictor.overrun,
-        max_held_ticks=scenario.predictor.max_held_ticks,
-        future=future_clearance(scenario, clearance, moving),
-        exact=scenario.predictor.exact_distance,
+        margin=NoiseMargin(lever_arms=clearance.lever_arms, state_error=error),
+        deadline=scenario.control_period if predictor.deadline else None,
+        overrun=predictor.overrun,
+        max_held_ticks=predictor.max_held_ticks,
+        exact=predictor.exact_distance,
+        audit=predictor.audit,
     )
 
 
 def reaction_times(scenario: Scenario) -> tuple[float, float]:
     """(latency, reaction time), s: the latency the safety layer compensates (its prediction
-    starts that far ahead), and that plus one control period (scene/future.py)."""
+    starts that far ahead), and that plus one control period (distance/rows.py)."""
     latency = scenario.assumed_latency_ticks() * scenario.control_period
     return latency, latency + scenario.control_period
 
 
-def future_clearance(
+def row_timing(
     scenario: Scenario, clearance: Clearance, moving: MovingObstacles | None
-) -> FutureClearance | None:
-    """The trigger's view of the moving obstacles (scene.moving_mode); None when all are fixed."""
+) -> RowTiming:
+    """Where the obstacles are for each predicted row (distance/rows.py; scene.moving_mode)."""
     if moving is None:
-        return None
+        return RowTiming()
     latency, reaction = reaction_times(scenario)
-    return FutureClearance(
-        clearance=clearance,
-        speed_bounds=moving.speed_bounds(),
+    return RowTiming(
         mode=scenario.scene.moving_mode,
         latency=latency,
         reaction_time=reaction,
+        rates=clearance.rates(moving.speed_bounds()),
     )
 
 

@@ -357,7 +357,7 @@ def _separation(r: RunResult, h: Handles) -> dict:
         distance=r.distance,
         trigger_time=r.trigger_time,
         stop_time=stop,
-        noise_margin=h.trigger.noise_margin(braking) if h.trigger is not None else 0.0,
+        noise_margin=h.trigger.margin(braking) if h.trigger is not None else 0.0,
     )
 
 
@@ -367,8 +367,7 @@ def true_distances(h: Handles, t: np.ndarray, q: np.ndarray) -> np.ndarray:
         return h.clearance.distances_along(q)
     out = np.empty(len(q))
     for k, (tk, qk) in enumerate(zip(t, q, strict=True)):
-        h.clearance.set_time(float(tk))
-        out[k] = h.clearance.distance(qk)
+        out[k] = h.clearance.distance(qk, time=float(tk))
     return out
 
 

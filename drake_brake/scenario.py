@@ -37,7 +37,7 @@ from drake_brake.errors import DrakeBrakeError
 from drake_brake.prediction import PREDICTOR_CLASSES
 from drake_brake.robot import DEFAULT_MODEL, resolve_model_path
 from drake_brake.scene import Scene, resolve_directives
-from drake_brake.scene.future import MODES as MOVING_MODES
+from drake_brake.distance.rows import MODES as MOVING_MODES
 
 DIAGRAMS_DIR = Path(__file__).resolve().parents[1] / "diagrams"
 MAX_LATENCY_TICKS = 100
@@ -89,7 +89,8 @@ class PredictorConfig:
     # fresh prediction; false: simulated time waits for the computation (the default).
     deadline: bool = False
     # With the deadline, what a tick whose prediction overran does: brake (fire, fail-safe) or
-    # hold (the previous tick's d̂, lowered by how far the start state moved: systems/trigger.py).
+    # hold (experimental, warned: the previous tick's d̂, lowered by how far the start state
+    # moved, times a safety factor that is not derived: safety/deadline.py).
     overrun: str = "brake"
     # hold: at most this many consecutive ticks hold, ≥ 1; the next overrun fires.
     max_held_ticks: int = 1
@@ -101,6 +102,9 @@ class PredictorConfig:
     # against the true distance; every needed row measured, ~0.1–0.3 ms more a tick); false:
     # above ε + margin d̂ is a lower bound (the rows that decide only: the same decisions).
     exact_distance: bool = False
+    # true: the reference d̂ (distance/reference.py: every row, every pair) is computed beside
+    # the trigger's at every tick and the summary says where they differ (none may); slow.
+    audit: bool = False
 
 
 @dataclasses.dataclass

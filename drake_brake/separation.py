@@ -7,7 +7,7 @@ stop (here: the trigger):
 - S_h = v_h·(T_r + T_s): the human's approach while the robot reacts and stops, v_h the speed
   bound of the moving obstacles the safety layer is told (motion.speed_bound; ISO 13855's
   1.6 m/s walking), T_r the reaction time (the compensated latency and one control period,
-  scene/future.py), T_s the run's measured braking time (trigger to rest, or to the hold's
+  distance/rows.py), T_s the run's measured braking time (trigger to rest, or to the hold's
   latch if sooner: with noise the held arm dithers above rest_velocity);
 - S_r = v_r·T_r: the robot's travel during the reaction time, v_r the flange's speed at the
   trigger (not the fastest point of the arm: an approximation);

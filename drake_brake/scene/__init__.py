@@ -1,5 +1,5 @@
-"""The scene: obstacle types (one file each, registered in obstacle.py), the world builder and
-the clearance (robot–obstacle signed distances)."""
+"""The scene: obstacle types (one file each, registered in obstacle.py) and the world builder.
+How far the robot is from them is drake_brake.distance's."""
 
 from drake_brake.scene.obstacle import (
     OBSTACLE_TYPES,
@@ -14,14 +14,11 @@ from drake_brake.scene.sphere import Sphere  # isort: skip
 from drake_brake.scene.box import Box  # isort: skip
 from drake_brake.scene.plane import Plane  # isort: skip
 from drake_brake.scene.person import Person  # isort: skip
-from drake_brake.scene.clearance import Clearance, GeometryPair  # noqa: E402
 from drake_brake.scene.world import World, add_world, resolve_directives  # noqa: E402
 
 __all__ = [
     "OBSTACLE_TYPES",
     "Box",
-    "Clearance",
-    "GeometryPair",
     "Obstacle",
     "Person",
     "Plane",

@@ -139,7 +139,7 @@ class Scene:
     # Optional Drake model directives (.dmd.yaml; path or package://drake_brake_models/scenes/...)
     # adding fixed models; every collision geometry they bring counts as an obstacle.
     directives: str = ""
-    # How the safety layer sees obstacles that move (scene/future.py): bounded (only their pose
+    # How the safety layer sees obstacles that move (distance/rows.py): bounded (only their pose
     # now and each motion's speed_bound: grown by v_max·(t_i + reaction time)) or known (their
     # trajectories: each predicted row against the obstacles at its time).
     moving_mode: str = "bounded"

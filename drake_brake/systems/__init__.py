@@ -9,7 +9,6 @@ from drake_brake.systems.prediction_visualizer import PredictionVisualizer
 from drake_brake.systems.predictor import BrakingTrajectoryPredictor, PredictionResult
 from drake_brake.systems.state_estimator import StateEstimator
 from drake_brake.systems.torque_switch import TorqueSwitch
-from drake_brake.systems.trigger import BrakingTrigger
 
 __all__ = [
     "ActuationDelay",
@@ -22,5 +21,4 @@ __all__ = [
     "PredictionResult",
     "PredictionVisualizer",
     "TorqueSwitch",
-    "BrakingTrigger",
 ]

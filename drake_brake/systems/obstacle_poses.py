@@ -27,7 +27,7 @@ class ObstaclePoses(LeafSystem):
     frames were registered in SceneGraph under this system's source (scene/world.py), each part's
     geometry at the identity in its frame. It depends on time only (no state, no input): the
     simulated world and the safety layer's model each have one, the trigger's Clearance reads its
-    own at the time it sets (scene/future.py).
+    own at the time it asks for (distance/rows.py).
     """
 
     def __init__(self, *, obstacles: Sequence[Obstacle], frame_ids: Sequence[Sequence[FrameId]]):

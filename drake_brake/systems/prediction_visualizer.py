@@ -24,7 +24,7 @@ from pydrake.systems.framework import EventStatus, LeafSystem
 from drake_brake.checks import check_non_negative, check_positive
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.robot import Robot
-from drake_brake.scene import Clearance
+from drake_brake.distance import Clearance
 from drake_brake.systems.predictor import NO_PREDICTION, PredictionResult
 
 PREFIX = "/drake_brake/prediction"
@@ -218,11 +218,11 @@ class PredictionVisualizer(LeafSystem):
             for name in self._bodies
         }
 
-    def closest_pair(self, q_path) -> tuple[float, np.ndarray, np.ndarray]:
-        """(d̂, p_WR, p_WO): the closest pair over the predicted path's rows (as the trigger
-        measures d̂), with its witness points."""
-        _, row = self.clearance.min_along(q_path)
-        return self.clearance.closest_points(np.asarray(q_path)[row])
+    def closest_pair(self, q_path, t: float = 0.0) -> tuple[float, np.ndarray, np.ndarray]:
+        """(d̂, p_WR, p_WO): the closest pair over the predicted path's rows, the obstacles at
+        time `t` s (where they are now), with its witness points."""
+        _, row = self.clearance.min_along(q_path, time=t)
+        return self.clearance.closest_points(np.asarray(q_path)[row], time=t)
 
     # --- publishing -----------------------------------------------------------------------------
 
@@ -302,8 +302,7 @@ class PredictionVisualizer(LeafSystem):
         points = resample(ee, PATH_SEGMENTS)
         for i in range(PATH_SEGMENTS):
             self._segment(self._path("path", str(i)), points[i], points[i + 1], t)
-        self.clearance.set_time(t)  # moving obstacles: the pair drawn is to where they are now
-        d, p_R, p_O = self.closest_pair(prediction.q)
+        d, p_R, p_O = self.closest_pair(prediction.q, t)
         found = math.isfinite(d)
         m.SetProperty(self._path("closest"), "visible", found, t)
         if found:

@@ -1,11 +1,10 @@
 """RobotPoses: the robot's collision geometries posed from q by the compiled chain kernel
 (kernel/chain.py's forward kinematics, frame_poses_into), in one call.
 
-Clearance.min_grown (moving obstacles) needs every robot geometry's pose for its pairs' lower
-bounds, and SceneGraph only for the pairs it measures (spheres): read from SceneGraph, each
-configuration cost a pose update and a call per geometry (0.1–0.2 ms of a row in a run).
-Checked against SceneGraph's poses when built; None (SceneGraph poses them) for a plant the
-chain does not model or a pose it gets wrong.
+Clearance.distance needs every robot geometry's pose for its pairs' lower bounds and coal, and
+SceneGraph only for the pairs it measures (spheres); read from SceneGraph, each configuration
+would cost a pose update and a call per geometry. Checked against SceneGraph's poses when built;
+None (SceneGraph poses them) for a plant the chain does not model or a pose it gets wrong.
 """
 
 from __future__ import annotations

@@ -1,8 +1,9 @@
 """Lower bounds on shape distances from their axes: a cylinder (or capsule) of radius r lies
 within r of its axis segment, so the distance between two such shapes is at least the distance
 between their axis segments less both radii (any other bounded shape: its origin and bounding
-radius, a segment of length 0). Used to cull pairs before coal measures them exactly:
-segment_distances in numpy, pair_lower_bounds compiled (the per-configuration hot path)."""
+radius, a segment of length 0; shapes.axis_of). They order a configuration's pairs and cull
+those that cannot be the closest: pair_lower_bounds compiled (the hot path), and
+pair_lower_bounds_numpy, its reference and the path without compiled kernels."""
 
 from __future__ import annotations
 
@@ -10,16 +11,8 @@ import math
 
 import numba
 import numpy as np
-from pydrake.geometry import Capsule, Cylinder
 
 _EPS = 1e-12
-
-
-def axis_of(shape, bounding: float) -> tuple[float, float]:
-    """(half length along the shape's z, radius about that segment), m."""
-    if isinstance(shape, Cylinder | Capsule):
-        return 0.5 * shape.length(), shape.radius()
-    return 0.0, bounding
 
 
 def segment_distances(p1, q1, p2, q2) -> np.ndarray:
@@ -126,3 +119,16 @@ def pair_lower_bounds(X, ia, ib, axes, offset, out):
     if nan:
         return np.empty(0, dtype=np.int64)
     return np.argsort(out)
+
+
+def pair_lower_bounds_numpy(X, ia, ib, axes, offset, out):
+    """pair_lower_bounds with segment_distances (numpy): the same bounds, the same order."""
+    ends = []
+    for g, h in ((ia, axes[:, 0]), (ib, axes[:, 2])):
+        p, z = X[g, :, 3], X[g, :, 2] * h[:, None]
+        ends.append((p - z, p + z))
+    (a0, a1), (b0, b1) = ends
+    out[:] = segment_distances(a0, a1, b0, b1) - axes[:, 1] - axes[:, 3] - offset
+    if np.isnan(out).any():
+        return np.empty(0, dtype=np.int64)
+    return np.argsort(out, kind="stable")
