@@ -12,7 +12,7 @@ from drake_brake.checks import check_control_period
 from drake_brake.distance.bound import BoundResult, DistanceBound
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.safety.audit import ReferenceAudit
-from drake_brake.safety.clock import Clock, system_clock
+from drake_brake.clock import Clock, system_clock
 from drake_brake.safety.deadline import (
     NO_PREDICTION,
     REFINE_BEFORE,

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -12,6 +11,7 @@ from pydrake.systems.framework import EventStatus, LeafSystem
 
 from drake_brake.checks import check_control_period
 from drake_brake.prediction.base import Prediction, Predictor
+from drake_brake.clock import Clock, system_clock
 from drake_brake.systems.failsafe import SAFETY_ERRORS, FailureLog
 
 
@@ -86,8 +86,16 @@ class BrakingTrajectoryPredictor(LeafSystem):
     BrakingTrigger) sees the prediction made from the state at the same instant.
     """
 
-    def __init__(self, *, predictor: Predictor, period: float, end_effector: bool = True):
+    def __init__(
+        self,
+        *,
+        predictor: Predictor,
+        period: float,
+        end_effector: bool = True,
+        clock: Clock = system_clock,
+    ):
         super().__init__()
+        self._clock = clock  # (wall, CPU) s: what a prediction's compute time is measured by
         check_control_period(period, "predictor: period")
         self.predictor = predictor
         predictor.track_end_effector(end_effector)  # off: Prediction.ee is (0, 3)
@@ -111,15 +119,16 @@ class BrakingTrajectoryPredictor(LeafSystem):
 
     def predict(self, x: np.ndarray) -> PredictionResult:
         """The result for the state x = [q; v]; never raises."""
-        start, cpu = time.perf_counter(), time.thread_time()
+        start, cpu = self._clock()
         try:
             prediction = self.predictor.predict(x[: self._n], x[self._n :])
-            elapsed, cpu = time.perf_counter() - start, time.thread_time() - cpu
+            end = self._clock()
+            elapsed, cpu = end[0] - start, end[1] - cpu
             error = prediction.non_finite()
             if not error:
                 prediction = _frozen(prediction)
         except SAFETY_ERRORS as e:  # any failure must reach the trigger as "brake"
-            return PredictionResult(None, f"{type(e).__name__}: {e}", time.perf_counter() - start)
+            return PredictionResult(None, f"{type(e).__name__}: {e}", self._clock()[0] - start)
         if error:
             return PredictionResult(None, error, elapsed, compute_cpu_time=cpu)
         return PredictionResult(prediction, "", elapsed, compute_cpu_time=cpu)

@@ -1,4 +1,5 @@
-"""The clock the safety layer times its ticks with, injected so that tests can drive it.
+"""The clock the safety layer times its ticks with (the predictor, the trigger), injected so
+that tests can drive it.
 
 A reading is (wall, CPU) s: time.perf_counter, what a real-time deadline is about, and the
 thread's CPU time, which tells a tick that computed too long from one the machine stalled
