@@ -33,11 +33,11 @@ from drake_brake.checks import (
     plain,
     require,
 )
+from drake_brake.distance.rows import MODES as MOVING_MODES
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.prediction import PREDICTOR_CLASSES
 from drake_brake.robot import DEFAULT_MODEL, resolve_model_path
 from drake_brake.scene import Scene, resolve_directives
-from drake_brake.distance.rows import MODES as MOVING_MODES
 
 DIAGRAMS_DIR = Path(__file__).resolve().parents[1] / "diagrams"
 MAX_LATENCY_TICKS = 100

@@ -9,10 +9,10 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import EventStatus, LeafSystem
 
 from drake_brake.checks import check_control_period
+from drake_brake.clock import Clock, system_clock
 from drake_brake.distance.bound import BoundResult, DistanceBound
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.safety.audit import ReferenceAudit
-from drake_brake.clock import Clock, system_clock
 from drake_brake.safety.deadline import (
     NO_PREDICTION,
     REFINE_BEFORE,

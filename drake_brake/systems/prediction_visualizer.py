@@ -22,9 +22,9 @@ from pydrake.math import RigidTransform, RotationMatrix
 from pydrake.systems.framework import EventStatus, LeafSystem
 
 from drake_brake.checks import check_non_negative, check_positive
+from drake_brake.distance import Clearance
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.robot import Robot
-from drake_brake.distance import Clearance
 from drake_brake.systems.predictor import NO_PREDICTION, PredictionResult
 
 PREFIX = "/drake_brake/prediction"

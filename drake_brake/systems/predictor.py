@@ -10,8 +10,8 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import EventStatus, LeafSystem
 
 from drake_brake.checks import check_control_period
-from drake_brake.prediction.base import Prediction, Predictor
 from drake_brake.clock import Clock, system_clock
+from drake_brake.prediction.base import Prediction, Predictor
 from drake_brake.systems.failsafe import SAFETY_ERRORS, FailureLog
 
 
