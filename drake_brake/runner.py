@@ -75,6 +75,8 @@ class RunResult:
     # max over the run's poses of max_i |g_i(q)| / (limit_scale·τ_max,i), the model's gravity
     # against the braking torque; > 1: braking there cannot hold the arm up (None: no braking).
     gravity_ratio: float | None = None
+    # With predictor.audit: the reference d̂ beside the trigger's (safety/audit.py AuditReport).
+    audit: dict | None = None
 
 
 def _log(logger, context) -> tuple[np.ndarray, np.ndarray]:
@@ -307,6 +309,7 @@ def collect(scenario: Scenario, h: Handles, context, *, wall_time: float) -> Run
         tick_overruns_cpu=h.trigger.cpu_overruns.count if h.trigger is not None else 0,
         **_deadline_report(h, context),
         kernels=_kernels(h),
+        audit=h.trigger.audit.report.as_dict() if h.trigger and h.trigger.audit else None,
     )
     result.separation = _separation(result, h)
     result.gravity_ratio = _gravity_ratio(h, q)
@@ -461,6 +464,7 @@ def summarize(r: RunResult) -> dict:
     summary.update(_drift_after_rest(r))
     summary.update(r.separation)
     summary["safety_failures"] = dict(r.safety_failures)
+    summary["audit"] = r.audit
     if r.trigger_time is not None and np.any(r.fired > 0.5):
         i = int(np.argmax(r.fired > 0.5))  # the d̂ that fired the trigger
         summary["predicted_distance_at_trigger_m"] = _num(float(r.predicted_distance[i]))
@@ -712,6 +716,14 @@ def format_summary(summary: dict) -> str:
             f"rad/s (seed {sensing['seed']}{', filtered' if sensing.get('filtered') else ''}); "
             f"actuation: latency {actuation['latency_ticks']} "
             f"ticks (compensated {actuation['assumed_latency_ticks']})"
+        )
+    audit = summary.get("audit")
+    if audit:
+        lines.append(
+            f"  audit: the reference d̂ beside the trigger's at {audit['ticks']} ticks: decisions "
+            f"differ at {audit['decisions_differ']}, values at {audit['values_differ']} (largest "
+            f"difference within ε + margin {audit['max_difference_m']:.2e} m)"
+            + (f"; first: {audit['first']}" if audit["first"] else "")
         )
     lines.extend(format_separation(summary))
     lines.extend(_warnings(summary))

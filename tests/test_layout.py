@@ -96,3 +96,26 @@ def test_functions_are_short():
                 if lines > MAX_FUNCTION_LINES:
                     long.append(f"{path.relative_to(ROOT)}:{node.lineno} {node.name} ({lines})")
     assert long == []
+
+
+MAX_FILE_LINES = 400
+MAX_CLASS_LINES = 300
+# Compiled kernels keep a loop and the helpers numba inlines into it in one file (each file's
+# numba cache is checked only against that file's source: kernel/__init__.py).
+LONG_FILES_ALLOWED = {"drake_brake/kernel/"}
+
+
+def test_files_and_classes_are_short():
+    long = []
+    for path in PACKAGE.rglob("*.py"):
+        name = str(path.relative_to(ROOT))
+        text = path.read_text()
+        lines = text.count("\n")
+        if lines > MAX_FILE_LINES and not any(name.startswith(p) for p in LONG_FILES_ALLOWED):
+            long.append(f"{name} ({lines} lines)")
+        for node in ast.walk(ast.parse(text)):
+            if isinstance(node, ast.ClassDef):
+                size = node.end_lineno - node.lineno + 1
+                if size > MAX_CLASS_LINES:
+                    long.append(f"{name}:{node.lineno} class {node.name} ({size} lines)")
+    assert long == []

@@ -104,6 +104,8 @@ class Clearance:
         self._poses = GeometryPoses(
             self.pairs, inspector, query_object, self.moving, compiled=self.compiled
         )
+        self._geometries = self._poses.row_of
+        self._pair_rows = list(zip(self._poses.ia.tolist(), self._poses.ib.tolist(), strict=True))
         robot = [g for _, g in self._poses.robot]
         self._robot_poses = (
             robot_poses(plant, self._plant_context, query_object, inspector, robot)
@@ -240,17 +242,26 @@ class Clearance:
         return self._query_port.Eval(self._sg_context)
 
     def pair_distances(self, q, *, time: float = 0.0) -> dict[GeometryPair, float]:
-        """Every pair's signed distance at robot positions q (n,) and obstacles at `time`, m, at
-        SceneGraph's poses, nothing culled: the reference's measurement (reference.py)."""
+        """Every pair's signed distance at robot positions q (n,) and obstacles at `time`, m."""
+        return dict(zip(self.pairs, self.every_pair(q, time=time), strict=True))
+
+    def every_pair(self, q, *, time: float = 0.0) -> np.ndarray:
+        """(pairs,) every pair's signed distance (self.pairs' order) at robot positions q (n,)
+        and obstacles at `time`, m, at SceneGraph's poses, nothing culled: the reference's
+        measurement (reference.py)."""
         query_object = self._query_at(self._check_q(q), time)
-        out = {}
-        for p, shapes in zip(self.pairs, self._coal, strict=True):
+        poses = [None] * len(self._geometries)  # each geometry's pose, read once
+        out = np.empty(len(self.pairs))
+        for k, (p, shapes) in enumerate(zip(self.pairs, self._coal, strict=True)):
             if shapes is None:
                 r = query_object.ComputeSignedDistancePairClosestPoints(p.robot, p.obstacle)
-                out[p] = r.distance
-            else:
-                X_R, X_O = (_tf(query_object.GetPoseInWorld(g)) for g in (p.robot, p.obstacle))
-                out[p] = self._engine.distance(shapes, X_R, X_O)
+                out[k] = r.distance
+                continue
+            a, b = self._pair_rows[k]
+            for i, g in ((a, p.robot), (b, p.obstacle)):
+                if poses[i] is None:
+                    poses[i] = _tf(query_object.GetPoseInWorld(g))
+            out[k] = self._engine.distance(shapes, poses[a], poses[b])
         return out
 
     def closest_points(self, q, *, time: float = 0.0) -> tuple[float, np.ndarray, np.ndarray]:

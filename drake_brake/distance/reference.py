@@ -34,13 +34,12 @@ from drake_brake.distance.travel import segment_travel
 
 
 def reference_rows(clearance: Clearance, timing: RowTiming, Q, t, now: float) -> np.ndarray:
-    """(N,) d_i: every pair measured at SceneGraph's poses (Clearance.pair_distances)."""
+    """(N,) d_i: every pair measured at SceneGraph's poses (Clearance.every_pair)."""
     d = np.empty(len(Q))
     for i, (q, t_i) in enumerate(zip(Q, t, strict=True)):
-        pairs = clearance.pair_distances(q, time=timing.pose_time(now, float(t_i)))
+        pairs = clearance.every_pair(q, time=timing.pose_time(now, float(t_i)))
         grown = timing.offset(float(t_i))
-        values = np.array(list(pairs.values()), dtype=float)
-        d[i] = np.min(values - (0.0 if grown is None else grown), initial=math.inf)
+        d[i] = np.min(pairs - (0.0 if grown is None else grown), initial=math.inf)
     return d
 
 
