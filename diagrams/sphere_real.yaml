@@ -27,14 +27,10 @@ braking:
 predictor:
   name: varying_inertia
   step: 0.01  # s
-  # As on the robot: a tick whose prediction and distance check overran the 1 ms period has no
-  # fresh d̂; it holds the previous one, lowered by how far the start state moved, for at most
-  # three ticks in a row (the next overrun fires). Three: on a loaded 2-CPU machine overruns
-  # came in bursts of 2-3 ticks, and one held tick stopped the run at 0.16 s and 1.18 s (README,
-  # Deadline). Tests comparing exact figures turn the deadline off.
-  deadline: true
-  overrun: hold
-  max_held_ticks: 3
+  # Simulated time waits for the computation, so the run is the same on any machine. As on the
+  # robot, --scenario-text "predictor: {deadline: true}" makes a tick whose prediction and d̂
+  # overran the 1 ms period fire (docs/concepts.md, "The deadline").
+  deadline: false
 threshold: 0.05  # m
 control_period: 0.001  # s
 duration: 4.0  # s
