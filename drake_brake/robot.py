@@ -9,6 +9,7 @@ arm brings its own file or names them in its scenario.
 
 # No `from __future__ import annotations`: yaml_load_typed reads RobotDefaults' field types.
 import dataclasses
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -82,6 +83,8 @@ class RobotDefaults:
     # empty: the middle of the joint range and 60 % of its half-width.
     sweep_centre: list[float] = dataclasses.field(default_factory=list)
     sweep_amplitude: list[float] = dataclasses.field(default_factory=list)
+    # kg: the maker's rated payload (the stopping report's 100 % payload); 0: not given.
+    rated_payload: float = 0.0
 
 
 def load_defaults(model: str) -> RobotDefaults:
@@ -213,6 +216,11 @@ class Robot:
             )
         if not plant.HasFrameNamed(ee_frame, instance):
             raise DrakeBrakeError(f"robot model: no end-effector frame '{ee_frame}'")
+        if not (math.isfinite(defaults.rated_payload) and defaults.rated_payload >= 0):
+            raise DrakeBrakeError(
+                f"robot defaults: rated_payload must be a finite mass ≥ 0 kg (0: not given), "
+                f"got {defaults.rated_payload}"
+            )
         for field in ("damping", "pose", "sweep_centre", "sweep_amplitude"):
             given = getattr(defaults, field)
             if given and len(given) != n:
