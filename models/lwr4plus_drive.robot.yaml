@@ -16,3 +16,5 @@ pose: [0.0, 0.5, 0.0, -1.2, 0.0, 0.8, 0.0]
 # rad), kept ≥ 0.3 rad inside the limits so that braking from full speed does not run past them.
 sweep_centre: [0.0, 0.4, 0.0, -1.0, 0.0, 0.6, 0.0]
 sweep_amplitude: [2.0, 1.2, 2.0, 0.7, 2.0, 1.1, 2.0]
+# kg: KUKA's rated payload of the LWR 4+ (7 kg; the stopping report's 100 % payload).
+rated_payload: 7.0

@@ -80,7 +80,7 @@ def test_a_reported_stop_is_reproduced_from_its_state_file(small, tmp_path):
 def test_the_extension_is_the_flanges_horizontal_reach_fraction():
     robot = Robot.load(model=ReportParams().model)
     for e in (0.33, 0.66, 1.0):
-        assert measured_extension(robot, extension_configuration(robot.n, e)) == pytest.approx(e)
+        assert measured_extension(robot, extension_configuration(robot, e)) == pytest.approx(e)
 
 
 @pytest.mark.parametrize(

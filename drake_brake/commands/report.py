@@ -20,7 +20,7 @@ from pathlib import Path
 from drake_brake.commands.common import ArgumentError, check_writable
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.report import ReportParams, replay, replayed, report_rows, write_report
-from drake_brake.report.grid import DRIVE_MODEL
+from drake_brake.report.grid import DRIVE_MODEL, extension_configuration, shoulder_tilt
 from drake_brake.robot import Robot
 
 DEFAULT_OUT = "out/report"
@@ -60,7 +60,7 @@ def _parser() -> argparse.ArgumentParser:
     )
     for flag in LIST_FLAGS:
         p.add_argument(flag, help="comma-separated; fractions in (0, 1] or names")
-    p.add_argument("--rated-payload", type=float, help="kg (default 7, the LWR 4+'s)")
+    p.add_argument("--rated-payload", type=float, help="kg (default: the robot's defaults file's)")
     p.add_argument("--limit-scale", type=float, help="fraction of τ_max braking may use (0.5)")
     p.add_argument("--latency", type=float, help="s, sensing + actuation (default 0.002)")
     return p
@@ -93,7 +93,7 @@ def params_from(args) -> ReportParams:
         return ReportParams(**given)
     except DrakeBrakeError as e:
         message = str(e)
-        for flag, field in LIST_FLAGS.items() | NUMBER_FLAGS.items():
+        for flag, field in [*LIST_FLAGS.items(), *NUMBER_FLAGS.items(), ("--robot", "model")]:
             message = message.replace(f"report.{field}", flag)
         raise ArgumentError(message) from e
 
@@ -107,9 +107,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     check_writable(out, "--out", folder=True)
     params = params_from(args)
     try:
-        Robot.load(model=params.model)
+        robot = Robot.load(model=params.model)
     except DrakeBrakeError as e:
         raise ArgumentError(f"--robot: {e}") from e
+    try:  # every extension's state, before any stop is simulated
+        tilt = shoulder_tilt(robot)
+        for extension in params.extensions:
+            extension_configuration(robot, extension, tilt=tilt)
+    except DrakeBrakeError as e:
+        raise ArgumentError(str(e).replace("report.extensions", "--extensions")) from e
 
     def progress(row: dict) -> None:
         print(

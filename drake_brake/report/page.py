@@ -12,11 +12,14 @@ DEFINITIONS = """\
 - **Reaction** (time t_r = latency + one trigger tick): the arm goes on at its initial speed;
   joint i travels |q̇_i|·t_r, the flange |v_flange|·t_r. **Braking**: from the state to rest.
   **Stopping** = reaction + braking. Flange distances are path lengths (1 ms samples).
-- **Speed** s: every joint at s·q̇_max; all + except the shoulder (joint 2), which moves with
-  gravity (outward, falling: the harder stop) or against it.
-- **Extension** e: the flange's horizontal distance from joint 1's axis over the largest one (the
-  arm stretched straight out horizontally from the shoulder); the state is that stretched arm
-  tilted from the vertical by q2 = asin(e), every other joint at 0.
+- **Speed** s: every joint at s·q̇_max, each towards the far side of its range (+ from the
+  middle), except the shoulder (joint 2), which moves with gravity (outward, falling: the harder
+  stop) or against it.
+- **Extension** e: the flange's horizontal distance from joint 1's axis over the arm's reach. The
+  stretched arm is the longest its limits allow (the flange farthest from the shoulder; q = 0 for
+  an arm straight at 0); tilting its shoulder from upright (the flange nearest the axis) outward,
+  the reach is the largest distance, and the state of e is the shoulder angle where the distance
+  is e·reach, every other joint as stretched.
 - **Cannot hold**: at its rest pose gravity needs more than ±limit_scale·τ_max; the stop is
   real, but the holding brakes must take over at once (as in a category-1 stop).
 - **Payload** p: p × the rated payload, 5 cm past the flange; the law knows it exactly.

@@ -26,6 +26,7 @@ from drake_brake.report.grid import (
     measured_extension,
     payload,
     payload_hook,
+    shoulder_tilt,
 )
 from drake_brake.report.optimum import optimal_stop
 from drake_brake.robot import Robot, load_defaults
@@ -41,6 +42,7 @@ class StateCase:
     direction: str
     q0: np.ndarray  # (n,) rad
     v0: np.ndarray  # (n,) rad/s
+    extension_measured: float  # the flange's distance from the base's axis / the arm's reach
 
 
 def path_length(points: np.ndarray) -> float:
@@ -96,11 +98,13 @@ def simulators(params: ReportParams, load_fraction: float) -> dict[str, BrakingS
 
 def cases(params: ReportParams, robot: Robot, load_fraction: float) -> list[StateCase]:
     grid = itertools.product(params.speeds, params.extensions, params.directions)
+    tilt = shoulder_tilt(robot)
     out = []
     for speed, extension, direction in grid:
-        q0 = extension_configuration(robot.n, extension)
+        q0 = extension_configuration(robot, extension, tilt=tilt)
         v0 = initial_velocity(robot.plant, robot, q0, speed, direction)
-        out.append(StateCase(speed, load_fraction, extension, direction, q0, v0))
+        measured = measured_extension(robot, q0, tilt=tilt)
+        out.append(StateCase(speed, load_fraction, extension, direction, q0, v0, measured))
     return out
 
 
@@ -176,7 +180,7 @@ def case_fields(sim: BrakingSimulator, case: StateCase, params: ReportParams) ->
         "payload": case.payload,
         "payload_mass": case.payload * params.rated_payload,
         "extension": case.extension,
-        "extension_measured": measured_extension(sim.robot, case.q0),
+        "extension_measured": case.extension_measured,
         "direction": case.direction,
         "q0": case.q0.tolist(),
         "v0": case.v0.tolist(),
