@@ -41,7 +41,7 @@ def _joint_offsets(joint) -> tuple[np.ndarray, np.ndarray, float]:
     if kind == "revolute":
         return X_PF.translation(), X_CM.translation(), 0.0
     if kind == "prismatic":
-        limits = (joint.position_lower_limits()[0], joint.position_upper_limits()[0])
+        limits = (float(joint.position_lower_limits()[0]), float(joint.position_upper_limits()[0]))
         stroke = max(abs(limits[0]), abs(limits[1]))
         if math.isfinite(stroke):
             return X_PF.translation(), X_CM.translation(), stroke
