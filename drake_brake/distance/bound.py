@@ -46,7 +46,9 @@ class DistanceBound:
     """d̂'s bound for a predicted path (see the module), on ``clearance`` with ``timing``."""
 
     def __init__(self, *, clearance: Clearance, timing: RowTiming, compiled: bool = True):
-        if len(timing.rates) not in (0, len(clearance.pairs)):
+        # bounded grows each pair by its rate; fixed and known need none (v_max at most).
+        allowed = (len(clearance.pairs),) if timing.mode == "bounded" else (0, len(clearance.pairs))
+        if len(timing.rates) not in allowed:
             raise DrakeBrakeError(
                 f"DistanceBound: timing.rates needs one speed per pair ({len(clearance.pairs)}),"
                 f" got {len(timing.rates)}"
