@@ -112,21 +112,27 @@ def lwr6():
 
 @pytest.fixture(scope="session")
 def obstacle_clearance():
-    """A function: obstacles -> (World, Clearance) of the data-sheet LWR among them."""
+    """A function: obstacles -> (World, Clearance) of the data-sheet LWR among them, in the
+    safety layer's world (robot–obstacle pairs kept). Keywords: `bodies` (the monitored ones),
+    `extra` (a before_finalize hook: geometry of its own) and `compiled`, the Clearance's."""
     from pydrake.systems.framework import DiagramBuilder
 
-    from drake_brake.scene import Clearance, add_world
+    from drake_brake.distance import Clearance
+    from drake_brake.scene import add_world
 
-    def build(obstacles):
+    def build(obstacles, *, bodies=None, extra=None, compiled=True):
         builder = DiagramBuilder()
         w = add_world(
-            builder, model=DEFAULT_MODEL, base_frame="", obstacles=obstacles, robot_pushed=True
-        )
+            builder, model=DEFAULT_MODEL, base_frame="", obstacles=obstacles, robot_pushed=True,
+            before_finalize=extra,
+        )  # fmt: skip
         clearance = Clearance(
             diagram=builder.Build(),
             plant=w.plant,
             scene_graph=w.scene_graph,
             robot_instance=w.robot_instance,
+            bodies=bodies,
+            compiled=compiled,
         )
         return w, clearance
 

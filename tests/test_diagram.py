@@ -161,7 +161,7 @@ def test_one_robot_model_one_law_for_every_system(built):
     assert h.braking.law is h.law
     assert h.predictor.predictor.law is h.law
     assert h.predictor.predictor.robot is h.robot
-    assert h.trigger.clearance is h.clearance
+    assert h.trigger.bound.clearance is h.clearance
     assert h.robot.plant is not h.plant  # the simulated arm is not the model
 
 

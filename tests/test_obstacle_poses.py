@@ -128,8 +128,7 @@ def test_the_clearance_sees_the_obstacle_where_it_is_at_its_time(obstacle_cleara
             Box(center=list(moving[1].center + offset), size=[0.2, 0.1, 0.3]),
         ]
         _, oracle = obstacle_clearance(fixed)
-        clearance.set_time(t)
         for q in (UPRIGHT, TILT):
-            mine = sorted(clearance.pair_distances(q).values())
+            mine = sorted(clearance.pair_distances(q, time=t).values())
             assert mine == pytest.approx(sorted(oracle.pair_distances(q).values()), abs=1e-9)
-            assert clearance.distance(q) == pytest.approx(oracle.distance(q), abs=1e-9)
+            assert clearance.distance(q, time=t) == pytest.approx(oracle.distance(q), abs=1e-9)

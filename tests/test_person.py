@@ -84,12 +84,12 @@ def test_every_pair_with_the_arm_matches_the_oracle(person_clearance):
     inspector = clearance.scene_graph.model_inspector()
     checked = set()
     for t in (0.0, 0.5, 1.0):
-        clearance.set_time(t)
-        query = clearance.scene_graph.get_query_output_port().Eval(
-            clearance.scene_graph.GetMyContextFromRoot(clearance._context)
-        )
         for q in CONFIGURATIONS:
-            for pair, d in clearance.pair_distances(q).items():
+            distances = clearance.pair_distances(q, time=t)
+            query = clearance.scene_graph.get_query_output_port().Eval(
+                clearance.scene_graph.GetMyContextFromRoot(clearance._context)
+            )  # posed at q and t by pair_distances
+            for pair, d in distances.items():
                 if not 0.0 < d < 0.4:  # the near, separated pairs: where the trigger decides
                     continue
                 a, b = inspector.GetShape(pair.robot), inspector.GetShape(pair.obstacle)
@@ -121,12 +121,12 @@ def test_a_penetration_depth_matches_the_support_functions(person_clearance):
     phi, theta = np.arccos(1 - 2 * k / len(k)), np.pi * (1 + 5**0.5) * k
     n = np.stack([np.cos(theta) * np.sin(phi), np.sin(theta) * np.sin(phi), np.cos(phi)], 1)
     found = 0
-    clearance.set_time(1.0)
-    query = clearance.scene_graph.get_query_output_port().Eval(
-        clearance.scene_graph.GetMyContextFromRoot(clearance._context)
-    )
     for q in (np.array([0.0, 1.2, 0.0, -0.2, 0.0, 0.3, 0.0]), np.array([0.1, 1.3, 0, 0, 0, 0, 0])):
-        for pair, d in clearance.pair_distances(q).items():
+        distances = clearance.pair_distances(q, time=1.0)
+        query = clearance.scene_graph.get_query_output_port().Eval(
+            clearance.scene_graph.GetMyContextFromRoot(clearance._context)
+        )  # posed at q and t by pair_distances
+        for pair, d in distances.items():
             a, b = inspector.GetShape(pair.robot), inspector.GetShape(pair.obstacle)
             if d >= -0.005 or not (isinstance(a, Cylinder) and isinstance(b, Cylinder)):
                 continue
@@ -138,41 +138,41 @@ def test_a_penetration_depth_matches_the_support_functions(person_clearance):
 
 
 def test_the_grown_minimum_culls_exactly(person_clearance):
-    """Clearance.min_with_offsets (the bounded mode's row distance, coal pairs culled by their
-    axis segments) against every pair measured, grown by its offset."""
+    """Clearance.distance with offsets (the bounded mode's row distance, coal pairs culled by
+    their axis segments) against every pair measured, grown by its offset."""
     _, clearance = person_clearance
     rng = np.random.default_rng(3)
     for t in (0.0, 0.6):
-        clearance.set_time(t)
         for q in [*CONFIGURATIONS, *rng.uniform(-1.5, 1.5, (6, 7))]:
-            pairs = clearance.pair_distances(q)
+            pairs = clearance.pair_distances(q, time=t)
             grown = {p.obstacle: float(rng.uniform(0.0, 0.3)) for p in pairs}
+            offset = np.array([grown[p.obstacle] for p in clearance.pairs])
             brute = min(d - grown[p.obstacle] for p, d in pairs.items())
-            assert clearance.min_with_offsets(q, grown) == pytest.approx(brute, abs=1e-12)
+            d = clearance.distance(q, time=t, offset=offset)
+            assert d == pytest.approx(brute, abs=1e-12)
             bound = brute + 0.05
-            assert clearance.min_with_offsets(q, grown, bound) == pytest.approx(brute, abs=1e-12)
-            assert clearance.min_with_offsets(q, grown, brute - 0.01) >= brute - 0.01
+            d = clearance.distance(q, time=t, offset=offset, bound=bound)
+            assert d == pytest.approx(brute, abs=1e-12)
+            assert clearance.distance(q, time=t, offset=offset, bound=brute - 0.01) >= brute - 0.01
 
 
 def test_the_hot_paths_poses_give_scenegraphs_distances(obstacle_clearance):
-    """min_grown with the robot posed by the compiled chain and the person by its own poses
-    (Clearance.pose_moving_by, as the diagram's safety model) equals the SceneGraph-posed
-    path; a person posed elsewhere than SceneGraph's is refused."""
+    """Clearance.distance with the robot posed by the compiled chain and the person by its own
+    poses (Clearance.pose_moving_by, as the diagram's safety model) equals the SceneGraph-posed
+    path (compiled: false); a person posed elsewhere than SceneGraph's is refused."""
     person = Person(position=[-0.9, 0.1], heading=0.2, reach_times=[0.2, 1.0])
     w, fast = obstacle_clearance([person])
-    _, slow = obstacle_clearance([person])
+    _, slow = obstacle_clearance([person], compiled=False)
     fast.pose_moving_by(list(zip(w.moving.obstacles, w.moving.geometry_ids, strict=True)))
-    slow._robot_poses = None
-    assert fast._robot_poses is not None and fast._index.sources is not None
+    assert slow._robot_poses is None
+    assert fast._robot_poses is not None and fast._poses.sources is not None
     rng = np.random.default_rng(9)
-    rates = fast.pair_offsets({p.obstacle: 1.6 for p in fast.pairs})
+    rates = fast.rates({p.obstacle: 1.6 for p in fast.pairs})
     for t in (0.0, 0.5, 1.2):
-        fast.set_time(t)
-        slow.set_time(t)
         for q in [*CONFIGURATIONS, *rng.uniform(-1.5, 1.5, (6, 7))]:
             grow = rates * float(rng.uniform(0.0, 0.2))
-            d = fast.min_grown(q, grow)
-            assert d == pytest.approx(slow.min_grown(q, grow), abs=1e-12)
+            d = fast.distance(q, time=t, offset=grow)
+            assert d == pytest.approx(slow.distance(q, time=t, offset=grow), abs=1e-12)
     elsewhere = Person(position=[-0.5, 0.1], heading=0.2, reach_times=[0.2, 1.0])
     with pytest.raises(DrakeBrakeError, match="obstacle 'person' is posed 0.4 m away"):
         fast.pose_moving_by([(elsewhere, w.moving.geometry_ids[0])])

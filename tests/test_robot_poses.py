@@ -1,4 +1,4 @@
-"""scene/robot_poses.py: the robot's geometries posed by the compiled chain are SceneGraph's, and
+"""distance/robot_poses.py: the robot's geometries posed by the compiled chain are SceneGraph's, and
 a plant the chain does not model gets none (SceneGraph poses it)."""
 
 import math
@@ -11,9 +11,9 @@ from pydrake.multibody.plant import AddMultibodyPlantSceneGraph
 from pydrake.multibody.tree import SpatialInertia, UnitInertia
 from pydrake.systems.framework import DiagramBuilder
 
+from drake_brake.distance.robot_poses import robot_poses
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.scene import Person
-from drake_brake.scene.robot_poses import robot_poses
 
 
 @pytest.fixture(scope="module")
@@ -24,7 +24,7 @@ def clearance(obstacle_clearance):
 def test_the_kernels_poses_are_scenegraphs(clearance):
     poses = clearance._robot_poses
     assert poses is not None  # the LWR is a chain of revolute joints: compiled
-    geometries = [g for _, g in clearance._index.robot]
+    geometries = [g for _, g in clearance._poses.robot]
     assert len(geometries) >= 7
     query_object = clearance._query_port.Eval(clearance._sg_context)
     out = np.empty((len(geometries), 3, 4))
@@ -40,12 +40,13 @@ def test_the_kernels_poses_are_scenegraphs(clearance):
 
 def test_a_configuration_not_finite_poses_nothing_finite_and_a_bad_shape_is_refused(clearance):
     poses = clearance._robot_poses
-    out = np.empty((len(clearance._index.robot), 3, 4))
+    out = np.empty((len(clearance._poses.robot), 3, 4))
     q = np.zeros(7)
     q[3] = math.nan
     poses.into(q, out)
     assert np.isnan(out[-1]).any()  # the geometries past joint 4 (the hand's)
-    assert math.isnan(clearance.min_grown(q, np.zeros(len(clearance.pairs))))
+    assert math.isnan(clearance.distance(q))  # NaN poses: no order, the trigger brakes
+    assert math.isnan(clearance.distance(q, offset=np.zeros(len(clearance.pairs))))
     with pytest.raises(DrakeBrakeError, match=r"RobotPoses: q must have shape \(7,\), got \(6,\)"):
         poses.into(np.zeros(6), out)
 
@@ -77,6 +78,6 @@ def test_building_them_leaves_the_plants_positions_as_they_were(clearance):
     plant.SetPositions(context, q)
     query_object = clearance._query_port.Eval(clearance._sg_context)
     inspector = clearance.scene_graph.model_inspector()
-    geometries = [g for _, g in clearance._index.robot]
+    geometries = [g for _, g in clearance._poses.robot]
     assert robot_poses(plant, context, query_object, inspector, geometries) is not None
     np.testing.assert_array_equal(plant.GetPositions(context), q)

@@ -1,12 +1,16 @@
-"""segments.py: the axis-segment distance (a lower bound the Clearance culls coal pairs with)
-against brute force, and the bound below coal's distances."""
+"""distance/segments.py: the axis-segment distance (a lower bound the Clearance orders and culls
+pairs with) against brute force; the compiled pair bounds against their numpy reference."""
 
 import math
 
 import numpy as np
-from pydrake.geometry import Box, Cylinder
+import pytest
 
-from drake_brake.scene.segments import axis_of, pair_lower_bounds, segment_distances
+from drake_brake.distance.segments import (
+    pair_lower_bounds,
+    pair_lower_bounds_numpy,
+    segment_distances,
+)
 
 
 def test_segment_distances_match_brute_force():
@@ -26,14 +30,11 @@ def test_segment_distances_match_brute_force():
         assert brute - d[k] < 5e-3  # and close (the grid's resolution)
 
 
-def test_axes_of_shapes():
-    assert axis_of(Cylinder(0.1, 0.4), 9.0) == (0.2, 0.1)
-    assert axis_of(Box(1, 1, 1), 0.87) == (0.0, 0.87)
-
-
-def test_the_compiled_pair_bounds_match_the_numpy_segments():
-    """pair_lower_bounds (Clearance's hot path) against segment_distances less the radii and
-    offsets, degenerate and parallel axes and a half-space's infinite radius included."""
+@pytest.mark.parametrize("bounds", [pair_lower_bounds, pair_lower_bounds_numpy])
+def test_the_pair_bounds_match_the_numpy_segments(bounds):
+    """pair_lower_bounds (Clearance's hot path) and pair_lower_bounds_numpy (its reference, the
+    path without compiled kernels) against segment_distances less the radii and offsets,
+    degenerate and parallel axes and a half-space's infinite radius included."""
     rng = np.random.default_rng(1)
     g, n = 20, 400
     centre = rng.normal(size=(g, 3))
@@ -50,14 +51,34 @@ def test_the_compiled_pair_bounds_match_the_numpy_segments():
     out = np.zeros(n)
     X = np.zeros((g, 3, 4))  # the poses: only the axis (z column) and origin count
     X[:, :, 2], X[:, :, 3] = axis, centre
-    order = pair_lower_bounds(X, ia, ib, axes, offset, out)
+    order = bounds(X, ia, ib, axes, offset, out)
     np.testing.assert_array_equal(out[order], np.sort(out))
     bad = X.copy()
     bad[ia[0], 0, 3] = math.nan  # a pose that is not finite: no order
-    assert len(pair_lower_bounds(bad, ia, ib, axes, offset, np.zeros(n))) == 0
+    assert len(bounds(bad, ia, ib, axes, offset, np.zeros(n))) == 0
     h_a, r_a, h_b, r_b = axes.T
     a0, a1 = centre[ia] - axis[ia] * h_a[:, None], centre[ia] + axis[ia] * h_a[:, None]
     b0, b1 = centre[ib] - axis[ib] * h_b[:, None], centre[ib] + axis[ib] * h_b[:, None]
     expected = segment_distances(a0, a1, b0, b1) - r_a - r_b - offset
     np.testing.assert_allclose(out[:-1], expected[:-1], rtol=0.0, atol=1e-12)
     assert out[-1] == -np.inf
+
+
+def test_the_compiled_pair_bounds_are_the_references_values_and_order():
+    """The compiled bounds and the numpy ones: the same values (to rounding: the compiled loop
+    and numpy's norm may round differently) and so the same order, the values being apart."""
+    rng = np.random.default_rng(2)
+    g, n = 12, 90
+    X = np.zeros((g, 3, 4))
+    axis = rng.normal(size=(g, 3))
+    X[:, :, 2] = axis / np.linalg.norm(axis, axis=1)[:, None]
+    X[:, :, 3] = rng.normal(size=(g, 3))
+    ia, ib = rng.integers(0, g, n), rng.integers(0, g, n)
+    axes = rng.uniform(0.0, 0.3, (n, 4))
+    offset = rng.uniform(0.0, 0.1, n)
+    fast, slow = np.zeros(n), np.zeros(n)
+    order = pair_lower_bounds(X, ia, ib, axes, offset, fast)
+    reference = pair_lower_bounds_numpy(X, ia, ib, axes, offset, slow)
+    np.testing.assert_allclose(fast, slow, rtol=0, atol=1e-14)
+    assert np.all(np.diff(np.sort(slow)) > 1e-12)
+    np.testing.assert_array_equal(order, reference)
