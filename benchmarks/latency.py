@@ -11,8 +11,8 @@ shipped: with `compiled: true` (the default) its prediction is drake_brake/kerne
 loop where that covers the law (the last column says which path ran); --scenario-text "compiled:
 false" measures the Python reference. At every --every-th tick of that stretch the tick of the
 scenario's own diagram is timed, --repeats times: BrakingTrajectoryPredictor.predict (the
-prediction, frozen as the diagram holds it) and BrakingTrigger.bound (d̂ over the predicted
-path, as the trigger decides on it, holding the anchors tick k−1 left, scene/anchors.py; with
+prediction, frozen as the diagram holds it) and BrakingTrigger.d_hat (d̂ over the predicted
+path, as the trigger decides on it, holding the anchors tick k−1 left, distance/anchors.py; with
 `overrun: hold` a tick with time left refines d̂ for the next to hold, after its decision and
 outside its deadline: not timed here); their sum is what the 1 kHz tick must fit in the period.
 
@@ -20,7 +20,7 @@ The kernel of the same tick: once per state, the calls the tick makes in the Pyt
 (compiled: false, the same algorithm: the compiled loop makes the same evaluations in its own
 code) are recorded, K model evaluations (Dynamics.terms: positions and velocities set, mass
 matrix, bias term, gravity) with the eigendecompositions of M it made (dynamics.decouple), and S
-distance configurations (Clearance._min_at: positions set, SceneGraph's query object, its
+distance configurations (Clearance.distance: positions set, SceneGraph's query object, its
 pairwise signed distances with the tick's max_distance, and the coal.distance calls the
 configuration really made: the coal pairs its lower bounds did not cull);
 those bare pydrake, LAPACK and coal calls are then replayed and timed in the same process.
@@ -51,10 +51,10 @@ from numpy.linalg._umath_linalg import eigh_lo
 
 import drake_brake.dynamics as dynamics
 from drake_brake.diagram import make_diagram
+from drake_brake.distance import Clearance
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.runner import run
 from drake_brake.scenario import load_scenario
-from drake_brake.scene.clearance import Clearance
 
 DEFAULT_JSON = Path(__file__).resolve().parent / "results" / "latency.json"
 DEFAULT_SCENARIOS = "sphere,sphere_constant,sphere_fast,sphere_real,plane"
@@ -70,8 +70,8 @@ class Recorder:
         self.models, self.eighs, self.distances = [], [], []
 
     def __enter__(self):
-        terms, eigh, grown = dynamics.Dynamics.terms, dynamics._eigh, Clearance.min_grown
-        self._saved = terms, eigh, grown, coal.distance
+        terms, eigh, measure = dynamics.Dynamics.terms, dynamics._eigh, Clearance.distance
+        self._saved = terms, eigh, measure, coal.distance
         distance = coal.distance
 
         def rec_coal(*args):
@@ -87,19 +87,19 @@ class Recorder:
             self.eighs.append(np.array(M))
             return eigh(M)
 
-        def rec_grown(clearance, q, offset, bound=math.inf):
-            # Every configuration goes through min_grown (fixed obstacles with zero offsets):
-            # replayed as one all-pairs query with the bound grown by the largest offset.
-            limit = bound + float(np.max(offset, initial=0.0))
-            self.distances.append((clearance, np.array(q), limit, []))
-            return grown(clearance, q, offset, bound)
+        def rec_distance(clearance, q, *, time=0.0, offset=None, bound=math.inf):
+            # Every configuration goes through Clearance.distance (fixed obstacles without
+            # offsets): replayed as one all-pairs query with the bound grown by the largest one.
+            grown = 0.0 if offset is None else float(np.max(offset, initial=0.0))
+            self.distances.append((clearance, np.array(q), bound + grown, []))
+            return measure(clearance, q, time=time, offset=offset, bound=bound)
 
         dynamics.Dynamics.terms, dynamics._eigh = rec_terms, rec_eigh
-        Clearance.min_grown, coal.distance = rec_grown, rec_coal
+        Clearance.distance, coal.distance = rec_distance, rec_coal
         return self
 
     def __exit__(self, *exc):
-        dynamics.Dynamics.terms, dynamics._eigh, Clearance.min_grown, coal.distance = self._saved
+        dynamics.Dynamics.terms, dynamics._eigh, Clearance.distance, coal.distance = self._saved
 
 
 CLOCKS = {"wall": time.perf_counter, "thread": time.thread_time}
@@ -121,7 +121,7 @@ def kernel_time(rec: Recorder, clock=time.perf_counter) -> tuple[float, float]:
     for c, q, bound, coal_calls in rec.distances:
         c.plant.SetPositions(c._plant_context, c.robot_instance, q)
         query = c._query_port.Eval(c._sg_context)
-        if c._drake_pairs:
+        if any(shapes is None for shapes in c._coal):  # SceneGraph measures some pairs
             query.ComputeSignedDistancePairwiseClosestPoints(max_distance=bound)
         for args in coal_calls:  # exactly the calls the configuration made
             coal.distance(*args, coal.DistanceResult())
@@ -132,16 +132,13 @@ def time_tick(
     predictor, trigger, x, now: float, clock=time.perf_counter, anchors=None
 ) -> tuple[float, float, object]:
     """(predict s, d̂ s, result) of the tick at simulated time `now` (moving obstacles are where
-    they are then), the trigger holding a copy of `anchors` (a state vector, or None)."""
-    held = None
-    if anchors is not None:
-        held = trigger.empty_anchors()
-        held.rows[:] = anchors.reshape(held.rows.shape)
+    they are then), the trigger holding `anchors` (a state vector, or None; d_hat returns a new
+    one and leaves it as it is)."""
     start = clock()
     result = predictor.predict(x)
     middle = clock()
     if result.prediction is not None:
-        trigger.bound(result.prediction, now=now, anchors=held)
+        trigger.d_hat(result.prediction, now=now, anchors=anchors)
     return middle - start, clock() - middle, result
 
 
@@ -153,14 +150,15 @@ def anchors_at(predictor, trigger, result, k: int):
     """The anchors (a state vector) the run's trigger held at tick k, as far as tick k−1 alone
     leaves them (from an empty ring: the run's may hold more, so the tick timed costs no
     less); None where the trigger keeps none."""
-    anchors = trigger.empty_anchors()
-    if anchors is None:
+    if trigger.exact or not trigger.bound.keeps_anchors:
         return None
+    anchors = trigger.bound.empty_anchors()
     if k > 0:
         previous = predictor.predict(state_at(result, k - 1))
         if previous.prediction is not None:
-            trigger.bound(previous.prediction, now=result.t[k - 1], anchors=anchors)
-    return anchors.vector().copy()
+            _, bound = trigger.d_hat(previous.prediction, now=result.t[k - 1], anchors=anchors)
+            anchors = bound.anchors
+    return anchors.copy()
 
 
 def measure(
