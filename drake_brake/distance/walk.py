@@ -137,10 +137,12 @@ def walk(
 
 def warm_up(n: int) -> None:
     """Compiles (or loads from the cache) the kernels for the argument types the trigger passes,
-    the predictions' read-only arrays included: at construction, not at the first tick."""
+    read-only arrays included (the predictions', and the anchors' ring as the Context holds it;
+    a ring just measured is writeable): at construction, not at the first tick."""
     from drake_brake.distance import anchors, travel
 
-    r, ring = np.ones(n), np.zeros((1, n + 2))
+    r, held, kept = np.ones(n), np.zeros((1, n + 2)), np.zeros((1, n + 2))
+    held.flags.writeable = False
     for writeable in (True, False):
         Q, V, t = np.zeros((2, n)), np.zeros((2, n)), np.zeros(2)
         for x in (Q, V, t):
@@ -148,6 +150,7 @@ def warm_up(n: int) -> None:
         L = travel.path_travel(Q, V, t, r)
         travel.motion_travel(Q, V, t, r, travel.NO_BREAKS)
         travel.motion_travel(Q, V, t, r, travel.NO_BREAKS, 1.0)
-        P = anchors.bounds(Q, np.zeros(2), ring, r, 0.0)
+        P = anchors.bounds(Q, np.zeros(2), held, r, 0.0)
+        P = anchors.bounds(Q, np.zeros(2), kept, r, 0.0)
         sparse_scan(L, P, np.zeros(2), 0.0)
         backward_bounds(L, P, np.zeros(2))
