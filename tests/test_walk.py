@@ -297,3 +297,37 @@ def test_a_walk_past_its_stop_at_is_unfinished_and_keeps_what_it_measured(cleara
     assert done.finished and done.value == pytest.approx(full)
     assert done.decided_at == (5.0, 5.0)  # its first row was within `above` already
     assert walk(L, P, full + 1.0, {}, measure).decided_at is None  # no clock, no reading
+
+
+WARM = """
+import numpy as np
+from drake_brake.distance import anchors, travel, walk
+
+walk.warm_up(7)
+kernels = (anchors.bounds, travel.motion_travel, travel.path_travel, walk.sparse_scan,
+           walk.backward_bounds)
+before = [len(k.signatures) for k in kernels]
+r = np.ones(7)
+for writeable in (True, False):  # a prediction's rows are read-only, a test's are not
+    for held in (True, False):  # the Context's ring is read-only, a ring just measured is not
+        Q, V, t, ring = np.zeros((3, 7)), np.zeros((3, 7)), np.arange(3.0), np.zeros((8, 9))
+        for x in (Q, V, t):
+            x.flags.writeable = writeable
+        ring.flags.writeable = not held
+        L, _, _ = travel.motion_travel(Q, V, t, r, travel.NO_BREAKS, 0.0)
+        travel.motion_travel(Q, V, t, r, np.array([1]))
+        P = anchors.bounds(Q, np.zeros(3), ring, r, 0.0)
+        walk.sparse_scan(L, P, np.full(3, np.nan), 0.1)
+        walk.backward_bounds(L, P, np.zeros(3))
+print([len(k.signatures) for k in kernels] == before)
+"""
+
+
+def test_the_warm_up_compiles_every_signature_the_trigger_passes():
+    """In a fresh process (this one's kernels have seen other arguments): after warm_up, the
+    arguments a tick passes add no signature, so no tick compiles (or loads) a kernel."""
+    import subprocess
+    import sys
+
+    done = subprocess.run([sys.executable, "-c", WARM], capture_output=True, text=True, check=True)
+    assert done.stdout.strip() == "True", done.stdout + done.stderr
