@@ -670,6 +670,17 @@ def _deadline_text(summary: dict) -> str:
     return text + ")"
 
 
+def _audit_lines(audit: dict | None) -> list[str]:
+    if not audit:
+        return []
+    return [
+        f"  audit: the reference d̂ beside the trigger's at {audit['ticks']} ticks: decisions "
+        f"differ at {audit['decisions_differ']}, values at {audit['values_differ']} (largest "
+        f"difference within ε + margin {audit['max_difference_m']:.2e} m)"
+        + (f"; first: {audit['first']}" if audit["first"] else "")
+    ]
+
+
 def format_summary(summary: dict) -> str:
     def f(key, unit="", fmt="{:.4f}"):
         value = summary.get(key)
@@ -717,14 +728,7 @@ def format_summary(summary: dict) -> str:
             f"actuation: latency {actuation['latency_ticks']} "
             f"ticks (compensated {actuation['assumed_latency_ticks']})"
         )
-    audit = summary.get("audit")
-    if audit:
-        lines.append(
-            f"  audit: the reference d̂ beside the trigger's at {audit['ticks']} ticks: decisions "
-            f"differ at {audit['decisions_differ']}, values at {audit['values_differ']} (largest "
-            f"difference within ε + margin {audit['max_difference_m']:.2e} m)"
-            + (f"; first: {audit['first']}" if audit["first"] else "")
-        )
+    lines.extend(_audit_lines(summary.get("audit")))
     lines.extend(format_separation(summary))
     lines.extend(_warnings(summary))
     if summary.get("recording"):

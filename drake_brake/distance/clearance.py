@@ -194,8 +194,9 @@ class Clearance:
 
     def distance(self, q, *, time: float = 0.0, offset=None, bound: float = math.inf) -> float:
         """min over the pairs of (signed distance − offset[k]) at robot positions q (n,) and
-        obstacles at `time` s (fixed ones do not depend on it), m; only what is below `bound`
-        counts (inf if nothing is). NaN kept: q not finite, or a pair's NaN."""
+        obstacles at `time` s (fixed ones do not depend on it), m. Exact where it is below
+        `bound`; a result ≥ `bound` says only that the distance is ≥ `bound` (the pairs that
+        cannot be below it are not measured). NaN kept: q not finite, or a pair's NaN."""
         offset = self._no_offsets if offset is None else offset
         index, poses = self._poses, self._robot_poses
         placed = poses is None  # SceneGraph poses the robot: its positions first

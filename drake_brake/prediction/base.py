@@ -81,7 +81,7 @@ class Prediction:
 
     Row 0 is the current state; the last row is the predicted rest state. Between consecutive
     rows the arm moves with q̇ linear in t (piecewise-constant acceleration), as far as the
-    trigger's motion bound is concerned (Clearance.min_over_motion).
+    trigger's motion bound is concerned (distance/travel.py).
 
     `breaks`: the rows at which a new, independent path starts (e.g. one path per payload of a
     declared range, concatenated; each restarts at t = 0 from the current state): rows i−1 and

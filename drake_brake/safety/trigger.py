@@ -107,8 +107,16 @@ class BrakingTrigger(LeafSystem):
         self._prediction = self.DeclareAbstractInputPort(
             "prediction", AbstractValue.Make(NO_RESULT)
         )
-        n = bound.n
-        initial = np.full(START + 2 * n, math.nan)
+        self._declare_state_and_outputs(bound)
+        self.DeclarePeriodicDiscreteUpdateEvent(
+            period_sec=self.period, offset_sec=0.0, update=self._update
+        )
+        self.DeclareInitializationDiscreteUpdateEvent(
+            update=lambda context, state: self._update(context, state, deadline=False)
+        )
+
+    def _declare_state_and_outputs(self, bound: DistanceBound) -> None:
+        initial = np.full(START + 2 * bound.n, math.nan)
         initial[[FIRED, HELD_RUN, HELD_TOTAL, FIRED_ON_OVERRUN]] = 0.0
         self._xd = self.DeclareDiscreteState(initial)
         self._anchors = None
@@ -127,12 +135,6 @@ class BrakingTrigger(LeafSystem):
                 ),
                 prerequisites_of_calc={self.xd_ticket()},
             )
-        self.DeclarePeriodicDiscreteUpdateEvent(
-            period_sec=self.period, offset_sec=0.0, update=self._update
-        )
-        self.DeclareInitializationDiscreteUpdateEvent(
-            update=lambda context, state: self._update(context, state, deadline=False)
-        )
 
     @property
     def overruns(self):
