@@ -30,15 +30,16 @@ MIN_WAYPOINT_GAP = 1e-6  # s
 
 @dataclasses.dataclass
 class ObstacleMotion:
-    # m/s, world: a constant velocity from t = 0 on (leave empty when giving waypoints).
+    # m/s, world: a constant velocity from t = 0 on, at most 100 m/s (empty with waypoints).
     velocity: list[float] = dataclasses.field(default_factory=list)
-    # s, ≥ 0 and strictly increasing: when the obstacle is at each of `offsets`.
+    # s, in [0, 1e5] and increasing (by > 1 µs): when the obstacle is at each of `offsets`.
     times: list[float] = dataclasses.field(default_factory=list)
-    # m, world: the obstacle frame's offset from its own pose at each of `times`.
+    # m, world, each coordinate within ±100: the frame's offset from its pose at each time.
     offsets: list[list[float]] = dataclasses.field(default_factory=list)
     # Between waypoints: minimum_jerk (at rest at each waypoint) or linear (constant speed).
     profile: str = "minimum_jerk"
-    # m/s, ≥ 0, v_max of any point of the obstacle told to the safety layer; -1: its peak speed.
+    # m/s, in [0, 100], v_max of any point of the obstacle told to the safety layer; -1: its
+    # peak speed (which must be ≤ 100 m/s).
     speed_bound: float = -1.0
 
     def check(self, field: str) -> None:
