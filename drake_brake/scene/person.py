@@ -108,7 +108,8 @@ def _floor_pose(x: float, y: float, heading: float) -> RigidTransform:
 @dataclasses.dataclass
 class Person(Obstacle):
     name: str = "person"
-    position: list[float] = dataclasses.field(default_factory=lambda: [1.0, 0.0])  # m, floor x y, each within ±100
+    # m, floor x y, each within ±100.
+    position: list[float] = dataclasses.field(default_factory=lambda: [1.0, 0.0])
     heading: float = 0.0  # rad, about world z: where the person faces (0: along +x)
     # s, [start, end]: the right arm reaches with the cup; empty: no reach (the cup carried).
     reach_times: list[float] = dataclasses.field(default_factory=list)
