@@ -106,7 +106,7 @@ def test_a_reference_that_raises_is_a_disagreement_not_a_failure(distance, monke
     def broken(q, *, time=0.0):
         raise RuntimeError("the query failed")
 
-    monkeypatch.setattr(distance.clearance, "pair_distances", broken)
+    monkeypatch.setattr(distance.clearance, "every_pair", broken)
     audit.check(0.0, p, 0.0, d_hat, dut)  # never raises
     report = audit.report
     assert report.ticks == 1 and report.values_differ == 1 and report.decisions_differ == 1
