@@ -56,6 +56,7 @@ from drake_brake.systems import (
 )
 from drake_brake.systems.state_estimator import ObserverBounds
 from drake_brake.truth import model_hook, payload_plant, truth_hook
+from drake_brake.warnings import announce, at_build
 
 PredictorFactory = Callable[[Robot, BrakingLaw], Predictor]
 
@@ -528,7 +529,9 @@ def make_diagram(
     bypass_io: bool | None = None,
 ) -> tuple[Diagram, Handles]:
     """Builds the whole closed loop for `scenario`; Meshcat only when given one (`bypass_io`:
-    see add_to_builder)."""
+    see add_to_builder). Logs what the scenario alone shows it does not vouch for (a baseline
+    pairing: warnings.at_build)."""
+    announce(at_build(scenario))
     builder = DiagramBuilder()
     handles = add_to_builder(
         builder,

@@ -18,7 +18,6 @@ from pydrake.geometry import Meshcat, MeshcatAnimation
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import Diagram, EventStatus
 
-from drake_brake.braking import LAWS
 from drake_brake.diagram import Handles, PredictorFactory, make_diagram
 from drake_brake.dynamics import Dynamics
 from drake_brake.errors import DrakeBrakeError
@@ -26,6 +25,7 @@ from drake_brake.motion import joint_names
 from drake_brake.recording_hud import with_hud
 from drake_brake.scenario import Scenario
 from drake_brake.separation import format_separation, separation_summary
+from drake_brake.warnings import baseline_pairing, format_warnings, from_summary
 
 
 @dataclasses.dataclass
@@ -465,6 +465,7 @@ def summarize(r: RunResult) -> dict:
     if r.trigger_time is not None and np.any(r.fired > 0.5):
         i = int(np.argmax(r.fired > 0.5))  # the d̂ that fired the trigger
         summary["predicted_distance_at_trigger_m"] = _num(float(r.predicted_distance[i]))
+    summary["warnings"] = [w.as_dict() for w in from_summary(summary)]
     return summary
 
 
@@ -522,12 +523,6 @@ def _peak_after(r: RunResult, t0: float | None) -> float | None:
     return float(np.max(np.abs(r.v[after]) / r.velocity_limit)) if np.any(after) else None
 
 
-def law_optimistic(s: Scenario) -> frozenset[str]:
-    """The predictors known to be optimistic for the scenario's braking law (BrakingLaw)."""
-    law = LAWS.get(s.braking.controller)
-    return law.optimistic_predictors if law is not None else frozenset()
-
-
 def _io_summary(s: Scenario) -> dict:
     """The sensing and actuation that were active, and whether the latency stayed within what the
     safety layer was told of (and compensates): beyond it, the run shows what happens, nothing
@@ -558,7 +553,9 @@ def _io_summary(s: Scenario) -> dict:
         # The true payload outside the range the safety layer is told of (known.payload_mass).
         "payload_mass_kg": s.truth.payload.mass,
         "known_payload_mass_kg": list(s.known.payload_mass),
-        "baseline_prediction": s.predictor.name in law_optimistic(s),
+        # The pairing known to be optimistic (warnings.baseline_pairing): a baseline.
+        "baseline_prediction": s.braking_enabled
+        and baseline_pairing(s.braking.controller, s.predictor.name) is not None,
         "payload_bound_exceeded": not (
             s.known.payload_mass[0] <= s.truth.payload.mass <= s.known.payload_mass[1]
         ),
@@ -587,63 +584,6 @@ def _drift_after_rest(r: RunResult) -> dict:
         "drift_after_rest_m": float(np.max(np.linalg.norm(ee, axis=1))),
         "drift_after_rest_rad": float(np.max(np.abs(q))),
     }
-
-
-def _warnings(summary: dict) -> list[str]:
-    """The printed summary's warnings: degenerate starts, runs outside the declared bounds,
-    baselines."""
-    lines = []
-    if summary.get("starts_in_collision"):
-        lines.append(
-            f"  WARNING: the arm starts in collision ({summary['initial_distance_m']:.4f} m): "
-            "check motion.initial and the obstacles"
-        )
-    elif summary.get("starts_within_threshold"):
-        lines.append(
-            f"  WARNING: the arm starts within ε ({summary['initial_distance_m']:.4f} m ≤ "
-            f"{summary['threshold_m']:g} m): the trigger fires at once, the run tests nothing"
-        )
-    if (summary.get("braking_gravity_ratio") or 0.0) > 1.0:
-        lines.append(
-            f"  WARNING: gravity needs {summary['braking_gravity_ratio']:.2f}× the braking torque "
-            "limit (braking.limit_scale·τ_max) at some pose of the run: braking there cannot "
-            "hold the arm up"
-        )
-    for name, failure in (summary.get("safety_failures") or {}).items():
-        lines.append(
-            f"  WARNING: the {name.replace('_', ' ')} failed on {failure['count']} ticks, the "
-            f"fail-safe acted (first at {failure['first']})"
-        )
-    if summary.get("latency_bound_exceeded"):
-        lines.append(
-            f"  WARNING: latency beyond the declared bound ({summary['latency_ticks']} ticks, the "
-            f"safety layer compensates {summary['assumed_latency_ticks']}): this run is outside "
-            "what the safety layer covers"
-        )
-    if summary.get("baseline_prediction"):
-        lines.append(
-            f"  WARNING: {summary['predictor']} prediction of {summary['controller']} braking is "
-            "known to be optimistic (the arm stops later than predicted): a baseline, not a "
-            "safety layer"
-        )
-    if summary.get("payload_bound_exceeded"):
-        lo, hi = summary["known_payload_mass_kg"]
-        lines.append(
-            f"  WARNING: payload {summary['payload_mass_kg']:g} kg outside the declared range "
-            f"[{lo:g}, {hi:g}] kg: this run is outside what the safety layer covers"
-        )
-    if summary.get("mass_scale_bound_exceeded"):
-        lo, hi = summary["known_mass_scale"]
-        lines.append(
-            f"  WARNING: link mass scale {summary['mass_scale']:g} outside the declared range "
-            f"[{lo:g}, {hi:g}]: this run is outside what the safety layer covers"
-        )
-    if summary.get("model_bound_exceeded"):
-        lines.append(
-            "  WARNING: the simulated arm is another model (truth.model) than the safety "
-            "layer's: this run is outside what the safety layer covers"
-        )
-    return lines
 
 
 def _deadline_text(summary: dict) -> str:
@@ -715,7 +655,7 @@ def format_summary(summary: dict) -> str:
             f"ticks (compensated {actuation['assumed_latency_ticks']})"
         )
     lines.extend(format_separation(summary))
-    lines.extend(_warnings(summary))
+    lines.extend(format_warnings(summary.get("warnings", [])))
     if summary.get("recording"):
         size = summary.get("recording_bytes")
         size = f" ({size / 1e6:.1f} MB)" if size else ""

@@ -13,7 +13,7 @@ from drake_brake.campaign.files import reproducer_text, write_reproducers
 from drake_brake.campaign.generate import GeneratorParams
 from drake_brake.campaign.grid import Combination, make_grid
 from drake_brake.campaign.store import RUNS_FILE, RunStore, run_key, without_wall_times
-from drake_brake.campaign.table import combination_rows
+from drake_brake.campaign.table import combination_rows, format_table
 from drake_brake.commands import cli
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.runner import run
@@ -74,8 +74,10 @@ def test_a_serial_campaign_confirms_and_runs_the_grid(serial):
         assert r["collided"] is (not r["guarded"])  # unguarded collides, guarded does not
         if r["guarded"]:
             assert r["braked"] and r["final_minus_epsilon_m"] > -0.005
+        assert r["warnings"] == []  # a pairing that is no baseline, within its bounds
     rows = combination_rows(result.records, GRID, result.confirmed)
     assert [(row["runs"], row["collisions"]) for row in rows] == [(2, 2), (2, 0)]
+    assert [row["warnings"] for row in rows] == [{}, {}]
 
 
 def test_a_two_worker_local_cluster_gives_the_serial_results(serial, tmp_path):
@@ -218,3 +220,22 @@ def test_a_run_that_raises_is_recorded_with_its_error_and_counted(serial):
     rows = combination_rows([failed], GRID, confirmed=[0])
     assert (rows[1]["runs"], rows[1]["errors"], rows[1]["collisions"]) == (1, 1, 0)
     assert combination_rows([failed], GRID, confirmed=[])[1]["runs"] == 0  # not confirmed
+
+
+def test_a_rows_warnings_are_the_runs_and_the_table_counts_them(serial):
+    from drake_brake.campaign.tasks import run_task
+
+    text = serial[1].generated[0].text
+    override = "{braking: {controller: hypercube}, predictor: {name: constant_inertia}}"
+    record = run_task(text, override)
+    summary = run(load_scenario(text=text, override=override)).summary
+    assert record["warnings"] == summary["warnings"]
+    assert [w["code"] for w in record["warnings"]] == ["baseline_pairing"]
+    assert record["baseline_prediction"] is True
+    rows = combination_rows(
+        [{"index": 0, "combination": GRID[0].label, "guarded": True, **record}] * 2,
+        GRID,
+        confirmed=[0],
+    )
+    assert rows[1]["warnings"] == {"baseline_pairing": 2}
+    assert "baseline_pairing (2)" in format_table(rows)

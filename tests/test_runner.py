@@ -10,8 +10,9 @@ import pytest
 from drake_brake.braking import Propagation
 from drake_brake.commands import cli
 from drake_brake.prediction import Predictor, make_predictor
-from drake_brake.runner import format_summary, law_optimistic, run
+from drake_brake.runner import format_summary, run
 from drake_brake.scenario import DIAGRAMS_DIR, load_scenario
+from drake_brake.warnings import baseline_predictors
 
 BOUND_FLAGS = (
     "latency_bound_exceeded",
@@ -37,6 +38,7 @@ SUMMARY_KEYS = {
     "prediction_compute_ms_p99",
     "drift_after_rest_m",
     "drift_after_rest_rad",
+    "warnings",
 }
 
 
@@ -391,9 +393,12 @@ def test_a_known_optimistic_prediction_is_called_a_baseline():
     summary = run(s).summary
     assert summary["baseline_prediction"]
     assert "known to be optimistic" in format_summary(summary)
-    assert not run(load_scenario("sphere")).summary["baseline_prediction"]
+    assert [w["code"] for w in summary["warnings"]] == ["baseline_pairing"]
+    plain = run(load_scenario("sphere")).summary
+    assert not plain["baseline_prediction"] and plain["warnings"] == []
     # Measured optimistic on the drive arm too (Simultaneous.optimistic_predictors).
-    assert "constant_inertia" in law_optimistic(load_scenario("sphere_constant"))
+    drive = load_scenario("sphere_constant").braking.controller
+    assert "constant_inertia" in baseline_predictors(drive)
 
 
 class _Slow(Predictor):

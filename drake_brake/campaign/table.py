@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import statistics
+from collections import Counter
 
 from drake_brake.campaign.grid import UNGUARDED, Combination
 
@@ -27,7 +28,8 @@ def combination_rows(
 ) -> list[dict]:
     """Per combination (the unguarded confirmation first, over every kept scenario; then the
     grid, over the confirmed ones): runs, collisions, errors, braked, the worst (smallest) and
-    median final distance − ε, the worst min distance − ε (m) and the median braking time (s)."""
+    median final distance − ε, the worst min distance − ε (m), the median braking time (s), and
+    how many runs carried each warning code (the rows' `warnings`)."""
     ok = set(confirmed)
     rows = []
     for label in [UNGUARDED, *(c.label for c in combinations)]:
@@ -52,24 +54,37 @@ def combination_rows(
                 "median_final_minus_epsilon_m": statistics.median(finals) if finals else None,
                 "worst_min_minus_epsilon_m": min(mins) if mins else None,
                 "median_braking_time_s": statistics.median(stops) if stops else None,
+                "warnings": _warning_counts(mine),
             }
         )
     return rows
+
+
+def _warning_counts(records: list[dict]) -> dict[str, int]:
+    """{code: runs with that warning}, codes in alphabetical order."""
+    counts = Counter()
+    for r in records:
+        counts.update({w["code"] for w in r.get("warnings") or []})
+    return dict(sorted(counts.items()))
+
+
+def _codes(counts: dict[str, int]) -> str:
+    return ", ".join(f"{code} ({n})" for code, n in counts.items()) or "—"
 
 
 def format_table(rows: list[dict]) -> str:
     """The rows as a Markdown table (distances in mm, negative: inside ε)."""
     lines = [
         "| combination | runs | collisions | errors | braked | worst final − ε [mm] | "
-        "median final − ε [mm] | worst min − ε [mm] | median braking time [s] |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "median final − ε [mm] | worst min − ε [mm] | median braking time [s] | warnings (runs) |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(
             f"| {r['combination']} | {r['runs']} | {r['collisions']} | {r['errors']} | "
             f"{r['braked']} | {_mm(r['worst_final_minus_epsilon_m'])} | "
             f"{_mm(r['median_final_minus_epsilon_m'])} | {_mm(r['worst_min_minus_epsilon_m'])} | "
-            f"{_s(r['median_braking_time_s'])} |"
+            f"{_s(r['median_braking_time_s'])} | {_codes(r.get('warnings') or {})} |"
         )
     return "\n".join(lines)
 

@@ -31,6 +31,8 @@ SUMMARY_FIELDS = (
     "payload_bound_exceeded",
     "mass_scale_bound_exceeded",
     "safety_failures",
+    "baseline_prediction",
+    "warnings",
     "wall_time_s",
 )
 
@@ -39,6 +41,9 @@ def _quiet() -> None:
     # Drake warns once per plane obstacle (half-spaces and deformable contact): noise in a
     # campaign's output, of nothing a campaign uses.
     logging.getLogger("drake").setLevel(logging.ERROR)
+    # A baseline pairing is warned once when the campaign checks its grid, and is in each of
+    # its runs' rows (warnings): not again from every worker's run.
+    logging.getLogger("drake_brake.warnings").setLevel(logging.ERROR)
 
 
 def _minus(x, eps):

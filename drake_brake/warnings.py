@@ -1,0 +1,173 @@
+"""What a run's figures do not vouch for, as data: each warning a stable `code` (snake_case, for
+a program to count and filter on) and a `message` (for a person).
+
+`from_summary` derives them from a run's summary (runner.summarize puts them there as
+`warnings`, the printed summary and the campaign's rows read that same list); `at_build` gives
+those the scenario alone shows, which `announce` logs when a diagram is built, before a run.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+
+from drake_brake.braking import LAWS
+
+LOGGER = logging.getLogger("drake_brake.warnings")
+
+
+@dataclasses.dataclass(frozen=True)
+class RunWarning:
+    """One warning: `code` names the condition (stable across versions), `message` explains
+    it with the run's figures."""
+
+    code: str
+    message: str
+
+    def as_dict(self) -> dict:
+        return {"code": self.code, "message": self.message}
+
+
+def baseline_predictors(controller: str) -> frozenset[str]:
+    """The predictors known to be optimistic for the braking law (BrakingLaw.optimistic_predictors):
+    with one, the arm stops later than predicted."""
+    law = LAWS.get(controller)
+    return law.optimistic_predictors if law is not None else frozenset()
+
+
+def baseline_pairing(controller: str, predictor: str) -> RunWarning | None:
+    if predictor not in baseline_predictors(controller):
+        return None
+    return RunWarning(
+        "baseline_pairing",
+        f"{predictor} prediction of {controller} braking is known to be optimistic (the arm "
+        "stops later than predicted): a baseline, not a safety layer",
+    )
+
+
+def at_build(scenario) -> list[RunWarning]:
+    """What the scenario alone shows, before it runs: a baseline pairing."""
+    if not scenario.braking_enabled:
+        return []
+    found = baseline_pairing(scenario.braking.controller, scenario.predictor.name)
+    return [found] if found is not None else []
+
+
+class _Once(logging.Filter):
+    """Lets each message through once per process: a command builds the same diagram more
+    than once (to check it, then to run it)."""
+
+    def __init__(self):
+        super().__init__()
+        self.seen: set[str] = set()
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        text = record.getMessage()
+        if text in self.seen:
+            return False
+        self.seen.add(text)
+        return True
+
+
+ONCE = _Once()
+LOGGER.addFilter(ONCE)
+
+
+def announce(warnings: list[RunWarning]) -> None:
+    """Logs each warning (once per process) on the `drake_brake.warnings` logger."""
+    for w in warnings:
+        LOGGER.warning("WARNING [%s]: %s", w.code, w.message)
+
+
+def _start(s: dict) -> list[RunWarning]:
+    if s.get("starts_in_collision"):
+        return [
+            RunWarning(
+                "starts_in_collision",
+                f"the arm starts in collision ({s['initial_distance_m']:.4f} m): check "
+                "motion.initial and the obstacles",
+            )
+        ]
+    if s.get("starts_within_threshold"):
+        return [
+            RunWarning(
+                "starts_within_threshold",
+                f"the arm starts within ε ({s['initial_distance_m']:.4f} m ≤ "
+                f"{s['threshold_m']:g} m): the trigger fires at once, the run tests nothing",
+            )
+        ]
+    return []
+
+
+def _bounds(s: dict) -> list[RunWarning]:
+    """The run outside what the safety layer was told of."""
+    out = []
+    if s.get("latency_bound_exceeded"):
+        out.append(
+            RunWarning(
+                "latency_bound_exceeded",
+                f"latency beyond the declared bound ({s['latency_ticks']} ticks, the safety "
+                f"layer compensates {s['assumed_latency_ticks']}): this run is outside what "
+                "the safety layer covers",
+            )
+        )
+    if s.get("payload_bound_exceeded"):
+        lo, hi = s["known_payload_mass_kg"]
+        out.append(
+            RunWarning(
+                "payload_bound_exceeded",
+                f"payload {s['payload_mass_kg']:g} kg outside the declared range [{lo:g}, "
+                f"{hi:g}] kg: this run is outside what the safety layer covers",
+            )
+        )
+    if s.get("mass_scale_bound_exceeded"):
+        lo, hi = s["known_mass_scale"]
+        out.append(
+            RunWarning(
+                "mass_scale_bound_exceeded",
+                f"link mass scale {s['mass_scale']:g} outside the declared range [{lo:g}, "
+                f"{hi:g}]: this run is outside what the safety layer covers",
+            )
+        )
+    if s.get("model_bound_exceeded"):
+        out.append(
+            RunWarning(
+                "model_bound_exceeded",
+                "the simulated arm is another model (truth.model) than the safety layer's: "
+                "this run is outside what the safety layer covers",
+            )
+        )
+    return out
+
+
+def from_summary(s: dict) -> list[RunWarning]:
+    """Every warning of a run, from its summary's figures (runner.summarize): degenerate
+    starts, a braking limit below gravity, fail-safes that acted, the run outside its declared
+    bounds, a baseline pairing."""
+    out = _start(s)
+    if (s.get("braking_gravity_ratio") or 0.0) > 1.0:
+        out.append(
+            RunWarning(
+                "braking_gravity_ratio",
+                f"gravity needs {s['braking_gravity_ratio']:.2f}× the braking torque limit "
+                "(braking.limit_scale·τ_max) at some pose of the run: braking there cannot "
+                "hold the arm up",
+            )
+        )
+    for name, failure in (s.get("safety_failures") or {}).items():
+        out.append(
+            RunWarning(
+                "safety_failure",
+                f"the {name.replace('_', ' ')} failed on {failure['count']} ticks, the "
+                f"fail-safe acted (first at {failure['first']})",
+            )
+        )
+    out += _bounds(s)
+    if s.get("baseline_prediction"):
+        out.append(baseline_pairing(s["controller"], s["predictor"]))
+    return out
+
+
+def format_warnings(warnings: list[dict]) -> list[str]:
+    """The printed summary's lines, from the summary's `warnings` (dicts, as in JSON)."""
+    return [f"  WARNING: {w['message']}" for w in warnings]

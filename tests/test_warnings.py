@@ -1,0 +1,119 @@
+"""The warnings as data: each code appears in a summary's warnings exactly when its condition
+holds, the printed summary shows that same list, and a baseline pairing is logged at build."""
+
+import dataclasses
+import logging
+
+import pytest
+
+from drake_brake import warnings
+from drake_brake.diagram import make_diagram
+from drake_brake.scenario import load_scenario
+from drake_brake.warnings import RunWarning, announce, at_build, format_warnings, from_summary
+
+# A summary with nothing to warn of (the fields from_summary reads, as runner.summarize writes).
+CLEAN = {
+    "controller": "simultaneous",
+    "predictor": "varying_inertia",
+    "threshold_m": 0.05,
+    "initial_distance_m": 0.39,
+    "starts_in_collision": False,
+    "starts_within_threshold": False,
+    "braking_gravity_ratio": 0.6,
+    "safety_failures": {},
+    "latency_bound_exceeded": False,
+    "latency_ticks": 0,
+    "assumed_latency_ticks": 0,
+    "baseline_prediction": False,
+    "payload_bound_exceeded": False,
+    "payload_mass_kg": 0.0,
+    "known_payload_mass_kg": [0.0, 0.0],
+    "mass_scale_bound_exceeded": False,
+    "mass_scale": 1.0,
+    "known_mass_scale": [1.0, 1.0],
+    "model_bound_exceeded": False,
+}
+
+# code: the summary's fields that make it hold.
+CONDITIONS = {
+    "starts_in_collision": {
+        "starts_in_collision": True,
+        "starts_within_threshold": True,
+        "initial_distance_m": -0.01,
+    },
+    "starts_within_threshold": {"starts_within_threshold": True, "initial_distance_m": 0.04},
+    "braking_gravity_ratio": {"braking_gravity_ratio": 1.11},
+    "safety_failure": {"safety_failures": {"predictor": {"count": 3, "first": 0.012}}},
+    "latency_bound_exceeded": {
+        "latency_bound_exceeded": True,
+        "latency_ticks": 3,
+        "assumed_latency_ticks": 1,
+    },
+    "baseline_pairing": {
+        "controller": "hypercube",
+        "predictor": "constant_inertia",
+        "baseline_prediction": True,
+    },
+    "payload_bound_exceeded": {"payload_bound_exceeded": True, "payload_mass_kg": 4.0},
+    "mass_scale_bound_exceeded": {"mass_scale_bound_exceeded": True, "mass_scale": 1.1},
+    "model_bound_exceeded": {"model_bound_exceeded": True},
+}
+
+
+def _codes(summary: dict) -> list[str]:
+    return [w.code for w in from_summary(summary)]
+
+
+def test_a_clean_run_has_no_warning():
+    assert from_summary(CLEAN) == []
+
+
+@pytest.mark.parametrize("code", sorted(CONDITIONS))
+def test_each_code_appears_when_its_condition_holds_and_only_then(code):
+    assert _codes({**CLEAN, **CONDITIONS[code]}) == [code]
+
+
+def test_the_ratio_at_one_is_not_warned_and_codes_are_snake_case():
+    assert _codes({**CLEAN, "braking_gravity_ratio": 1.0}) == []
+    assert _codes({**CLEAN, "braking_gravity_ratio": None}) == []
+    for code in CONDITIONS:
+        assert code == code.lower() and " " not in code
+
+
+def test_the_message_carries_the_runs_figures_and_prints_as_a_warning():
+    (w,) = from_summary({**CLEAN, **CONDITIONS["payload_bound_exceeded"]})
+    assert w.message == (
+        "payload 4 kg outside the declared range [0, 0] kg: this run is outside what the "
+        "safety layer covers"
+    )
+    assert w.as_dict() == {"code": "payload_bound_exceeded", "message": w.message}
+    assert format_warnings([w.as_dict()]) == [f"  WARNING: {w.message}"]
+
+
+@pytest.fixture
+def fresh_log(monkeypatch):
+    """The once-per-process filter as if nothing had been logged yet (other tests build
+    baseline diagrams before these)."""
+    monkeypatch.setattr(warnings.ONCE, "seen", set())
+
+
+def test_a_baseline_pairing_is_known_at_build_and_logged_once(caplog, fresh_log):
+    baseline = load_scenario(
+        "sphere", override="{braking: {controller: hypercube}, predictor: {name: constant_inertia}}"
+    )
+    assert [w.code for w in at_build(baseline)] == ["baseline_pairing"]
+    assert at_build(load_scenario("sphere")) == []
+    assert at_build(dataclasses.replace(baseline, braking_enabled=False)) == []
+    with caplog.at_level(logging.WARNING, logger="drake_brake.warnings"):
+        make_diagram(baseline)
+        make_diagram(baseline)  # built twice (checked, then run): said once
+    lines = [r.getMessage() for r in caplog.records if r.name == "drake_brake.warnings"]
+    assert lines == [f"WARNING [baseline_pairing]: {at_build(baseline)[0].message}"]
+
+
+def test_announce_logs_each_distinct_warning(caplog, fresh_log):
+    with caplog.at_level(logging.WARNING, logger="drake_brake.warnings"):
+        announce([RunWarning("a_code", "first, distinct"), RunWarning("a_code", "second")])
+        announce([RunWarning("a_code", "first, distinct")])
+    lines = [r.getMessage() for r in caplog.records if r.name == "drake_brake.warnings"]
+    assert lines == ["WARNING [a_code]: first, distinct", "WARNING [a_code]: second"]
