@@ -35,6 +35,13 @@ from drake_brake.braking import BrakingLaw, make_law
 from drake_brake.braking.latch import HoldLatch
 from drake_brake.dynamics import Dynamics
 from drake_brake.errors import DrakeBrakeError
+from drake_brake.gravity import (
+    GravityCheck,
+    declared_gravity_margin,
+    gravity_check,
+    motion_poses,
+)
+from drake_brake.motion import joint_names
 from drake_brake.prediction import Predictor, make_predictor
 from drake_brake.prediction.payload_range import PayloadRangePredictor, end_predictor
 from drake_brake.robot import Robot, load_defaults
@@ -57,6 +64,7 @@ from drake_brake.systems import (
 from drake_brake.systems.state_estimator import ObserverBounds
 from drake_brake.truth import model_hook, payload_plant, truth_hook
 from drake_brake.warnings import announce, at_build
+from drake_brake.warnings import gravity as gravity_warnings
 
 PredictorFactory = Callable[[Robot, BrakingLaw], Predictor]
 
@@ -95,6 +103,10 @@ class Handles:
     measured_state: MeasuredState | None = None
     actuation_delay: ActuationDelay | None = None
     friction: JointFriction | None = None  # the truth's joint friction (None: none)
+    # The arms at the corners of the declared ranges (payload_range_plants; empty: none).
+    corners: list[MultibodyPlant] = dataclasses.field(default_factory=list)
+    # The declared world's weight at the motion's poses, checked when built (None: no braking).
+    gravity: GravityCheck | None = None
 
     @property
     def robot(self) -> Robot:
@@ -260,6 +272,7 @@ def add_safety_layer(
     nominal_actuation: OutputPort,
     *,
     predictor_factory: PredictorFactory | None = None,
+    ends: Sequence[MultibodyPlant] | None = None,
 ) -> tuple[
     BrakingLaw,
     BrakingController,
@@ -272,15 +285,19 @@ def add_safety_layer(
     `state` (measured) and the switch's `actuation` output (to the plant, through the actuation
     delay). The controller and the predictor share the law and read the estimator's state. The
     predictor (the scenario's, or `predictor_factory`'s) is wrapped to predict for the whole
-    payload range when known.payload_mass has lo < hi (payload_range)."""
+    payload range when known.payload_mass has lo < hi (payload_range); `ends`: the range's
+    corner arms if already built (payload_range_plants). The law's torque limit covers the
+    weight of every declared arm (declared_gravity_margin, BrakingLaw.torque_limit)."""
     robot, period = model.robot, scenario.control_period
     _check_something_to_brake_for(model)
-    ends = payload_range_plants(scenario)
+    if ends is None:
+        ends = payload_range_plants(scenario)
     law = make_law(
         scenario.braking,
         effort_limit=robot.limits.effort,
         control_period=period,
         default_damping=robot.defaults.damping or None,
+        gravity_margin=declared_gravity_margin(scenario),
     )
     braking = _add_braking_controller(builder, scenario, robot, law, ends or ())
     prediction = payload_range(scenario, _predictor(scenario, robot, law, predictor_factory), ends)
@@ -342,6 +359,19 @@ def payload_range_plants(scenario: Scenario) -> list[MultibodyPlant] | None:
     if len(masses) == len(scales) == 1:
         return None
     return [payload_plant(scenario, m, k) for k in scales for m in masses]
+
+
+def check_gravity(
+    robot: Robot, law: BrakingLaw, corners: Sequence[MultibodyPlant], poses: np.ndarray
+) -> GravityCheck:
+    """gravity.gravity_check of the model and the declared ranges' corners at `poses`."""
+    return gravity_check(
+        [robot.plant, *corners],
+        poses,
+        tau_limit=law.tau_limit,
+        effort_limit=robot.limits.effort,
+        joint_names=joint_names(robot.plant),
+    )
 
 
 def payload_range(
@@ -427,12 +457,22 @@ def add_to_builder(
     loggers = {"state": LogVectorOutput(state, builder, publish_period=period)}  # the truth
     measured_state, state = _sensing(builder, scenario, model.robot, state, bypass=bypass_io)
     builder.Connect(state, nominal.GetInputPort("state"))
-    law = braking = predictor = trigger = switch = estimator = None
+    law = braking = predictor = trigger = switch = estimator = gravity = None
+    corners = []
     actuation = nominal.GetOutputPort("actuation")
     if scenario.braking_enabled:
+        corners = payload_range_plants(scenario) or []
         law, braking, predictor, trigger, switch, estimator = add_safety_layer(
-            builder, scenario, model, state, actuation, predictor_factory=predictor_factory
+            builder,
+            scenario,
+            model,
+            state,
+            actuation,
+            predictor_factory=predictor_factory,
+            ends=corners or None,
         )
+        gravity = check_gravity(model.robot, law, corners, motion_poses(scenario.motion))
+        announce(gravity_warnings(gravity.summary(), "of the motion"))
         predictor.predictor.track_end_effector(False)  # Meshcat's path: at the publish rate
         actuation = switch.GetOutputPort("actuation")
         loggers.update(_safety_loggers(builder, scenario, trigger, predictor, braking))
@@ -460,6 +500,8 @@ def add_to_builder(
         actuation_delay=actuation_delay,
         friction=friction,
         prediction_visualizer=prediction_visualizer,
+        corners=corners,
+        gravity=gravity,
     )
 
 

@@ -18,9 +18,9 @@ from pydrake.geometry import Meshcat, MeshcatAnimation
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import Diagram, EventStatus
 
-from drake_brake.diagram import Handles, PredictorFactory, make_diagram
-from drake_brake.dynamics import Dynamics
+from drake_brake.diagram import Handles, PredictorFactory, check_gravity, make_diagram
 from drake_brake.errors import DrakeBrakeError
+from drake_brake.gravity import GravityCheck
 from drake_brake.motion import joint_names
 from drake_brake.recording_hud import with_hud
 from drake_brake.scenario import Scenario
@@ -72,9 +72,9 @@ class RunResult:
     # {"predictor", "braking_controller"}: which path each ran, "compiled" or "python: why"
     # (scenario.compiled; kernel/).
     kernels: dict = dataclasses.field(default_factory=dict)
-    # max over the run's poses of max_i |g_i(q)| / (limit_scale·τ_max,i), the model's gravity
-    # against the braking torque; > 1: braking there cannot hold the arm up (None: no braking).
-    gravity_ratio: float | None = None
+    # The weight of the model and of the declared ranges' corners at the run's poses against
+    # the braking limit and τ_max (gravity.GravityCheck; None: no braking).
+    gravity: GravityCheck | None = None
 
 
 def _log(logger, context) -> tuple[np.ndarray, np.ndarray]:
@@ -309,7 +309,7 @@ def collect(scenario: Scenario, h: Handles, context, *, wall_time: float) -> Run
         kernels=_kernels(h),
     )
     result.separation = _separation(result, h)
-    result.gravity_ratio = _gravity_ratio(h, q)
+    result.gravity = _gravity(h, q)
     result.summary = summarize(result)
     return result
 
@@ -334,15 +334,12 @@ def _kernels(h: Handles) -> dict:
     }
 
 
-def _gravity_ratio(h: Handles, q: np.ndarray) -> float | None:
-    """The model's gravity torque against the braking law's torque limit, at most every 10th
-    tick's pose: a law whose limit is below gravity lets the arm sink while it brakes."""
+def _gravity(h: Handles, q: np.ndarray) -> GravityCheck | None:
+    """The weight of the model and of the declared ranges' corners at every 10th tick's pose,
+    against the braking limit and τ_max (diagram.check_gravity)."""
     if h.law is None or len(q) == 0:
         return None
-    dynamics = Dynamics(h.robot.plant)
-    zero = np.zeros(q.shape[1])
-    g = np.array([dynamics.terms(qk, zero)[2] for qk in q[::10]])
-    return float(np.max(np.abs(g) / h.law.tau_limit))
+    return check_gravity(h.robot, h.law, h.corners, q[::10])
 
 
 def _separation(r: RunResult, h: Handles) -> dict:
@@ -409,6 +406,14 @@ def _hold_time(h: Handles, context, period: float) -> float | None:
     return float(t[np.argmax(latched)] - period) if np.any(latched) else None
 
 
+_GRAVITY_KEYS = (
+    "braking_gravity_ratio",
+    "braking_gravity_joint",
+    "effort_gravity_ratio",
+    "effort_gravity_joint",
+)
+
+
 def _num(x) -> float | None:
     return None if x is None or not math.isfinite(x) else float(x)
 
@@ -444,7 +449,9 @@ def summarize(r: RunResult) -> dict:
         "initial_distance_m": _num(float(r.distance[0])) if len(r.distance) else None,
         "starts_in_collision": bool(len(r.distance) and r.distance[0] < 0.0),
         "starts_within_threshold": bool(len(r.distance) and r.distance[0] <= s.threshold),
-        "braking_gravity_ratio": _num(r.gravity_ratio),
+        # The heaviest declared arm's |g_i| / (limit_scale·τ_max,i) at the run's poses, and
+        # against τ_max (> 1: nothing holds it there), with their joints (GravityCheck).
+        **(r.gravity.summary() if r.gravity is not None else dict.fromkeys(_GRAVITY_KEYS)),
         "unmonitored_bodies": list(r.unmonitored_bodies),
         "final_ee_m": [float(c) for c in r.ee[-1]],
         "peak_joint_velocity_ratio": float(np.max(np.abs(r.v) / r.velocity_limit)),

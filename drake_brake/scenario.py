@@ -159,9 +159,10 @@ class Truth:
 class Hold:
     """The stop that holds: once the trigger has fired and the arm is at rest (every
     |q̇_i| ≤ rest_velocity), the braking controller latches "holding" and from then on sends
-    τ = M(q)(ω²(q_hold − q) − 2ζω q̇) + C q̇ + g(q), clipped to ±braking.limit_scale·τ_max: a
-    position hold at the stop configuration with gravity compensation, as the real LWR's
-    controlled stop before its brakes engage. It never releases by itself."""
+    τ = M(q)(ω²(q_hold − q) − 2ζω q̇) + C q̇ + g(q), clipped to the law's torque limit
+    (±braking.limit_scale·τ_max, τ_max on a joint whose weight that cannot hold): a position
+    hold at the stop configuration with gravity compensation, as the real LWR's controlled stop
+    before its brakes engage. It never releases by itself."""
 
     enabled: bool = True  # false: the braking law goes on after rest (the arm may sag)
     frequency: float = 200.0  # ω, rad/s, in (0, 0.5 / control_period]

@@ -140,20 +140,38 @@ def _bounds(s: dict) -> list[RunWarning]:
     return out
 
 
+def gravity(s: dict, where: str) -> list[RunWarning]:
+    """The arm's weight at the declared ranges' worst end (gravity.GravityCheck's figures in
+    `s`) beyond what the motors can hold, or beyond the scaled limit (then the brake takes up to
+    τ_max on that joint: BrakingLaw.torque_limit); `where`: "of the run", "of the motion"."""
+    effort, braking = s.get("effort_gravity_ratio") or 0.0, s.get("braking_gravity_ratio") or 0.0
+    if effort > 1.0:
+        return [
+            RunWarning(
+                "gravity_beyond_effort",
+                f"gravity at the declared ranges' worst end needs {effort:.2f}× τ_max on joint "
+                f"{s.get('effort_gravity_joint')} at some pose {where}: the motors cannot hold "
+                "the arm there, and braking cannot stop it",
+            )
+        ]
+    if braking > 1.0:
+        return [
+            RunWarning(
+                "gravity_beyond_limit_scale",
+                f"gravity at the declared ranges' worst end needs {braking:.2f}× "
+                f"braking.limit_scale·τ_max on joint {s.get('braking_gravity_joint')} at some "
+                f"pose {where}: the brake may use up to τ_max on a joint whose weight the "
+                "scaled limit cannot hold",
+            )
+        ]
+    return []
+
+
 def from_summary(s: dict) -> list[RunWarning]:
     """Every warning of a run, from its summary's figures (runner.summarize): degenerate
-    starts, a braking limit below gravity, fail-safes that acted, the run outside its declared
-    bounds, a baseline pairing."""
-    out = _start(s)
-    if (s.get("braking_gravity_ratio") or 0.0) > 1.0:
-        out.append(
-            RunWarning(
-                "braking_gravity_ratio",
-                f"gravity needs {s['braking_gravity_ratio']:.2f}× the braking torque limit "
-                "(braking.limit_scale·τ_max) at some pose of the run: braking there cannot "
-                "hold the arm up",
-            )
-        )
+    starts, gravity beyond the braking limit (gravity), fail-safes that acted, the run outside
+    its declared bounds, a baseline pairing."""
+    out = _start(s) + gravity(s, "of the run")
     for name, failure in (s.get("safety_failures") or {}).items():
         out.append(
             RunWarning(

@@ -27,7 +27,7 @@ from drake_brake.braking import (
     simultaneous_ratio,
     small_region,
 )
-from drake_brake.dynamics import decouple
+from drake_brake.dynamics import decouple, torque_box
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.robot import DEFAULT_MODEL, load_defaults  # noqa: E402
 
@@ -410,6 +410,67 @@ def test_law_at_rest_holds_gravity(controller, smoothing):
     M = _spd(rng, np.geomspace(7e-5, 2.0, 7))
     g = rng.uniform(-0.3, 0.3, 7) * TAU_MAX
     np.testing.assert_allclose(law(M, np.zeros(7), g, np.zeros(7)), g, atol=1e-12)
+
+
+@pytest.mark.parametrize(("controller", "smoothing"), ALL_LAWS)
+def test_where_the_scaled_limit_holds_gravity_the_law_is_the_thesis_one(controller, smoothing):
+    """|g_i| + gravity_margin_i < limit_scale·τ_max,i on every joint: the box, the torque and
+    its clip are torque_box's with the scaled limit, bit for bit."""
+    params = BrakingParams(controller=controller, smoothing=smoothing)
+    margin = 0.1 * TAU_MAX
+    law = _law_with_margin(params, margin)
+    rng = np.random.default_rng(31)
+    for _ in range(10):
+        M = _spd(rng, np.geomspace(7e-5, 2.0, 7))
+        v = rng.uniform(-V_MAX, V_MAX)
+        Cv, g = rng.uniform(-0.3, 0.3, 7) * TAU_MAX, rng.uniform(-0.39, 0.39, 7) * TAU_MAX
+        box = torque_box(TAU_MAX, Cv, g, 0.5)
+        for a, b in zip(law.box(Cv, g), box, strict=True):
+            np.testing.assert_array_equal(a, b)
+        tau = law.compensated(M, v, *box) + Cv + g
+        np.testing.assert_array_equal(law(M, Cv, g, v), np.clip(tau, -law.tau_limit, law.tau_limit))
+
+
+def test_a_joint_whose_weight_the_scaled_limit_cannot_hold_takes_tau_max():
+    """The switch per joint at |g_i| + gravity_margin_i ≥ limit_scale·τ_max,i: that joint's
+    limit is τ_max,i (the box then holds zero, and the arm at rest is held), the others keep
+    the scaled one; NaN keeps the scaled one."""
+    margin = np.array([0.0, 10.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    law = _law_with_margin(BrakingParams(limit_scale=0.5), margin)
+    L = 0.5 * TAU_MAX
+    g = np.zeros(7)
+    g[1] = L[1] - 10.0 - 1e-9  # just below: scaled
+    np.testing.assert_array_equal(law.torque_limit(g), L)
+    g[1] = L[1] - 10.0  # the margin reaches the limit: τ_max on joint 2 only
+    np.testing.assert_array_equal(law.torque_limit(g), np.where(np.arange(7) == 1, TAU_MAX, L))
+    g[3] = -L[3]  # joint 4 carries its whole scaled limit (no margin): τ_max there too
+    np.testing.assert_array_equal(
+        law.torque_limit(g), np.where(np.isin(np.arange(7), [1, 3]), TAU_MAX, L)
+    )
+    np.testing.assert_array_equal(law.torque_limit(np.full(7, np.nan)), L)
+    g = 0.8 * TAU_MAX * np.array([0, 1, 0, -1, 0, 0, 0])  # beyond the scaled limit, within τ_max
+    u_min, u_max = law.box(np.zeros(7), g)
+    assert np.all(u_min < 0.0) and np.all(u_max > 0.0)  # (3.10) holds: the arm can be held
+    np.testing.assert_allclose(law(np.eye(7), np.zeros(7), g, np.zeros(7)), g, atol=1e-12)
+    rng = np.random.default_rng(32)
+    v = rng.uniform(-V_MAX, V_MAX)
+    assert np.all(np.abs(law(np.eye(7), np.zeros(7), g, v)) <= law.torque_limit(g))
+
+
+def test_gravity_margin_is_checked():
+    for bad in ([1.0] * 6, [-1.0] + [0.0] * 6, [np.nan] * 7):
+        with pytest.raises(DrakeBrakeError, match="gravity_margin must be 7 finite numbers ≥ 0"):
+            _law_with_margin(BrakingParams(), bad)
+
+
+def _law_with_margin(params: BrakingParams, margin) -> BrakingLaw:
+    return make_law(
+        params,
+        effort_limit=TAU_MAX,
+        control_period=DT,
+        default_damping=LWR_DAMPING,
+        gravity_margin=margin,
+    )
 
 
 def test_law_tau_limit_and_plain_joint_damping():

@@ -216,6 +216,23 @@ def test_the_hold_latches_when_the_law_says_the_arm_stops_this_tick(robot, dynam
     assert holding[0] == 1.0
 
 
+def test_the_hold_holds_a_weight_beyond_the_scaled_limit(robot, dynamics):
+    """At limit_scale 0.1 the shoulder's weight at Q_STOP is beyond 0.1·τ_max: the held torque
+    there is the gravity compensation, up to τ_max (BrakingLaw.torque_limit), not the scaled
+    limit that would let the arm sink."""
+    law = _make(robot, BrakingParams(limit_scale=0.1))
+    dut = BrakingController(plant=robot.plant, law=law, rest_velocity=REST)
+    context = dut.CreateDefaultContext()
+    x = np.concatenate([Q_STOP, np.zeros(7)])
+    _, g = dynamics.terms(Q_STOP, np.zeros(7))[1:]
+    heavy = np.abs(g) > law.tau_limit
+    assert heavy[1]
+    tau, holding = _tick(dut, context, x, 1.0)
+    assert holding[0] == 1.0
+    np.testing.assert_allclose(tau, g, rtol=1e-12, atol=1e-9)
+    assert np.all(np.abs(tau[heavy]) > law.tau_limit[heavy])
+
+
 def _counting(dut):
     """dut's model evaluations, counted (the Python path: Dynamics.terms per law torque)."""
     calls = []
@@ -283,6 +300,36 @@ def test_hold_gains_are_checked(robot):
 
 
 COMPILED_LAWS = LAWS + [("joint_damping", "oscillation_check"), ("joint_damping", "small_region")]
+
+
+@pytest.mark.parametrize(
+    "controller, smoothing", COMPILED_LAWS, ids=["-".join(law) for law in COMPILED_LAWS]
+)
+def test_compiled_torque_equals_the_python_law_where_joints_take_tau_max(
+    robot, dynamics, controller, smoothing
+):
+    """limit_scale 0.2 and a gravity margin: at these states some joints take τ_max
+    (BrakingLaw.torque_limit); the compiled torque switches where the Python law does."""
+    params = BrakingParams(controller=controller, smoothing=smoothing, limit_scale=0.2)
+    law = make_law(
+        params,
+        effort_limit=robot.limits.effort,
+        control_period=0.001,
+        default_damping=LWR_DAMPING,
+        gravity_margin=0.05 * robot.limits.effort,
+    )
+    dut = BrakingController(plant=robot.plant, law=law, compiled=True)
+    states = _states(robot, count=8, seed=24)
+    switched = [
+        np.any(law.torque_limit(dynamics.terms(x[:7], x[7:])[2]) > law.tau_limit) for x in states
+    ]
+    assert 0 < sum(switched) < len(states)
+    for x in states:
+        context = dut.CreateDefaultContext()
+        dut.GetInputPort("state").FixValue(context, x)
+        dut.ExecuteInitializationEvents(context)
+        tau = dut.GetOutputPort("actuation").Eval(context)
+        np.testing.assert_allclose(tau, _expected(law, dynamics, x), rtol=1e-9, atol=1e-9)
 
 
 @pytest.mark.parametrize(

@@ -68,9 +68,11 @@ def _arm_states(n_states=6):
 
 
 def _options(smoothing, has_world=False):
-    """opts as CompiledVaryingInertia builds them (bang_bang.response's indices)."""
+    """opts as CompiledVaryingInertia builds them (bang_bang.response's indices). The limits
+    (law.limits) switch joints to τ_max from a gravity torque some of _arm_states reach."""
     box = np.array([88.0, 88.0, 50.0, 50.0, 50.0, 19.0, 19.0])
-    return (box, smoothing, 0.2, 0.001, 0.01, True, 0.01, has_world, has_world, 0.5)
+    limits = np.ascontiguousarray([box, 2.0 * box, box - [0.0, 60.0, 40.0, 30.0, 45.0, 17.0, 0.0]])
+    return (limits, smoothing, 0.2, 0.001, 0.01, True, 0.01, has_world, has_world, 0.5)
 
 
 @numba.njit

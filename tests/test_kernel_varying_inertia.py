@@ -73,6 +73,38 @@ def test_compiled_world_arm_equals_reference(drive_robot, drive_train, smoothing
         _assert_same(reference, compiled, random_states(model, N_STATES, seed=int(mass)))
 
 
+@pytest.mark.parametrize(
+    "controller, smoothing", [("simultaneous", "oscillation_check"), ("joint_damping", "none")]
+)
+def test_compiled_equals_reference_where_joints_take_tau_max(
+    drive_robot, drive_train, controller, smoothing, random_states
+):
+    """limit_scale 0.2 and a gravity margin: along these paths joints switch between the
+    scaled limit and τ_max (BrakingLaw.torque_limit, kernel/bang_bang.py joint_limit), on the
+    model's arm and (simultaneous braking: joint damping's world arm runs in Python) on a 3 kg
+    end's. The states do switch (checked), and the paths agree."""
+    params = BrakingParams(controller=controller, smoothing=smoothing, limit_scale=0.2)
+    law = make_law(
+        params,
+        effort_limit=drive_robot.limits.effort,
+        control_period=0.001,
+        default_damping=np.asarray(load_defaults(drive_train.model).damping),
+        gravity_margin=0.05 * drive_robot.limits.effort,
+    )
+    states = random_states(drive_robot, N_STATES, seed=5)
+    model = Dynamics(drive_robot.plant)
+    switched = [np.any(law.torque_limit(model.terms(q, v)[2]) > law.tau_limit) for q, v in states]
+    assert 0 < sum(switched) < len(states)
+    world = Dynamics(payload_plant(load_scenario("sphere_real"), 3.0))
+    latch = HoldLatch(law=law, rest_velocity=0.01)
+    ends = [dict(world=world, latch=latch, v_stop=0.01)] if controller == "simultaneous" else []
+    for options in [{}, *ends]:
+        options = dict(robot=drive_robot, law=law, **options)
+        compiled = VaryingInertiaPredictor(**options, compiled=True)
+        assert compiled.kernel_note == "compiled"
+        _assert_same(VaryingInertiaPredictor(**options), compiled, states)
+
+
 def _heavy(scenario):
     """The drive arm with 20 kg at the flange, as a Robot (a model 2+ times the world's inertia
     in some direction: VaryingInertiaPredictor._period_steps)."""

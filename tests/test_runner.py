@@ -38,6 +38,10 @@ SUMMARY_KEYS = {
     "prediction_compute_ms_p99",
     "drift_after_rest_m",
     "drift_after_rest_rad",
+    "braking_gravity_ratio",
+    "braking_gravity_joint",
+    "effort_gravity_ratio",
+    "effort_gravity_joint",
     "warnings",
 }
 
@@ -530,16 +534,56 @@ def test_with_hold_one_overrun_holds_and_two_in_a_row_brake(monkeypatch):
     assert "an overrun fires the trigger; this stop was an overrun's" in format_summary(brake)
 
 
-def test_a_braking_limit_below_gravity_is_warned(sphere):
-    """limit_scale 0.05 cannot hold the LWR's shoulder up: the arm sinks while it brakes."""
+def test_a_braking_limit_below_gravity_takes_tau_max_there_and_is_warned(sphere):
+    """limit_scale 0.05 cannot hold the LWR's shoulder up. Held to it, the arm sank while it
+    braked, into ε (0.033 m against 0.050 m); now the joints whose weight the scaled limit
+    cannot hold take τ_max (BrakingLaw.torque_limit), the prediction knows it, and the arm
+    stops outside ε. The summary says so, naming the joint."""
     weak = _run_sphere("braking: {limit_scale: 0.05}", "predictor: {name: constant_inertia}")
-    ratio = sphere.summary["braking_gravity_ratio"]
-    assert 0.0 < ratio < 1.0
-    assert not any("gravity needs" in line for line in format_summary(sphere.summary).splitlines())
-    assert weak.summary["braking_gravity_ratio"] > 1.0
-    assert "WARNING: gravity needs" in format_summary(weak.summary)
-    # Measured: the weak law lets the arm sink into ε (0.033 m against 0.050 m).
-    assert weak.summary["min_distance_m"] < sphere.summary["min_distance_m"]
+    s, w = sphere.summary, weak.summary
+    assert 0.0 < s["braking_gravity_ratio"] < 1.0
+    assert not [c for c in _codes(s) if c.startswith("gravity")]
+    assert w["braking_gravity_ratio"] > 1.0 and w["braking_gravity_joint"] == "lwr_a2"
+    assert 0.0 < w["effort_gravity_ratio"] < 1.0  # τ_max holds it
+    assert "gravity_beyond_limit_scale" in _codes(w)
+    assert "× braking.limit_scale·τ_max on joint lwr_a2" in format_summary(w)
+    assert w["min_distance_m"] > weak.scenario.threshold
+
+
+# The arm lowered towards a sphere below it, from a pose where its shoulder carries nearly all
+# 0.32·τ_max with the model's 1.5 kg, and more with the true 2.7 kg (1.20× at the range's end).
+SINKING = """
+name: sinking
+robot: {model: package://drake_brake_models/lwr4plus_drive.urdf}
+scene: {obstacles: [!Sphere {name: sphere, center: [-0.83, 0.0, 0.45], radius: 0.1}]}
+motion:
+  initial: [0.0, 1.25, 0.0, 0.5, 0.0, 0.5, 0.0]
+  waypoints: [[0.0, 1.8, 0.0, 0.5, 0.0, 0.5, 0.0]]
+  durations: [3.0]
+braking: {controller: simultaneous, smoothing: oscillation_check, limit_scale: 0.32}
+predictor: {name: varying_inertia, step: 0.01}
+threshold: 0.05
+duration: 1.6
+truth: {payload: {mass: 2.7, com: [0.0, 0.0, 0.05], inertia: [0.002, 0.002, 0.002]}}
+known: {payload_mass: [0.0, 3.0]}
+"""
+
+
+def test_a_declared_payload_the_scaled_limit_cannot_hold_is_braked_and_held():
+    """2.7 kg of a declared [0, 3] kg at limit_scale 0.32: the model's shoulder needs 0.98 of
+    the scaled limit, the true arm more. Held to the scaled limit, the trigger fired at once
+    (the range's heavy end never stopped in the prediction) and the arm fell through the
+    sphere (−0.115 m); with τ_max on the shoulder it brakes before ε and stays there."""
+    r = run(load_scenario(text=SINKING))
+    s = r.summary
+    assert s["braking_gravity_ratio"] > 1.0 > s["effort_gravity_ratio"]
+    assert s["braking_gravity_joint"] == "lwr_a2"
+    assert not s["collided"] and s["min_distance_m"] > 0.9 * r.scenario.threshold
+    assert s["trigger_time_s"] > 0.5 and s["hold_time_s"] is not None
+
+
+def _codes(summary: dict) -> list[str]:
+    return [x["code"] for x in summary["warnings"]]
 
 
 @pytest.mark.parametrize(

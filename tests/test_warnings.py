@@ -20,6 +20,9 @@ CLEAN = {
     "starts_in_collision": False,
     "starts_within_threshold": False,
     "braking_gravity_ratio": 0.6,
+    "braking_gravity_joint": "lwr_a2",
+    "effort_gravity_ratio": 0.3,
+    "effort_gravity_joint": "lwr_a2",
     "safety_failures": {},
     "latency_bound_exceeded": False,
     "latency_ticks": 0,
@@ -42,7 +45,9 @@ CONDITIONS = {
         "initial_distance_m": -0.01,
     },
     "starts_within_threshold": {"starts_within_threshold": True, "initial_distance_m": 0.04},
-    "braking_gravity_ratio": {"braking_gravity_ratio": 1.11},
+    "gravity_beyond_limit_scale": {"braking_gravity_ratio": 1.11},
+    # Beyond τ_max: said once, as that (it is beyond the scaled limit too).
+    "gravity_beyond_effort": {"braking_gravity_ratio": 2.2, "effort_gravity_ratio": 1.1},
     "safety_failure": {"safety_failures": {"predictor": {"count": 3, "first": 0.012}}},
     "latency_bound_exceeded": {
         "latency_bound_exceeded": True,
@@ -76,6 +81,9 @@ def test_each_code_appears_when_its_condition_holds_and_only_then(code):
 def test_the_ratio_at_one_is_not_warned_and_codes_are_snake_case():
     assert _codes({**CLEAN, "braking_gravity_ratio": 1.0}) == []
     assert _codes({**CLEAN, "braking_gravity_ratio": None}) == []
+    assert _codes({**CLEAN, "braking_gravity_ratio": 2.0, "effort_gravity_ratio": 1.0}) == [
+        "gravity_beyond_limit_scale"
+    ]
     for code in CONDITIONS:
         assert code == code.lower() and " " not in code
 

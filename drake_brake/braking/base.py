@@ -31,7 +31,8 @@ class Propagation(enum.Enum):
 
 
 class BrakingLaw(abc.ABC):
-    """τ = ũ(M, q̇, box) + C q̇ + g, with |τ| ≤ limit_scale·τ_max always.
+    """τ = ũ(M, q̇, box) + C q̇ + g, with |τ_i| ≤ torque_limit(g)_i: limit_scale·τ_max,i, or
+    τ_max,i on a joint whose weight the scaled limit cannot hold (torque_limit).
 
     A law is one subclass with a `name` (the `braking.controller` that selects it), its
     `propagation`, and `raw`, the torque before smoothing. `compensated` gives ũ for a given torque
@@ -58,21 +59,55 @@ class BrakingLaw(abc.ABC):
         effort_limit,
         control_period: float,
         default_damping=None,
+        gravity_margin=None,
     ):
         effort_limit = np.asarray(effort_limit, dtype=float)
         self.n = len(effort_limit)
         self.params = params.validate()
         self.control_period = check_control_period(control_period)
+        # The scaled limit limit_scale·τ_max (N·m): the torque limit wherever it holds the arm.
         self.tau_limit = params.limit_scale * effort_limit
         self._effort_limit = effort_limit
         self._modal = self.needs_modes or params.smoothing == "oscillation_check"
         torque_box(effort_limit, effort_limit, effort_limit, params.limit_scale)  # checks scale
         self._box_limit = params.limit_scale * effort_limit
+        margin = np.zeros(self.n) if gravity_margin is None else np.asarray(gravity_margin, float)
+        if margin.shape != (self.n,) or not np.all(np.isfinite(margin) & (margin >= 0.0)):
+            raise DrakeBrakeError(
+                f"braking: gravity_margin must be {self.n} finite numbers ≥ 0 N·m, got "
+                f"{gravity_margin}"
+            )
+        self.gravity_margin = margin
+        # |g_i| from which joint i takes τ_max (torque_limit).
+        self._full_from = self._box_limit - margin
+        # torque_limit as the kernels take it (kernel/bang_bang.py joint_limit): rows
+        # [limit_scale·τ_max, τ_max, limit_scale·τ_max − gravity_margin].
+        self.limits = np.ascontiguousarray([self._box_limit, effort_limit, self._full_from])
+
+    def torque_limit(self, g: np.ndarray) -> np.ndarray:
+        """N·m per joint, the largest |τ_i| the law (and the hold) may send at gravity g:
+        limit_scale·τ_max,i, or τ_max,i where |g_i| + gravity_margin_i ≥ limit_scale·τ_max,i.
+
+        Why: limit_scale keeps a bang-bang brake off the motors' full torque (the thesis
+        halves it "to avoid applying maximum torques"), and the thesis' own condition for its
+        laws is on τ_max, τ_max > |C q̇ + g| (3.10). Where the arm's weight alone, at the
+        worst of the declared payload and mass-scale ranges (gravity_margin: the most the true
+        g_i can exceed the model's, diagram.declared_gravity_margin), needs the scaled limit
+        or more, a brake held to it cannot decelerate the arm against gravity, and its hold
+        cannot hold it: the arm sinks, into what it braked for. There the joint may use all
+        the motor has. Anywhere else the limit is the scaled one, so a world whose weight the
+        scale holds brakes as before, bit for bit. The switch reads g only: at rest (the hold,
+        the end of a stop) C q̇ = 0, and a joint's viscous damping (in C q̇) only helps.
+        NaN in g keeps the scaled limit (the torque is NaN anyway, and fails)."""
+        if bool(np.all(np.abs(g) < self._full_from)):
+            return self._box_limit
+        return np.where(np.abs(g) >= self._full_from, self._effort_limit, self._box_limit)
 
     def box(self, Cv: np.ndarray, g: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """torque_box(effort_limit, Cv, g, limit_scale), its limit computed once."""
+        """(ũ_min, ũ_max) = ∓torque_limit(g) − C q̇ − g: torque_box with the law's limit."""
+        limit = self.torque_limit(g)
         bias = Cv + g
-        return -self._box_limit - bias, self._box_limit - bias
+        return -limit - bias, limit - bias
 
     def modes(
         self, M: np.ndarray, decomposition: tuple[np.ndarray, np.ndarray] | None
@@ -114,9 +149,10 @@ class BrakingLaw(abc.ABC):
         return np.minimum(np.maximum(u, u_min), u_max)
 
     def __call__(self, M: np.ndarray, Cv: np.ndarray, g: np.ndarray, v: np.ndarray) -> np.ndarray:
-        """The joint torque τ to send, clipped to ±limit_scale·τ_max against rounding."""
+        """The joint torque τ to send, clipped to ±torque_limit(g) against rounding."""
         if v.shape != (self.n,) or not np.all(np.isfinite(v)):
             raise DrakeBrakeError(f"braking: velocity must be {self.n} finite numbers, got {v}")
-        u_min, u_max = self.box(Cv, g)
-        tau = self.compensated(M, v, u_min, u_max) + Cv + g
-        return np.clip(tau, -self.tau_limit, self.tau_limit)
+        limit = self.torque_limit(g)
+        bias = Cv + g
+        tau = self.compensated(M, v, -limit - bias, limit - bias) + Cv + g
+        return np.clip(tau, -limit, limit)

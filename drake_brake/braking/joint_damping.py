@@ -32,12 +32,15 @@ class JointDamping(BrakingLaw):
     propagation = Propagation.DAMPING
     uses_damping = True
 
-    def __init__(self, params, *, effort_limit, control_period, default_damping=None):
+    def __init__(
+        self, params, *, effort_limit, control_period, default_damping=None, gravity_margin=None
+    ):
         super().__init__(
             params,
             effort_limit=effort_limit,
             control_period=control_period,
             default_damping=default_damping,
+            gravity_margin=gravity_margin,
         )
         gains = params.damping if len(params.damping) else default_damping
         if gains is None or len(gains) == 0:

@@ -20,7 +20,8 @@ class BrakingParams:
     # none, small_region (3.11) or oscillation_check (Algorithm 3). Meant for the bang-bang laws
     # (hypercube, simultaneous); oscillation_check also keeps joint_damping stable at 1 kHz.
     smoothing: str = "oscillation_check"
-    # Fraction of the effort limits τ_max the braking torque may use, in (0, 1] (thesis: 0.5).
+    # Fraction of the effort limits τ_max the braking torque may use, in (0, 1] (thesis: 0.5);
+    # a joint whose weight it cannot hold uses up to τ_max (BrakingLaw.torque_limit).
     limit_scale: float = 0.5
     # Joint damping gains K_d, N·m·s/rad, one per joint, ≥ 0 (joint_damping only); empty: the
     # robot's own default gains (make_law's default_damping).

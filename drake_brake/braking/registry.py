@@ -39,15 +39,22 @@ def law_names() -> tuple[str, ...]:
 
 
 def make_law(
-    params: BrakingParams, *, effort_limit, control_period: float, default_damping=None
+    params: BrakingParams,
+    *,
+    effort_limit,
+    control_period: float,
+    default_damping=None,
+    gravity_margin=None,
 ) -> BrakingLaw:
     """The law params.controller names, bound to params, the robot's effort limits τ_max and the
     control period; `default_damping` is the robot's own damping gains (used by laws with gains
-    when params.damping is empty)."""
+    when params.damping is empty); `gravity_margin` (N·m per joint, default zeros) how far the
+    true arm's gravity torque may exceed the model's (BrakingLaw.torque_limit)."""
     params.validate()
     return LAWS[params.controller](
         params,
         effort_limit=effort_limit,
         control_period=control_period,
         default_damping=default_damping,
+        gravity_margin=gravity_margin,
     )

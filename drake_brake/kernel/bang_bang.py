@@ -54,6 +54,22 @@ SETTLING_TOLERANCE = 1e-9  # as prediction/varying_inertia.py
 
 
 @numba.njit(cache=True, inline="always")
+def joint_limit(limits, g, i):
+    """BrakingLaw.torque_limit(g)[i]; limits = law.limits, rows [limit_scale·τ_max, τ_max,
+    limit_scale·τ_max − gravity_margin] (NaN in g: the first)."""
+    return limits[1, i] if abs(g[i]) >= limits[2, i] else limits[0, i]
+
+
+@numba.njit(cache=True)
+def torque_limit(limits, g):
+    """BrakingLaw.torque_limit(g) in a new array."""
+    out = np.empty(g.shape[0])
+    for i in range(g.shape[0]):
+        out[i] = joint_limit(limits, g, i)
+    return out
+
+
+@numba.njit(cache=True, inline="always")
 def simultaneous_u_into(M, v, u_min, u_max, u, tau):
     """braking/simultaneous.py simultaneous_braking: r·(−M q̇) clipped to the box, into u; tau
     (n,) workspace."""
@@ -105,14 +121,15 @@ def smooth_into(u, v, m_Q, Q, smoothing, region_velocity, period, u_Q, p_Q):
 
 
 @numba.njit(cache=True, inline="always")
-def compensated_into(M, Cv, g, v, m_Q, Q, box_limit, smoothing, region_velocity, period, u, W):
-    """BrakingLaw.compensated of simultaneous braking: ũ in the box of (C q̇, g), into u; W
-    (≥ 4, n) workspace."""
+def compensated_into(M, Cv, g, v, m_Q, Q, limits, smoothing, region_velocity, period, u, W):
+    """BrakingLaw.compensated of simultaneous braking: ũ in the box of (C q̇, g), into u
+    (limits: law.limits); W (≥ 4, n) workspace."""
     u_min, u_max = W[0], W[1]
     for i in range(v.shape[0]):
         bias = Cv[i] + g[i]
-        u_min[i] = -box_limit[i] - bias
-        u_max[i] = box_limit[i] - bias
+        limit = joint_limit(limits, g, i)
+        u_min[i] = -limit - bias
+        u_max[i] = limit - bias
     simultaneous_u_into(M, v, u_min, u_max, u, W[2])
     smooth_into(u, v, m_Q, Q, smoothing, region_velocity, period, W[2], W[3])
     for i in range(v.shape[0]):  # as np.minimum(np.maximum(u, u_min), u_max), NaN kept
@@ -126,12 +143,12 @@ def compensated_into(M, Cv, g, v, m_Q, Q, box_limit, smoothing, region_velocity,
 
 
 @numba.njit(cache=True)
-def compensated(M, Cv, g, v, m_Q, Q, box_limit, smoothing, region_velocity, period):
+def compensated(M, Cv, g, v, m_Q, Q, limits, smoothing, region_velocity, period):
     """compensated_into in a new array."""
     n = v.shape[0]
     u = np.empty(n)
     compensated_into(
-        M, Cv, g, v, m_Q, Q, box_limit, smoothing, region_velocity, period, u, np.empty((4, n))
+        M, Cv, g, v, m_Q, Q, limits, smoothing, region_velocity, period, u, np.empty((4, n))
     )
     return u
 
@@ -290,7 +307,7 @@ def world_response_into(world, opts, q, v, mats, vecs, latch, ratio, a, w_mats, 
 
 
 @numba.njit(cache=True)
-def law_torque(chain, box_limit, smoothing, region_velocity, period, q, v):
+def law_torque(chain, limits, smoothing, region_velocity, period, q, v):
     """BrakingLaw.__call__ at (q, v) with the chain's terms: (τ, M, C q̇, g)."""
     n = q.shape[0]
     M, Cv, g = np.empty((n, n)), np.empty(n), np.empty(n)
@@ -299,8 +316,9 @@ def law_torque(chain, box_limit, smoothing, region_velocity, period, q, v):
         m_Q, Q = eigh(M)
     else:
         m_Q, Q = np.empty(0), np.empty((0, 0))
-    u = compensated(M, Cv, g, v, m_Q, Q, box_limit, smoothing, region_velocity, period)
-    tau = np.minimum(np.maximum(u + Cv + g, -box_limit), box_limit)
+    u = compensated(M, Cv, g, v, m_Q, Q, limits, smoothing, region_velocity, period)
+    limit = torque_limit(limits, g)
+    tau = np.minimum(np.maximum(u + Cv + g, -limit), limit)
     return tau, M, Cv, g
 
 
@@ -460,11 +478,11 @@ def covers(law, laws: tuple[str, ...] = PREDICTED_LAWS) -> str:
 
 
 def law_options(law) -> tuple:
-    """The law as the kernels take it: (box limit, smoothing code, small-region velocity,
-    control period)."""
+    """The law as the kernels take it: (its limits (law.limits: joint_limit), smoothing code,
+    small-region velocity, control period)."""
     p = law.params
     return (
-        np.ascontiguousarray(law.tau_limit, dtype=float),  # = the torque box's limit
+        np.ascontiguousarray(law.limits, dtype=float),
         SMOOTHINGS.index(p.smoothing),
         float(p.small_region_velocity),
         float(law.control_period),

@@ -17,6 +17,7 @@ import math
 import numpy as np
 from numba import njit
 
+from drake_brake.kernel.bang_bang import torque_limit
 from drake_brake.kernel.chain import chain_terms
 from drake_brake.kernel.eigen import eigh
 from drake_brake.kernel.linalg import mtv, mv
@@ -488,7 +489,7 @@ def damping_path(M, u_min, u_max, v0, t_limit, damping, period, v_stop, smoothin
 
 
 @njit(cache=True)
-def damping_torque(chain, box_limit, smoothing, eps, period, damping, q, v):
+def damping_torque(chain, limits, smoothing, eps, period, damping, q, v):
     """JointDamping.__call__ at (q, v) with kernel/chain.py's terms: (τ, M, C q̇, g)."""
     n = q.shape[0]
     M, Cv, g = np.empty((n, n)), np.empty(n), np.empty(n)
@@ -498,6 +499,7 @@ def damping_torque(chain, box_limit, smoothing, eps, period, damping, q, v):
     else:
         m_Q, Q = np.empty(0), np.empty((0, 0))
     bias = Cv + g
-    u = compensated(m_Q, Q, v, damping, -box_limit - bias, box_limit - bias, smoothing, eps, period)
-    tau = np.minimum(np.maximum(u + Cv + g, -box_limit), box_limit)
+    limit = torque_limit(limits, g)
+    u = compensated(m_Q, Q, v, damping, -limit - bias, limit - bias, smoothing, eps, period)
+    tau = np.minimum(np.maximum(u + Cv + g, -limit), limit)
     return tau, M, Cv, g

@@ -28,6 +28,7 @@ from drake_brake.kernel.bang_bang import (
     period_steps,
     step_samples,
     stop_times_into,
+    torque_limit,
     uniform_rows,
     world_response_into,
 )
@@ -42,22 +43,22 @@ BANG_BANG, DAMPING = 0, 1  # the step a prediction takes (its law's propagation)
 def damping_step(chain, opts, damping, q, v, dt):
     """VaryingInertiaPredictor._damping_step: the damping motion over the step with the start's
     M and box ("midpoint": with those of its predicted middle); rows, at rest, status."""
-    box_limit, smoothing, eps, period, step, midpoint, v_stop = opts[:7]
+    limits, smoothing, eps, period, step, midpoint, v_stop = opts[:7]
     n = q.shape[0]
     M, Cv, g = np.empty((n, n)), np.empty(n), np.empty(n)
     chain_terms(*chain, q, v, M, Cv, g)
     if midpoint:
-        bias = Cv + g
+        bias, limit = Cv + g, torque_limit(limits, g)
         t, dq, V, _, status = damping_motion(
-            M, -box_limit - bias, box_limit - bias, v, 0.5 * dt, damping, period, v_stop,
+            M, -limit - bias, limit - bias, v, 0.5 * dt, damping, period, v_stop,
             smoothing, eps, step,
         )  # fmt: skip
         if status != OK:
             return t, dq, V, False, status
         chain_terms(*chain, q + dq[-1], V[-1].copy(), M, Cv, g)
-    bias = Cv + g
+    bias, limit = Cv + g, torque_limit(limits, g)
     return damping_motion(
-        M, -box_limit - bias, box_limit - bias, v, dt, damping, period, v_stop, smoothing, eps,
+        M, -limit - bias, limit - bias, v, dt, damping, period, v_stop, smoothing, eps,
         step,
     )  # fmt: skip
 
@@ -145,7 +146,7 @@ def _step(chain, world, opts, q, v, dt, mats, vecs, mid, W, buffers, rows, t, q0
     the step's start at t, (q, v) moved to its end in place: (buffers, rows, the step's length,
     at rest). (mats, vecs): the evaluation at (q, v); W (STEP_ROWS, n) and mid (the middle's
     evaluation, the world arm's: _rates' mid_mats, mid_vecs, w_mats, w_vecs) workspace. opts =
-    (box_limit, smoothing, region_velocity, period, step, midpoint, v_stop, has_world,
+    (limits, smoothing, region_velocity, period, step, midpoint, v_stop, has_world,
     has_latch, rest_velocity)."""
     T, Dq, Vs = buffers
     done, ratio = _rates(

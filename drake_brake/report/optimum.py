@@ -6,7 +6,10 @@ length (rad), entered at ṡ0 = |v0|. Toppra finds the fastest traversal of [0, 
 for L longer than the shortest stop it would speed up first, for L shorter it is infeasible. The
 time-optimal stop is therefore the traversal of the shortest feasible L (there the profile is the
 maximum deceleration all the way), found by bisection on L. The torque box is the one the laws
-use, ±limit_scale·τ_max, on the full inverse dynamics M q̈ + C q̇ − τ_g (gravity included).
+use on the full inverse dynamics M q̈ + C q̇ − τ_g (gravity included): a constant, or a function
+of the path's poses (the laws' limit depends on the weight at each pose: BrakingLaw.torque_limit),
+then the widest it gets along [0, L] on each joint, which grows with L (the bisection stays
+monotone) and contains the laws' box at every pose of the path (the stop stays a lower bound).
 """
 
 from __future__ import annotations
@@ -54,7 +57,10 @@ class OptimalStop:
 def _solve(plant: MultibodyPlant, q0, d, s_dot0: float, length: float, tau_limit):
     """Toppra over [0, length] from ṡ0 to rest: s(t), or None when infeasible."""
     path = PiecewisePolynomial.FirstOrderHold([0.0, length], np.column_stack([q0, q0 + length * d]))
-    toppra = Toppra(path, plant, np.linspace(0.0, length, GRID_POINTS))
+    grid = np.linspace(0.0, length, GRID_POINTS)
+    toppra = Toppra(path, plant, grid)
+    if callable(tau_limit):
+        tau_limit = np.asarray(tau_limit(q0[None, :] + grid[:, None] * d[None, :]), dtype=float)
     toppra.AddJointTorqueLimit(-tau_limit, tau_limit)
     with _quiet():  # an infeasible L is an expected answer of the bisection, not an error
         return toppra.SolvePathParameterization(s_dot_start=s_dot0, s_dot_end=0.0)
@@ -85,8 +91,11 @@ def _bracket(plant, q0, d, s_dot0, tau_limit):
 def optimal_stop(
     plant: MultibodyPlant, q0, v0, tau_limit, *, rest_velocity: float = 0.01
 ) -> OptimalStop:
-    """The time-optimal stop from (q0, v0) along v0's direction within |τ| ≤ tau_limit."""
-    q0, v0, tau_limit = (np.asarray(x, dtype=float) for x in (q0, v0, tau_limit))
+    """The time-optimal stop from (q0, v0) along v0's direction within |τ| ≤ tau_limit: (n,)
+    N·m, or tau_limit(poses (N, n)) -> (n,), the limit over a trial path's poses."""
+    q0, v0 = (np.asarray(x, dtype=float) for x in (q0, v0))
+    if not callable(tau_limit):
+        tau_limit = np.asarray(tau_limit, dtype=float)
     speed = float(np.linalg.norm(v0))
     if not speed > 0:
         raise DrakeBrakeError("optimal_stop: v0 must be non-zero (a stop needs a motion)")

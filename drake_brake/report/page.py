@@ -17,16 +17,20 @@ DEFINITIONS = """\
 - **Extension** e: the flange's horizontal distance from joint 1's axis over the largest one (the
   arm stretched straight out horizontally from the shoulder); the state is that stretched arm
   tilted from the vertical by q2 = asin(e), every other joint at 0.
-- **Cannot hold**: at its rest pose gravity needs more than ±limit_scale·τ_max; the stop is
-  real, but the holding brakes must take over at once (as in a category-1 stop).
+- **Torque**: the laws' torque stays within ±limit_scale·τ_max, except on a joint whose weight
+  that cannot hold: there up to τ_max (`BrakingLaw.torque_limit`). **Cannot hold**: at its rest
+  pose gravity needs more than that (τ_max); the stop is real, but the holding brakes must take
+  over at once (as in a category-1 stop).
 - **Payload** p: p × the rated payload, 5 cm past the flange; the law knows it exactly.
 - **TOPP-RA**: the torque-limited time-optimal stop along the initial joint-space direction
   (Drake's `Toppra`, shortest feasible path by bisection), to the same rest criterion, in the
-  laws' torque box ±limit_scale·τ_max widened by each joint's viscous damping at the initial
+  laws' torque box at the initial pose widened by each joint's viscous damping at the initial
   speed (a lower bound for stops along that direction). **ratio** = braking time / TOPP-RA time.
   "—": no stop exists along the path within the torque box (gravity alone needs more). It
   minimises time, not distance: a law on another path (joint damping) can stop the flange in
-  less distance and more time. It does not check the position limits.
+  less distance and more time, and, where its path reaches poses whose weight takes τ_max that
+  the straight path does not, in less time too (ratio < 1). It does not check the position
+  limits.
 """
 
 
@@ -35,7 +39,8 @@ def page(rows: list[dict], params: ReportParams, pngs: dict[str, str], command: 
         "# Stopping report (ISO 10218-1 Annex B style)",
         "",
         f"Robot `{params.model}`; rated payload {params.rated_payload:g} kg; braking torque "
-        f"≤ {params.limit_scale:g}·τ_max; latency {1e3 * params.latency:g} ms, control period "
+        f"≤ {params.limit_scale:g}·τ_max (τ_max on a joint whose weight that cannot hold); "
+        f"latency {1e3 * params.latency:g} ms, control period "
         f"{1e3 * params.control_period:g} ms (reaction time {1e3 * params.reaction_time:g} ms); "
         f"smoothing `{params.smoothing}`. Made by `{command}`.",
         "",

@@ -107,13 +107,24 @@ def cases(params: ReportParams, robot: Robot, load_fraction: float) -> list[Stat
 def reference(sim: BrakingSimulator, case: StateCase, params: ReportParams) -> dict:
     """The time-optimal stop from the case's state, in the same units as a law's row.
 
-    Its torque box is the laws' (±limit_scale·τ_max), widened by each joint's own viscous
-    damping at the initial speed, b_i·|q̇_i(0)|, which brakes the simulated arm on top of the
-    law's torque: the most it can add along a straight, decelerating stop, so the reference stays
-    a lower bound for the simulated stops along the same direction.
+    Its torque box is the law's along the path (BrakingLaw.torque_limit: ±limit_scale·τ_max,
+    τ_max on a joint whose weight that cannot hold, the widest over the path's poses:
+    optimal_stop), widened by each joint's own viscous damping at the initial speed,
+    b_i·|q̇_i(0)|, which brakes the simulated arm on top of the law's torque: the most it can add
+    along a straight, decelerating stop, so the reference stays a lower bound for the simulated
+    stops along the same direction.
     """
     robot = sim.robot
-    tau_limit = params.limit_scale * robot.limits.effort + joint_damping(robot) * np.abs(case.v0)
+    widened = joint_damping(robot) * np.abs(case.v0)
+    context = robot.plant.CreateDefaultContext()
+
+    def tau_limit(poses):
+        limits = []
+        for q in poses:
+            robot.plant.SetPositions(context, q)
+            limits.append(sim.law.torque_limit(robot.plant.CalcGravityGeneralizedForces(context)))
+        return np.max(limits, axis=0) + widened
+
     stop = optimal_stop(robot.plant, case.q0, case.v0, tau_limit, rest_velocity=sim.rest_velocity)
     if not stop.feasible:
         return {
@@ -143,10 +154,10 @@ def law_row(sim: BrakingSimulator, case: StateCase, params: ReportParams) -> dic
     lo, hi = robot.limits.position_lower, robot.limits.position_upper
     within = bool(np.all((log.q[: k + 1] >= lo) & (log.q[: k + 1] <= hi)))
     stopped = log.stopped and within
-    # Whether the torque box can hold the arm where it came to rest (else, in a category-1 stop,
-    # the holding brakes must take over at once: the arm would sag again).
+    # Whether the law's torque limit can hold the arm where it came to rest (else, in a
+    # category-1 stop, the holding brakes must take over at once: the arm would sag again).
     tau_g = _gravity(robot, log.q[k])
-    holds = bool(np.all(np.abs(tau_g) <= params.limit_scale * robot.limits.effort))
+    holds = bool(np.all(np.abs(tau_g) <= sim.law.torque_limit(tau_g)))
     braking_flange = path_length(log.ee[: k + 1])
     stop_time = log.stop_time if stopped else None
     return {

@@ -54,7 +54,8 @@ class BrakingController(LeafSystem):
         - actuation
         - holding
 
-    ``state`` is the plant's [q; v]; ``actuation`` the joint torques, |τ| ≤ limit_scale·τ_max.
+    ``state`` is the plant's [q; v]; ``actuation`` the joint torques, |τ| ≤ the law's
+    torque_limit(g): limit_scale·τ_max, or τ_max on a joint whose weight that cannot hold.
     The held torque is discrete state, updated at initialization and every control period
     (law.control_period). `law` is built outside (make_law), so that the predictors can be given
     the very same object.
@@ -72,7 +73,7 @@ class BrakingController(LeafSystem):
     creep (braking/latch.py HoldLatch, the rule the range's predictors end their paths on).
     From that update on the torque is
 
-        τ = M(q)(ω²(q_hold − q) − 2ζω q̇) + C q̇ + g(q),  clipped to ±limit_scale·τ_max,
+        τ = M(q)(ω²(q_hold − q) − 2ζω q̇) + C q̇ + g(q),  clipped to ±law.torque_limit(g),
 
     a PD position hold at the stop configuration with gravity compensation (the LWR's controlled
     stop, before its brakes engage), with the gains of a critically damped (ζ = 1) second-order
@@ -178,7 +179,8 @@ class BrakingController(LeafSystem):
         w, zeta = self.hold_frequency, self.hold_damping_ratio
         M, Cv, g = self._dynamics.terms(q, v)
         tau = M @ (w * w * (np.asarray(q_hold) - q) - 2.0 * zeta * w * v) + Cv + g
-        return np.clip(tau, -self.law.tau_limit, self.law.tau_limit)
+        limit = self.law.torque_limit(g)
+        return np.clip(tau, -limit, limit)
 
     def _calc_actuation(self, context, output) -> None:
         pending = context.get_discrete_state(self._pending).get_value()
