@@ -61,7 +61,7 @@ from drake_brake.systems import (
     StateEstimator,
     TorqueSwitch,
 )
-from drake_brake.systems.state_estimator import ObserverBounds
+from drake_brake.systems.state_estimator import ObserverBounds, estimate_velocity_sigma
 from drake_brake.truth import model_hook, payload_plant, truth_hook
 from drake_brake.warnings import announce, at_build
 from drake_brake.warnings import gravity as gravity_warnings
@@ -385,28 +385,41 @@ def payload_range(
         return prediction
     latch = None
     if scenario.hold.enabled:
+        # One speed, the least of the controller's: an end path then ends no earlier than the
+        # controller, latching on the noise-free model's state, would latch.
+        rest = float(np.min(latch_velocity(scenario, prediction.robot, ends)))
         latch = HoldLatch(
-            law=prediction.law,
-            rest_velocity=latch_velocity(scenario),
-            uncertain=[Dynamics(p) for p in ends],
+            law=prediction.law, rest_velocity=rest, uncertain=[Dynamics(p) for p in ends]
         )
     return PayloadRangePredictor(
         inner=prediction, ends=[end_predictor(prediction, Dynamics(p), latch=latch) for p in ends]
     )
 
 
-# σ of the velocity noise added to rest_velocity for the hold's latch: with noise σ_v on every
-# joint, |q̇_i| ≤ rest_velocity for all at once is rarely true of a measured state at rest
-# (σ_v = 0.05 rad/s against 0.01: measured, the hold never latched and Algorithm 3's dead-beat
-# turned the noise into torque-limit dither); 3σ holds for all 7 joints of an arm at rest 99 %
-# of the ticks.
+# σ of the estimate's velocity error added to rest_velocity for the hold's latch, per joint: an
+# estimate at rest passes on all 7 joints at once at 98 % of the ticks (0.9973⁷, Gaussian), and
+# a joint the estimate shows within it moves at most rest_velocity + 2·3σ, but for a 3σ error.
 LATCH_NOISE_SIGMAS = 3.0
 
 
-def latch_velocity(scenario: Scenario) -> float:
-    """rad/s: the speed below which the braking controller latches its hold (every |q̇_i| of
-    the estimated state): rest_velocity plus LATCH_NOISE_SIGMAS × the sensing's velocity noise."""
-    return scenario.rest_velocity + LATCH_NOISE_SIGMAS * scenario.sensing.velocity_noise
+def latch_velocity(
+    scenario: Scenario, robot: Robot, ends: Sequence[MultibodyPlant] | None
+) -> np.ndarray:
+    """rad/s per joint: the speed below which the braking controller latches its hold (every
+    |q̇_i| of the estimated state, or of the law's next step: HoldLatch): rest_velocity plus
+    LATCH_NOISE_SIGMAS × σ of the estimate's velocity error — the filter's, carried over the
+    latency (state_estimator.estimate_velocity_sigma) where it filters, the sensing's σ_v where
+    it does not (the raw measurement), none without noise. The filter's σ, not the
+    measurement's: the estimate the controller latches on is the filtered one, 5–8× less noisy,
+    and 3σ_v of the raw noise let it latch while the arm still moved several times faster."""
+    sensing, rest = scenario.sensing, scenario.rest_velocity
+    bounds = observer_bounds(scenario, robot, ends)
+    if bounds is not None:
+        latency = scenario.assumed_latency_ticks()
+        sigma = estimate_velocity_sigma(scenario.control_period, latency, bounds)
+    else:
+        sigma = np.full(robot.n, float(sensing.velocity_noise))
+    return rest + LATCH_NOISE_SIGMAS * sigma
 
 
 def _add_braking_controller(
@@ -422,7 +435,7 @@ def _add_braking_controller(
         BrakingController(
             plant=robot.plant,
             law=law,
-            rest_velocity=latch_velocity(scenario) if hold.enabled else None,
+            rest_velocity=latch_velocity(scenario, robot, uncertain) if hold.enabled else None,
             hold_frequency=hold.frequency,
             hold_damping_ratio=hold.damping_ratio,
             uncertain=uncertain,

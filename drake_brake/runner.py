@@ -467,6 +467,7 @@ def summarize(r: RunResult) -> dict:
         **_io_summary(s),
     }
     summary.update(_drift_after_rest(r))
+    summary.update(_drift_after_hold(r))
     summary.update(r.separation)
     summary["safety_failures"] = dict(r.safety_failures)
     if r.trigger_time is not None and np.any(r.fired > 0.5):
@@ -593,6 +594,21 @@ def _drift_after_rest(r: RunResult) -> dict:
     }
 
 
+def _drift_after_hold(r: RunResult) -> dict:
+    """How far the true arm moved from where it was when the hold latched (hold_time) until
+    the end of the run: the largest end-effector displacement (m) and joint displacement (rad);
+    None without a latch. Everything the hold let through counts, the motion it had to stop
+    at the latch included (drift_after_rest starts later, at the first tick at rest)."""
+    if r.hold_time is None:
+        return {"drift_after_hold_m": None, "drift_after_hold_rad": None}
+    k = int(np.searchsorted(r.t, r.hold_time - 1e-9))
+    ee, q = r.ee[k:] - r.ee[k], r.q[k:] - r.q[k]
+    return {
+        "drift_after_hold_m": float(np.max(np.linalg.norm(ee, axis=1))),
+        "drift_after_hold_rad": float(np.max(np.abs(q))),
+    }
+
+
 def _deadline_text(summary: dict) -> str:
     if not summary.get("deadline_enforced"):
         return ""
@@ -630,7 +646,8 @@ def format_summary(summary: dict) -> str:
         f"{f('min_distance_time_s', ' s', '{:.3f}')}, final {f('final_distance_m', ' m')}, "
         f"collided: {summary['collided']}",
         f"  drift after rest: {f('drift_after_rest_m', ' m', '{:.2e}')} at the end effector, "
-        f"{f('drift_after_rest_rad', ' rad', '{:.2e}')} at the joints",
+        f"{f('drift_after_rest_rad', ' rad', '{:.2e}')} at the joints; after the hold latched: "
+        f"{f('drift_after_hold_m', ' m', '{:.2e}')}, {f('drift_after_hold_rad', ' rad', '{:.2e}')}",
         f"  simulated {f('simulated_time_s', ' s', '{:.3f}')} in {f('wall_time_s', ' s', '{:.2f}')}"
         f" (real-time factor {f('real_time_factor', '', '{:.3f}')}); prediction "
         f"{f('prediction_compute_ms_median', ' ms', '{:.3f}')} median, "

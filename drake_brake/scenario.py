@@ -162,7 +162,8 @@ class Hold:
     τ = M(q)(ω²(q_hold − q) − 2ζω q̇) + C q̇ + g(q), clipped to the law's torque limit
     (±braking.limit_scale·τ_max, τ_max on a joint whose weight that cannot hold): a position
     hold at the stop configuration with gravity compensation, as the real LWR's controlled stop
-    before its brakes engage. It never releases by itself."""
+    before its brakes engage. It never releases by itself. With sensor noise, "at rest" is
+    within the estimate's own noise (diagram.latch_velocity)."""
 
     enabled: bool = True  # false: the braking law goes on after rest (the arm may sag)
     frequency: float = 200.0  # ω, rad/s, in (0, 0.5 / control_period]

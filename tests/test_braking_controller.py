@@ -216,6 +216,24 @@ def test_the_hold_latches_when_the_law_says_the_arm_stops_this_tick(robot, dynam
     assert holding[0] == 1.0
 
 
+def test_the_latch_takes_each_joints_own_rest_velocity(robot, dynamics):
+    """rest_velocity per joint (with noise: diagram.latch_velocity, the estimate's σ): at rest
+    means every joint within its own speed; a joint just above its own, though below another
+    joint's, is not at rest (the law's next step may then be "done", one tick later)."""
+    law = _make(robot, BrakingParams())
+    rest = np.array([0.01, 0.04, 0.03, 0.04, 0.02, 0.03, 0.01])
+    dut = BrakingController(plant=robot.plant, law=law, rest_velocity=rest)
+    np.testing.assert_array_equal(dut.rest_velocity, rest)
+    for scale, latched in ((0.9, 1.0), (1.1, 0.0)):
+        v = np.zeros(7)
+        v[4] = scale * rest[4]  # below rest[1] either way
+        context = dut.CreateDefaultContext()
+        _, holding = _tick(dut, context, np.concatenate([Q_STOP, 0.9 * rest * (v == 0) + v]), 1.0)
+        assert holding[0] == latched, scale
+    with pytest.raises(DrakeBrakeError, match=r"rest_velocity must be > 0 rad/s \(one, or 7"):
+        BrakingController(plant=robot.plant, law=law, rest_velocity=rest[:3])
+
+
 def test_the_hold_holds_a_weight_beyond_the_scaled_limit(robot, dynamics):
     """At limit_scale 0.1 the shoulder's weight at Q_STOP is beyond 0.1·τ_max: the held torque
     there is the gravity compensation, up to τ_max (BrakingLaw.torque_limit), not the scaled

@@ -10,6 +10,7 @@ from drake_brake.errors import DrakeBrakeError
 from drake_brake.runner import collect, make_simulator, run
 from drake_brake.scenario import load_scenario
 from drake_brake.scene import add_world
+from drake_brake.systems.state_estimator import estimate_velocity_sigma
 
 # Joint 1 turned so that the flange sits inside the sphere (its centre at joint 1 = 0).
 Q_IN_SPHERE = np.array([0.0, 0.0, 0.0, -1.401, 0.0, 1.539, 0.0])
@@ -300,3 +301,24 @@ def test_every_predictor_predicts_on_the_safety_model(sphere, name):
     result = h.predictor.predict(np.concatenate([Q_IN_SPHERE, v]))
     assert result.error == ""
     assert result.prediction.stop_time > 0
+
+
+def test_the_hold_latches_within_the_estimates_own_noise():
+    """The hold's latch speed per joint (latch_velocity): rest_velocity plus 3σ of the
+    estimate's velocity error, the filter's over the latency (estimate_velocity_sigma), well
+    below the raw measurement's 3σ_v that let it latch on a moving arm; the raw σ_v without the
+    filter; rest_velocity without noise. The range's end paths end at the least of them."""
+    real = load_scenario("sphere_real")
+    _, h = make_diagram(real)
+    est = h.estimator
+    sigma = estimate_velocity_sigma(real.control_period, 2, est.observer)
+    rest = h.braking.rest_velocity
+    np.testing.assert_allclose(rest, real.rest_velocity + 3.0 * sigma, rtol=1e-12)
+    assert np.all(rest < 0.3 * (real.rest_velocity + 3.0 * real.sensing.velocity_noise))
+    ends = h.predictor.predictor.ends
+    assert all(end.latch.rest_velocity == np.min(rest) for end in ends)
+    raw = make_diagram(load_scenario("sphere_real", override="sensing: {filter: {enabled: false}}"))
+    np.testing.assert_allclose(raw[1].braking.rest_velocity, 0.01 + 3.0 * 0.05)
+    quiet = "sensing: {position_noise: 0.0, velocity_noise: 0.0, position_resolution: 0.0}"
+    _, h = make_diagram(load_scenario("sphere_real", override=quiet))
+    np.testing.assert_array_equal(h.braking.rest_velocity, np.full(7, real.rest_velocity))

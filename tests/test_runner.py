@@ -3,6 +3,7 @@ collides; the CLI's outputs, and its refusal of bad input (exit 2, no files)."""
 
 import json
 import time
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -10,7 +11,7 @@ import pytest
 from drake_brake.braking import Propagation
 from drake_brake.commands import cli
 from drake_brake.prediction import Predictor, make_predictor
-from drake_brake.runner import format_summary, run
+from drake_brake.runner import _drift_after_hold, format_summary, run
 from drake_brake.scenario import DIAGRAMS_DIR, load_scenario
 from drake_brake.warnings import baseline_predictors
 
@@ -38,6 +39,8 @@ SUMMARY_KEYS = {
     "prediction_compute_ms_p99",
     "drift_after_rest_m",
     "drift_after_rest_rad",
+    "drift_after_hold_m",
+    "drift_after_hold_rad",
     "braking_gravity_ratio",
     "braking_gravity_joint",
     "effort_gravity_ratio",
@@ -339,6 +342,27 @@ def test_the_real_arm_scenario_holds_within_its_noise():
     assert s["final_distance_m"] > scenario.threshold - 0.003  # ε, one tick's approach at most
     assert s["drift_after_rest_m"] < 5 * scenario.sensing.position_noise * 1.2
     assert s["sensing"]["filtered"] and "(seed 1, filtered)" in format_summary(s)
+    # From the latch on, the motion the hold had to stop included: within 1 mm (the latch waits
+    # for the estimate at rest within its own noise; latching on 3σ of the raw σ_v, the arm
+    # still moved at 0.18 rad/s there).
+    assert s["drift_after_hold_m"] < 1e-3
+
+
+def test_drift_after_hold_counts_from_the_latch():
+    """The largest true flange and joint displacement from the latch tick on (hold_time, as the
+    runner logs it: one period before the first `holding` sample); None without a latch."""
+    t = np.arange(6) * 0.001
+    q = np.zeros((6, 7))
+    q[:, 1] = [0.0, 0.0, 0.001, 0.003, 0.002, 0.002]
+    ee = np.zeros((6, 3))
+    ee[:, 0] = [0.5, 0.2, 0.0, 0.0004, 0.0009, 0.0007]  # flange, m
+    r = SimpleNamespace(t=t, q=q, ee=ee, hold_time=0.003 - 0.001)  # latched at t = 0.002 s
+    assert _drift_after_hold(r) == {
+        "drift_after_hold_m": pytest.approx(0.0009),
+        "drift_after_hold_rad": pytest.approx(0.002),
+    }
+    r.hold_time = None
+    assert _drift_after_hold(r) == {"drift_after_hold_m": None, "drift_after_hold_rad": None}
 
 
 PAYLOAD_3KG = "payload: {mass: 3.0, com: [0.0, 0.0, 0.05], inertia: [0.003, 0.003, 0.003]}"
@@ -580,6 +604,7 @@ def test_a_declared_payload_the_scaled_limit_cannot_hold_is_braked_and_held():
     assert s["braking_gravity_joint"] == "lwr_a2"
     assert not s["collided"] and s["min_distance_m"] > 0.9 * r.scenario.threshold
     assert s["trigger_time_s"] > 0.5 and s["hold_time_s"] is not None
+    assert s["drift_after_hold_m"] < 1e-3
 
 
 def _codes(summary: dict) -> list[str]:

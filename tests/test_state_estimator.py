@@ -23,7 +23,12 @@ from drake_brake.systems import (
     NominalController,
     StateEstimator,
 )
-from drake_brake.systems.state_estimator import ObserverBounds, extrapolate, joint_gain
+from drake_brake.systems.state_estimator import (
+    ObserverBounds,
+    estimate_velocity_sigma,
+    extrapolate,
+    joint_gain,
+)
 
 DT = 0.001
 Q0 = np.array([0.3, 0.6, -0.2, -1.1, 0.4, 0.9, -0.3])
@@ -215,6 +220,36 @@ def test_the_gain_filters_and_is_stable():
     # Told of a larger model error, it trusts the measurement more.
     K_loose, P_loose = joint_gain(DT, SIGMA_Q, SIGMA_V, 10.0, 500.0)
     assert K_loose[1, 1] > K[1, 1] and P_loose[1, 1] > P[1, 1]
+
+
+def test_the_estimates_velocity_sigma_bounds_its_error_at_rest(robot):
+    """estimate_velocity_sigma (the hold's latch speed, diagram.latch_velocity) against the
+    estimator itself: an arm at rest measured with the declared noise, the estimate
+    extrapolated over 2 ticks. Its velocity error's σ per joint is within the one derived from
+    the gains, and most of it (the derivation also counts the model error the observer is
+    told of, absent here: measured 0.66–0.79 of it)."""
+    b = bounds(acceleration_noise=np.linspace(0.5, 1.7, 7))
+    g = Dynamics(robot.plant).terms(Q0, np.zeros(7))[2]
+    x0 = np.concatenate([Q0, np.zeros(7)])
+    dut = StateEstimator(
+        plant=robot.plant,
+        period=DT,
+        latency_ticks=2,
+        initial_command=g,
+        observer=b,
+        initial_state=x0,
+    )
+    context = dut.CreateDefaultContext()
+    dut.GetInputPort("command").FixValue(context, g)
+    rng = np.random.default_rng(1)
+    v = []
+    for _ in range(2500):
+        noise = np.concatenate([rng.normal(0, SIGMA_Q, 7), rng.normal(0, SIGMA_V, 7)])
+        dut.GetInputPort("measured_state").FixValue(context, x0 + noise)
+        v.append(dut.GetOutputPort("estimated_state").Eval(context)[7:].copy())
+        context.SetDiscreteState(dut.EvalUniquePeriodicDiscreteUpdate(context))
+    ratio = np.std(v[500:], axis=0) / estimate_velocity_sigma(DT, 2, b)
+    assert np.all((ratio > 0.5) & (ratio < 1.0)), ratio
 
 
 def test_without_an_observer_it_is_the_extrapolated_measurement_bit_for_bit(robot):

@@ -12,9 +12,23 @@ from drake_brake.dynamics import Dynamics, solve
 from drake_brake.errors import DrakeBrakeError
 
 
+def check_rest_velocity(value, n: int):
+    """rest_velocity as given, one speed for every joint (a float) or one per joint (n): each
+    finite and > 0 rad/s; DrakeBrakeError otherwise."""
+    v = np.asarray(value, dtype=float)
+    if v.shape not in ((), (n,)) or not np.all(np.isfinite(v) & (v > 0)):
+        raise DrakeBrakeError(
+            f"hold latch: rest_velocity must be > 0 rad/s (one, or {n}: one per joint), got {value}"
+        )
+    return float(v) if v.shape == () else v
+
+
 class HoldLatch:
     """Whether the law has done what it can: the braking controller latches its hold on it (one
     control period later), and a predictor following another arm than the model ends there.
+
+    `rest_velocity` (rad/s) is one speed or one per joint (the braking controller's, from the
+    estimate's noise: diagram.latch_velocity).
 
     - "done": the law's torque τ, by the model, brings every |q̇_i| ≤ rest_velocity within one
       control period (q̇ + T M⁻¹(τ − C q̇ − g)). For the bang-bang laws with Algorithm 3 that is
@@ -32,22 +46,18 @@ class HoldLatch:
         self,
         *,
         law: BrakingLaw,
-        rest_velocity: float,
+        rest_velocity,
         uncertain: Sequence[Dynamics] = (),
     ):
-        if not (np.isfinite(rest_velocity) and rest_velocity > 0):
-            raise DrakeBrakeError(
-                f"hold latch: rest_velocity must be > 0 rad/s, got {rest_velocity}"
-            )
         self.law = law
-        self.rest_velocity = float(rest_velocity)
+        self.rest_velocity = check_rest_velocity(rest_velocity, law.n)
         damping = law.propagation is Propagation.DAMPING
         self.uncertain = tuple(uncertain) if damping else ()
         self._damping = law.damping if damping else None
 
     def done(self, v, M, Cv, g, tau) -> bool:
         v_next = v + self.law.control_period * solve(M, tau - Cv - g)
-        return bool(np.max(np.abs(v_next)) <= self.rest_velocity)
+        return bool(np.all(np.abs(v_next) <= self.rest_velocity))
 
     def creep_bound(self, q, v, Cv, g) -> np.ndarray | None:
         """rest_velocity + δ_i/K_d,i per joint at the state (inf for a joint without gain that

@@ -10,7 +10,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.systems.framework import EventStatus, LeafSystem
 
 from drake_brake.braking import BrakingLaw
-from drake_brake.braking.latch import HoldLatch
+from drake_brake.braking.latch import HoldLatch, check_rest_velocity
 from drake_brake.checks import check_positive
 from drake_brake.dynamics import Dynamics
 from drake_brake.errors import DrakeBrakeError
@@ -71,6 +71,8 @@ class BrakingController(LeafSystem):
     damping is "done" only near rest, and against a torque error it creeps at K_d⁻¹δ instead:
     with `uncertain` (plants of the arms the declared ranges allow) the latch also takes that
     creep (braking/latch.py HoldLatch, the rule the range's predictors end their paths on).
+    ``rest_velocity`` is one speed or one per joint: with sensor noise, rest as far as the
+    estimate can tell (diagram.latch_velocity: the estimate's own velocity σ per joint).
     From that update on the torque is
 
         τ = M(q)(ω²(q_hold − q) − 2ζω q̇) + C q̇ + g(q),  clipped to ±law.torque_limit(g),
@@ -99,7 +101,7 @@ class BrakingController(LeafSystem):
         *,
         plant: MultibodyPlant,
         law: BrakingLaw,
-        rest_velocity: float | None = None,
+        rest_velocity: float | np.ndarray | None = None,
         hold_frequency: float = 200.0,
         hold_damping_ratio: float = 1.0,
         uncertain: Sequence[MultibodyPlant] = (),
@@ -124,7 +126,7 @@ class BrakingController(LeafSystem):
             self.DeclareVectorOutputPort(
                 "actuation", self._n, self._calc_actuation, prerequisites_of_calc={self.xd_ticket()}
             )
-            self.rest_velocity = check_positive("rest_velocity", rest_velocity, "rad/s")
+            self.rest_velocity = check_rest_velocity(rest_velocity, self._n)
             self.latch = HoldLatch(
                 law=law,
                 rest_velocity=self.rest_velocity,

@@ -88,6 +88,23 @@ def observer_gains(period: float, bounds: ObserverBounds) -> tuple[np.ndarray, n
     return np.array(gains), np.array(sigmas)
 
 
+def estimate_velocity_sigma(
+    period: float, latency_ticks: int, bounds: ObserverBounds
+) -> np.ndarray:
+    """rad/s per joint: σ of ``estimated_state``'s velocity error at the filter's steady state.
+    The filtered error e = [e_q, e_v, e_b] (covariance P, joint_gain) carried over the latency's
+    L extrapolation steps of T: the velocity error becomes e_v + L·T·e_b plus the L steps'
+    white acceleration noise (σ_a), so σ² = P_vv + 2LT·P_vb + (LT)²·P_bb + L·T²·σ_a²."""
+    sigma_q = np.hypot(bounds.position_noise, bounds.position_resolution / np.sqrt(12.0))
+    L, T = latency_ticks, period
+    out = []
+    for a in np.asarray(bounds.acceleration_noise, dtype=float):
+        _, P = joint_gain(period, sigma_q, bounds.velocity_noise, a, a / bounds.bias_time)
+        var = P[1, 1] + 2.0 * L * T * P[1, 2] + (L * T) ** 2 * P[2, 2] + L * T * T * a * a
+        out.append(np.sqrt(var))
+    return np.array(out)
+
+
 def check_bounds(bounds: ObserverBounds, n: int) -> ObserverBounds:
     check_non_negative("sensing.position_noise", bounds.position_noise, "rad")
     check_non_negative("sensing.velocity_noise", bounds.velocity_noise, "rad/s")
