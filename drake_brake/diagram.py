@@ -286,19 +286,12 @@ def add_safety_layer(
     delay). The controller and the predictor share the law and read the estimator's state. The
     predictor (the scenario's, or `predictor_factory`'s) is wrapped to predict for the whole
     payload range when known.payload_mass has lo < hi (payload_range); `ends`: the range's
-    corner arms if already built (payload_range_plants). The law's torque limit covers the
-    weight of every declared arm (declared_gravity_margin, BrakingLaw.torque_limit)."""
+    corner arms if already built (payload_range_plants). The law: braking_law."""
     robot, period = model.robot, scenario.control_period
     _check_something_to_brake_for(model)
     if ends is None:
         ends = payload_range_plants(scenario)
-    law = make_law(
-        scenario.braking,
-        effort_limit=robot.limits.effort,
-        control_period=period,
-        default_damping=robot.defaults.damping or None,
-        gravity_margin=declared_gravity_margin(scenario),
-    )
+    law = braking_law(scenario, robot)
     braking = _add_braking_controller(builder, scenario, robot, law, ends or ())
     prediction = payload_range(scenario, _predictor(scenario, robot, law, predictor_factory), ends)
     predictor = builder.AddNamedSystem(
@@ -315,6 +308,27 @@ def add_safety_layer(
             scenario, model.clearance, state_error(scenario, estimator), moving=model.moving
         ),
     )
+    _connect_safety_layer(
+        builder, scenario, nominal_actuation, braking, predictor, trigger, switch, estimator
+    )
+    return law, braking, predictor, trigger, switch, estimator
+
+
+def braking_law(scenario: Scenario, robot: Robot) -> BrakingLaw:
+    """The scenario's law (make_law), its torque limit covering the weight of every declared
+    arm (gravity.declared_gravity_margin, BrakingLaw.torque_limit)."""
+    return make_law(
+        scenario.braking,
+        effort_limit=robot.limits.effort,
+        control_period=scenario.control_period,
+        default_damping=robot.defaults.damping or None,
+        gravity_margin=declared_gravity_margin(scenario),
+    )
+
+
+def _connect_safety_layer(
+    builder, scenario, nominal_actuation, braking, predictor, trigger, switch, estimator
+) -> None:
     estimated = estimator.GetOutputPort("estimated_state")
     builder.Connect(estimated, braking.GetInputPort("state"))
     builder.Connect(estimated, predictor.GetInputPort("state"))
@@ -326,7 +340,6 @@ def add_safety_layer(
         builder.Connect(trigger.GetOutputPort("fired"), predictor.GetInputPort("fired"))
     if scenario.hold.enabled:
         builder.Connect(trigger.GetOutputPort("fired"), braking.GetInputPort("fired"))
-    return law, braking, predictor, trigger, switch, estimator
 
 
 def _check_something_to_brake_for(model: SafetyModel) -> None:
@@ -359,6 +372,13 @@ def payload_range_plants(scenario: Scenario) -> list[MultibodyPlant] | None:
     if len(masses) == len(scales) == 1:
         return None
     return [payload_plant(scenario, m, k) for k in scales for m in masses]
+
+
+def _check_declared_weight(scenario, robot, law, corners) -> GravityCheck:
+    """check_gravity at the motion's reference poses, its warnings logged (before the run)."""
+    check = check_gravity(robot, law, corners, motion_poses(scenario.motion))
+    announce(gravity_warnings(check.summary(), "of the motion"))
+    return check
 
 
 def check_gravity(
@@ -461,8 +481,7 @@ def add_to_builder(
     scenario.validate()
     if bypass_io is None:
         bypass_io = io_is_perfect(scenario)
-    period = scenario.control_period
-    model = make_model(scenario)
+    period, model = scenario.control_period, make_model(scenario)
     world, friction = _add_truth(builder, scenario, model)
     plant = world.plant
     nominal = add_nominal_controller(builder, scenario, model.robot)
@@ -470,25 +489,11 @@ def add_to_builder(
     loggers = {"state": LogVectorOutput(state, builder, publish_period=period)}  # the truth
     measured_state, state = _sensing(builder, scenario, model.robot, state, bypass=bypass_io)
     builder.Connect(state, nominal.GetInputPort("state"))
-    law = braking = predictor = trigger = switch = estimator = gravity = None
-    corners = []
-    actuation = nominal.GetOutputPort("actuation")
-    if scenario.braking_enabled:
-        corners = payload_range_plants(scenario) or []
-        law, braking, predictor, trigger, switch, estimator = add_safety_layer(
-            builder,
-            scenario,
-            model,
-            state,
-            actuation,
-            predictor_factory=predictor_factory,
-            ends=corners or None,
-        )
-        gravity = check_gravity(model.robot, law, corners, motion_poses(scenario.motion))
-        announce(gravity_warnings(gravity.summary(), "of the motion"))
-        predictor.predictor.track_end_effector(False)  # Meshcat's path: at the publish rate
-        actuation = switch.GetOutputPort("actuation")
-        loggers.update(_safety_loggers(builder, scenario, trigger, predictor, braking))
+    layer, corners, gravity, actuation = _add_braking(
+        builder, scenario, model, state, nominal.GetOutputPort("actuation"), predictor_factory,
+        loggers,
+    )  # fmt: skip
+    law, braking, predictor, trigger, switch, estimator = layer
     actuation_delay, actuation = _actuation(builder, scenario, model.robot, actuation, bypass_io)
     builder.Connect(actuation, plant.get_actuation_input_port())
     # The torque at the motors (with an actuation delay, the command of L ticks before).
@@ -516,6 +521,24 @@ def add_to_builder(
         corners=corners,
         gravity=gravity,
     )
+
+
+def _add_braking(builder, scenario, model, state, actuation, predictor_factory, loggers):
+    """With braking enabled: (add_safety_layer's systems, the declared ranges' corner arms,
+    their weight checked at the motion's poses, the switch's actuation), its loggers added to
+    `loggers`; without: Nones, no corners, no check, `actuation` (the nominal's) itself."""
+    if not scenario.braking_enabled:
+        return (None,) * 6, [], None, actuation
+    corners = payload_range_plants(scenario) or []
+    layer = add_safety_layer(
+        builder, scenario, model, state, actuation, predictor_factory=predictor_factory,
+        ends=corners or None,
+    )  # fmt: skip
+    law, braking, predictor, trigger, switch, _ = layer
+    gravity = _check_declared_weight(scenario, model.robot, law, corners)
+    predictor.predictor.track_end_effector(False)  # Meshcat's path: at the publish rate
+    loggers.update(_safety_loggers(builder, scenario, trigger, predictor, braking))
+    return layer, corners, gravity, switch.GetOutputPort("actuation")
 
 
 def _safety_loggers(builder, scenario, trigger, predictor, braking) -> dict[str, VectorLogSink]:

@@ -122,15 +122,16 @@ def links_and_payload_bounds(
     return link_bound, weight_bound(plant, [(1.0, frame.body(), p_BP)])
 
 
-def declared_gravity_margin(scenario: Scenario) -> np.ndarray:
+def declared_gravity_margin(scenario: Scenario) -> np.ndarray | None:
     """N·m per joint: a bound over every configuration on |g_true − g_model| for any arm of
-    the declared ranges (the module's docstring); zeros when both ranges are single values."""
+    the declared ranges (the module's docstring); None (no margin) when both ranges are single
+    values: the model is then the only arm declared."""
     known = scenario.known
     half_m = 0.5 * (float(known.payload_mass[1]) - float(known.payload_mass[0]))
     half_k = 0.5 * (float(known.mass_scale[1]) - float(known.mass_scale[0]))
-    plant = payload_plant(scenario, 0.0, 1.0)
     if half_m == half_k == 0.0:
-        return np.zeros(plant.num_velocities())
+        return None
+    plant = payload_plant(scenario, 0.0, 1.0)
     ee_frame = ee_frame_name(scenario) if half_m > 0 else None
     links, payload = links_and_payload_bounds(plant, ee_frame, scenario.truth.payload.com)
     return half_k * links + half_m * payload

@@ -103,6 +103,21 @@ def test_hypercube_scale_zero_without_origin():
     assert hypercube_scale(np.eye(7), u_min, u_max) == 0.0
 
 
+def test_without_a_hypercube_the_law_brakes_along_simultaneous_brakings_direction():
+    """Where the box does not hold zero (C q̇ + g beyond the limit on a joint, even τ_max: k = 0)
+    hypercube braking takes simultaneous braking's torque, clipped to the box, rather than none."""
+    rng = np.random.default_rng(33)
+    M = _spd(rng, np.geomspace(7e-5, 2.0, 7))
+    m_Q, Q = align_modes(*decouple(M))
+    v = rng.uniform(-V_MAX, V_MAX)
+    u_min, u_max = _box(rng)
+    u_min[1], u_max[1] = 5.0, 60.0  # the shoulder can only push up
+    assert hypercube_scale(Q, u_min, u_max) == 0.0
+    u = hypercube_braking(m_Q, Q, v, u_min, u_max)
+    np.testing.assert_allclose(u, simultaneous_braking(M, v, u_min, u_max), rtol=1e-12, atol=1e-9)
+    assert np.any(u != 0.0)
+
+
 def test_align_modes_gives_identity_for_diagonal_mass():
     rng = np.random.default_rng(2)
     diagonal = rng.permutation([2.0, 1.1, 0.36, 0.11, 7.8e-3, 3.4e-3, 7e-5])

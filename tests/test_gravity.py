@@ -54,7 +54,7 @@ def test_the_margin_bounds_every_declared_arm_at_every_configuration(override):
 
 def test_no_range_no_margin():
     scenario = load_scenario("sphere_real", override="known: {payload_mass: [2, 2]}")
-    np.testing.assert_array_equal(declared_gravity_margin(scenario), np.zeros(7))
+    assert declared_gravity_margin(scenario) is None  # the law's default: none
 
 
 def test_a_joint_that_moves_its_frames_apart_is_refused():

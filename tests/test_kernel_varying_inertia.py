@@ -80,7 +80,7 @@ def test_compiled_equals_reference_where_joints_take_tau_max(
     drive_robot, drive_train, controller, smoothing, random_states
 ):
     """limit_scale 0.2 and a gravity margin: along these paths joints switch between the
-    scaled limit and τ_max (BrakingLaw.torque_limit, kernel/bang_bang.py joint_limit), on the
+    scaled limit and τ_max (BrakingLaw.torque_limit, kernel/limits.py joint_limit), on the
     model's arm and (simultaneous braking: joint damping's world arm runs in Python) on a 3 kg
     end's. The states do switch (checked), and the paths agree."""
     params = BrakingParams(controller=controller, smoothing=smoothing, limit_scale=0.2)

@@ -213,7 +213,11 @@ def test_heavy_end_against_a_continuous_simulation():
     builder = DiagramBuilder()
     plant = builder.AddSystem(ends[1])
     controller = builder.AddSystem(
-        BrakingController(plant=model.robot.plant, law=law, rest_velocity=latch_velocity(scenario))
+        BrakingController(
+            plant=model.robot.plant,
+            law=law,
+            rest_velocity=latch_velocity(scenario, model.robot, ends),
+        )
     )
     builder.Connect(plant.get_state_output_port(), controller.GetInputPort("state"))
     builder.Connect(controller.GetOutputPort("actuation"), plant.get_actuation_input_port())

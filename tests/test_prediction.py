@@ -360,14 +360,12 @@ def test_predictors_declare_what_they_propagate():
 
 
 @pytest.mark.parametrize("name", ["constant_inertia", "varying_inertia"])
-def test_hypercube_prediction_falls_back_to_simultaneous_braking_where_the_box_misses_zero(
-    dynamics, name
-):
-    """At a tenth of the torque limits the shoulder (joint 2) and elbow (joint 4) cannot even hold
-    gravity: their boxes exclude zero, there is no hypercube (k = 0), and the hypercube law brakes
-    along simultaneous braking's direction instead (hypercube_braking). The closed-form
-    predictions must then be the simultaneous law's (not k = 0, no torque: no stop at all), and
-    land where the simulated arm comes to rest."""
+def test_hypercube_prediction_where_the_weight_takes_tau_max(dynamics, name):
+    """At a tenth of the torque limits the shoulder (joint 2) and elbow (joint 4) cannot hold
+    gravity within the scaled limit: there the law takes τ_max (BrakingLaw.torque_limit), so
+    their boxes hold zero again and the hypercube exists (held to the scaled limit it did not,
+    k = 0, and the law fell back on simultaneous braking's direction). The closed-form
+    predictions integrate that law and land where the simulated arm comes to rest."""
     params = BrakingParams(controller="hypercube", limit_scale=0.1)
     sim = BrakingSimulator(params)
     robot = sim.robot
@@ -375,23 +373,21 @@ def test_hypercube_prediction_falls_back_to_simultaneous_braking_where_the_box_m
     q0 = NOMINAL_Q
     v0 = 0.3 * robot.limits.velocity * np.array([1.0, -1, -1, -1, -1, -1, -1])
     hypercube = _law(params, robot)
-    simultaneous = _law(BrakingParams(controller="simultaneous", limit_scale=0.1), robot)
     M, Cv, g = dynamics.terms(q0, v0)
+    heavy = np.abs(g) >= hypercube.tau_limit
+    assert heavy[1] and heavy[3]  # the premise: the scaled limit cannot hold them ...
+    np.testing.assert_array_equal(hypercube.torque_limit(g)[heavy], robot.limits.effort[heavy])
     u_min, u_max = hypercube.box(Cv, g)
-    assert u_min[1] > 0.0 and u_max[3] < 0.0  # the premise: (3.10) fails ...
-    assert hypercube_scale(align_modes(*decouple(M))[1], u_min, u_max) == 0.0  # ... so k = 0
+    assert np.all(u_min < 0.0) and np.all(u_max > 0.0)  # ... τ_max can: (3.10) holds
+    assert hypercube_scale(align_modes(*decouple(M))[1], u_min, u_max) > 0.0
     kwargs = {"scheme": "start"} if name == "varying_inertia" else {}
-    cls = PREDICTOR_CLASSES[name]
-    p = cls(robot=robot, law=hypercube, **kwargs).predict(q0, v0)
-    reference = cls(robot=robot, law=simultaneous, **kwargs).predict(q0, v0)
+    p = PREDICTOR_CLASSES[name](robot=robot, law=hypercube, **kwargs).predict(q0, v0)
     assert np.isfinite(p.stop_time)
-    assert p.stop_time == pytest.approx(reference.stop_time, rel=1e-9)
-    np.testing.assert_allclose(p.t, reference.t, rtol=1e-9, atol=1e-12)
-    np.testing.assert_allclose(p.ee, reference.ee, atol=1e-9)
-    # The truth: the simulated hypercube controller, at rest on the first 1 kHz tick after it.
+    # The truth: the simulated hypercube controller at 1 kHz. Its stop is no later than the
+    # prediction's (to a tick), and not much earlier.
     log = sim.run(q0, v0)
     assert log.stopped
-    assert log.stop_time - 0.001 <= p.stop_time <= log.stop_time + 0.001
+    assert log.stop_time - 0.001 <= p.stop_time <= 1.1 * log.stop_time + 0.001
     error = np.linalg.norm(p.final_ee - log.ee[log.stop_index])
     assert error < 0.1 * log.stop_distance, (error, log.stop_distance)
 

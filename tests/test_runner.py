@@ -596,8 +596,8 @@ known: {payload_mass: [0.0, 3.0]}
 def test_a_declared_payload_the_scaled_limit_cannot_hold_is_braked_and_held():
     """2.7 kg of a declared [0, 3] kg at limit_scale 0.32: the model's shoulder needs 0.98 of
     the scaled limit, the true arm more. Held to the scaled limit, the trigger fired at once
-    (the range's heavy end never stopped in the prediction) and the arm fell through the
-    sphere (−0.115 m); with τ_max on the shoulder it brakes before ε and stays there."""
+    and the arm fell through the sphere (−0.115 m); with τ_max on the shoulder it brakes
+    before ε and stays there."""
     r = run(load_scenario(text=SINKING))
     s = r.summary
     assert s["braking_gravity_ratio"] > 1.0 > s["effort_gravity_ratio"]

@@ -80,7 +80,7 @@ class BrakingLaw(abc.ABC):
         self.gravity_margin = margin
         # |g_i| from which joint i takes τ_max (torque_limit).
         self._full_from = self._box_limit - margin
-        # torque_limit as the kernels take it (kernel/bang_bang.py joint_limit): rows
+        # torque_limit as the kernels take it (kernel/limits.py joint_limit): rows
         # [limit_scale·τ_max, τ_max, limit_scale·τ_max − gravity_margin].
         self.limits = np.ascontiguousarray([self._box_limit, effort_limit, self._full_from])
 
@@ -92,7 +92,7 @@ class BrakingLaw(abc.ABC):
         halves it "to avoid applying maximum torques"), and the thesis' own condition for its
         laws is on τ_max, τ_max > |C q̇ + g| (3.10). Where the arm's weight alone, at the
         worst of the declared payload and mass-scale ranges (gravity_margin: the most the true
-        g_i can exceed the model's, diagram.declared_gravity_margin), needs the scaled limit
+        g_i can exceed the model's, gravity.declared_gravity_margin), needs the scaled limit
         or more, a brake held to it cannot decelerate the arm against gravity, and its hold
         cannot hold it: the arm sinks, into what it braked for. There the joint may use all
         the motor has. Anywhere else the limit is the scaled one, so a world whose weight the

@@ -39,6 +39,7 @@ from drake_brake.kernel.eigen import (
     forward_substitute,
     solve_spd,
 )
+from drake_brake.kernel.limits import joint_limit, torque_limit
 from drake_brake.kernel.linalg import max_abs, mtv, mtv_into, mv, mv_into
 
 SMOOTHINGS = ("none", "small_region", "oscillation_check")  # their index is the kernel's code
@@ -51,22 +52,6 @@ AT_REST = 1e-290  # N·m, as braking/simultaneous.py
 MIN_SAMPLES_PER_STEP = 4  # as prediction/varying_inertia.py
 MAX_INERTIA_RATIO = 2.0  # as prediction/varying_inertia.py
 SETTLING_TOLERANCE = 1e-9  # as prediction/varying_inertia.py
-
-
-@numba.njit(cache=True, inline="always")
-def joint_limit(limits, g, i):
-    """BrakingLaw.torque_limit(g)[i]; limits = law.limits, rows [limit_scale·τ_max, τ_max,
-    limit_scale·τ_max − gravity_margin] (NaN in g: the first)."""
-    return limits[1, i] if abs(g[i]) >= limits[2, i] else limits[0, i]
-
-
-@numba.njit(cache=True)
-def torque_limit(limits, g):
-    """BrakingLaw.torque_limit(g) in a new array."""
-    out = np.empty(g.shape[0])
-    for i in range(g.shape[0]):
-        out[i] = joint_limit(limits, g, i)
-    return out
 
 
 @numba.njit(cache=True, inline="always")

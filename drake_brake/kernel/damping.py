@@ -17,9 +17,9 @@ import math
 import numpy as np
 from numba import njit
 
-from drake_brake.kernel.bang_bang import torque_limit
 from drake_brake.kernel.chain import chain_terms
 from drake_brake.kernel.eigen import eigh
+from drake_brake.kernel.limits import torque_limit
 from drake_brake.kernel.linalg import mtv, mv
 
 # braking.smoothing as integers (BrakingParams.smoothing: "none", "small_region",

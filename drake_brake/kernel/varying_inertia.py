@@ -28,12 +28,12 @@ from drake_brake.kernel.bang_bang import (
     period_steps,
     step_samples,
     stop_times_into,
-    torque_limit,
     uniform_rows,
     world_response_into,
 )
 from drake_brake.kernel.chain import chain_terms
 from drake_brake.kernel.damping import OK, damping_motion
+from drake_brake.kernel.limits import torque_limit
 from drake_brake.kernel.linalg import max_abs
 
 BANG_BANG, DAMPING = 0, 1  # the step a prediction takes (its law's propagation)
