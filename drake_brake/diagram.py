@@ -37,6 +37,13 @@ from drake_brake.braking.latch import HoldLatch
 from drake_brake.distance import Clearance, DistanceBound, RowTiming
 from drake_brake.dynamics import Dynamics
 from drake_brake.errors import DrakeBrakeError
+from drake_brake.gravity import (
+    GravityCheck,
+    declared_gravity_margin,
+    gravity_check,
+    motion_poses,
+)
+from drake_brake.motion import joint_names
 from drake_brake.prediction import Predictor, make_predictor
 from drake_brake.prediction.payload_range import PayloadRangePredictor, end_predictor
 from drake_brake.robot import Robot, load_defaults
@@ -56,8 +63,10 @@ from drake_brake.systems import (
     StateEstimator,
     TorqueSwitch,
 )
-from drake_brake.systems.state_estimator import ObserverBounds
+from drake_brake.systems.state_estimator import ObserverBounds, estimate_velocity_sigma
 from drake_brake.truth import model_hook, payload_plant, truth_hook
+from drake_brake.warnings import announce, at_build
+from drake_brake.warnings import gravity as gravity_warnings
 
 PredictorFactory = Callable[[Robot, BrakingLaw], Predictor]
 
@@ -96,6 +105,10 @@ class Handles:
     measured_state: MeasuredState | None = None
     actuation_delay: ActuationDelay | None = None
     friction: JointFriction | None = None  # the truth's joint friction (None: none)
+    # The arms at the corners of the declared ranges (payload_range_plants; empty: none).
+    corners: list[MultibodyPlant] = dataclasses.field(default_factory=list)
+    # The declared world's weight at the motion's poses, checked when built (None: no braking).
+    gravity: GravityCheck | None = None
 
     @property
     def robot(self) -> Robot:
@@ -262,6 +275,7 @@ def add_safety_layer(
     nominal_actuation: OutputPort,
     *,
     predictor_factory: PredictorFactory | None = None,
+    ends: Sequence[MultibodyPlant] | None = None,
 ) -> tuple[
     BrakingLaw,
     BrakingController,
@@ -274,16 +288,13 @@ def add_safety_layer(
     `state` (measured) and the switch's `actuation` output (to the plant, through the actuation
     delay). The controller and the predictor share the law and read the estimator's state. The
     predictor (the scenario's, or `predictor_factory`'s) is wrapped to predict for the whole
-    payload range when known.payload_mass has lo < hi (payload_range)."""
+    payload range when known.payload_mass has lo < hi (payload_range); `ends`: the range's
+    corner arms if already built (payload_range_plants). The law: braking_law."""
     robot, period = model.robot, scenario.control_period
     _check_something_to_brake_for(model)
-    ends = payload_range_plants(scenario)
-    law = make_law(
-        scenario.braking,
-        effort_limit=robot.limits.effort,
-        control_period=period,
-        default_damping=robot.defaults.damping or None,
-    )
+    if ends is None:
+        ends = payload_range_plants(scenario)
+    law = braking_law(scenario, robot)
     braking = _add_braking_controller(builder, scenario, robot, law, ends or ())
     prediction = payload_range(scenario, _predictor(scenario, robot, law, predictor_factory), ends)
     predictor = builder.AddNamedSystem(
@@ -300,6 +311,27 @@ def add_safety_layer(
             scenario, model.clearance, state_error(scenario, estimator), moving=model.moving
         ),
     )
+    _connect_safety_layer(
+        builder, scenario, nominal_actuation, braking, predictor, trigger, switch, estimator
+    )
+    return law, braking, predictor, trigger, switch, estimator
+
+
+def braking_law(scenario: Scenario, robot: Robot) -> BrakingLaw:
+    """The scenario's law (make_law), its torque limit covering the weight of every declared
+    arm (gravity.declared_gravity_margin, BrakingLaw.torque_limit)."""
+    return make_law(
+        scenario.braking,
+        effort_limit=robot.limits.effort,
+        control_period=scenario.control_period,
+        default_damping=robot.defaults.damping or None,
+        gravity_margin=declared_gravity_margin(scenario),
+    )
+
+
+def _connect_safety_layer(
+    builder, scenario, nominal_actuation, braking, predictor, trigger, switch, estimator
+) -> None:
     estimated = estimator.GetOutputPort("estimated_state")
     builder.Connect(estimated, braking.GetInputPort("state"))
     builder.Connect(estimated, predictor.GetInputPort("state"))
@@ -311,7 +343,6 @@ def add_safety_layer(
         builder.Connect(trigger.GetOutputPort("fired"), predictor.GetInputPort("fired"))
     if scenario.hold.enabled:
         builder.Connect(trigger.GetOutputPort("fired"), braking.GetInputPort("fired"))
-    return law, braking, predictor, trigger, switch, estimator
 
 
 def _check_something_to_brake_for(model: SafetyModel) -> None:
@@ -346,6 +377,26 @@ def payload_range_plants(scenario: Scenario) -> list[MultibodyPlant] | None:
     return [payload_plant(scenario, m, k) for k in scales for m in masses]
 
 
+def _check_declared_weight(scenario, robot, law, corners) -> GravityCheck:
+    """check_gravity at the motion's reference poses, its warnings logged (before the run)."""
+    check = check_gravity(robot, law, corners, motion_poses(scenario.motion))
+    announce(gravity_warnings(check.summary(), "of the motion"))
+    return check
+
+
+def check_gravity(
+    robot: Robot, law: BrakingLaw, corners: Sequence[MultibodyPlant], poses: np.ndarray
+) -> GravityCheck:
+    """gravity.gravity_check of the model and the declared ranges' corners at `poses`."""
+    return gravity_check(
+        [robot.plant, *corners],
+        poses,
+        tau_limit=law.tau_limit,
+        effort_limit=robot.limits.effort,
+        joint_names=joint_names(robot.plant),
+    )
+
+
 def payload_range(
     scenario: Scenario, prediction: Predictor, ends: Sequence[MultibodyPlant] | None
 ) -> Predictor:
@@ -357,28 +408,41 @@ def payload_range(
         return prediction
     latch = None
     if scenario.hold.enabled:
+        # One speed, the least of the controller's: an end path then ends no earlier than the
+        # controller, latching on the noise-free model's state, would latch.
+        rest = float(np.min(latch_velocity(scenario, prediction.robot, ends)))
         latch = HoldLatch(
-            law=prediction.law,
-            rest_velocity=latch_velocity(scenario),
-            uncertain=[Dynamics(p) for p in ends],
+            law=prediction.law, rest_velocity=rest, uncertain=[Dynamics(p) for p in ends]
         )
     return PayloadRangePredictor(
         inner=prediction, ends=[end_predictor(prediction, Dynamics(p), latch=latch) for p in ends]
     )
 
 
-# σ of the velocity noise added to rest_velocity for the hold's latch: with noise σ_v on every
-# joint, |q̇_i| ≤ rest_velocity for all at once is rarely true of a measured state at rest
-# (σ_v = 0.05 rad/s against 0.01: measured, the hold never latched and Algorithm 3's dead-beat
-# turned the noise into torque-limit dither); 3σ holds for all 7 joints of an arm at rest 99 %
-# of the ticks.
+# σ of the estimate's velocity error added to rest_velocity for the hold's latch, per joint: an
+# estimate at rest passes on all 7 joints at once at 98 % of the ticks (0.9973⁷, Gaussian), and
+# a joint the estimate shows within it moves at most rest_velocity + 2·3σ, but for a 3σ error.
 LATCH_NOISE_SIGMAS = 3.0
 
 
-def latch_velocity(scenario: Scenario) -> float:
-    """rad/s: the speed below which the braking controller latches its hold (every |q̇_i| of
-    the estimated state): rest_velocity plus LATCH_NOISE_SIGMAS × the sensing's velocity noise."""
-    return scenario.rest_velocity + LATCH_NOISE_SIGMAS * scenario.sensing.velocity_noise
+def latch_velocity(
+    scenario: Scenario, robot: Robot, ends: Sequence[MultibodyPlant] | None
+) -> np.ndarray:
+    """rad/s per joint: the speed below which the braking controller latches its hold (every
+    |q̇_i| of the estimated state, or of the law's next step: HoldLatch): rest_velocity plus
+    LATCH_NOISE_SIGMAS × σ of the estimate's velocity error — the filter's, carried over the
+    latency (state_estimator.estimate_velocity_sigma) where it filters, the sensing's σ_v where
+    it does not (the raw measurement), none without noise. The filter's σ, not the
+    measurement's: the estimate the controller latches on is the filtered one, 5–8× less noisy,
+    and 3σ_v of the raw noise let it latch while the arm still moved several times faster."""
+    sensing, rest = scenario.sensing, scenario.rest_velocity
+    bounds = observer_bounds(scenario, robot, ends)
+    if bounds is not None:
+        latency = scenario.assumed_latency_ticks()
+        sigma = estimate_velocity_sigma(scenario.control_period, latency, bounds)
+    else:
+        sigma = np.full(robot.n, float(sensing.velocity_noise))
+    return rest + LATCH_NOISE_SIGMAS * sigma
 
 
 def _add_braking_controller(
@@ -394,7 +458,7 @@ def _add_braking_controller(
         BrakingController(
             plant=robot.plant,
             law=law,
-            rest_velocity=latch_velocity(scenario) if hold.enabled else None,
+            rest_velocity=latch_velocity(scenario, robot, uncertain) if hold.enabled else None,
             hold_frequency=hold.frequency,
             hold_damping_ratio=hold.damping_ratio,
             uncertain=uncertain,
@@ -420,8 +484,7 @@ def add_to_builder(
     scenario.validate()
     if bypass_io is None:
         bypass_io = io_is_perfect(scenario)
-    period = scenario.control_period
-    model = make_model(scenario)
+    period, model = scenario.control_period, make_model(scenario)
     world, friction = _add_truth(builder, scenario, model)
     plant = world.plant
     nominal = add_nominal_controller(builder, scenario, model.robot)
@@ -429,15 +492,11 @@ def add_to_builder(
     loggers = {"state": LogVectorOutput(state, builder, publish_period=period)}  # the truth
     measured_state, state = _sensing(builder, scenario, model.robot, state, bypass=bypass_io)
     builder.Connect(state, nominal.GetInputPort("state"))
-    law = braking = predictor = trigger = switch = estimator = None
-    actuation = nominal.GetOutputPort("actuation")
-    if scenario.braking_enabled:
-        law, braking, predictor, trigger, switch, estimator = add_safety_layer(
-            builder, scenario, model, state, actuation, predictor_factory=predictor_factory
-        )
-        predictor.predictor.track_end_effector(False)  # Meshcat's path: at the publish rate
-        actuation = switch.GetOutputPort("actuation")
-        loggers.update(_safety_loggers(builder, scenario, trigger, predictor, braking))
+    layer, corners, gravity, actuation = _add_braking(
+        builder, scenario, model, state, nominal.GetOutputPort("actuation"), predictor_factory,
+        loggers,
+    )  # fmt: skip
+    law, braking, predictor, trigger, switch, estimator = layer
     actuation_delay, actuation = _actuation(builder, scenario, model.robot, actuation, bypass_io)
     builder.Connect(actuation, plant.get_actuation_input_port())
     # The torque at the motors (with an actuation delay, the command of L ticks before).
@@ -462,7 +521,27 @@ def add_to_builder(
         actuation_delay=actuation_delay,
         friction=friction,
         prediction_visualizer=prediction_visualizer,
+        corners=corners,
+        gravity=gravity,
     )
+
+
+def _add_braking(builder, scenario, model, state, actuation, predictor_factory, loggers):
+    """With braking enabled: (add_safety_layer's systems, the declared ranges' corner arms,
+    their weight checked at the motion's poses, the switch's actuation), its loggers added to
+    `loggers`; without: Nones, no corners, no check, `actuation` (the nominal's) itself."""
+    if not scenario.braking_enabled:
+        return (None,) * 6, [], None, actuation
+    corners = payload_range_plants(scenario) or []
+    layer = add_safety_layer(
+        builder, scenario, model, state, actuation, predictor_factory=predictor_factory,
+        ends=corners or None,
+    )  # fmt: skip
+    law, braking, predictor, trigger, switch, _ = layer
+    gravity = _check_declared_weight(scenario, model.robot, law, corners)
+    predictor.predictor.track_end_effector(False)  # Meshcat's path: at the publish rate
+    loggers.update(_safety_loggers(builder, scenario, trigger, predictor, braking))
+    return layer, corners, gravity, switch.GetOutputPort("actuation")
 
 
 def _safety_loggers(builder, scenario, trigger, predictor, braking) -> dict[str, VectorLogSink]:
@@ -531,7 +610,9 @@ def make_diagram(
     bypass_io: bool | None = None,
 ) -> tuple[Diagram, Handles]:
     """Builds the whole closed loop for `scenario`; Meshcat only when given one (`bypass_io`:
-    see add_to_builder)."""
+    see add_to_builder). Logs what the scenario alone shows it does not vouch for (a baseline
+    pairing: warnings.at_build)."""
+    announce(at_build(scenario))
     builder = DiagramBuilder()
     handles = add_to_builder(
         builder,

@@ -18,14 +18,14 @@ from pydrake.geometry import Meshcat, MeshcatAnimation
 from pydrake.systems.analysis import ApplySimulatorConfig, Simulator
 from pydrake.systems.framework import Diagram, EventStatus
 
-from drake_brake.braking import LAWS
-from drake_brake.diagram import Handles, PredictorFactory, make_diagram
-from drake_brake.dynamics import Dynamics
+from drake_brake.diagram import Handles, PredictorFactory, check_gravity, make_diagram
 from drake_brake.errors import DrakeBrakeError
+from drake_brake.gravity import GravityCheck
 from drake_brake.motion import joint_names
 from drake_brake.recording_hud import with_hud
 from drake_brake.scenario import Scenario
 from drake_brake.separation import format_separation, separation_summary
+from drake_brake.warnings import baseline_pairing, format_warnings, from_summary
 
 
 @dataclasses.dataclass
@@ -72,9 +72,9 @@ class RunResult:
     # {"predictor", "braking_controller"}: which path each ran, "compiled" or "python: why"
     # (scenario.compiled; kernel/).
     kernels: dict = dataclasses.field(default_factory=dict)
-    # max over the run's poses of max_i |g_i(q)| / (limit_scale·τ_max,i), the model's gravity
-    # against the braking torque; > 1: braking there cannot hold the arm up (None: no braking).
-    gravity_ratio: float | None = None
+    # The weight of the model and of the declared ranges' corners at the run's poses against
+    # the braking limit and τ_max (gravity.GravityCheck; None: no braking).
+    gravity: GravityCheck | None = None
     # With predictor.audit: the reference d̂ beside the trigger's (safety/audit.py AuditReport).
     audit: dict | None = None
 
@@ -312,7 +312,7 @@ def collect(scenario: Scenario, h: Handles, context, *, wall_time: float) -> Run
         audit=h.trigger.audit.report.as_dict() if h.trigger and h.trigger.audit else None,
     )
     result.separation = _separation(result, h)
-    result.gravity_ratio = _gravity_ratio(h, q)
+    result.gravity = _gravity(h, q)
     result.summary = summarize(result)
     return result
 
@@ -337,15 +337,12 @@ def _kernels(h: Handles) -> dict:
     }
 
 
-def _gravity_ratio(h: Handles, q: np.ndarray) -> float | None:
-    """The model's gravity torque against the braking law's torque limit, at most every 10th
-    tick's pose: a law whose limit is below gravity lets the arm sink while it brakes."""
+def _gravity(h: Handles, q: np.ndarray) -> GravityCheck | None:
+    """The weight of the model and of the declared ranges' corners at every 10th tick's pose,
+    against the braking limit and τ_max (diagram.check_gravity)."""
     if h.law is None or len(q) == 0:
         return None
-    dynamics = Dynamics(h.robot.plant)
-    zero = np.zeros(q.shape[1])
-    g = np.array([dynamics.terms(qk, zero)[2] for qk in q[::10]])
-    return float(np.max(np.abs(g) / h.law.tau_limit))
+    return check_gravity(h.robot, h.law, h.corners, q[::10])
 
 
 def _separation(r: RunResult, h: Handles) -> dict:
@@ -411,6 +408,14 @@ def _hold_time(h: Handles, context, period: float) -> float | None:
     return float(t[np.argmax(latched)] - period) if np.any(latched) else None
 
 
+_GRAVITY_KEYS = (
+    "braking_gravity_ratio",
+    "braking_gravity_joint",
+    "effort_gravity_ratio",
+    "effort_gravity_joint",
+)
+
+
 def _num(x) -> float | None:
     return None if x is None or not math.isfinite(x) else float(x)
 
@@ -446,7 +451,9 @@ def summarize(r: RunResult) -> dict:
         "initial_distance_m": _num(float(r.distance[0])) if len(r.distance) else None,
         "starts_in_collision": bool(len(r.distance) and r.distance[0] < 0.0),
         "starts_within_threshold": bool(len(r.distance) and r.distance[0] <= s.threshold),
-        "braking_gravity_ratio": _num(r.gravity_ratio),
+        # The heaviest declared arm's |g_i| / (limit_scale·τ_max,i) at the run's poses, and
+        # against τ_max (> 1: nothing holds it there), with their joints (GravityCheck).
+        **(r.gravity.summary() if r.gravity is not None else dict.fromkeys(_GRAVITY_KEYS)),
         "unmonitored_bodies": list(r.unmonitored_bodies),
         "final_ee_m": [float(c) for c in r.ee[-1]],
         "peak_joint_velocity_ratio": float(np.max(np.abs(r.v) / r.velocity_limit)),
@@ -462,12 +469,14 @@ def summarize(r: RunResult) -> dict:
         **_io_summary(s),
     }
     summary.update(_drift_after_rest(r))
+    summary.update(_drift_after_hold(r))
     summary.update(r.separation)
     summary["safety_failures"] = dict(r.safety_failures)
     summary["audit"] = r.audit
     if r.trigger_time is not None and np.any(r.fired > 0.5):
         i = int(np.argmax(r.fired > 0.5))  # the d̂ that fired the trigger
         summary["predicted_distance_at_trigger_m"] = _num(float(r.predicted_distance[i]))
+    summary["warnings"] = [w.as_dict() for w in from_summary(summary)]
     return summary
 
 
@@ -525,12 +534,6 @@ def _peak_after(r: RunResult, t0: float | None) -> float | None:
     return float(np.max(np.abs(r.v[after]) / r.velocity_limit)) if np.any(after) else None
 
 
-def law_optimistic(s: Scenario) -> frozenset[str]:
-    """The predictors known to be optimistic for the scenario's braking law (BrakingLaw)."""
-    law = LAWS.get(s.braking.controller)
-    return law.optimistic_predictors if law is not None else frozenset()
-
-
 def _io_summary(s: Scenario) -> dict:
     """The sensing and actuation that were active, and whether the latency stayed within what the
     safety layer was told of (and compensates): beyond it, the run shows what happens, nothing
@@ -561,7 +564,9 @@ def _io_summary(s: Scenario) -> dict:
         # The true payload outside the range the safety layer is told of (known.payload_mass).
         "payload_mass_kg": s.truth.payload.mass,
         "known_payload_mass_kg": list(s.known.payload_mass),
-        "baseline_prediction": s.predictor.name in law_optimistic(s),
+        # The pairing known to be optimistic (warnings.baseline_pairing): a baseline.
+        "baseline_prediction": s.braking_enabled
+        and baseline_pairing(s.braking.controller, s.predictor.name) is not None,
         "payload_bound_exceeded": not (
             s.known.payload_mass[0] <= s.truth.payload.mass <= s.known.payload_mass[1]
         ),
@@ -592,61 +597,19 @@ def _drift_after_rest(r: RunResult) -> dict:
     }
 
 
-def _warnings(summary: dict) -> list[str]:
-    """The printed summary's warnings: degenerate starts, runs outside the declared bounds,
-    baselines."""
-    lines = []
-    if summary.get("starts_in_collision"):
-        lines.append(
-            f"  WARNING: the arm starts in collision ({summary['initial_distance_m']:.4f} m): "
-            "check motion.initial and the obstacles"
-        )
-    elif summary.get("starts_within_threshold"):
-        lines.append(
-            f"  WARNING: the arm starts within ε ({summary['initial_distance_m']:.4f} m ≤ "
-            f"{summary['threshold_m']:g} m): the trigger fires at once, the run tests nothing"
-        )
-    if (summary.get("braking_gravity_ratio") or 0.0) > 1.0:
-        lines.append(
-            f"  WARNING: gravity needs {summary['braking_gravity_ratio']:.2f}× the braking torque "
-            "limit (braking.limit_scale·τ_max) at some pose of the run: braking there cannot "
-            "hold the arm up"
-        )
-    for name, failure in (summary.get("safety_failures") or {}).items():
-        lines.append(
-            f"  WARNING: the {name.replace('_', ' ')} failed on {failure['count']} ticks, the "
-            f"fail-safe acted (first at {failure['first']})"
-        )
-    if summary.get("latency_bound_exceeded"):
-        lines.append(
-            f"  WARNING: latency beyond the declared bound ({summary['latency_ticks']} ticks, the "
-            f"safety layer compensates {summary['assumed_latency_ticks']}): this run is outside "
-            "what the safety layer covers"
-        )
-    if summary.get("baseline_prediction"):
-        lines.append(
-            f"  WARNING: {summary['predictor']} prediction of {summary['controller']} braking is "
-            "known to be optimistic (the arm stops later than predicted): a baseline, not a "
-            "safety layer"
-        )
-    if summary.get("payload_bound_exceeded"):
-        lo, hi = summary["known_payload_mass_kg"]
-        lines.append(
-            f"  WARNING: payload {summary['payload_mass_kg']:g} kg outside the declared range "
-            f"[{lo:g}, {hi:g}] kg: this run is outside what the safety layer covers"
-        )
-    if summary.get("mass_scale_bound_exceeded"):
-        lo, hi = summary["known_mass_scale"]
-        lines.append(
-            f"  WARNING: link mass scale {summary['mass_scale']:g} outside the declared range "
-            f"[{lo:g}, {hi:g}]: this run is outside what the safety layer covers"
-        )
-    if summary.get("model_bound_exceeded"):
-        lines.append(
-            "  WARNING: the simulated arm is another model (truth.model) than the safety "
-            "layer's: this run is outside what the safety layer covers"
-        )
-    return lines
+def _drift_after_hold(r: RunResult) -> dict:
+    """How far the true arm moved from where it was when the hold latched (hold_time) until
+    the end of the run: the largest end-effector displacement (m) and joint displacement (rad);
+    None without a latch. Everything the hold let through counts, the motion it had to stop
+    at the latch included (drift_after_rest starts later, at the first tick at rest)."""
+    if r.hold_time is None:
+        return {"drift_after_hold_m": None, "drift_after_hold_rad": None}
+    k = int(np.searchsorted(r.t, r.hold_time - 1e-9))
+    ee, q = r.ee[k:] - r.ee[k], r.q[k:] - r.q[k]
+    return {
+        "drift_after_hold_m": float(np.max(np.linalg.norm(ee, axis=1))),
+        "drift_after_hold_rad": float(np.max(np.abs(q))),
+    }
 
 
 def _deadline_text(summary: dict) -> str:
@@ -697,7 +660,8 @@ def format_summary(summary: dict) -> str:
         f"{f('min_distance_time_s', ' s', '{:.3f}')}, final {f('final_distance_m', ' m')}, "
         f"collided: {summary['collided']}",
         f"  drift after rest: {f('drift_after_rest_m', ' m', '{:.2e}')} at the end effector, "
-        f"{f('drift_after_rest_rad', ' rad', '{:.2e}')} at the joints",
+        f"{f('drift_after_rest_rad', ' rad', '{:.2e}')} at the joints; after the hold latched: "
+        f"{f('drift_after_hold_m', ' m', '{:.2e}')}, {f('drift_after_hold_rad', ' rad', '{:.2e}')}",
         f"  simulated {f('simulated_time_s', ' s', '{:.3f}')} in {f('wall_time_s', ' s', '{:.2f}')}"
         f" (real-time factor {f('real_time_factor', '', '{:.3f}')}); prediction "
         f"{f('prediction_compute_ms_median', ' ms', '{:.3f}')} median, "
@@ -730,7 +694,7 @@ def format_summary(summary: dict) -> str:
         )
     lines.extend(_audit_lines(summary.get("audit")))
     lines.extend(format_separation(summary))
-    lines.extend(_warnings(summary))
+    lines.extend(format_warnings(summary.get("warnings", [])))
     if summary.get("recording"):
         size = summary.get("recording_bytes")
         size = f" ({size / 1e6:.1f} MB)" if size else ""

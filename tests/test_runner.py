@@ -3,6 +3,7 @@ collides; the CLI's outputs, and its refusal of bad input (exit 2, no files)."""
 
 import json
 import time
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -10,8 +11,9 @@ import pytest
 from drake_brake.braking import Propagation
 from drake_brake.commands import cli
 from drake_brake.prediction import Predictor, make_predictor
-from drake_brake.runner import format_summary, law_optimistic, run
+from drake_brake.runner import _drift_after_hold, format_summary, run
 from drake_brake.scenario import DIAGRAMS_DIR, load_scenario
+from drake_brake.warnings import baseline_predictors
 
 BOUND_FLAGS = (
     "latency_bound_exceeded",
@@ -37,6 +39,13 @@ SUMMARY_KEYS = {
     "prediction_compute_ms_p99",
     "drift_after_rest_m",
     "drift_after_rest_rad",
+    "drift_after_hold_m",
+    "drift_after_hold_rad",
+    "braking_gravity_ratio",
+    "braking_gravity_joint",
+    "effort_gravity_ratio",
+    "effort_gravity_joint",
+    "warnings",
 }
 
 
@@ -333,6 +342,27 @@ def test_the_real_arm_scenario_holds_within_its_noise():
     assert s["final_distance_m"] > scenario.threshold - 0.003  # ε, one tick's approach at most
     assert s["drift_after_rest_m"] < 5 * scenario.sensing.position_noise * 1.2
     assert s["sensing"]["filtered"] and "(seed 1, filtered)" in format_summary(s)
+    # From the latch on, the motion the hold had to stop included: within 1 mm (the latch waits
+    # for the estimate at rest within its own noise; latching on 3σ of the raw σ_v, the arm
+    # still moved at 0.18 rad/s there).
+    assert s["drift_after_hold_m"] < 1e-3
+
+
+def test_drift_after_hold_counts_from_the_latch():
+    """The largest true flange and joint displacement from the latch tick on (hold_time, as the
+    runner logs it: one period before the first `holding` sample); None without a latch."""
+    t = np.arange(6) * 0.001
+    q = np.zeros((6, 7))
+    q[:, 1] = [0.0, 0.0, 0.001, 0.003, 0.002, 0.002]
+    ee = np.zeros((6, 3))
+    ee[:, 0] = [0.5, 0.2, 0.0, 0.0004, 0.0009, 0.0007]  # flange, m
+    r = SimpleNamespace(t=t, q=q, ee=ee, hold_time=0.003 - 0.001)  # latched at t = 0.002 s
+    assert _drift_after_hold(r) == {
+        "drift_after_hold_m": pytest.approx(0.0009),
+        "drift_after_hold_rad": pytest.approx(0.002),
+    }
+    r.hold_time = None
+    assert _drift_after_hold(r) == {"drift_after_hold_m": None, "drift_after_hold_rad": None}
 
 
 PAYLOAD_3KG = "payload: {mass: 3.0, com: [0.0, 0.0, 0.05], inertia: [0.003, 0.003, 0.003]}"
@@ -391,9 +421,12 @@ def test_a_known_optimistic_prediction_is_called_a_baseline():
     summary = run(s).summary
     assert summary["baseline_prediction"]
     assert "known to be optimistic" in format_summary(summary)
-    assert not run(load_scenario("sphere")).summary["baseline_prediction"]
+    assert [w["code"] for w in summary["warnings"]] == ["baseline_pairing"]
+    plain = run(load_scenario("sphere")).summary
+    assert not plain["baseline_prediction"] and plain["warnings"] == []
     # Measured optimistic on the drive arm too (Simultaneous.optimistic_predictors).
-    assert "constant_inertia" in law_optimistic(load_scenario("sphere_constant"))
+    drive = load_scenario("sphere_constant").braking.controller
+    assert "constant_inertia" in baseline_predictors(drive)
 
 
 class _Slow(Predictor):
@@ -525,16 +558,57 @@ def test_with_hold_one_overrun_holds_and_two_in_a_row_brake(monkeypatch):
     assert "an overrun fires the trigger; this stop was an overrun's" in format_summary(brake)
 
 
-def test_a_braking_limit_below_gravity_is_warned(sphere):
-    """limit_scale 0.05 cannot hold the LWR's shoulder up: the arm sinks while it brakes."""
+def test_a_braking_limit_below_gravity_takes_tau_max_there_and_is_warned(sphere):
+    """limit_scale 0.05 cannot hold the LWR's shoulder up. Held to it, the arm sank while it
+    braked, into ε (0.033 m against 0.050 m); now the joints whose weight the scaled limit
+    cannot hold take τ_max (BrakingLaw.torque_limit), the prediction knows it, and the arm
+    stops outside ε. The summary says so, naming the joint."""
     weak = _run_sphere("braking: {limit_scale: 0.05}", "predictor: {name: constant_inertia}")
-    ratio = sphere.summary["braking_gravity_ratio"]
-    assert 0.0 < ratio < 1.0
-    assert not any("gravity needs" in line for line in format_summary(sphere.summary).splitlines())
-    assert weak.summary["braking_gravity_ratio"] > 1.0
-    assert "WARNING: gravity needs" in format_summary(weak.summary)
-    # Measured: the weak law lets the arm sink into ε (0.033 m against 0.050 m).
-    assert weak.summary["min_distance_m"] < sphere.summary["min_distance_m"]
+    s, w = sphere.summary, weak.summary
+    assert 0.0 < s["braking_gravity_ratio"] < 1.0
+    assert not [c for c in _codes(s) if c.startswith("gravity")]
+    assert w["braking_gravity_ratio"] > 1.0 and w["braking_gravity_joint"] == "lwr_a2"
+    assert 0.0 < w["effort_gravity_ratio"] < 1.0  # τ_max holds it
+    assert "gravity_beyond_limit_scale" in _codes(w)
+    assert "× braking.limit_scale·τ_max on joint lwr_a2" in format_summary(w)
+    assert w["min_distance_m"] > weak.scenario.threshold
+
+
+# The arm lowered towards a sphere below it, from a pose where its shoulder carries nearly all
+# 0.32·τ_max with the model's 1.5 kg, and more with the true 2.7 kg (1.20× at the range's end).
+SINKING = """
+name: sinking
+robot: {model: package://drake_brake_models/lwr4plus_drive.urdf}
+scene: {obstacles: [!Sphere {name: sphere, center: [-0.83, 0.0, 0.45], radius: 0.1}]}
+motion:
+  initial: [0.0, 1.25, 0.0, 0.5, 0.0, 0.5, 0.0]
+  waypoints: [[0.0, 1.8, 0.0, 0.5, 0.0, 0.5, 0.0]]
+  durations: [3.0]
+braking: {controller: simultaneous, smoothing: oscillation_check, limit_scale: 0.32}
+predictor: {name: varying_inertia, step: 0.01}
+threshold: 0.05
+duration: 1.6
+truth: {payload: {mass: 2.7, com: [0.0, 0.0, 0.05], inertia: [0.002, 0.002, 0.002]}}
+known: {payload_mass: [0.0, 3.0]}
+"""
+
+
+def test_a_declared_payload_the_scaled_limit_cannot_hold_is_braked_and_held():
+    """2.7 kg of a declared [0, 3] kg at limit_scale 0.32: the model's shoulder needs 0.98 of
+    the scaled limit, the true arm more. Held to the scaled limit, the trigger fired at once
+    and the arm fell through the sphere (−0.115 m); with τ_max on the shoulder it brakes
+    before ε and stays there."""
+    r = run(load_scenario(text=SINKING))
+    s = r.summary
+    assert s["braking_gravity_ratio"] > 1.0 > s["effort_gravity_ratio"]
+    assert s["braking_gravity_joint"] == "lwr_a2"
+    assert not s["collided"] and s["min_distance_m"] > 0.9 * r.scenario.threshold
+    assert s["trigger_time_s"] > 0.5 and s["hold_time_s"] is not None
+    assert s["drift_after_hold_m"] < 1e-3
+
+
+def _codes(summary: dict) -> list[str]:
+    return [x["code"] for x in summary["warnings"]]
 
 
 @pytest.mark.parametrize(
