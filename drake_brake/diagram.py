@@ -23,7 +23,6 @@ here and handed to the systems.
 from __future__ import annotations
 
 import dataclasses
-import logging
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -48,7 +47,6 @@ from drake_brake.prediction import Predictor, make_predictor
 from drake_brake.prediction.payload_range import PayloadRangePredictor, end_predictor
 from drake_brake.robot import Robot, load_defaults
 from drake_brake.safety import BrakingTrigger, NoiseMargin
-from drake_brake.safety.deadline import EXPERIMENTAL
 from drake_brake.scenario import Scenario
 from drake_brake.scene import add_world
 from drake_brake.scene.world import MovingObstacles
@@ -733,8 +731,6 @@ def make_trigger(
     (with where moving obstacles can be, row_timing), the state error's margin, the period as a
     deadline with predictor.deadline (what an overrun does: predictor.overrun)."""
     predictor = scenario.predictor
-    if predictor.deadline and predictor.overrun == "hold":
-        logging.getLogger("drake_brake").warning("WARNING: %s", EXPERIMENTAL)
     bound = DistanceBound(
         clearance=clearance,
         timing=row_timing(scenario, clearance, moving),

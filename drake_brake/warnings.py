@@ -45,12 +45,25 @@ def baseline_pairing(controller: str, predictor: str) -> RunWarning | None:
     )
 
 
+def experimental_hold(deadline: bool, overrun: str) -> RunWarning | None:
+    """The deadline's experimental ``hold`` (safety/deadline.py): no guarantee for a held d̂."""
+    if not (deadline and overrun == "hold"):
+        return None
+    from drake_brake.safety.deadline import EXPERIMENTAL
+
+    return RunWarning("experimental_overrun_hold", EXPERIMENTAL)
+
+
 def at_build(scenario) -> list[RunWarning]:
-    """What the scenario alone shows, before it runs: a baseline pairing."""
+    """What the scenario alone shows, before it runs: a baseline pairing, an experimental hold."""
     if not scenario.braking_enabled:
         return []
-    found = baseline_pairing(scenario.braking.controller, scenario.predictor.name)
-    return [found] if found is not None else []
+    p = scenario.predictor
+    found = (
+        baseline_pairing(scenario.braking.controller, p.name),
+        experimental_hold(p.deadline, p.overrun),
+    )
+    return [w for w in found if w is not None]
 
 
 class _Once(logging.Filter):
@@ -183,6 +196,9 @@ def from_summary(s: dict) -> list[RunWarning]:
     out += _bounds(s)
     if s.get("baseline_prediction"):
         out.append(baseline_pairing(s["controller"], s["predictor"]))
+    hold = experimental_hold(bool(s.get("deadline_enforced")), s.get("overrun_mode") or "")
+    if hold is not None:
+        out.append(hold)
     return out
 
 

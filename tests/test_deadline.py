@@ -23,6 +23,7 @@ from drake_brake.safety.deadline import (
     make_overrun_policy,
 )
 from drake_brake.scenario import load_scenario
+from drake_brake.warnings import ONCE, from_summary
 
 ARMS = np.array([0.9, 0.8, 0.6, 0.5, 0.3, 0.2, 0.1])  # m/rad
 PERIOD = 0.001  # s
@@ -129,8 +130,16 @@ def test_the_diagram_warns_that_hold_is_experimental(caplog):
         ("predictor: {deadline: true}", False),
     ):
         caplog.clear()
-        with caplog.at_level(logging.WARNING, logger="drake_brake"):
+        ONCE.seen.clear()  # logged once per process: another test may have built one
+        with caplog.at_level(logging.WARNING, logger="drake_brake.warnings"):
             make_diagram(load_scenario("sphere", override=override))
-        messages = [r.getMessage() for r in caplog.records if r.name == "drake_brake"]
-        assert (f"WARNING: {EXPERIMENTAL}" in messages) == warned, messages
+        messages = [r.getMessage() for r in caplog.records]
+        expected = f"WARNING [experimental_overrun_hold]: {EXPERIMENTAL}"
+        assert (expected in messages) == warned, messages
     assert "hold is experimental" in EXPERIMENTAL and "no guarantee" in EXPERIMENTAL
+
+
+def test_the_summary_carries_the_experimental_hold_warning():
+    warned = from_summary({"deadline_enforced": True, "overrun_mode": "hold"})
+    assert [w.code for w in warned] == ["experimental_overrun_hold"]
+    assert from_summary({"deadline_enforced": False, "overrun_mode": None}) == []
