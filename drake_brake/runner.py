@@ -21,7 +21,14 @@ from pydrake.systems.framework import Diagram, EventStatus
 from drake_brake.diagram import Handles, PredictorFactory, make_diagram
 from drake_brake.dynamics import Dynamics
 from drake_brake.errors import DrakeBrakeError
+from drake_brake.guarantee import (
+    approach_per_tick,
+    distance_approach_per_tick,
+    format_guarantee,
+    guarantee_summary,
+)
 from drake_brake.motion import joint_names
+from drake_brake.prediction import ExactPredictor
 from drake_brake.recording_hud import with_hud
 from drake_brake.scenario import Scenario
 from drake_brake.separation import format_separation, separation_summary
@@ -75,6 +82,11 @@ class RunResult:
     # max over the run's poses of max_i |g_i(q)| / (limit_scale·τ_max,i), the model's gravity
     # against the braking torque; > 1: braking there cannot hold the arm up (None: no braking).
     gravity_ratio: float | None = None
+    # m: how much closer the stop came over the tick before the trigger (guarantee.py's
+    # approach_per_tick, from the logged states) and the true distance's own drop over it
+    # (distance_approach_per_tick); None without a trigger.
+    approach_per_tick: float | None = None
+    distance_approach_per_tick: float | None = None
 
 
 def _log(logger, context) -> tuple[np.ndarray, np.ndarray]:
@@ -310,6 +322,7 @@ def collect(scenario: Scenario, h: Handles, context, *, wall_time: float) -> Run
     )
     result.separation = _separation(result, h)
     result.gravity_ratio = _gravity_ratio(h, q)
+    result.approach_per_tick, result.distance_approach_per_tick = _approaches(h, result)
     result.summary = summarize(result)
     return result
 
@@ -465,8 +478,36 @@ def summarize(r: RunResult) -> dict:
     if r.trigger_time is not None and np.any(r.fired > 0.5):
         i = int(np.argmax(r.fired > 0.5))  # the d̂ that fired the trigger
         summary["predicted_distance_at_trigger_m"] = _num(float(r.predicted_distance[i]))
+    summary.update(
+        guarantee_summary(
+            s, r.t, r.distance, r.trigger_time, r.approach_per_tick, r.distance_approach_per_tick
+        )
+    )
     summary["warnings"] = [w.as_dict() for w in from_summary(summary)]
     return summary
+
+
+def _approaches(h: Handles, r: RunResult) -> tuple[float | None, float | None]:
+    """The run's guarantee.approach_per_tick (the exact predictor's stops from the logged true
+    states before and at the trigger; None where it cannot predict them) and
+    distance_approach_per_tick; (None, None) without a trigger."""
+    if r.trigger_time is None:
+        return None, None
+    drop = distance_approach_per_tick(r.t, r.distance, r.trigger_time)
+    reference = ExactPredictor(robot=h.robot, law=h.law, compiled=r.scenario.compiled)
+    reference.track_end_effector(False)
+    try:
+        approach = approach_per_tick(
+            reference,
+            lambda times, Q: true_distances(h, times, Q),
+            r.t,
+            r.q,
+            r.v,
+            r.trigger_time,
+        )
+    except DrakeBrakeError:
+        approach = None
+    return approach, drop
 
 
 def _compute_summary(r: RunResult) -> dict:
@@ -553,9 +594,10 @@ def _io_summary(s: Scenario) -> dict:
         # The true payload outside the range the safety layer is told of (known.payload_mass).
         "payload_mass_kg": s.truth.payload.mass,
         "known_payload_mass_kg": list(s.known.payload_mass),
-        # The pairing known to be optimistic (warnings.baseline_pairing): a baseline.
+        # A pairing that does not carry the ε guarantee (guarantee.py): a baseline.
         "baseline_prediction": s.braking_enabled
-        and baseline_pairing(s.braking.controller, s.predictor.name) is not None,
+        and baseline_pairing(s.braking.controller, s.predictor.name, s.braking.smoothing)
+        is not None,
         "payload_bound_exceeded": not (
             s.known.payload_mass[0] <= s.truth.payload.mass <= s.known.payload_mass[1]
         ),
@@ -632,6 +674,7 @@ def format_summary(summary: dict) -> str:
         f" ({summary['tick_overruns']} with d̂, {summary['tick_overruns_cpu']} of them in CPU "
         "time)" + _deadline_text(summary),
     ]
+    lines.extend(format_guarantee(summary))
     kernels = summary.get("kernels")
     if kernels:
         lines.append(

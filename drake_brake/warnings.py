@@ -11,7 +11,7 @@ from __future__ import annotations
 import dataclasses
 import logging
 
-from drake_brake.braking import LAWS
+from drake_brake.guarantee import pairing
 
 LOGGER = logging.getLogger("drake_brake.warnings")
 
@@ -28,20 +28,16 @@ class RunWarning:
         return {"code": self.code, "message": self.message}
 
 
-def baseline_predictors(controller: str) -> frozenset[str]:
-    """The predictors known to be optimistic for the braking law (BrakingLaw.optimistic_predictors):
-    with one, the arm stops later than predicted."""
-    law = LAWS.get(controller)
-    return law.optimistic_predictors if law is not None else frozenset()
-
-
-def baseline_pairing(controller: str, predictor: str) -> RunWarning | None:
-    if predictor not in baseline_predictors(controller):
+def baseline_pairing(controller: str, predictor: str, smoothing: str) -> RunWarning | None:
+    """The warning of a law × predictor pairing that does not carry the ε guarantee
+    (drake_brake.guarantee), None for one that does."""
+    found = pairing(controller, predictor, smoothing)
+    if found.carried:
         return None
     return RunWarning(
         "baseline_pairing",
-        f"{predictor} prediction of {controller} braking is known to be optimistic (the arm "
-        "stops later than predicted): a baseline, not a safety layer",
+        f"{predictor} prediction of {controller} braking ({smoothing}) does not carry the ε "
+        f"guarantee ({found.reason}): a baseline, not a safety layer",
     )
 
 
@@ -49,7 +45,8 @@ def at_build(scenario) -> list[RunWarning]:
     """What the scenario alone shows, before it runs: a baseline pairing."""
     if not scenario.braking_enabled:
         return []
-    found = baseline_pairing(scenario.braking.controller, scenario.predictor.name)
+    b = scenario.braking
+    found = baseline_pairing(b.controller, scenario.predictor.name, b.smoothing)
     return [found] if found is not None else []
 
 
@@ -143,7 +140,7 @@ def _bounds(s: dict) -> list[RunWarning]:
 def from_summary(s: dict) -> list[RunWarning]:
     """Every warning of a run, from its summary's figures (runner.summarize): degenerate
     starts, a braking limit below gravity, fail-safes that acted, the run outside its declared
-    bounds, a baseline pairing."""
+    bounds, the ε guarantee's allowance exceeded (drake_brake.guarantee), a baseline pairing."""
     out = _start(s)
     if (s.get("braking_gravity_ratio") or 0.0) > 1.0:
         out.append(
@@ -163,8 +160,19 @@ def from_summary(s: dict) -> list[RunWarning]:
             )
         )
     out += _bounds(s)
+    margin = s.get("guarantee_margin_m")
+    if margin is not None and margin < 0.0:
+        carried = (s.get("guarantee") or {}).get("carried")
+        out.append(
+            RunWarning(
+                "guarantee_missed",
+                f"from the trigger on the arm came {1e3 * -margin:.2f} mm further inside ε than "
+                f"one tick's approach ({1e3 * s['approach_per_tick_m']:.2f} mm) allows"
+                + (", although its pairing carries the ε guarantee" if carried else ""),
+            )
+        )
     if s.get("baseline_prediction"):
-        out.append(baseline_pairing(s["controller"], s["predictor"]))
+        out.append(baseline_pairing(s["controller"], s["predictor"], s["smoothing"]))
     return out
 
 

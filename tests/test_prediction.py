@@ -261,7 +261,7 @@ def test_varying_inertia_default_scheme_per_law(robot):
     for controller, scheme in (
         ("simultaneous", "midpoint"),
         ("hypercube", "start"),
-        ("joint_damping", "start"),
+        ("joint_damping", "midpoint"),
     ):
         law = _law(BrakingParams(controller=controller), robot)
         assert make_predictor("varying_inertia", robot=robot, law=law).scheme == scheme

@@ -12,7 +12,6 @@ from drake_brake.commands import cli
 from drake_brake.prediction import Predictor, make_predictor
 from drake_brake.runner import format_summary, run
 from drake_brake.scenario import DIAGRAMS_DIR, load_scenario
-from drake_brake.warnings import baseline_predictors
 
 BOUND_FLAGS = (
     "latency_bound_exceeded",
@@ -391,14 +390,13 @@ def test_a_known_optimistic_prediction_is_called_a_baseline():
         override="{braking: {controller: hypercube}, predictor: {name: constant_inertia}}",
     )
     summary = run(s).summary
-    assert summary["baseline_prediction"]
-    assert "known to be optimistic" in format_summary(summary)
+    assert summary["baseline_prediction"] and not summary["guarantee"]["carried"]
+    text = format_summary(summary)
+    assert "does not carry the ε guarantee" in text and "ε guarantee: NOT carried" in text
     assert [w["code"] for w in summary["warnings"]] == ["baseline_pairing"]
     plain = run(load_scenario("sphere")).summary
     assert not plain["baseline_prediction"] and plain["warnings"] == []
-    # Measured optimistic on the drive arm too (Simultaneous.optimistic_predictors).
-    drive = load_scenario("sphere_constant").braking.controller
-    assert "constant_inertia" in baseline_predictors(drive)
+    assert plain["guarantee"]["carried"] and "ε guarantee: carried" in format_summary(plain)
 
 
 class _Slow(Predictor):

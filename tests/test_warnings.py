@@ -14,6 +14,7 @@ from drake_brake.warnings import RunWarning, announce, at_build, format_warnings
 # A summary with nothing to warn of (the fields from_summary reads, as runner.summarize writes).
 CLEAN = {
     "controller": "simultaneous",
+    "smoothing": "oscillation_check",
     "predictor": "varying_inertia",
     "threshold_m": 0.05,
     "initial_distance_m": 0.39,
@@ -32,6 +33,9 @@ CLEAN = {
     "mass_scale": 1.0,
     "known_mass_scale": [1.0, 1.0],
     "model_bound_exceeded": False,
+    "guarantee": {"carried": True, "reason": "measured"},
+    "approach_per_tick_m": 0.0012,
+    "guarantee_margin_m": 0.0004,
 }
 
 # code: the summary's fields that make it hold.
@@ -57,6 +61,7 @@ CONDITIONS = {
     "payload_bound_exceeded": {"payload_bound_exceeded": True, "payload_mass_kg": 4.0},
     "mass_scale_bound_exceeded": {"mass_scale_bound_exceeded": True, "mass_scale": 1.1},
     "model_bound_exceeded": {"model_bound_exceeded": True},
+    "guarantee_missed": {"guarantee_margin_m": -0.0003},
 }
 
 
@@ -76,8 +81,22 @@ def test_each_code_appears_when_its_condition_holds_and_only_then(code):
 def test_the_ratio_at_one_is_not_warned_and_codes_are_snake_case():
     assert _codes({**CLEAN, "braking_gravity_ratio": 1.0}) == []
     assert _codes({**CLEAN, "braking_gravity_ratio": None}) == []
+    assert _codes({**CLEAN, "guarantee_margin_m": 0.0}) == []
+    assert _codes({**CLEAN, "guarantee_margin_m": None}) == []  # no trigger
     for code in CONDITIONS:
         assert code == code.lower() and " " not in code
+
+
+def test_a_missed_allowance_says_whether_the_pairing_promised_it():
+    (w,) = from_summary({**CLEAN, **CONDITIONS["guarantee_missed"]})
+    assert w.message == (
+        "from the trigger on the arm came 0.30 mm further inside ε than one tick's approach "
+        "(1.20 mm) allows, although its pairing carries the ε guarantee"
+    )
+    baseline = {**CLEAN, **CONDITIONS["guarantee_missed"], **CONDITIONS["baseline_pairing"]}
+    baseline["guarantee"] = {"carried": False, "reason": "frozen"}
+    missed, pairing = from_summary(baseline)
+    assert missed.message.endswith("(1.20 mm) allows") and pairing.code == "baseline_pairing"
 
 
 def test_the_message_carries_the_runs_figures_and_prints_as_a_warning():

@@ -45,9 +45,6 @@ class BrakingLaw(abc.ABC):
     needs_modes: bool = False
     # The varying-inertia predictor's default scheme for this law (see varying_inertia.SCHEMES).
     varying_inertia_scheme: str = "start"
-    # Predictors whose prediction of this law is known to be optimistic (the arm stops later and
-    # further than predicted): a run with one is a baseline, and its summary says so.
-    optimistic_predictors: frozenset[str] = frozenset()
     # Whether the law reads braking.damping; gains given to a law that ignores them are refused.
     uses_damping: bool = False
 

@@ -73,10 +73,6 @@ class Hypercube(BrakingLaw):
     needs_modes = True
     # start: its modes stop one by one, inside the midpoint scheme's longer steps too, and the
     # midpoint rule measured no better (50-state campaign, Δ = 0.01 s).
-    # With M frozen, the hypercube shrinks as M turns and the real stop lasts up to twice the
-    # predicted one: final flange errors of 0.15 m (data-sheet arm) and 0.30 m (drive arm) in
-    # the 50-state campaign, and 3 collisions in 760 stress runs at ε = 0.02 m.
-    optimistic_predictors = frozenset({"constant_inertia"})
 
     def modes(self, M, decomposition):
         """M's modes aligned to the joints (align_modes); the oscillation check uses them too."""

@@ -31,6 +31,11 @@ class JointDamping(BrakingLaw):
     name = "joint_damping"
     propagation = Propagation.DAMPING
     uses_damping = True
+    # midpoint: the thesis' scheme freezes M at each step's start, an error first order in Δ
+    # and optimistic where M grows along the stop; the midpoint rule's is second order, below
+    # what the closed form's continuous −K_d q̇ leaves on the safe side of the controller's
+    # held torque (a held −K_d q̇_k brakes harder than its continuous decay): docs/guarantee.md.
+    varying_inertia_scheme = "midpoint"
 
     def __init__(self, params, *, effort_limit, control_period, default_damping=None):
         super().__init__(

@@ -60,10 +60,6 @@ class Simultaneous(BrakingLaw):
     # mode past its stop: measured over the 50-state campaign at Δ = 0.01 s, 0.9 mm final error
     # with midpoint against 4.0 mm with start.
     varying_inertia_scheme = "midpoint"
-    # With M frozen the prediction misses the inertia's change during the drive arm's 0.2 s
-    # stops: the 50-state campaign's final flange error reaches 0.069 m, and on the thesis'
-    # sphere and on sphere_fast (drive arm, ~90 % of v_max) the arm ended 8 and 11 mm inside ε.
-    optimistic_predictors = frozenset({"constant_inertia"})
 
     def raw(self, M, v, u_min, u_max, modes):
         return simultaneous_braking(M, v, u_min, u_max)

@@ -28,8 +28,10 @@ def combination_rows(
 ) -> list[dict]:
     """Per combination (the unguarded confirmation first, over every kept scenario; then the
     grid, over the confirmed ones): runs, collisions, errors, braked, the worst (smallest) and
-    median final distance − ε, the worst min distance − ε (m), the median braking time (s), and
-    how many runs carried each warning code (the rows' `warnings`)."""
+    median final distance − ε, the worst min distance − ε (m), the median braking time (s), the
+    worst guarantee margin (m, drake_brake.guarantee: < 0, further inside ε than one tick's
+    approach) and the runs that kept it, and how many runs carried each warning code (the
+    rows' `warnings`)."""
     ok = set(confirmed)
     rows = []
     for label in [UNGUARDED, *(c.label for c in combinations)]:
@@ -43,6 +45,7 @@ def combination_rows(
         ]
         mins = [r["min_minus_epsilon_m"] for r in mine if r.get("min_minus_epsilon_m") is not None]
         stops = [r["braking_duration_s"] for r in mine if r.get("braking_duration_s") is not None]
+        margins = [r["guarantee_margin_m"] for r in mine if r.get("guarantee_margin_m") is not None]
         rows.append(
             {
                 "combination": label,
@@ -54,6 +57,8 @@ def combination_rows(
                 "median_final_minus_epsilon_m": statistics.median(finals) if finals else None,
                 "worst_min_minus_epsilon_m": min(mins) if mins else None,
                 "median_braking_time_s": statistics.median(stops) if stops else None,
+                "worst_guarantee_margin_m": min(margins) if margins else None,
+                "guarantee_kept": sum(m >= 0.0 for m in margins),
                 "warnings": _warning_counts(mine),
             }
         )
@@ -76,15 +81,17 @@ def format_table(rows: list[dict]) -> str:
     """The rows as a Markdown table (distances in mm, negative: inside ε)."""
     lines = [
         "| combination | runs | collisions | errors | braked | worst final − ε [mm] | "
-        "median final − ε [mm] | worst min − ε [mm] | median braking time [s] | warnings (runs) |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "median final − ε [mm] | worst min − ε [mm] | median braking time [s] | "
+        "worst guarantee margin [mm] | kept | warnings (runs) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         lines.append(
             f"| {r['combination']} | {r['runs']} | {r['collisions']} | {r['errors']} | "
             f"{r['braked']} | {_mm(r['worst_final_minus_epsilon_m'])} | "
             f"{_mm(r['median_final_minus_epsilon_m'])} | {_mm(r['worst_min_minus_epsilon_m'])} | "
-            f"{_s(r['median_braking_time_s'])} | {_codes(r.get('warnings') or {})} |"
+            f"{_s(r['median_braking_time_s'])} | {_mm(r['worst_guarantee_margin_m'])} | "
+            f"{r['guarantee_kept']} | {_codes(r.get('warnings') or {})} |"
         )
     return "\n".join(lines)
 

@@ -32,6 +32,10 @@ SUMMARY_FIELDS = (
     "mass_scale_bound_exceeded",
     "safety_failures",
     "baseline_prediction",
+    "guarantee",
+    "approach_per_tick_m",
+    "distance_approach_per_tick_m",
+    "guarantee_margin_m",
     "warnings",
     "wall_time_s",
 )
