@@ -7,9 +7,9 @@ motion is the constant-inertia closed form from the step's start state (constant
 schemes place the evaluations:
 
 - "start" (the thesis): one evaluation at each step's start, steps of Δ. First order in Δ.
-- "midpoint" (the default for simultaneous braking): steps of 2Δ, evaluated at their start and
-  again at their predicted middle; the step is then taken from its start with the middle's torque
-  and inertia (the midpoint rule).
+- "midpoint" (the default for simultaneous braking and joint damping): steps of 2Δ, evaluated
+  at their start and again at their predicted middle; the step is then taken from its start
+  with the middle's torque and inertia (the midpoint rule).
   The evaluation rate is the same 1/Δ, the cost nearly the same, and the error second order in Δ
   (measured over the 50-state campaign: 0.9 mm against 4.0 mm at Δ = 0.01 s, simultaneous).
 
@@ -79,10 +79,10 @@ def check_step(step) -> float:
 
 
 def default_scheme(law: BrakingLaw) -> str:
-    """The law's BrakingLaw.varying_inertia_scheme: midpoint for simultaneous braking, start for
-    the others (measured, 50-state campaign at Δ = 0.01 s: simultaneous 0.9 mm midpoint vs 4.0 mm
-    start; hypercube, whose modes stop one by one inside the longer midpoint steps, and joint
-    damping are no better with midpoint)."""
+    """The law's BrakingLaw.varying_inertia_scheme: midpoint for simultaneous braking (measured,
+    50-state campaign at Δ = 0.01 s: 0.9 mm midpoint vs 4.0 mm start) and joint damping (on
+    the safe side where start is not: docs/guarantee.md), start for the hypercube law (its
+    modes stop one by one inside the longer midpoint steps; midpoint no better)."""
     return law.varying_inertia_scheme
 
 
