@@ -11,7 +11,7 @@ from __future__ import annotations
 import dataclasses
 import logging
 
-from drake_brake.braking import LAWS
+from drake_brake.guarantee import pairing
 
 LOGGER = logging.getLogger("drake_brake.warnings")
 
@@ -28,20 +28,16 @@ class RunWarning:
         return {"code": self.code, "message": self.message}
 
 
-def baseline_predictors(controller: str) -> frozenset[str]:
-    """The predictors known to be optimistic for the braking law (BrakingLaw.optimistic_predictors):
-    with one, the arm stops later than predicted."""
-    law = LAWS.get(controller)
-    return law.optimistic_predictors if law is not None else frozenset()
-
-
-def baseline_pairing(controller: str, predictor: str) -> RunWarning | None:
-    if predictor not in baseline_predictors(controller):
+def baseline_pairing(controller: str, predictor: str, smoothing: str) -> RunWarning | None:
+    """The warning of a law × predictor pairing that does not carry the ε guarantee
+    (drake_brake.guarantee), None for one that does."""
+    found = pairing(controller, predictor, smoothing)
+    if found.carried:
         return None
     return RunWarning(
         "baseline_pairing",
-        f"{predictor} prediction of {controller} braking is known to be optimistic (the arm "
-        "stops later than predicted): a baseline, not a safety layer",
+        f"{predictor} prediction of {controller} braking ({smoothing}) does not carry the ε "
+        f"guarantee ({found.reason}): a baseline, not a safety layer",
     )
 
 
@@ -58,9 +54,9 @@ def at_build(scenario) -> list[RunWarning]:
     """What the scenario alone shows, before it runs: a baseline pairing, an experimental hold."""
     if not scenario.braking_enabled:
         return []
-    p = scenario.predictor
+    p, b = scenario.predictor, scenario.braking
     found = (
-        baseline_pairing(scenario.braking.controller, p.name),
+        baseline_pairing(b.controller, p.name, b.smoothing),
         experimental_hold(p.deadline, p.overrun),
     )
     return [w for w in found if w is not None]
@@ -183,7 +179,8 @@ def gravity(s: dict, where: str) -> list[RunWarning]:
 def from_summary(s: dict) -> list[RunWarning]:
     """Every warning of a run, from its summary's figures (runner.summarize): degenerate
     starts, gravity beyond the braking limit (gravity), fail-safes that acted, the run outside
-    its declared bounds, a baseline pairing."""
+    its declared bounds, the ε guarantee's allowance exceeded (drake_brake.guarantee), a baseline
+    pairing, an experimental hold."""
     out = _start(s) + gravity(s, "of the run")
     for name, failure in (s.get("safety_failures") or {}).items():
         out.append(
@@ -194,8 +191,19 @@ def from_summary(s: dict) -> list[RunWarning]:
             )
         )
     out += _bounds(s)
+    margin = s.get("guarantee_margin_m")
+    if margin is not None and margin < 0.0:
+        carried = (s.get("guarantee") or {}).get("carried")
+        out.append(
+            RunWarning(
+                "guarantee_missed",
+                f"from the trigger on the arm came {1e3 * -margin:.2f} mm further inside ε than "
+                f"one tick's approach ({1e3 * s['approach_per_tick_m']:.2f} mm) allows"
+                + (", although its pairing carries the ε guarantee" if carried else ""),
+            )
+        )
     if s.get("baseline_prediction"):
-        out.append(baseline_pairing(s["controller"], s["predictor"]))
+        out.append(baseline_pairing(s["controller"], s["predictor"], s["smoothing"]))
     hold = experimental_hold(bool(s.get("deadline_enforced")), s.get("overrun_mode") or "")
     if hold is not None:
         out.append(hold)
