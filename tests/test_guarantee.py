@@ -6,6 +6,7 @@ import pytest
 
 from drake_brake.braking import law_names
 from drake_brake.diagram import make_diagram
+from drake_brake.distance import RowTiming, reference_bound
 from drake_brake.guarantee import (
     NOT_ESTABLISHED,
     approach_per_tick,
@@ -130,7 +131,7 @@ def test_joint_damping_varying_inertia_is_on_the_safe_side_where_the_thesis_sche
 
     def d_hat(predictor):
         p = predictor.predict(q, v)
-        return h.clearance.min_over_motion(p.q, p.v, p.t)[0]
+        return reference_bound(h.clearance, RowTiming(), p.q, p.v, p.t, now=0.0)
 
     default = VaryingInertiaPredictor(robot=h.robot, law=h.law)
     assert default.scheme == "midpoint"
