@@ -1,0 +1,28 @@
+"""Scenarios: what `drake-brake simulate` runs, as typed YAML (diagrams/*.yaml).
+
+- config.py: the dataclasses of a scenario, each field's unit and meaning in its comment;
+- checks.py: each value's range (Scenario.validate), naming the field;
+- load.py: reading a scenario file or text, and writing one back.
+"""
+
+from drake_brake.scenario.config import (
+    DIAGRAMS_DIR,
+    MAX_SCENARIO_BYTES,
+    Known,
+    Motion,
+    Payload,
+    Scenario,
+)
+from drake_brake.scenario.load import load_scenario, resolve_scenario_path, scenario_to_yaml
+
+__all__ = [
+    "DIAGRAMS_DIR",
+    "MAX_SCENARIO_BYTES",
+    "Known",
+    "Motion",
+    "Payload",
+    "Scenario",
+    "load_scenario",
+    "resolve_scenario_path",
+    "scenario_to_yaml",
+]
