@@ -34,3 +34,49 @@ def markdown(header: list[str], rows: list[list]) -> str:
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
     return "\n".join(lines)
+
+
+def _mm(x) -> str:
+    return "—" if x is None else f"{1e3 * x:+.2f}"
+
+
+@table("guarantee_campaign")
+def guarantee_campaign(doc: dict) -> str:
+    """benchmarks/guarantee_campaign.py: per pairing, whether it carries the ε guarantee, and
+    what the campaign measured of it."""
+    rows = []
+    for r in doc["rows"]:
+        p = r.get("pairing")
+        carried = "—" if p is None else ("**carried**" if p["carried"] else "baseline")
+        warned = (r.get("warnings") or {}).get("baseline_pairing", 0)
+        rows.append(
+            [
+                r["combination"],
+                carried,
+                r["runs"],
+                r["collisions"],
+                r["braked"],
+                _mm(r["worst_final_minus_epsilon_m"]),
+                _mm(r["worst_min_minus_epsilon_m"]),
+                _mm(r["worst_guarantee_margin_m"]),
+                r["guarantee_kept"],
+                warned,
+            ]
+        )
+    header = [
+        "combination",
+        "pairing",
+        "runs",
+        "collisions",
+        "braked",
+        "worst final − ε [mm]",
+        "worst min − ε [mm]",
+        "worst guarantee margin [mm]",
+        "kept",
+        "warned baseline",
+    ]
+    intro = (
+        f"{doc['n']} scenarios asked (campaign {doc['campaign']}), {doc['confirmed']} confirmed "
+        "colliding unguarded; the guarded rows are over the confirmed ones."
+    )
+    return f"{intro}\n\n{markdown(header, rows)}\n\n{stamp_line(doc)}\n"

@@ -21,15 +21,18 @@ def system_clock() -> tuple[float, float]:
 
 class ManualClock:
     """A clock that moves only when told: each reading advances it by `step` (s, wall and CPU
-    alike) after returning, or by what `advance` adds."""
+    alike) after returning, or by what `advance` adds (the CPU by `cpu` if given: a thread
+    that waits spends wall time and no CPU time)."""
 
     def __init__(self, start: float = 0.0, step: float = 0.0):
-        self.now, self.step = float(start), float(step)
+        self.now, self.cpu, self.step = float(start), float(start), float(step)
 
-    def advance(self, seconds: float) -> None:
+    def advance(self, seconds: float, *, cpu: float | None = None) -> None:
         self.now += seconds
+        self.cpu += seconds if cpu is None else cpu
 
     def __call__(self) -> tuple[float, float]:
-        reading = (self.now, self.now)
+        reading = (self.now, self.cpu)
         self.now += self.step
+        self.cpu += self.step
         return reading

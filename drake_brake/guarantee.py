@@ -38,56 +38,60 @@ class Pairing:
         return {"carried": self.carried, "reason": self.reason}
 
 
-# The smoothing the closed-form pairings were measured with (every shipped scenario's but the
-# plane's); the exact predictor integrates the law as it is, any smoothing.
-MEASURED_SMOOTHING = "oscillation_check"
+ANY = "*"  # a table entry for every smoothing
 EXACT = Pairing(
     True,
     "the exact predictor integrates the law's held torque on the model (RK4 at the control "
     "period), its stop is the run's up to the integrator; 5 rigid-body evaluations a control "
     "period of the stop, against the varying-inertia predictor's 1 to 2 every Δ",
 )
-FROZEN = "constant inertia freezes M over the whole stop: optimistic where M grows along it"
-# (law, predictor): Pairing, for MEASURED_SMOOTHING (the closed forms) or any (exact).
-# docs/guarantee.md gives the measurements behind each entry.
-PAIRINGS: dict[tuple[str, str], Pairing] = {
-    ("simultaneous", "constant_inertia"): Pairing(False, FROZEN),
-    ("simultaneous", "varying_inertia"): Pairing(
-        True,
-        "varying inertia, midpoint rule: its error is second order in Δ and measured on the "
-        "safe side at Δ = 0.01 s",
+FROZEN = Pairing(
+    False, "constant inertia freezes M over the whole stop: optimistic where M grows along it"
+)
+MIDPOINT = "varying inertia, midpoint rule: its error is second order in Δ"
+# (law, predictor, smoothing or ANY): Pairing. docs/guarantee.md gives the argument and the
+# measurements behind each entry; a closed-form pairing is carried only with the smoothing
+# it was measured with.
+PAIRINGS: dict[tuple[str, str, str], Pairing] = {
+    ("simultaneous", "constant_inertia", ANY): FROZEN,
+    ("simultaneous", "varying_inertia", "oscillation_check"): Pairing(
+        True, f"{MIDPOINT}, measured on the safe side at Δ = 0.01 s"
     ),
-    ("simultaneous", "exact"): EXACT,
-    ("hypercube", "constant_inertia"): Pairing(False, FROZEN),
-    ("hypercube", "varying_inertia"): Pairing(
+    ("simultaneous", "exact", ANY): EXACT,
+    ("hypercube", "constant_inertia", ANY): FROZEN,
+    ("hypercube", "varying_inertia", ANY): Pairing(
         False,
         "the hypercube's bang-bang torque follows M's modes, which a step of Δ holds as they "
         "were at its start: optimistic, first order in Δ",
     ),
-    ("hypercube", "exact"): EXACT,
-    ("joint_damping", "constant_inertia"): Pairing(False, FROZEN),
-    ("joint_damping", "varying_inertia"): Pairing(
-        True,
-        "varying inertia, midpoint rule: its error, second order in Δ, is below the margin "
-        "its continuous damping keeps over the controller's held torque",
+    ("hypercube", "exact", ANY): EXACT,
+    ("joint_damping", "constant_inertia", ANY): FROZEN,
+    ("joint_damping", "varying_inertia", "oscillation_check"): Pairing(
+        False,
+        "Algorithm 3 decides which of M's modes to bring to rest every control period; a step "
+        "of Δ holds the modes, and where two modal masses are close its decisions flip: "
+        "optimistic by up to about 1 mm",
     ),
-    ("joint_damping", "exact"): EXACT,
+    ("joint_damping", "varying_inertia", "none"): Pairing(
+        True,
+        f"{MIDPOINT}, below the margin the closed form's continuous −K_d q̇ keeps over the "
+        "controller's held one",
+    ),
+    ("joint_damping", "exact", ANY): EXACT,
 }
 
-NOT_ESTABLISHED = "not established: no measurement of this pairing (drake_brake.guarantee)"
 
-
-def pairing(controller: str, predictor: str, smoothing: str = MEASURED_SMOOTHING) -> Pairing:
-    """The pairing's entry in PAIRINGS. A closed-form pairing with another smoothing than the
-    one measured, or a pairing not in the table (a law or predictor registered outside the
-    project), does not carry the guarantee."""
-    entry = PAIRINGS.get((controller, predictor))
+def pairing(controller: str, predictor: str, smoothing: str) -> Pairing:
+    """The pairing's entry in PAIRINGS (its smoothing's, else the one for ANY). A pairing not
+    in it (another smoothing than the one a closed form was measured with, a law or predictor
+    registered outside the project) does not carry the guarantee."""
+    entry = PAIRINGS.get((controller, predictor, smoothing))
     if entry is None:
-        return Pairing(False, NOT_ESTABLISHED)
-    if entry.carried and predictor != "exact" and smoothing != MEASURED_SMOOTHING:
+        entry = PAIRINGS.get((controller, predictor, ANY))
+    if entry is None:
         return Pairing(
             False,
-            f"not established with smoothing {smoothing}: measured with {MEASURED_SMOOTHING} "
+            f"not established: no measurement of {controller} ({smoothing}) × {predictor} "
             "(drake_brake.guarantee)",
         )
     return entry

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from drake_brake.diagram import reaction_times
+from drake_brake.layer.parts import reaction_times
 from drake_brake.scenario import Scenario
 
 

@@ -51,13 +51,13 @@ SEEK = """
 """
 # Never load the animation: the page shows the scene as the recording holds it.
 NO_ANIMATION = "viewer.animator.load = function () {};"
-# Once the animation has loaded: its playback settings, as the page's title.
+# Once the animation has loaded: its playback settings and time (s), as the page's title.
 PLAYBACK = """
 (function report() {
   const a = viewer.animator;
   if (a.actions.length == 0) { setTimeout(report, 5); return; }
   document.title = JSON.stringify({
-    playing: a.playing, duration: a.duration,
+    playing: a.playing, duration: a.duration, time: a.time,
     loop: a.actions.map(x => x.loop), repetitions: a.actions.map(x => x.repetitions),
     clamp: a.actions.map(x => x.clampWhenFinished)});
 })();

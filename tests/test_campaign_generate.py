@@ -13,8 +13,8 @@ from drake_brake.campaign.generate import (
     generate,
     reject_reason,
 )
-from drake_brake.diagram import make_model
 from drake_brake.errors import DrakeBrakeError
+from drake_brake.model import make_model
 from drake_brake.motion import minimum_jerk_trajectory, peak_velocity
 from drake_brake.scenario import load_scenario
 from drake_brake.scene import Plane, Sphere

@@ -5,8 +5,9 @@ import pytest
 from pydrake.geometry import Meshcat, Role
 
 import drake_brake.robot
-from drake_brake.diagram import make_diagram, make_model
+from drake_brake.diagram import make_diagram
 from drake_brake.errors import DrakeBrakeError
+from drake_brake.model import make_model
 from drake_brake.runner import collect, make_simulator, run
 from drake_brake.scenario import load_scenario
 from drake_brake.scene import add_world
@@ -39,55 +40,50 @@ def built(sphere):
 
 def test_systems_and_wiring(built):
     diagram, h = built
-    names = {s.get_name() for s in diagram.GetSystems()}
-    assert {
+    assert {s.get_name() for s in diagram.GetSystems()} >= {
         "nominal_controller",
-        "braking_controller",
-        "predictor",
-        "trigger",
-        "torque_switch",
-    } <= names
-    assert h.plant.time_step() == 0.0  # continuous: the runner integrates it (RK3)
+        "safety_layer",
+        "measured_state",
+        "actuation_delay",
+    }
+    assert h.plant.time_step() == 0.0  # continuous: the runner integrates it
     assert h.visualizer is None
     assert set(h.loggers) >= {"state", "actuation", "predicted_distance", "fired"}
-    # The switch drives the plant (through the actuation delay); the trigger feeds the switch.
+    # The safety layer between the nominal controller and the arm, through its ports only: it
+    # reads the measured state (the sensing), its torque goes through the actuation delay.
     connections = _connections(diagram)
     plant_name = h.plant.get_name()
-    assert connections[("torque_switch", "fired")] == ("trigger", "fired")
-    assert connections[("torque_switch", "nominal_actuation")] == (
-        "nominal_controller",
-        "actuation",
-    )
-    assert connections[("torque_switch", "braking_actuation")] == (
-        "braking_controller",
-        "actuation",
-    )
-    assert connections[("trigger", "prediction")] == ("predictor", "prediction")
-    # The hold latches on the trigger's decision.
-    assert connections[("braking_controller", "fired")] == ("trigger", "fired")
-    # Sensing and actuation between the plant and the controllers; the safety layer reads the
-    # state estimator (its latency compensation), the nominal controller the measured state.
-    assert connections[(plant_name, "actuation")] == ("actuation_delay", "delayed_actuation")
-    assert connections[("actuation_delay", "actuation")] == ("torque_switch", "actuation")
-    assert connections[("measured_state", "state")] == (plant_name, "state")
+    assert connections[("safety_layer", "actuation_nominal")] == ("nominal_controller", "actuation")
+    assert connections[("safety_layer", "state")] == ("measured_state", "measured_state")
     assert connections[("nominal_controller", "state")] == ("measured_state", "measured_state")
-    assert connections[("state_estimator", "measured_state")] == (
-        "measured_state",
-        "measured_state",
-    )
-    assert connections[("state_estimator", "command")] == ("torque_switch", "actuation")
-    for system in ("braking_controller", "predictor"):
-        assert connections[(system, "state")] == ("state_estimator", "estimated_state")
+    assert connections[("actuation_delay", "actuation")] == ("safety_layer", "actuation")
+    assert connections[(plant_name, "actuation")] == ("actuation_delay", "delayed_actuation")
+    assert connections[("measured_state", "state")] == (plant_name, "state")
     assert h.loggers["state"].get_input_port().size() == 14  # the true state is logged
+
+
+def test_the_safety_layers_own_wiring(built):
+    """Inside the layer: the switch sends the nominal torque until the trigger fires; the
+    trigger decides on the predictor's prediction; the braking controller and the predictor
+    read the state estimator, which compensates the latency from the switch's command."""
+    _, h = built
+    inside = _connections(h.layer)
+    assert inside[("torque_switch", "fired")] == ("trigger", "fired")
+    assert inside[("torque_switch", "braking_actuation")] == ("braking_controller", "actuation")
+    assert inside[("trigger", "prediction")] == ("predictor", "prediction")
+    assert inside[("braking_controller", "fired")] == ("trigger", "fired")  # the hold's latch
+    assert inside[("state_estimator", "command")] == ("torque_switch", "actuation")
+    for system in ("braking_controller", "predictor"):
+        assert inside[(system, "state")] == ("state_estimator", "estimated_state")
 
 
 def test_perfect_io_is_wired_without_its_systems(sphere):
     diagram, h = make_diagram(sphere)
     connections = _connections(diagram)
     plant_name = h.plant.get_name()
-    assert connections[(plant_name, "actuation")] == ("torque_switch", "actuation")
+    assert connections[(plant_name, "actuation")] == ("safety_layer", "actuation")
     assert connections[("nominal_controller", "state")] == (plant_name, "state")
-    assert connections[("state_estimator", "measured_state")] == (plant_name, "state")
+    assert connections[("safety_layer", "state")] == (plant_name, "state")
 
 
 def test_perfect_sensing_and_actuation_change_nothing(sphere):

@@ -10,7 +10,7 @@ from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import PrismaticJoint, SpatialInertia
 
 from drake_brake import warnings
-from drake_brake.diagram import make_diagram, make_model, payload_range_plants
+from drake_brake.diagram import make_diagram
 from drake_brake.dynamics import Dynamics
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.gravity import (
@@ -19,6 +19,7 @@ from drake_brake.gravity import (
     motion_poses,
     reach_bounds,
 )
+from drake_brake.model import make_model, payload_range_plants
 from drake_brake.motion import joint_names
 from drake_brake.scenario import load_scenario
 

@@ -4,11 +4,10 @@ true distance's drop, the margin; the pairing table."""
 import numpy as np
 import pytest
 
-from drake_brake.braking import law_names
+from drake_brake.braking import SMOOTHINGS, law_names
 from drake_brake.diagram import make_diagram
 from drake_brake.distance import RowTiming, reference_bound
 from drake_brake.guarantee import (
-    NOT_ESTABLISHED,
     approach_per_tick,
     distance_approach_per_tick,
     guarantee_margin,
@@ -105,24 +104,27 @@ def test_the_margin_is_the_closest_distance_from_the_trigger_on_against_eps_less
 
 
 def test_a_pairing_not_in_the_table_does_not_carry_it():
-    unknown = pairing("my_law", "my_predictor")
-    assert not unknown.carried and unknown.reason == NOT_ESTABLISHED
-    assert unknown.as_dict() == {"carried": False, "reason": NOT_ESTABLISHED}
+    unknown = pairing("my_law", "my_predictor", "none")
+    reason = "not established: no measurement of my_law (none) × my_predictor"
+    assert not unknown.carried and unknown.reason.startswith(reason)
+    assert unknown.as_dict() == {"carried": False, "reason": unknown.reason}
 
 
 # A campaign scenario's sphere (seed 8, scenario 2) and the drive arm's state at its
-# joint-damping trigger: M grows along this stop, which M frozen at each step's start misses.
+# joint-damping trigger: M grows along this stop, which M held at each step's start misses.
 SPHERE = "!Sphere {name: sphere_0, center: [-0.44596, -0.32647, 0.89339], radius: 0.0605}"
 Q_TRIGGER = [0.952, 0.3341, 2.314, 0.1885, 1.3478, 1.0473, -2.3307]
 V_TRIGGER = [-0.776, 1.4596, 1.301, 1.4911, 2.784, 0.5349, -0.9973]
 
 
 def test_joint_damping_varying_inertia_is_on_the_safe_side_where_the_thesis_scheme_is_not():
-    """d̂ of the default varying-inertia prediction (midpoint) ≤ the exact stop's closest
-    distance; the thesis' start-of-step scheme is above it here (optimistic)."""
+    """Plain joint damping (the pairing that carries the guarantee): d̂ of the default
+    varying-inertia prediction (midpoint) ≤ the exact stop's closest distance; the thesis'
+    start-of-step scheme is above it here (optimistic)."""
     scenario = load_scenario(
         "sphere",
-        override=f"{{braking: {{controller: joint_damping}}, scene: {{obstacles: [{SPHERE}]}}}}",
+        override="{braking: {controller: joint_damping, smoothing: none}, "
+        f"scene: {{obstacles: [{SPHERE}]}}}}",
     )
     _, h = make_diagram(scenario)
     q, v = np.array(Q_TRIGGER), np.array(V_TRIGGER)
@@ -139,39 +141,53 @@ def test_joint_damping_varying_inertia_is_on_the_safe_side_where_the_thesis_sche
     assert d_hat(default) <= closest < d_hat(thesis) - 1e-4
 
 
+# (law, predictor, smoothing) that carry the guarantee; "*": every smoothing.
 CARRIED = {
-    ("simultaneous", "varying_inertia"),
-    ("joint_damping", "varying_inertia"),
-    ("simultaneous", "exact"),
-    ("hypercube", "exact"),
-    ("joint_damping", "exact"),
+    ("simultaneous", "varying_inertia", "oscillation_check"),
+    ("joint_damping", "varying_inertia", "none"),
+    ("simultaneous", "exact", "*"),
+    ("hypercube", "exact", "*"),
+    ("joint_damping", "exact", "*"),
 }
 
 
-def test_every_shipped_law_and_predictor_is_in_the_table_and_says_why():
+def _carried(law, predictor, smoothing):
+    return bool({(law, predictor, smoothing), (law, predictor, "*")} & CARRIED)
+
+
+def test_every_shipped_law_predictor_and_smoothing_has_an_answer_and_a_reason():
     for law in law_names():
         for predictor in PREDICTORS:
-            found = pairing(law, predictor)
-            assert found.reason and found.reason != NOT_ESTABLISHED, (law, predictor)
-            assert found.carried is ((law, predictor) in CARRIED), (law, predictor)
+            for smoothing in SMOOTHINGS:
+                found = pairing(law, predictor, smoothing)
+                assert found.reason, (law, predictor, smoothing)
+                assert found.carried is _carried(law, predictor, smoothing), (
+                    law,
+                    predictor,
+                    smoothing,
+                )
 
 
 def test_a_closed_form_pairing_carries_it_with_the_measured_smoothing_only():
-    assert not pairing("simultaneous", "varying_inertia", "none").carried
-    assert (
-        "not established with smoothing none"
-        in pairing("simultaneous", "varying_inertia", "none").reason
-    )
-    assert pairing("joint_damping", "exact", "none").carried  # the law integrated as it is
-    assert not pairing("joint_damping", "constant_inertia", "oscillation_check").carried
+    other = pairing("simultaneous", "varying_inertia", "none")
+    assert not other.carried and other.reason.startswith("not established")
+    assert pairing("joint_damping", "exact", "small_region").carried  # the law as it is
+    assert not pairing("joint_damping", "varying_inertia", "oscillation_check").carried
+    assert pairing("joint_damping", "varying_inertia", "none").carried
 
 
 @pytest.mark.parametrize(
-    "law, predictor", [("hypercube", "varying_inertia"), ("joint_damping", "varying_inertia")]
+    "law, smoothing",
+    [
+        ("hypercube", "oscillation_check"),
+        ("joint_damping", "oscillation_check"),
+        ("joint_damping", "none"),
+    ],
 )
-def test_a_baseline_pairing_warns_at_build_and_a_carried_one_does_not(law, predictor):
+def test_a_baseline_pairing_warns_at_build_and_a_carried_one_does_not(law, smoothing):
     scenario = load_scenario(
-        "sphere", override=f"{{braking: {{controller: {law}}}, predictor: {{name: {predictor}}}}}"
+        "sphere", override=f"{{braking: {{controller: {law}, smoothing: {smoothing}}}}}"
     )
     codes = [w.code for w in at_build(scenario)]
-    assert codes == ([] if (law, predictor) in CARRIED else ["baseline_pairing"])
+    carried = _carried(law, "varying_inertia", smoothing)
+    assert codes == ([] if carried else ["baseline_pairing"])

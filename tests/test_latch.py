@@ -9,9 +9,9 @@ from pydrake.systems.framework import DiagramBuilder
 
 from drake_brake.braking import BrakingParams, make_law
 from drake_brake.braking.latch import HoldLatch
-from drake_brake.diagram import make_model, payload_range_plants
 from drake_brake.dynamics import Dynamics
 from drake_brake.errors import DrakeBrakeError
+from drake_brake.model import make_model, payload_range_plants
 from drake_brake.scenario import load_scenario
 from drake_brake.systems import BrakingController
 

@@ -8,14 +8,11 @@ from pydrake.systems.analysis import Simulator
 from pydrake.systems.framework import DiagramBuilder
 
 from drake_brake.braking import BrakingParams, make_law
-from drake_brake.diagram import (
-    latch_velocity,
-    make_diagram,
-    make_model,
-    payload_range,
-    payload_range_plants,
-)
+from drake_brake.diagram import make_diagram
 from drake_brake.dynamics import Dynamics
+from drake_brake.layer.estimation import latch_velocity
+from drake_brake.layer.parts import payload_range
+from drake_brake.model import make_model, payload_range_plants
 from drake_brake.prediction import (
     ConstantInertiaPredictor,
     ExactPredictor,

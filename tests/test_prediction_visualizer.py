@@ -7,8 +7,9 @@ import pytest
 from pydrake.geometry import Meshcat
 from pydrake.systems.analysis import Simulator
 
-from drake_brake.diagram import make_diagram, make_model
+from drake_brake.diagram import make_diagram
 from drake_brake.errors import DrakeBrakeError
+from drake_brake.model import make_model
 from drake_brake.prediction import Prediction
 from drake_brake.robot import Robot
 from drake_brake.scenario import load_scenario

@@ -14,9 +14,10 @@ from dataclasses import dataclass
 import numpy as np
 import pytest
 
-from drake_brake.diagram import make_model, row_timing
 from drake_brake.distance import DistanceBound, reference_bound
 from drake_brake.distance import walk as walk_module
+from drake_brake.layer.parts import row_timing
+from drake_brake.model import make_model
 from drake_brake.runner import run
 from drake_brake.safety.audit import TOLERANCE
 from drake_brake.scenario import load_scenario

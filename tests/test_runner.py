@@ -2,17 +2,18 @@
 collides; the CLI's outputs, and its refusal of bad input (exit 2, no files)."""
 
 import json
-import time
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
 
 from drake_brake.braking import Propagation
+from drake_brake.clock import ManualClock
 from drake_brake.commands import cli
 from drake_brake.prediction import Predictor, make_predictor
-from drake_brake.runner import _drift_after_hold, format_summary, run
+from drake_brake.runner import format_summary, run
 from drake_brake.scenario import DIAGRAMS_DIR, load_scenario
+from drake_brake.summary import _drift_after_hold
 
 BOUND_FLAGS = (
     "latency_bound_exceeded",
@@ -421,25 +422,42 @@ def test_a_known_optimistic_prediction_is_called_a_baseline():
     assert summary["baseline_prediction"] and not summary["guarantee"]["carried"]
     text = format_summary(summary)
     assert "does not carry the ε guarantee" in text and "ε guarantee: NOT carried" in text
-    assert [w["code"] for w in summary["warnings"]] == ["baseline_pairing"]
+    # The baseline ends here further inside ε than the tick's allowance, and is told so.
+    assert [w["code"] for w in summary["warnings"]] == ["guarantee_missed", "baseline_pairing"]
+    assert summary["guarantee_margin_m"] < 0.0
     plain = run(load_scenario("sphere")).summary
     assert not plain["baseline_prediction"] and plain["warnings"] == []
     assert plain["guarantee"]["carried"] and "ε guarantee: carried" in format_summary(plain)
 
 
-class _Slow(Predictor):
-    """The scenario's varying-inertia prediction, 3 ms late (longer than the 1 ms period)."""
+class _Late(Predictor):
+    """The scenario's varying-inertia prediction, `wall` s late on `clock` (spending `cpu` s of
+    the thread's CPU time) at the calls `late` (None: every call; call 0 is the run's warm-up,
+    call 1 at initialization, call k ≥ 2 at the tick (k − 2) ms). The clock stands still
+    otherwise, so that only the planted ticks overrun, whatever the machine's load."""
 
-    name = "slow_stub"
+    name = "late_stub"
     supports = frozenset(Propagation)
 
-    def __init__(self, *, robot, law):
+    def __init__(self, *, robot, law, clock, wall=0.003, cpu=0.0, late=None):
         super().__init__(robot=robot, law=law)
         self.inner = make_predictor("varying_inertia", robot=robot, law=law)
+        self.clock, self.wall, self.cpu, self.late, self.calls = clock, wall, cpu, late, 0
 
     def predict(self, q, v):
-        time.sleep(0.003)
+        if self.late is None or self.calls in self.late:
+            self.clock.advance(self.wall, cpu=self.cpu)
+        self.calls += 1
         return self.inner.predict(q, v)
+
+
+def _late_run(override, **late):
+    clock = ManualClock()
+    return run(
+        load_scenario("sphere", override=override),
+        predictor_factory=lambda robot, law: _Late(robot=robot, law=law, clock=clock, **late),
+        clock=clock,
+    ).summary
 
 
 def test_with_a_deadline_an_overrunning_prediction_brakes_at_once():
@@ -447,110 +465,52 @@ def test_with_a_deadline_an_overrunning_prediction_brakes_at_once():
     first tick; without the deadline simulated time waits for it."""
     for deadline, fired_at in ((True, 0.0), (False, None)):
         override = f"{{predictor: {{deadline: {str(deadline).lower()}}}, duration: 0.02}}"
-        summary = run(
-            load_scenario("sphere", override=override),
-            predictor_factory=lambda robot, law: _Slow(robot=robot, law=law),
-        ).summary
+        summary = _late_run(override)
         assert summary["deadline_enforced"] is deadline
         assert summary["trigger_time_s"] == fired_at
         assert summary["prediction_overruns"] == summary["prediction_ticks"]
         assert summary["tick_overruns"] == summary["prediction_ticks"]
-        assert summary["tick_overruns_cpu"] == 0  # asleep: the wall's time, not the CPU's
+        assert summary["tick_overruns_cpu"] == 0  # waiting: the wall's time, not the CPU's
         # With the deadline the stop is the overrun's; without, nothing fired.
         assert summary["stopped_by_overrun"] is deadline
         assert summary["false_stop_by_overrun"] is deadline  # the arm at rest, far from ε
         assert summary["held_ticks"] == 0
 
 
-class _Busy(_Slow):
-    """_Slow, but computing for its 3 ms (CPU time) instead of sleeping."""
-
-    name = "busy_stub"
-
-    def predict(self, q, v):
-        end = time.thread_time() + 0.003
-        while time.thread_time() < end:
-            pass
-        return self.inner.predict(q, v)
-
-
 def test_a_tick_over_the_period_in_cpu_time_is_counted_apart_from_the_machines_stalls():
     """tick_overruns counts the wall clock's overruns; tick_overruns_cpu those of them that
-    the computation itself made (a sleeping predictor makes none: see above)."""
-    summary = run(
-        load_scenario("sphere", override="{duration: 0.02}"),
-        predictor_factory=lambda robot, law: _Busy(robot=robot, law=law),
-    ).summary
+    the computation itself made (a waiting predictor makes none: see above)."""
+    summary = _late_run("{duration: 0.02}", cpu=0.003)
     assert summary["tick_overruns"] == summary["prediction_ticks"] > 0
     assert summary["tick_overruns_cpu"] == summary["tick_overruns"]
     assert "of them in CPU time" in format_summary(summary)
 
 
-class _Clock:
-    """time.perf_counter for a run whose overruns are planted: it stands still but where
-    _SlowAt moves it, so that only the planted ticks overrun, whatever the machine's load (a
-    loaded one has stalled a real-clock test's fast ticks by 10 ms)."""
-
-    def __init__(self):
-        self.now = 0.0
-
-    def __call__(self) -> float:
-        return self.now
-
-
-class _SlowAt(Predictor):
-    """The constant-inertia prediction, 3 ms late on `clock` at the calls `late` (call 0 is
-    the run's warm-up, before it; call 1 at initialization, call k ≥ 2 at the tick
-    (k − 2) ms)."""
-
-    name = "slow_at_stub"
-    supports = frozenset(Propagation)
-
-    def __init__(self, *, robot, law, late, clock):
-        super().__init__(robot=robot, law=law)
-        self.inner = make_predictor("constant_inertia", robot=robot, law=law)
-        self.late, self.calls, self.clock = frozenset(late), 0, clock
-
-    def predict(self, q, v):
-        if self.calls in self.late:
-            self.clock.now += 0.003
-        self.calls += 1
-        return self.inner.predict(q, v)
-
-
-def _late_run(monkeypatch, late, overrun="hold", max_held=1):
-    clock = _Clock()
+def _hold_run(late, overrun="hold", max_held=1):
     override = (
         f"{{predictor: {{deadline: true, overrun: {overrun}, max_held_ticks: {max_held}}}, "
         "duration: 0.03}"
     )
-    with monkeypatch.context() as patch:
-        patch.setattr(time, "perf_counter", clock)
-        return run(
-            load_scenario("sphere", override=override),
-            predictor_factory=lambda robot, law: _SlowAt(
-                robot=robot, law=law, late=late, clock=clock
-            ),
-        ).summary
+    return _late_run(override, late=frozenset(late))
 
 
-def test_with_hold_one_overrun_holds_and_two_in_a_row_brake(monkeypatch):
+def test_with_hold_one_overrun_holds_and_two_in_a_row_brake():
     """predictor.overrun: hold: one late tick keeps the previous d̂ (lowered: far above ε at
     rest), the second in a row fires, a false stop (its own d̂ far above ε); max_held_ticks 2
     lets two hold. brake fires at the first."""
-    one = _late_run(monkeypatch, {11})
+    one = _hold_run({11})
     assert one["trigger_time_s"] is None and one["held_ticks"] == 1
     assert one["tick_overruns"] == 1 and not one["stopped_by_overrun"]
-    two = _late_run(monkeypatch, {11, 12})
+    two = _hold_run({11, 12})
     assert two["trigger_time_s"] == pytest.approx(0.010) and two["held_ticks"] == 1
     assert two["stopped_by_overrun"] and two["false_stop_by_overrun"]
     assert two["own_distance_at_trigger_m"] > two["threshold_m"]
     text = format_summary(two)
     assert "an overrun holds the previous d̂, lowered, for at most 1 tick(s), 1 held" in text
     assert "this stop was an overrun's, a false stop: its own d̂" in text
-    held_two = _late_run(monkeypatch, {11, 12}, max_held=2)
+    held_two = _hold_run({11, 12}, max_held=2)
     assert held_two["trigger_time_s"] is None and held_two["held_ticks"] == 2
-    brake = _late_run(monkeypatch, {11}, overrun="brake")
+    brake = _hold_run({11}, overrun="brake")
     assert brake["trigger_time_s"] == pytest.approx(0.009) and brake["false_stop_by_overrun"]
     assert brake["held_ticks"] == 0
     assert "an overrun fires the trigger; this stop was an overrun's" in format_summary(brake)

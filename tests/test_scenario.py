@@ -6,7 +6,13 @@ import pytest
 
 from drake_brake.diagram import make_diagram
 from drake_brake.errors import DrakeBrakeError
-from drake_brake.scenario import DIAGRAMS_DIR, Scenario, load_scenario, scenario_to_yaml
+from drake_brake.scenario import (
+    DIAGRAMS_DIR,
+    Scenario,
+    load_scenario,
+    scenario_to_yaml,
+    validate_scenario,
+)
 from drake_brake.scene import Box, Plane, Sphere
 
 
@@ -265,11 +271,11 @@ def test_validate_catches_values_set_in_code():
     s = load_scenario()
     s.threshold = -1.0
     with pytest.raises(DrakeBrakeError, match=r"threshold"):
-        s.validate()
+        validate_scenario(s)
     s = load_scenario()
     s.simulator.accuracy = 1.0
     with pytest.raises(DrakeBrakeError, match=r"simulator\.accuracy"):
-        s.validate()
+        validate_scenario(s)
 
 
 def test_the_default_simulator_is_rk2_in_fixed_steps_of_the_control_period():

@@ -9,9 +9,10 @@ from pydrake.systems.framework import DiagramBuilder
 from pydrake.systems.primitives import LogVectorOutput
 
 from drake_brake.braking import BrakingParams, make_law
-from drake_brake.diagram import MIN_ACCELERATION_NOISE, make_diagram
+from drake_brake.diagram import make_diagram
 from drake_brake.dynamics import Dynamics
 from drake_brake.errors import DrakeBrakeError
+from drake_brake.layer.estimation import MIN_ACCELERATION_NOISE
 from drake_brake.robot import DEFAULT_MODEL, add_robot
 from drake_brake.runner import format_summary, run
 from drake_brake.scenario import load_scenario

@@ -4,8 +4,9 @@ the end effector, link masses scaled — and the safety model carries the payloa
 import numpy as np
 import pytest
 
-from drake_brake.diagram import make_diagram, make_model
+from drake_brake.diagram import make_diagram
 from drake_brake.errors import DrakeBrakeError
+from drake_brake.model import make_model
 from drake_brake.scenario import load_scenario
 from drake_brake.truth import PAYLOAD_BODY, PAYLOAD_INSTANCE, known_payload_mass
 

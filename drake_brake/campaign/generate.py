@@ -18,10 +18,16 @@ from collections import Counter
 
 import numpy as np
 
-from drake_brake.diagram import make_model
 from drake_brake.errors import DrakeBrakeError
+from drake_brake.model import make_model
 from drake_brake.motion import PEAK_VELOCITY_FACTOR, check_motion, minimum_jerk_trajectory
-from drake_brake.scenario import Motion, Scenario, load_scenario, scenario_to_yaml
+from drake_brake.scenario import (
+    Motion,
+    Scenario,
+    load_scenario,
+    scenario_to_yaml,
+    validate_scenario,
+)
 from drake_brake.scene import Box, Plane, Sphere
 
 # Rejection reasons, as counted in Generated.dropped.
@@ -212,15 +218,17 @@ def generate(template: Scenario, index: int, params: GeneratorParams) -> Generat
         scene = dataclasses.replace(
             template.scene, obstacles=draw_scene(rng, robot, motion, params)
         )
-        candidate = dataclasses.replace(
-            template,
-            name=f"campaign_{params.seed}_{index}",
-            description=f"drake-brake campaign, seed {params.seed}, scenario {index}",
-            motion=motion,
-            scene=scene,
-            duration=round(sum(motion.durations) + params.tail, 6),
-            braking_enabled=True,  # the unguarded row turns it off, the grid's runs keep it
-        ).validate()
+        candidate = validate_scenario(
+            dataclasses.replace(
+                template,
+                name=f"campaign_{params.seed}_{index}",
+                description=f"drake-brake campaign, seed {params.seed}, scenario {index}",
+                motion=motion,
+                scene=scene,
+                duration=round(sum(motion.durations) + params.tail, 6),
+                braking_enabled=True,  # the unguarded row turns it off, the grid's runs keep it
+            )
+        )
         reason = reject_reason(candidate, params)
         if reason is None:
             return Generated(

@@ -38,7 +38,7 @@ from drake_brake.commands.common import (
 )
 from drake_brake.diagram import make_diagram
 from drake_brake.runner import RunResult, format_summary, run
-from drake_brake.scenario import load_scenario, scenario_to_yaml
+from drake_brake.scenario import load_scenario, scenario_to_yaml, validate_scenario
 from drake_brake.trajectory import TRAJECTORY_FILE, write_trajectory
 
 RECORDING_FILE = "recording.html"
@@ -225,7 +225,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         check_writable(args.json, "--json", folder=False)
     if sweep is not None:
         scenarios = [
-            (_sweep_folder(eps), dataclasses.replace(scenario, threshold=eps).validate())
+            (_sweep_folder(eps), validate_scenario(dataclasses.replace(scenario, threshold=eps)))
             for eps in sweep
         ]
     else:

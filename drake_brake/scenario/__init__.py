@@ -1,10 +1,11 @@
 """Scenarios: what `drake-brake simulate` runs, as typed YAML (diagrams/*.yaml).
 
 - config.py: the dataclasses of a scenario, each field's unit and meaning in its comment;
-- checks.py: each value's range (Scenario.validate), naming the field;
+- checks.py: each value's range (validate_scenario), naming the field;
 - load.py: reading a scenario file or text, and writing one back.
 """
 
+from drake_brake.scenario.checks import validate_scenario
 from drake_brake.scenario.config import (
     DIAGRAMS_DIR,
     MAX_SCENARIO_BYTES,
@@ -25,4 +26,5 @@ __all__ = [
     "load_scenario",
     "resolve_scenario_path",
     "scenario_to_yaml",
+    "validate_scenario",
 ]

@@ -1,5 +1,5 @@
 """The scenario's checks: each value's range, raising DrakeBrakeError naming the field and what is
-allowed (Scenario.validate calls validate). What needs the robot model is checked where the
+allowed (validate_scenario). What needs the robot model is checked where the
 model is loaded, by the diagram factory."""
 
 import math
@@ -69,8 +69,8 @@ def _validate_filter(f: Filter) -> None:
     check_positive("sensing.filter.bias_time", f.bias_time, "s")
 
 
-def validate(scenario) -> None:
-    """Raises DrakeBrakeError naming the first bad field and its allowed range."""
+def validate_scenario(scenario):
+    """Returns `scenario`, or raises DrakeBrakeError naming the first bad field and its range."""
     _check_name(scenario.name)
     require(scenario.threshold >= 0.0, "threshold (ε) must be ≥ 0 m", scenario.threshold)
     check_control_period(scenario.control_period)
@@ -114,6 +114,7 @@ def validate(scenario) -> None:
     _validate_motion(scenario)
     _validate_hold(scenario)
     _validate_imperfections(scenario)
+    return scenario
 
 
 def _validate_overrun(scenario) -> None:

@@ -1,6 +1,6 @@
 """The dataclasses of a scenario: each field's unit, range and meaning in the comment above or
-beside it (docs/scenario.md is generated from them). Scenario.validate checks the ranges
-(checks.py); what needs the robot model (waypoints inside its joint limits, one damping gain per
+beside it (docs/scenario.md is generated from them). validate_scenario (checks.py) checks the
+ranges; what needs the robot model (waypoints inside its joint limits, one damping gain per
 joint, the monitored bodies) is checked where the model is loaded, by the diagram factory.
 """
 
@@ -279,10 +279,3 @@ class Scenario:
     def assumed_latency_ticks(self) -> int:
         """The total latency the safety layer is told of and compensates."""
         return self.sensing.assumed() + self.actuation.assumed()
-
-    def validate(self) -> "Scenario":
-        """Raises DrakeBrakeError naming the first bad field and its allowed range (checks.py)."""
-        from drake_brake.scenario.checks import validate
-
-        validate(self)
-        return self

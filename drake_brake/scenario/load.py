@@ -15,6 +15,7 @@ from drake_brake.checks import (
 )
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.paths import read_limited, what_is
+from drake_brake.scenario.checks import validate_scenario
 from drake_brake.scenario.config import DIAGRAMS_DIR, MAX_SCENARIO_BYTES, Scenario
 
 # --- loading -------------------------------------------------------------------------------------
@@ -210,7 +211,7 @@ def load_scenario(
     _check_text_size(override, "--scenario-text")
     if override.strip():
         scenario = _load(override, "--scenario-text", scenario)
-    return scenario.validate()
+    return validate_scenario(scenario)
 
 
 def _read_text(file: Path) -> str:
