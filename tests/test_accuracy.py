@@ -43,6 +43,7 @@ def test_campaign_states_follow_the_nominal_motion_at_max_velocity():
     assert not np.array_equal(V2, V)
 
 
+@pytest.mark.slow
 def test_campaign_covers_every_controller_and_predictor(campaign):
     pairs = [(r.controller, r.predictor) for r in campaign]
     assert pairs == [(c, p) for c in CONTROLLER_NAMES for p in PREDICTORS]

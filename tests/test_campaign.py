@@ -80,6 +80,7 @@ def test_a_serial_campaign_confirms_and_runs_the_grid(serial):
     assert [row["warnings"] for row in rows] == [{}, {}]
 
 
+@pytest.mark.slow
 def test_a_two_worker_local_cluster_gives_the_serial_results(serial, tmp_path):
     from distributed import Client, LocalCluster
 

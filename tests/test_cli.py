@@ -102,6 +102,7 @@ def test_check_writable(tmp_path):
         (signal.SIGINT, "interrupted (SIGINT): nothing written\n"),
     ],
 )
+@pytest.mark.slow
 def test_a_killed_run_leaves_no_temp_folder_and_no_output(tmp_path, signum, said):
     """SIGTERM (what `timeout` and a scheduler send) or SIGINT (Ctrl-C) mid-run: the command
     ends with 128 + the signal, says so in one line, and leaves neither a drake_brake_* temp
@@ -404,6 +405,7 @@ def test_no_recording_starts_no_meshcat(tmp_path, monkeypatch):
     ]
 
 
+@pytest.mark.slow
 def test_a_campaign_that_keeps_no_scenario_says_why_and_writes_nothing(tmp_path, capsys):
     """ε = 1.5 m: every candidate starts within it (or has its obstacle at the base)."""
     from drake_brake.scenario import DIAGRAMS_DIR

@@ -37,6 +37,7 @@ def test_unguarded_the_arm_hits_the_person():
     assert summary["min_distance_m"] < -0.05  # 0.069 m: the deepest pair of convex pieces
 
 
+@pytest.mark.slow
 def test_guarded_bounded_the_person_stays_clear_and_is_drawn_walking():
     scenario = load_scenario("coffee")
     assert scenario.scene.moving_mode == "bounded"

@@ -48,6 +48,7 @@ def test_own_system_logs_the_flange_speed(sphere):
     assert speed[-1] < 0.01  # at rest after braking
 
 
+@pytest.mark.slow
 def test_swap_predictor_runs_every_predictor_and_the_latency_one():
     # On the data-sheet arm: its 50 ms stops (against the drive train's 0.2 s) keep the exact
     # predictor's run, which integrates every stop, a few seconds long.

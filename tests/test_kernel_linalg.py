@@ -97,6 +97,7 @@ def _world_both(world, opts, q, v, mats, vecs, latch):
     return a, done, rho, a_ref, done_ref, rho_ref
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("smoothing", [0, 1, 2])
 def test_in_place_evaluation_is_the_allocating_one(smoothing):
     """evaluation/model_terms (model_terms_into), compensated_into and world_response_into give

@@ -110,6 +110,7 @@ def convex_distance(shape, X_WG, box: Box) -> float:
     return math.sqrt(max(best, 0.0))
 
 
+@pytest.mark.slow
 def test_box_distances_match_a_convex_program(make_world):
     """The Clearance's cylinder/sphere–box distances (coal for the cylinders: Drake 1.51's GJK
     over-estimates some by millimetres) against an independent convex program, where the robot

@@ -163,6 +163,7 @@ def _plane_ends():
     return model, law, wrapped.ends
 
 
+@pytest.mark.slow
 def test_joint_damping_ends_against_their_exact_integration():
     """world_damping.py's closed form (the controller's hold period by period, terms frozen over
     midpoint steps of 2 × 0.02 s) against RK4 of the same closed loop every period, with the same
@@ -261,6 +262,7 @@ def test_fails_safe():
         )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("mass", [0.0, 3.0])
 def test_payload_at_the_ends_of_the_range_does_not_collide(mass):
     s = run(_scenario(mass)).summary

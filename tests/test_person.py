@@ -79,6 +79,7 @@ def oracle(a, X_a, b, X_b) -> float:
     )
 
 
+@pytest.mark.slow
 def test_every_pair_with_the_arm_matches_the_oracle(person_clearance):
     person, clearance = person_clearance
     inspector = clearance.scene_graph.model_inspector()

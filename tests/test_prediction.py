@@ -392,6 +392,7 @@ def test_hypercube_prediction_where_the_weight_takes_tau_max(dynamics, name):
     assert error < 0.1 * log.stop_distance, (error, log.stop_distance)
 
 
+@pytest.mark.slow
 def test_a_new_law_runs_in_a_scenario(toy_fraction):
     """The toy law guards a short, fast pass through the sphere (joint 1 at 1.88 rad/s): the
     closed-form predictors refuse it when the diagram is built, the exact one keeps the arm out."""

@@ -62,6 +62,7 @@ def test_screenshot_rejects_a_missing_file(tmp_path):
         screenshot(tmp_path / "none.html", tmp_path / "x.png")
 
 
+@pytest.mark.slow
 @needs_chromium
 def test_recording_shows_the_arm(tmp_path):
     scenario = load_scenario("sphere", override="braking_enabled: false\nduration: 0.5")
@@ -89,6 +90,7 @@ def zero_pose_page(scenario, path):
     return path
 
 
+@pytest.mark.slow
 @needs_chromium
 def test_a_recording_opens_on_the_first_frame_and_plays_once(tmp_path):
     scenario = load_scenario("sphere", override="braking_enabled: false\nduration: 2.0")
@@ -117,6 +119,7 @@ def test_a_recording_opens_on_the_first_frame_and_plays_once(tmp_path):
     assert chroma_pixels(tmp_path / "first.png", ARMED) == 0
 
 
+@pytest.mark.slow
 @needs_chromium
 def test_the_sphere_recording_shows_the_ghost_and_its_colour_on_firing(tmp_path):
     result = run(load_scenario("sphere"), meshcat=Meshcat())

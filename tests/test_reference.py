@@ -233,6 +233,7 @@ def _audited(name: str, extra: str = ""):
     return run(load_scenario(name, override=text)).summary
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", SHIPPED)
 def test_every_tick_of_a_shipped_scenario_decides_as_the_reference(name):
     summary = _audited(name)

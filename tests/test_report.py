@@ -32,6 +32,7 @@ def small():
     return params, report_rows(params)
 
 
+@pytest.mark.slow
 def test_every_law_stops_no_faster_than_the_time_optimal_stop(small):
     _, rows = small
     compared = [r for r in rows if r["stopped"] and r["optimum_rest_time"] is not None]

@@ -152,6 +152,7 @@ def test_a_rated_payload_neither_given_nor_in_the_defaults_is_an_error(tmp_path,
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_a_report_on_the_iiwa_carries_its_payload_and_stays_in_its_limits():
     params = ReportParams(
         model=IIWA14, speeds=[1.0], payloads=[0.33], extensions=[0.66], laws=["simultaneous"]

@@ -338,6 +338,7 @@ def test_an_earlier_ticks_row_bounds_a_later_one_in_bounded_mode(walking):
     assert tight >= 10
 
 
+@pytest.mark.slow
 def test_the_trigger_with_anchors_decides_as_without_in_bounded_mode(walking, monkeypatch):
     """Tick by tick as the arm swings, the trigger's d̂ (bounded mode, anchors kept) is the
     anchor-free bound wherever that is ≤ ε, and > ε elsewhere, with fewer rows measured."""

@@ -134,6 +134,7 @@ def test_without_braking_the_same_motion_collides():
     assert r.ee.shape == (len(r.t), 3) and r.distance.shape == r.t.shape
 
 
+@pytest.mark.slow
 def test_plane_sweep_final_distance_grows_with_epsilon(tmp_path, capsys):
     out, summary = tmp_path / "out", tmp_path / "sweep.json"
     rc = cli.main(
@@ -202,6 +203,7 @@ def test_bad_scenario_file_exits_2(tmp_path, capsys):
     assert [p.name for p in tmp_path.iterdir()] == ["bad.yaml"]
 
 
+@pytest.mark.slow
 def test_meshcat_mode_serves_prints_the_url_and_returns_when_nobody_is_there(tmp_path):
     """--meshcat paces the run at wall-clock speed and waits for Enter; with stdin closed (no
     person watching, as in CI) it must neither hang nor skip its outputs."""
@@ -323,6 +325,7 @@ def test_joint_friction_still_brakes_short_and_holds():
     assert s["drift_after_rest_m"] < DRIFT_BOUND_M
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(p.stem for p in DIAGRAMS_DIR.glob("*.yaml")))
 def test_every_shipped_scenario_brakes_without_collision_under_its_bounds(name):
     s = run(load_scenario(name)).summary
@@ -332,6 +335,7 @@ def test_every_shipped_scenario_brakes_without_collision_under_its_bounds(name):
     assert s["drift_after_rest_m"] is not None  # it came to rest, and held
 
 
+@pytest.mark.slow
 def test_the_real_arm_scenario_holds_within_its_noise():
     """sphere_real: drive-train arm, 1 + 1 ticks of latency, quantisation, noise, a 2 kg payload
     known as [0, 3] kg. After the stop the hold keeps the flange still to within what the noise
@@ -406,6 +410,7 @@ def test_each_imperfection_beyond_its_bound_is_flagged(flag):
     assert "outside" in format_summary(s.summary)
 
 
+@pytest.mark.slow
 def test_a_payload_beyond_its_declared_range_is_reported_not_vouched_for():
     scenario = load_scenario("sphere_real", override="truth: {payload: {mass: 4.0}}")
     s = run(scenario).summary
@@ -573,6 +578,7 @@ def _codes(summary: dict) -> list[str]:
     "name, override",
     [("sphere", ""), ("plane", "predictor: {name: varying_inertia}")],
 )
+@pytest.mark.slow
 def test_compiled_kernels_decide_as_python(name, override):
     """scenario.compiled (the default) against compiled: false, the Python reference: the same
     trigger tick, distances to rounding, and the summary says which path ran."""

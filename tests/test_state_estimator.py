@@ -435,6 +435,7 @@ def real_runs():
     )
 
 
+@pytest.mark.slow
 def test_the_real_arm_brakes_and_holds_with_the_filter(real_runs):
     filtered, raw = real_runs
     s = filtered.summary
