@@ -25,7 +25,7 @@ from pydrake.trajectories import PiecewisePolynomial
 
 from drake_brake import SafetyLayer
 from drake_brake.model import make_model
-from drake_brake.robot import make_parser, resolve_model_path
+from drake_brake.robot import exclude_self_collisions, make_parser, resolve_model_path
 from drake_brake.scenario import load_scenario
 
 SCENARIO = "iiwa14_sphere"  # the robot model, the obstacle and the safety parameters
@@ -36,11 +36,13 @@ TIME_STEP = 1e-3  # s, your discrete plant's step (Drake's default for a Multibo
 
 
 def _arm(builder: DiagramBuilder, model: str):
-    """Your plant: the arm parsed from its model file, its base welded to the world."""
-    plant, _ = AddMultibodyPlantSceneGraph(builder, time_step=TIME_STEP)
-    make_parser(plant).AddModels(str(resolve_model_path(model)))
+    """Your plant: the arm parsed from its model file, its base welded to the world, its links
+    kept from touching each other (the model declares no collision filter groups)."""
+    plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=TIME_STEP)
+    (instance,) = make_parser(plant).AddModels(str(resolve_model_path(model)))
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName("iiwa_link_0"))
     plant.Finalize()
+    exclude_self_collisions(plant, scene_graph, instance)
     return plant
 
 
