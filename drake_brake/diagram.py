@@ -165,6 +165,8 @@ def _safety_loggers(builder, scenario, layer: SafetyLayer) -> dict[str, VectorLo
     names = ["predicted_distance", "fired", "compute_time"]
     if scenario.hold.enabled:
         names.append("holding")
+    if layer.detector is not None:
+        names += ["residual", "residual_threshold"]
     return {name: LogVectorOutput(layer.GetOutputPort(name), builder, period) for name in names}
 
 

@@ -73,6 +73,8 @@ class RunResult:
     # (distance_approach_per_tick); None without a trigger.
     approach_per_tick: float | None = None
     distance_approach_per_tick: float | None = None
+    # With detection.enabled: the momentum observer's alarm (detection_summary).
+    detection: dict | None = None
 
 
 def _log(logger, context) -> tuple[np.ndarray, np.ndarray]:
@@ -135,11 +137,35 @@ def collect(scenario: Scenario, h: Handles, context, *, wall_time: float) -> Run
         kernels=_kernels(h),
         audit=h.trigger.audit.report.as_dict() if h.trigger and h.trigger.audit else None,
     )
+    result.detection = detection_summary(h, context)
     result.separation = _separation(result, h)
     result.gravity = _gravity(h, q)
     result.approach_per_tick, result.distance_approach_per_tick = _approaches(h, result)
     result.summary = summarize(result)
     return result
+
+
+def detection_summary(h: Handles, context) -> dict | None:
+    """The collision detector's figures: whether its alarm rose and when (s), and the largest
+    |r_i| / threshold_i over the run with its joint (> 1: the alarm); None without it."""
+    if h.layer is None or h.layer.detector is None:
+        return None
+    detector = h.layer.detector
+    detector_context = detector.GetMyContextFromRoot(context)
+    time = float(detector.GetOutputPort("time_detected").Eval(detector_context)[0])
+    _, r = _log(h.loggers["residual"], context)
+    _, threshold = _log(h.loggers["residual_threshold"], context)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = np.abs(r[1:]) / threshold[1:]  # the first sample precedes the first update
+    ratio = np.nan_to_num(ratio, nan=np.inf)
+    k, joint = np.unravel_index(int(np.argmax(ratio)), ratio.shape) if ratio.size else (0, 0)
+    return {
+        "alarm": math.isfinite(time),
+        "time_s": time if math.isfinite(time) else None,
+        "peak_ratio": float(ratio[k, joint]) if ratio.size else None,
+        "peak_joint": int(joint) + 1 if ratio.size else None,
+        "failures": detector.failures.count,
+    }
 
 
 def _deadline_report(h: Handles, context) -> dict:

@@ -72,6 +72,7 @@ def summarize(r) -> dict:
     summary.update(r.separation)
     summary["safety_failures"] = dict(r.safety_failures)
     summary["audit"] = r.audit
+    summary["detection"] = r.detection
     if r.trigger_time is not None and np.any(r.fired > 0.5):
         i = int(np.argmax(r.fired > 0.5))  # the d̂ that fired the trigger
         summary["predicted_distance_at_trigger_m"] = _num(float(r.predicted_distance[i]))
@@ -249,6 +250,15 @@ def _deadline_text(summary: dict) -> str:
     return text + ")"
 
 
+def _detection_lines(detection: dict | None) -> list[str]:
+    if not detection:
+        return []
+    when = f"at {detection['time_s']:.3f} s" if detection["alarm"] else "never"
+    peak = detection["peak_ratio"]
+    peak = "—" if peak is None else f"{peak:.2f} of its threshold (joint {detection['peak_joint']})"
+    return [f"  collision detection: alarm {when}; largest residual {peak}"]
+
+
 def _audit_lines(audit: dict | None) -> list[str]:
     if not audit:
         return []
@@ -310,6 +320,7 @@ def format_summary(summary: dict) -> str:
             f"ticks (compensated {actuation['assumed_latency_ticks']})"
         )
     lines.extend(_audit_lines(summary.get("audit")))
+    lines.extend(_detection_lines(summary.get("detection")))
     lines.extend(format_separation(summary))
     lines.extend(format_warnings(summary.get("warnings", [])))
     if summary.get("recording"):

@@ -74,7 +74,7 @@ def _path(seed=3, ticks=120):
 def test_the_residual_is_its_definition_at_every_tick(plant, monkeypatch):
     X, U = _path()
     reference = momentum.residual_reference(plant, X[:, :7], X[:, 7:], U, np.full(7, GAIN), T)
-    dut = MomentumObserver(plant=plant, gain=GAIN, threshold=1e9, period=T)
+    dut = MomentumObserver(plant=plant, gain=GAIN, floor=1e9, period=T)
     residual, _ = _feed(dut, X, U)
     assert np.max(np.abs(reference)) > 1.0  # arbitrary torques: far from zero
     np.testing.assert_allclose(residual, reference, atol=1e-8)
@@ -82,7 +82,7 @@ def test_the_residual_is_its_definition_at_every_tick(plant, monkeypatch):
     monkeypatch.setattr(
         "drake_brake.systems.momentum_observer.coriolis_transpose_v", lambda d, q, v: 0 * v
     )
-    broken, _ = _feed(MomentumObserver(plant=plant, gain=GAIN, threshold=1e9, period=T), X, U)
+    broken, _ = _feed(MomentumObserver(plant=plant, gain=GAIN, floor=1e9, period=T), X, U)
     assert np.max(np.abs(broken - reference)) > 1e-3
 
 
@@ -103,7 +103,7 @@ def _run(external: np.ndarray | None, duration=0.5, onset=0.3):
     gains = (np.full(n, 100.0), np.zeros(n), np.full(n, 20.0))
     controller = builder.AddSystem(InverseDynamicsController(plant, *gains, False))
     hold = builder.AddSystem(ZeroOrderHold(T, n))
-    dut = builder.AddSystem(MomentumObserver(plant=plant, gain=GAIN, threshold=1.0, period=T))
+    dut = builder.AddSystem(MomentumObserver(plant=plant, gain=GAIN, floor=1.0, period=T))
     builder.Connect(source.get_output_port(), controller.get_input_port_desired_state())
     builder.Connect(plant.get_state_output_port(), controller.get_input_port_estimated_state())
     builder.Connect(controller.get_output_port_control(), hold.get_input_port())
@@ -152,7 +152,7 @@ def test_it_stays_near_zero_in_free_motion_and_recovers_an_external_torque():
 
 
 def test_a_non_finite_state_raises_the_alarm_and_it_latches(plant):
-    dut = MomentumObserver(plant=plant, gain=GAIN, threshold=1.0, period=T)
+    dut = MomentumObserver(plant=plant, gain=GAIN, floor=1.0, period=T)
     X = np.tile(np.concatenate([Q0, np.zeros(7)]), (3, 1))
     X[1, 2] = np.nan
     _, context = _feed(dut, X, np.zeros((3, 7)))
@@ -166,11 +166,13 @@ def test_a_non_finite_state_raises_the_alarm_and_it_latches(plant):
     [
         ({"gain": 0.0}, r"gain \(1/s\) must be > 0"),
         ({"gain": 2000.0}, r"gain · period must be < 1"),
-        ({"threshold": -1.0}, r"threshold \(N·m\) must be ≥ 0"),
-        ({"threshold": [1.0, 2.0]}, r"7 values or one"),
+        ({"floor": -1.0}, r"floor \(N·m\) must be ≥ 0"),
+        ({"floor": [1.0, 2.0]}, r"7 values or one"),
+        ({"velocity_noise": -1.0}, r"velocity_noise must be ≥ 0 rad/s"),
+        ({"latency_ticks": 1.5}, r"latency_ticks must be an integer ≥ 0"),
         ({"period": 0.0}, r"momentum observer: period must be in"),
     ],
 )
 def test_bad_parameters_are_named(plant, kwargs, message):
     with pytest.raises(DrakeBrakeError, match=message):
-        MomentumObserver(plant=plant, **{"gain": GAIN, "threshold": 1.0, "period": T, **kwargs})
+        MomentumObserver(plant=plant, **{"gain": GAIN, "floor": 1.0, "period": T, **kwargs})

@@ -19,6 +19,7 @@ from drake_brake.errors import DrakeBrakeError
 from drake_brake.prediction import PREDICTOR_CLASSES
 
 # The shipped 2 kg payload's shape (sphere_real.yaml), known as a range [0, 3] kg.
+_COULOMB = [5, 5, 3, 3, 1, 0.5, 0.01]  # N·m
 _PAYLOAD = {"mass": 2.0, "com": [0.0, 0.0, 0.05], "inertia": [0.002, 0.002, 0.002]}
 
 # name: the override (a YAML mapping) of one imperfection, at its declared bound.
@@ -38,7 +39,11 @@ IMPERFECTIONS: dict[str, dict] = {
     # A 2 kg payload, known as [0, 3] kg (the prediction covers the range's ends).
     "payload": {"truth": {"payload": _PAYLOAD}, "known": {"payload_mass": [0.0, 3.0]}},
     # Coulomb friction not in the model (benchmarks/imperfections.py's).
-    "friction": {"truth": {"friction": {"coulomb": [5, 5, 3, 3, 1, 0.5, 0.01], "smoothing": 0.05}}},
+    # Declared as known.friction too: collision detection's threshold allows for it.
+    "friction": {
+        "truth": {"friction": {"coulomb": _COULOMB, "smoothing": 0.05}},
+        "known": {"friction": {"coulomb": _COULOMB}},
+    },
     # Link masses +10 %, known as [0.9, 1.1].
     "mass": {"truth": {"mass_scale": 1.1}, "known": {"mass_scale": [0.9, 1.1]}},
 }

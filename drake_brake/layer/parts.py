@@ -26,6 +26,7 @@ from drake_brake.safety import BrakingTrigger, NoiseMargin
 from drake_brake.scenario import Scenario
 from drake_brake.scene.world import MovingObstacles
 from drake_brake.systems import BrakingController
+from drake_brake.systems.momentum_observer import MomentumObserver
 from drake_brake.warnings import announce
 from drake_brake.warnings import gravity as gravity_warnings
 
@@ -175,4 +176,30 @@ def row_timing(
         latency=latency,
         reaction_time=reaction,
         rates=clearance.rates(moving.speed_bounds()),
+    )
+
+
+def _per_joint(values: list[float], n: int, field: str) -> np.ndarray:
+    if len(values) not in (0, n):
+        raise DrakeBrakeError(f"{field}: {n} values (one per joint) or [] expected, got {values}")
+    return np.asarray(values, dtype=float) if values else np.zeros(n)
+
+
+def make_momentum_observer(
+    scenario: Scenario, robot: Robot, corners: Sequence[MultibodyPlant]
+) -> MomentumObserver:
+    """Collision detection on the layer's model: its threshold from the declared ranges (the
+    corner arms), the declared friction, the velocity noise and the latency the layer is told
+    of (detection/bounds.py)."""
+    friction = scenario.known.friction
+    return MomentumObserver(
+        plant=robot.plant,
+        gain=scenario.detection.gain,
+        floor=scenario.detection.floor,
+        period=scenario.control_period,
+        corners=corners,
+        friction_viscous=_per_joint(friction.viscous, robot.n, "known.friction.viscous"),
+        friction_coulomb=_per_joint(friction.coulomb, robot.n, "known.friction.coulomb"),
+        velocity_noise=scenario.sensing.velocity_noise,
+        latency_ticks=scenario.assumed_latency_ticks(),
     )

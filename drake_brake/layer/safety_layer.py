@@ -31,6 +31,7 @@ from drake_brake.layer.parts import (
     check_declared_weight,
     check_something_to_brake_for,
     make_braking_controller,
+    make_momentum_observer,
     make_predictor_for,
     make_trigger,
     payload_range,
@@ -57,6 +58,9 @@ class SafetyLayer(Diagram):
         - prediction
         - compute_time
         - estimated_state
+        - residual (with detection.enabled)
+        - residual_threshold (with detection.enabled)
+        - contact (with detection.enabled)
 
     ``state`` is the arm's measured [q; q̇] (2n), ``actuation_nominal`` the controller's torque
     (n, N·m); ``actuation`` is the torque to send. ``fired`` (1 once the trigger fired: it
@@ -122,6 +126,11 @@ class SafetyLayer(Diagram):
                 moving=model.moving, clock=clock,
             ),
         )  # fmt: skip
+        self.detector = None
+        if scenario.detection.enabled:
+            self.detector = builder.AddNamedSystem(
+                "momentum_observer", make_momentum_observer(scenario, robot, self.corners)
+            )
         self._connect(builder)
         self._export(builder)
         builder.BuildInto(self)
@@ -164,6 +173,14 @@ class SafetyLayer(Diagram):
         builder.ExportOutput(self.predictor.GetOutputPort("prediction"), "prediction")
         builder.ExportOutput(self.predictor.GetOutputPort("compute_time"), "compute_time")
         builder.ExportOutput(self.estimator.GetOutputPort("estimated_state"), "estimated_state")
+        if self.detector is not None:
+            builder.ConnectInput("state", self.detector.GetInputPort("state"))
+            builder.Connect(
+                self.switch.GetOutputPort("actuation"), self.detector.GetInputPort("actuation")
+            )
+            builder.ExportOutput(self.detector.GetOutputPort("residual"), "residual")
+            builder.ExportOutput(self.detector.GetOutputPort("threshold"), "residual_threshold")
+            builder.ExportOutput(self.detector.GetOutputPort("contact"), "contact")
 
     def warm_up(self) -> None:
         """Predicts and bounds once from the arm at rest at motion.initial, outside any Context,

@@ -138,6 +138,11 @@ def _validate_imperfections(scenario) -> None:
         if not all(math.isfinite(x) and x >= 0 for x in values):
             raise DrakeBrakeError(f"truth.friction.{name}: every value must be ≥ 0, got {values}")
     check_positive("truth.friction.smoothing", friction.smoothing, "rad/s")
+    for name in ("coulomb", "viscous"):
+        values = getattr(scenario.known.friction, name)
+        if not all(math.isfinite(x) and x >= 0 for x in values):
+            raise DrakeBrakeError(f"known.friction.{name}: every value must be ≥ 0, got {values}")
+    _validate_detection(scenario)
     check_positive("truth.mass_scale", scenario.truth.mass_scale, "(a factor)")
     s = scenario.sensing
     for field, value in (
@@ -269,3 +274,14 @@ def _check_name(name: str) -> None:
         raise DrakeBrakeError(
             f"name must be a non-empty word of letters, digits, '-', '_', '.', got '{name}'"
         )
+
+
+def _validate_detection(scenario) -> None:
+    d = scenario.detection
+    limit = 0.5 / scenario.control_period
+    if not (math.isfinite(d.gain) and 0.0 < d.gain <= limit):
+        raise DrakeBrakeError(
+            f"detection.gain must be in (0, {limit:g}] 1/s (0.5 / control_period), got {d.gain}"
+        )
+    if not (math.isfinite(d.floor) and d.floor >= 0.0):
+        raise DrakeBrakeError(f"detection.floor must be ≥ 0 N·m, got {d.floor}")

@@ -216,6 +216,25 @@ class Known:
     # [lowest, highest] of truth.mass_scale (every link's mass and inertia × it, > 0): a model
     # error the safety layer is told to tolerate; the model carries the midpoint.
     mass_scale: list[float] = _vec(1.0, 1.0)
+    # The largest joint friction the truth may have, as truth.friction's coulomb and viscous
+    # (per joint, or [] for none; the smoothing is not read): what collision detection's
+    # threshold allows for (|τ_f,i| ≤ viscous_i·|q̇_i| + coulomb_i).
+    friction: Friction = dataclasses.field(default_factory=Friction)
+
+
+@dataclasses.dataclass
+class Detection:
+    """Collision detection below the brake: the generalized-momentum residual of the measured
+    state and the torque sent (systems/momentum_observer.py), its threshold per joint from what
+    `known`, `sensing` and `actuation` declare (detection/bounds.py), its alarm latched."""
+
+    enabled: bool = False
+    # K_O, 1/s, in (0, 0.5/control_period]: the residual follows the external torque with this
+    # bandwidth; the velocity noise enters it in proportion.
+    gain: float = 25.0
+    # N·m ≥ 0, added to every joint's threshold: the allowance for what no declaration bounds
+    # (the sampled integral's error over a tick, the position noise through M(q) and g(q)).
+    floor: float = 1.0
 
 
 def _default_simulator() -> SimulatorConfig:
@@ -271,6 +290,7 @@ class Scenario:
     sensing: Sensing = dataclasses.field(default_factory=Sensing)
     actuation: Actuation = dataclasses.field(default_factory=Actuation)
     known: Known = dataclasses.field(default_factory=Known)
+    detection: Detection = dataclasses.field(default_factory=Detection)
 
     def latency_ticks(self) -> int:
         """The true total latency, measurement + actuation, in control periods."""
