@@ -41,7 +41,7 @@ class CampaignSpec:
 class CampaignResult:
     generated: dict[int, Generated]  # by index
     confirmed: list[int]  # indices whose unguarded run collided
-    records: list[dict]  # every run's record, this session's and resumed ones
+    records: list[dict]  # every run's record, this invocation's and resumed ones
     resumed: int  # runs found in the store, not run again
     not_confirmed: dict[int, str]  # index: why it was left out after its unguarded run
 

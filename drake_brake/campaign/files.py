@@ -49,7 +49,7 @@ def write_reproducers(folder: Path, records: list[dict], texts: dict[int, str], 
         if not (r.get("error") or (r.get("guarded") and r.get("collided"))):
             continue
         if r["index"] not in texts or r["combination"] not in overrides:
-            continue  # a run of a combination or scenario outside this session's campaign
+            continue  # a run of a combination or scenario outside this invocation's campaign
         path = folder / REPRODUCERS / f"{reproducer_id(r)}.yaml"
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(reproducer_text(r, texts[r["index"]], overrides[r["combination"]]))

@@ -16,7 +16,7 @@ def _duration(seconds: float) -> str:
 
 class ProgressBar:
     """done/total runs, collisions and errors of the guarded runs so far, and an ETA from the
-    runs done in this session (resumed runs count as done, not towards the rate)."""
+    runs done by this invocation (resumed runs count as done, not towards the rate)."""
 
     def __init__(self, *, stream=None, every: float = 10.0):
         self.stream = stream if stream is not None else sys.stderr

@@ -1,4 +1,4 @@
-"""The stopping report (issue 12): stopping time and distance of every braking law over ISO
+"""The stopping report: stopping time and distance of every braking law over ISO
 10218-1 Annex B's grid of speed, payload and extension, against the time-optimal stop."""
 
 from drake_brake.report.grid import DIRECTIONS, ReportParams, measured_extension

@@ -265,7 +265,7 @@ class Scenario:
     # (target_realtime_rate is set by the command: 1 with --meshcat, else as fast as it goes.)
     simulator: SimulatorConfig = dataclasses.field(default_factory=_default_simulator)
     visualization: Visualization = dataclasses.field(default_factory=Visualization)
-    # The imperfect world (issue 8): the truth's departures from the model, the sensing and
+    # The imperfect world: the truth's departures from the model, the sensing and
     # actuation between them, and what the safety layer is told. Defaults: the perfect world.
     truth: Truth = dataclasses.field(default_factory=Truth)
     sensing: Sensing = dataclasses.field(default_factory=Sensing)

@@ -48,7 +48,7 @@ class Obstacle:
         if self.motion is not None:
             self.motion.check(f"{field}.motion")
 
-    # --- moving and composite obstacles (issue 11) ---
+    # --- moving and composite obstacles ---
 
     def moves(self) -> bool:
         """Whether any part's pose in world changes with time."""

@@ -1,4 +1,4 @@
-"""How an obstacle moves: `motion:` on any scene.obstacles entry (issue 11).
+"""How an obstacle moves: `motion:` on any scene.obstacles entry.
 
 The obstacle's frame O is translated by an offset p(t) (world frame) from the pose its own fields
 give (X_WO): X_WO(t) = [I, p(t)] · X_WO. Either a constant velocity from t = 0, or timed

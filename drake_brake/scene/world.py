@@ -64,7 +64,7 @@ class MovingObstacles:
 
 
 def _is_welded(obstacle: Obstacle) -> bool:
-    """A fixed single-part obstacle is welded to the world body (as before issue 11)."""
+    """A fixed single-part obstacle is welded to the world body, with no frame of its own."""
     return not obstacle.moves() and len(obstacle.parts()) == 1
 
 
