@@ -15,7 +15,7 @@
     so the effort limits reach the MultibodyPlant.
   Geometry: cylinders and spheres (no meshes), visual = collision, sized to the LWR's ~0.12 m links.
   Frames: lwr_link_i sits on joint i; lwr_flange is the tool flange (0.078 m past joint 6).
-  See ../shared/lwr_model_data.md in the project's history for the data sheet.
+  The data sheet's figures and these sources, in one place: docs/lwr_model.md.
 -->
 <robot name="lwr4plus">
   <link name="lwr_link_0">

@@ -17,7 +17,7 @@
     drake_brake.dynamics.Dynamics adds it to C qdot, so the braking laws and predictors model it.
   No Coulomb friction: Drake's URDF parser ignores <dynamics friction> (with a warning); it has to
     be applied as a force.
-  See ../shared/lwr_model_data.md in the project's history ("Drive train") for the data sheet.
+  The data sheet's figures and these sources, in one place: docs/lwr_model.md ("The drive train").
 -->
 <robot name="lwr4plus_drive" xmlns:drake="http://drake.mit.edu">
   <link name="lwr_link_0">

@@ -11,13 +11,13 @@ from drake_brake.robot import DEFAULT_MODEL, Robot, resolve_model_path
 
 JOINT_NAMES = [f"lwr_a{i}" for i in range(1, 8)]
 
-# KUKA LWR 4+ data sheet (/work/shared/lwr_model_data.md), in the sheet's own units.
+# KUKA LWR 4+ data sheet (docs/lwr_model.md, with its sources), in the sheet's own units.
 POSITION_LIMIT_DEG = np.array([170.0, 120.0, 170.0, 120.0, 170.0, 120.0, 170.0])
 VELOCITY_LIMIT_DEG_S = np.array([110.0, 110.0, 128.0, 128.0, 204.0, 184.0, 184.0])
 EFFORT_LIMIT_NM = np.array([176.0, 176.0, 100.0, 100.0, 100.0, 38.0, 38.0])
 
-# The drive-train model's added figures (models/lwr4plus_drive.urdf; the brief's sources, written
-# here by hand): iiwa14 estimates "based on the DLR LWR III", rtt_lwr's Gazebo damping.
+# The drive-train model's added figures (models/lwr4plus_drive.urdf; sources in docs/lwr_model.md,
+# written here by hand): iiwa14 estimates "based on the DLR LWR III", rtt_lwr's Gazebo damping.
 DRIVE_MODEL = "package://drake_brake_models/lwr4plus_drive.urdf"
 GEAR_RATIO = np.array([160.0, 160.0, 160.0, 160.0, 100.0, 160.0, 160.0])
 ROTOR_INERTIA = np.array([1.321e-4] * 5 + [4.54e-5] * 2)  # kg·m²
