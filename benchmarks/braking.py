@@ -17,13 +17,13 @@ agree (the states are drawn from each robot's limits with the same seed).
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 import time
 from pathlib import Path
 
 import numpy as np
+from stamp import write  # benchmarks/stamp.py: the commit and machine
 
 from drake_brake.braking import BrakingParams
 from drake_brake.braking_simulator import BrakingSimulator
@@ -220,7 +220,7 @@ def main(argv=None) -> int:
         **arms[0],
         "robots": arms,
     }
-    args.json.write_text(json.dumps(_json_safe(report), indent=1) + "\n")
+    write(args.json, _json_safe(report))
     print(f"wrote {args.json}")
     return 0
 

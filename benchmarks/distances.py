@@ -14,7 +14,6 @@ drake_brake's Clearance uses coal for every pair without a sphere (distance/pair
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 from pathlib import Path
@@ -34,6 +33,7 @@ from pydrake.geometry import (
 )
 from pydrake.math import RigidTransform, RollPitchYaw, RotationMatrix
 from scipy.optimize import minimize
+from stamp import write  # benchmarks/stamp.py: the commit and machine
 
 from drake_brake.distance.shapes import distance_request
 
@@ -210,9 +210,7 @@ def main(argv=None) -> int:
                 f"{f(r['coal_max_over_m'])} / {f(r['coal_max_under_m'])}"
             )
     args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(
-        json.dumps({"samples": args.samples, "seed": args.seed, "rows": rows}, indent=1) + "\n"
-    )
+    write(args.json, {"samples": args.samples, "seed": args.seed, "rows": rows})
     print(f"wrote {args.json}")
     return 0
 

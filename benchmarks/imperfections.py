@@ -13,9 +13,10 @@ declared bound was exceeded. The last rows go beyond a bound on purpose.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
+
+from stamp import write  # benchmarks/stamp.py: the commit and machine
 
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.runner import run
@@ -120,7 +121,7 @@ def main(argv=None) -> int:
                 flush=True,
             )
     args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(json.dumps({"rows": rows}, indent=1) + "\n")
+    write(args.json, {"rows": rows})
     print(f"wrote {args.json}")
     return 0
 

@@ -16,11 +16,11 @@ checked against the Python one first (same rows, t/q/v to 1e-9).
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from pathlib import Path
 
 import numpy as np
+from stamp import write  # benchmarks/stamp.py: the commit and machine
 
 from drake_brake.braking import make_law
 from drake_brake.motion import minimum_jerk_trajectory, motion_end_time
@@ -135,9 +135,7 @@ def main(argv=None) -> None:
     print(f"plane: {len(states)} states × {args.repeats} repeats, wall clock per call")
     print_table(rows)
     args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(
-        json.dumps({"states": len(states), "repeats": args.repeats, "rows": rows}, indent=2)
-    )
+    write(args.json, {"states": len(states), "repeats": args.repeats, "rows": rows})
     print(f"written: {args.json}")
 
 

@@ -14,12 +14,12 @@ benchmarks/results/kernel_eigen.json): the same figures.
 from __future__ import annotations
 
 import argparse
-import json
 import time
 from pathlib import Path
 
 import numba
 import numpy as np
+from stamp import write  # benchmarks/stamp.py: the commit and machine
 
 from drake_brake.kernel.chain import ChainDynamics
 from drake_brake.kernel.eigen import eigh, solve_spd
@@ -111,7 +111,7 @@ def main() -> None:
         print(f"{name:20s} {median:7.3f} / {fastest:7.3f}")
     args.json.parent.mkdir(parents=True, exist_ok=True)
     result = {"model": args.model, "clock": args.clock, "calls": args.calls, "rows": rows}
-    args.json.write_text(json.dumps(result, indent=2) + "\n")
+    write(args.json, result)
     print(f"wrote {args.json}")
 
 

@@ -23,7 +23,6 @@ from __future__ import annotations
 import argparse
 import hashlib
 import importlib
-import json
 import os
 import subprocess
 import sys
@@ -32,6 +31,7 @@ from pathlib import Path
 
 import numba
 import numpy as np
+from stamp import write  # benchmarks/stamp.py: the commit and machine
 
 from drake_brake.diagram import make_diagram
 from drake_brake.kernel import varying_inertia as new
@@ -177,7 +177,7 @@ def main() -> None:
         print(f"{name:12s} largest difference old − new over the states' rows: {diff:.3g}")
     args.json.parent.mkdir(parents=True, exist_ok=True)
     result = {"baseline": sha, "clock": args.clock, "states": args.states, "rows": rows}
-    args.json.write_text(json.dumps(result, indent=2) + "\n")
+    write(args.json, result)
     print(f"wrote {args.json}")
 
 

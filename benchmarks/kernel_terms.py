@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import importlib.metadata
-import json
 import os
 import platform
 import time
@@ -25,6 +24,7 @@ from pathlib import Path
 
 import numba
 import numpy as np
+from stamp import write  # benchmarks/stamp.py: the commit and machine
 
 from drake_brake.dynamics import Dynamics
 from drake_brake.kernel.chain import ChainDynamics, chain_terms
@@ -112,7 +112,7 @@ def main() -> None:
         "machine": {"platform": platform.platform(), "load_average": os.getloadavg()},
     }
     args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(json.dumps(result, indent=2) + "\n")
+    write(args.json, result)
     print(f"wrote {args.json}")
 
 

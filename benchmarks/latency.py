@@ -39,7 +39,6 @@ from __future__ import annotations
 
 import argparse
 import copy
-import json
 import math
 import sys
 import time
@@ -48,6 +47,7 @@ from pathlib import Path
 import coal
 import numpy as np
 from numpy.linalg._umath_linalg import eigh_lo
+from stamp import write  # benchmarks/stamp.py: the commit and machine
 
 import drake_brake.dynamics as dynamics
 from drake_brake.diagram import make_diagram
@@ -284,7 +284,7 @@ def main(argv=None) -> int:
     rows = [measure(name, args.every, args.repeats, clock, text) for name in names]
     print_table(rows, args.clock)
     args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(json.dumps({"clock": args.clock, "rows": rows}, indent=1) + "\n")
+    write(args.json, {"clock": args.clock, "rows": rows})
     print(f"wrote {args.json}")
     return 0
 

@@ -16,11 +16,12 @@ issue's figures (simultaneous braking) are printed next to the simultaneous rows
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 import sys
 from pathlib import Path
+
+from stamp import write  # benchmarks/stamp.py: the commit and machine
 
 from drake_brake.accuracy import check_run_args, run
 from drake_brake.commands.validate import check_output_paths
@@ -31,7 +32,7 @@ from drake_brake.robot import DEFAULT_MODEL, MODELS_PACKAGE, resolve_model_path
 DEFAULT_JSON = Path(__file__).resolve().parent / "results" / "prediction.json"
 DRIVE_MODEL = f"package://{MODELS_PACKAGE}/lwr4plus_drive.urdf"  # the arm with its drive train
 DEFAULT_ROBOTS = (DEFAULT_MODEL, DRIVE_MODEL)
-# Issue 3's figures, simultaneous braking: (max final EE error m, median compute ms or None).
+# The accuracy and compute targets, simultaneous braking: (max final EE error m, median compute ms or None).
 TARGETS = {
     "constant_inertia": (0.05, 0.2),
     "varying_inertia": (0.002, 0.8),
@@ -138,7 +139,7 @@ def main(argv=None) -> int:
         "robots": arms,
     }
     args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(json.dumps(doc, indent=2) + "\n")
+    write(args.json, doc)
     print(f"\nwrote {args.json}")
     return 0
 

@@ -29,6 +29,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from stamp import write  # benchmarks/stamp.py: the commit and machine
 
 from drake_brake.diagram import make_diagram
 from drake_brake.errors import DrakeBrakeError
@@ -293,7 +294,7 @@ def main(argv=None) -> int:
             print_row(row)
             rows.append(row)
     args.json.parent.mkdir(parents=True, exist_ok=True)
-    args.json.write_text(json.dumps({"repeats": args.repeats, "rows": rows}, indent=1) + "\n")
+    write(args.json, {"repeats": args.repeats, "rows": rows})
     print(f"wrote {args.json}")
     return 0
 

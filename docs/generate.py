@@ -13,6 +13,7 @@
 
   and docs/tables.py's TABLES[NAME] renders it from benchmarks/results/NAME.json, the
   benchmark's output, with the commit and the machine it was measured on (benchmarks/stamp.py).
+  A result not measured yet renders as a one-line placeholder naming benchmarks/NAME.py.
 """
 
 from __future__ import annotations
@@ -135,8 +136,8 @@ def render_region(name: str) -> str:
     path = RESULTS / f"{name}.json"
     if name not in tables.TABLES:
         raise KeyError(f"docs/generate.py: no table renderer named '{name}' (docs/tables.py)")
-    if not path.exists():
-        return f"*No results yet: run the benchmark that writes `{path.relative_to(ROOT)}`.*\n"
+    if not path.exists():  # a page may name a table before its benchmark has run
+        return f"*Not measured yet: run `python benchmarks/{name}.py`.*\n"
     return tables.TABLES[name](json.loads(path.read_text())).rstrip() + "\n"
 
 
