@@ -32,7 +32,7 @@ from drake_brake.robot import DEFAULT_MODEL, MODELS_PACKAGE, resolve_model_path
 DEFAULT_JSON = Path(__file__).resolve().parent / "results" / "prediction.json"
 DRIVE_MODEL = f"package://{MODELS_PACKAGE}/lwr4plus_drive.urdf"  # the arm with its drive train
 DEFAULT_ROBOTS = (DEFAULT_MODEL, DRIVE_MODEL)
-# The accuracy and compute targets, simultaneous braking: (max final EE error m, median compute ms or None).
+# Targets, simultaneous braking: (max final EE error m, median compute ms or None).
 TARGETS = {
     "constant_inertia": (0.05, 0.2),
     "varying_inertia": (0.002, 0.8),
