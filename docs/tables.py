@@ -286,9 +286,10 @@ def truth_integrator(doc: dict) -> str:
             ]
         )
     cases = sorted({(r["scenario"], r["variant"]) for r in doc["rows"]})
-    n_shipped = sum(1 for _, v in cases if v == "as shipped")
+    shipped = ", ".join(f"`{s}`" for s, v in cases if v == "as shipped")
+    n_variants = sum(1 for _, v in cases if v != "as shipped")
     intro = (
-        f"{n_shipped} shipped scenarios as shipped and {len(cases) - n_shipped} stiff variants "
+        f"The scenarios {shipped} as shipped and {n_variants} stiff variants "
         "(the truth's joint friction with smoothing down to 1e-4 rad/s, a 2 kg payload), each "
         "against RK3 at 0.1 ms with error control at 1e-9; worst over the ticks and the cases."
     )
