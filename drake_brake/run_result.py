@@ -45,7 +45,7 @@ class RunResult:
     # (M,) 0/1, the braking controller's hold latch, logged like `fired` (None: no hold).
     holding: np.ndarray | None = None
     joint_names: list[str] = dataclasses.field(default_factory=list)
-    # Robot bodies with collision geometry that no distance measures (README, *Outputs*).
+    # Robot bodies with collision geometry that no distance measures (docs/outputs.md).
     unmonitored_bodies: list[str] = dataclasses.field(default_factory=list)
     # {system: {"count", "first"}}: failures the safety layer's fail-safes acted on.
     safety_failures: dict = dataclasses.field(default_factory=dict)

@@ -1,7 +1,7 @@
 """The trajectory log of a run (`trajectory.npz` beside its summary): every control tick's
 state, torque and safety-layer signals as columns, readable with numpy alone.
 
-Columns (N ticks, n joints), documented in the README's *Outputs*: t, q, v, tau, ee, distance,
+Columns (N ticks, n joints), documented in docs/outputs.md: t, q, v, tau, ee, distance,
 predicted_distance, fired, compute_time, holding (with a hold), joint_names, control_period,
 threshold. The safety signals are per tick: what was decided at t from the state at t.
 """

@@ -28,7 +28,7 @@ class HoldLatch:
     control period later), and a predictor following another arm than the model ends there.
 
     `rest_velocity` (rad/s) is one speed or one per joint (the braking controller's, from the
-    estimate's noise: diagram.latch_velocity).
+    estimate's noise: layer/estimation.py latch_velocity).
 
     - "done": the law's torque τ, by the model, brings every |q̇_i| ≤ rest_velocity within one
       control period (q̇ + T M⁻¹(τ − C q̇ − g)). For the bang-bang laws with Algorithm 3 that is

@@ -2,7 +2,7 @@
 
 A run is a scenario's YAML text and one combination's override text (YAML merged on top, as
 `drake-brake simulate --scenario-text`): two plain strings, which pickle to any worker. The
-imperfections are those of README's *The imperfect world* table (benchmarks/imperfections.py),
+imperfections are those of docs/imperfect_world.md's table (benchmarks/imperfections.py),
 each at its declared bound, the safety layer told of it; `UNGUARDED` is the same scenario with
 no safety layer, the run that confirms the scenario collides.
 """

@@ -146,7 +146,7 @@ class Hold:
     (±braking.limit_scale·τ_max, τ_max on a joint whose weight that cannot hold): a position
     hold at the stop configuration with gravity compensation, as the real LWR's controlled stop
     before its brakes engage. It never releases by itself. With sensor noise, "at rest" is
-    within the estimate's own noise (diagram.latch_velocity)."""
+    within the estimate's own noise (layer/estimation.py latch_velocity)."""
 
     enabled: bool = True  # false: the braking law goes on after rest (the arm may sag)
     frequency: float = 200.0  # ω, rad/s, in (0, 0.5 / control_period]

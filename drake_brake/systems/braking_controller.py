@@ -72,7 +72,7 @@ class BrakingController(LeafSystem):
     with `uncertain` (plants of the arms the declared ranges allow) the latch also takes that
     creep (braking/latch.py HoldLatch, the rule the range's predictors end their paths on).
     ``rest_velocity`` is one speed or one per joint: with sensor noise, rest as far as the
-    estimate can tell (diagram.latch_velocity: the estimate's own velocity σ per joint).
+    estimate can tell (layer/estimation.py latch_velocity: the estimate's own velocity σ per joint).
     From that update on the torque is
 
         τ = M(q)(ω²(q_hold − q) − 2ζω q̇) + C q̇ + g(q),  clipped to ±law.torque_limit(g),
