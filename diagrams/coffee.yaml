@@ -1,5 +1,5 @@
 # Thesis Fig. 5.3: a person carrying a coffee cup walks into the planned path of the arm while it
-# moves (issue 11). The drive-train LWR (as sphere.yaml) sweeps joint 1 across the front of the
+# moves. The drive-train LWR (as sphere.yaml) sweeps joint 1 across the front of the
 # cell, the arm stretched out at chest height (flange 0.66 m from joint 1's axis, 0.75 m high);
 # joint 1 peaks at 89 % of its velocity limit (1.70 of 1.92 rad/s). The person (scene/person.py:
 # DIN 33402-2 50th-percentile man) walks towards the robot at ISO 13855's 1.6 m/s from 2.6 m

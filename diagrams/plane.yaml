@@ -11,7 +11,7 @@
 # at 90 % of their velocity limits in one minimum-jerk segment; the wrist crosses the plane at
 # 70 % of it, so that it enters the ε bands (0.15/0.10/0.05 m at s = 0.57/0.62/0.66) just
 # after the speed peak (s = 0.5).
-# The data-sheet arm and the joint-1-only sweep of before (README):
+# The data-sheet arm and a joint-1-only sweep (docs/thesis.md, the model):
 #   --scenario-text "{robot: {model: package://drake_brake_models/lwr4plus.urdf},
 #     motion: {initial: [2.0, -0.5, -1.0, 1.2, 0.0, -0.6, 0.0],
 #     waypoints: [[-0.2, -0.5, -1.0, 1.2, 0.0, -0.6, 0.0]], durations: [2.5]}, duration: 3.0}"

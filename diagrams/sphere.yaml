@@ -9,9 +9,9 @@
 # joint-space line puts the flange on the sphere's centre at 70 % of the segment, so that the
 # flange reaches ε + r of the centre (s = 0.58) just after the speed peak (s = 0.5) and the
 # trigger fires near it.
-# This motion on the data-sheet arm (no drive train: 50 ms stops, README):
+# This motion on the data-sheet arm (no drive train: much shorter stops, docs/thesis.md):
 #   --scenario-text "robot: {model: package://drake_brake_models/lwr4plus.urdf}"
-# The sphere as it was before (the data-sheet arm, joint 1 alone): diagrams/README.md.
+# The sphere on the data-sheet arm with joint 1 alone: diagrams/README.md.
 name: sphere
 description: >-
   Table 6.1: sphere centre (-0.4, 0, 0.7) m, radius 0.1 m, on the drive-train LWR. One 1.2 s

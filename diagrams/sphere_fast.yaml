@@ -5,7 +5,7 @@
 # configuration changes during the ~0.2 s stop.
 # Other predictors: --scenario-text "predictor: {name: constant_inertia}" (or exact).
 # Unguarded (collides): drake-brake simulate sphere_fast --scenario-text "braking_enabled: false"
-# The data-sheet arm (no drive train; its ~0.09 s stop, the figures before the re-base, README):
+# The data-sheet arm (no drive train, much shorter stops; docs/thesis.md):
 #   --scenario-text "robot: {model: package://drake_brake_models/lwr4plus.urdf}"
 name: sphere_fast
 description: >-
