@@ -60,7 +60,7 @@ def test_the_progress_bar_counts_and_estimates():
     bar.update(done=5, total=10, resumed=5, collisions=1, errors=0)
     line = stream.getvalue()
     assert "[###############...............] 5/10 runs (5 resumed), 1 collisions, 0 errors" in line
-    assert "ETA ?" in line  # nothing run in this session yet: no rate
+    assert "ETA ?" in line  # nothing run by this invocation yet: no rate
     bar.update(done=6, total=10, resumed=5, collisions=1, errors=2)
     last = stream.getvalue().splitlines()[-1]
     assert "6/10 runs" in last and "2 errors" in last and "ETA ?" not in last

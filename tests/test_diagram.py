@@ -107,7 +107,7 @@ def test_perfect_sensing_and_actuation_change_nothing(sphere):
     assert {k: v for k, v in with_io.items() if k not in timing} == {
         k: v for k, v in bypassed.items() if k not in timing
     }
-    # The shipped sphere on the drive-train arm, as measured (README).
+    # The shipped sphere on the drive-train arm, as measured.
     assert with_io["trigger_time_s"] == 0.536
     assert round(with_io["final_distance_m"], 4) == 0.0500
 

@@ -1,4 +1,4 @@
-"""Moving obstacles (issue 11): the motion's schema and checks, the ObstaclePoses system, the
+"""Moving obstacles: the motion's schema and checks, the ObstaclePoses system, the
 moving geometry in SceneGraph and the Clearance against the same obstacle fixed where it is."""
 
 import math

@@ -1,4 +1,4 @@
-"""`drake-brake report` (issue 12): every law against the time-optimal stop, a reported stop
+"""`drake-brake report`: every law against the time-optimal stop, a reported stop
 re-simulated from its state file, and bad arguments."""
 
 import json
