@@ -146,7 +146,7 @@ class Hold:
     (±braking.limit_scale·τ_max, τ_max on a joint whose weight that cannot hold): a position
     hold at the stop configuration with gravity compensation, as the real LWR's controlled stop
     before its brakes engage. It never releases by itself. With sensor noise, "at rest" is
-    within the estimate's own noise (diagram.latch_velocity)."""
+    within the estimate's own noise (layer/estimation.py latch_velocity)."""
 
     enabled: bool = True  # false: the braking law goes on after rest (the arm may sag)
     frequency: float = 200.0  # ω, rad/s, in (0, 0.5 / control_period]
@@ -284,7 +284,7 @@ class Scenario:
     # (target_realtime_rate is set by the command: 1 with --meshcat, else as fast as it goes.)
     simulator: SimulatorConfig = dataclasses.field(default_factory=_default_simulator)
     visualization: Visualization = dataclasses.field(default_factory=Visualization)
-    # The imperfect world (issue 8): the truth's departures from the model, the sensing and
+    # The imperfect world: the truth's departures from the model, the sensing and
     # actuation between them, and what the safety layer is told. Defaults: the perfect world.
     truth: Truth = dataclasses.field(default_factory=Truth)
     sensing: Sensing = dataclasses.field(default_factory=Sensing)
