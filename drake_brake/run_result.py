@@ -137,12 +137,18 @@ def collect(scenario: Scenario, h: Handles, context, *, wall_time: float) -> Run
         kernels=_kernels(h),
         audit=h.trigger.audit.report.as_dict() if h.trigger and h.trigger.audit else None,
     )
+    _derive(result, h, context)
+    return result
+
+
+def _derive(result: RunResult, h: Handles, context) -> None:
+    """The figures computed from the logs: detection, separation, gravity, the guarantee's
+    approaches, and the summary of them all."""
     result.detection = detection_summary(h, context)
     result.separation = _separation(result, h)
-    result.gravity = _gravity(h, q)
+    result.gravity = _gravity(h, result.q)
     result.approach_per_tick, result.distance_approach_per_tick = _approaches(h, result)
     result.summary = summarize(result)
-    return result
 
 
 def detection_summary(h: Handles, context) -> dict | None:
