@@ -37,7 +37,7 @@ from drake_brake.layer.parts import (
 )
 from drake_brake.model import SafetyModel, make_model, payload_range_plants
 from drake_brake.scenario import Scenario, validate_scenario
-from drake_brake.systems import BrakingTrajectoryPredictor, TorqueSwitch
+from drake_brake.systems import BrakeRequest, BrakingTrajectoryPredictor, TorqueSwitch
 
 
 class SafetyLayer(Diagram):
@@ -49,6 +49,7 @@ class SafetyLayer(Diagram):
         input_ports:
         - state
         - actuation_nominal
+        - brake (with brake_input)
         output_ports:
         - actuation
         - fired
@@ -57,6 +58,7 @@ class SafetyLayer(Diagram):
         - prediction
         - compute_time
         - estimated_state
+        - braking (with brake_input)
 
     ``state`` is the arm's measured [q; q̇] (2n), ``actuation_nominal`` the controller's torque
     (n, N·m); ``actuation`` is the torque to send. ``fired`` (1 once the trigger fired: it
@@ -71,6 +73,11 @@ class SafetyLayer(Diagram):
     at the corners of the declared ranges if already built; ``clock`` times the ticks (its
     wall time against the deadline); ``end_effector``: whether predictions carry their
     end-effector path (a forward kinematics a row; the Meshcat drawing computes its own).
+
+    ``brake_input``: the layer also has a ``brake`` input (1, or NaN: brake now), for a caller
+    that detects a fault of its own (a lost or broken measurement); it brakes as the trigger's
+    firing does (the switch, the hold), and ``braking`` is 1 while either asks. The caller
+    latches its own request: the layer reads it afresh every tick.
     """
 
     def __init__(
@@ -82,6 +89,7 @@ class SafetyLayer(Diagram):
         corners: Sequence[MultibodyPlant] | None = None,
         clock: Clock = system_clock,
         end_effector: bool = False,
+        brake_input: bool = False,
     ):
         super().__init__()
         validate_scenario(scenario)
@@ -115,6 +123,9 @@ class SafetyLayer(Diagram):
         self.estimator = builder.AddNamedSystem(
             "state_estimator", make_state_estimator(scenario, robot, self.corners)
         )
+        self.request = (
+            builder.AddNamedSystem("brake_request", BrakeRequest()) if brake_input else None
+        )
         self.trigger = builder.AddNamedSystem(
             "trigger",
             make_trigger(
@@ -143,6 +154,9 @@ class SafetyLayer(Diagram):
             braking.GetOutputPort("actuation"), switch.GetInputPort("braking_actuation")
         )
         fired = trigger.GetOutputPort("fired")
+        if self.request is not None:  # the trigger's decision or the caller's
+            builder.Connect(fired, self.request.GetInputPort("fired"))
+            fired = self.request.GetOutputPort("braking")
         builder.Connect(fired, switch.GetInputPort("fired"))
         if not self.scenario.predictor.after_trigger:
             builder.Connect(fired, predictor.GetInputPort("fired"))
@@ -164,6 +178,9 @@ class SafetyLayer(Diagram):
         builder.ExportOutput(self.predictor.GetOutputPort("prediction"), "prediction")
         builder.ExportOutput(self.predictor.GetOutputPort("compute_time"), "compute_time")
         builder.ExportOutput(self.estimator.GetOutputPort("estimated_state"), "estimated_state")
+        if self.request is not None:
+            builder.ExportInput(self.request.GetInputPort("brake"), "brake")
+            builder.ExportOutput(self.request.GetOutputPort("braking"), "braking")
 
     def warm_up(self) -> None:
         """Predicts and bounds once from the arm at rest at motion.initial, outside any Context,

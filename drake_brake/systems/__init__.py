@@ -1,6 +1,7 @@
 """LeafSystems: thin wrappers over the braking laws and predictors."""
 
 from drake_brake.systems.actuation_delay import ActuationDelay
+from drake_brake.systems.brake_request import BrakeRequest
 from drake_brake.systems.braking_controller import BrakingController
 from drake_brake.systems.joint_friction import JointFriction
 from drake_brake.systems.measured_state import MeasuredState
@@ -12,6 +13,7 @@ from drake_brake.systems.torque_switch import TorqueSwitch
 
 __all__ = [
     "ActuationDelay",
+    "BrakeRequest",
     "MeasuredState",
     "StateEstimator",
     "BrakingController",
