@@ -21,6 +21,7 @@ COMMANDS = {
     "figures": ("figures", "draw the thesis' braking figures 3.1, 3.6, 3.7, 3.9"),
     "report": ("report", "stopping time/distance report vs the time-optimal stop"),
     "campaign": ("campaign", "random colliding scenarios over a grid, on Dask"),
+    "guard": ("guard", "the safety layer between a controller and an iiwa driver (LCM)"),
 }
 DEFAULT_COMMAND = "simulate"
 

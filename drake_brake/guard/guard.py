@@ -104,7 +104,9 @@ class Guard(Diagram):
         if params.driver_gravity:  # the channels' torques leave out the g(q) the driver adds
             gravity = builder.AddNamedSystem(
                 "gravity",
-                InverseDynamics(robot.plant, InverseDynamics.InverseDynamicsMode.kGravityCompensation),
+                InverseDynamics(
+                    robot.plant, InverseDynamics.InverseDynamicsMode.kGravityCompensation
+                ),
             )
             builder.Connect(state, gravity.GetInputPort("estimated_state"))
             g = gravity.GetOutputPort("generalized_force")

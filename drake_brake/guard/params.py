@@ -49,9 +49,7 @@ def validate_guard_params(params: GuardParams, control_period: float) -> GuardPa
     for field in ("status_channel", "nominal_channel", "command_channel"):
         name = getattr(params, field)
         if not isinstance(name, str) or not name.strip() or any(c.isspace() for c in name):
-            raise DrakeBrakeError(
-                f"{field}: must be an LCM channel name (no spaces), got {name!r}"
-            )
+            raise DrakeBrakeError(f"{field}: must be an LCM channel name (no spaces), got {name!r}")
         if name in channels:
             raise DrakeBrakeError(
                 f"{field}: '{name}' is also the {channels[name]}; each channel must differ"
