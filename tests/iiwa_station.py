@@ -127,7 +127,7 @@ def run_station(
     *,
     guard: bool,
     duration: float = DURATION + 0.3,
-    params: GuardParams = GuardParams(),
+    params: GuardParams | None = None,
     log=None,
     status_period: float = PERIOD,
 ) -> dict:
@@ -135,6 +135,7 @@ def run_station(
     `lcm` (memq://); returns the smallest true distance to the obstacles (m), the guard's
     outputs at the end, and the simulator. `log`: a DrakeLcm (file://...?mode=w) that
     receives IIWA_STATUS and the user's command (as params.nominal_channel)."""
+    params = GuardParams() if params is None else params
     q0 = np.asarray(scenario.motion.initial, dtype=float)
     builder = DiagramBuilder()
     plant, controller_plant = _robot(builder, lcm, scenario.robot.model, status_period)

@@ -55,7 +55,8 @@ def _parser() -> Parser:
         "--status-timeout",
         type=float,
         default=defaults.status_timeout,
-        help=f"s without a valid status before braking and falling silent ({defaults.status_timeout:g})",
+        help="s without a valid status before braking and falling silent "
+        f"({defaults.status_timeout:g})",
     )
     p.add_argument(
         "--command-timeout",

@@ -28,6 +28,8 @@ from drake_brake.layer import SafetyLayer
 from drake_brake.model import SafetyModel, make_model, resting_state
 from drake_brake.scenario import Scenario
 
+GRAVITY_ONLY = InverseDynamics.InverseDynamicsMode.kGravityCompensation
+
 
 class Guard(Diagram):
     """The safety layer as a process between a controller and a driver on LCM.
@@ -60,10 +62,11 @@ class Guard(Diagram):
         *,
         scenario: Scenario,
         lcm: DrakeLcmInterface,
-        params: GuardParams = GuardParams(),
+        params: GuardParams | None = None,
         model: SafetyModel | None = None,
     ):
         super().__init__()
+        params = GuardParams() if params is None else params
         self.params = validate_guard_params(params, scenario.control_period)
         self.lcm = lcm  # the Diagram's systems alias it: keep it alive as long as the guard
         model = model if model is not None else make_model(scenario)

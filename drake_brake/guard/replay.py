@@ -55,13 +55,12 @@ def check_log(path: Path, flag: str = "--replay") -> Path:
     return path
 
 
-def replay(
-    path: Path | str, scenario: Scenario, params: GuardParams = GuardParams()
-) -> ReplayResult:
+def replay(path: Path | str, scenario: Scenario, params: GuardParams | None = None) -> ReplayResult:
     """Runs the log's messages on params.status_channel and params.nominal_channel through a
     Guard in log order, each status at its own time (its utime from the first status's), a
     command at the time of the status before it; stops AFTER_BRAKING after the guard braked.
     The guard's own commands go to a private in-process LCM, nowhere else."""
+    params = GuardParams() if params is None else params
     path = check_log(path).absolute()
     guard = Guard(scenario=scenario, lcm=DrakeLcm("memq://"), params=params)
     guard.warm_up()
@@ -74,10 +73,10 @@ def replay(
     while reader.HandleSubscriptions(0) > 0 and not run.done:
         pass
     if run.statuses == 0:
+        found = ", ".join(sorted(run.channels)) or "none"
         raise DrakeBrakeError(
             f"--replay: '{path}' has no message on the status channel "
-            f"'{params.status_channel}' (channels in it: {', '.join(sorted(run.channels)) or 'none'}"
-            "); name it with --status-channel"
+            f"'{params.status_channel}' (channels in it: {found}); name it with --status-channel"
         )
     if run.braked_at is None:  # the last status's tick
         simulator.AdvanceTo(context.get_time() + 2 * scenario.control_period)
