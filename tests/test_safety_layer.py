@@ -91,3 +91,24 @@ def test_in_front_of_a_users_own_plant_and_controller_it_prevents_the_collision(
     assert alone["min_distance_m"] < 0.0 and alone["fired_s"] is None
     assert guarded["fired_s"] is not None
     assert guarded["min_distance_m"] > 0.045  # ε, less one tick's approach at most
+
+
+def test_the_brake_input_brakes_far_from_everything():
+    dut = SafetyLayer(scenario=load_scenario("sphere"), brake_input=True)
+    assert dut.GetInputPort("brake").size() == 1 and dut.HasOutputPort("braking")
+    nominal = np.arange(7.0)
+    for brake, braked in ((0.0, False), (1.0, True), (np.nan, True)):
+        simulator = Simulator(dut)
+        context = simulator.get_mutable_context()
+        dut.GetInputPort("state").FixValue(context, np.concatenate([FAR, np.zeros(7)]))
+        dut.GetInputPort("actuation_nominal").FixValue(context, nominal)
+        dut.GetInputPort("brake").FixValue(context, [brake])
+        simulator.AdvanceTo(0.003)
+        actuation = dut.GetOutputPort("actuation").Eval(context)
+        braking = dut.braking.GetOutputPort("actuation").Eval(
+            dut.braking.GetMyContextFromRoot(context)
+        )
+        assert dut.GetOutputPort("fired").Eval(context)[0] == 0.0  # the trigger did not fire
+        assert dut.GetOutputPort("braking").Eval(context)[0] == float(braked)
+        np.testing.assert_allclose(actuation, braking if braked else nominal)
+        assert not np.allclose(braking, nominal)

@@ -12,6 +12,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
 
 from drake_brake.errors import DrakeBrakeError
+from drake_brake.systems.failsafe import SAFETY_ERRORS
 
 # The fault codes of the `fault` output (0: none). The first fault latches; later ones are not
 # recorded.
@@ -58,6 +59,15 @@ def command_problem(msg: lcmt_iiwa_command, n: int) -> str | None:
     if not all(math.isfinite(x) for x in msg.joint_torque):
         return f"joint_torque is not finite: {list(msg.joint_torque)}"
     return None
+
+
+def _encoded(msg) -> bytes | None:
+    """The message's bytes; None if it has none (fields of sizes its counts contradict: a
+    message built in-process, not one LCM delivered, which is consistent by construction)."""
+    try:
+        return msg.encode()
+    except SAFETY_ERRORS:
+        return None
 
 
 class MessageMonitor(LeafSystem):
@@ -147,8 +157,8 @@ class MessageMonitor(LeafSystem):
         seen = context.get_abstract_state(int(self._seen)).get_value()
         faults = []
         status = self._status.Eval(context)
-        status_bytes = status.encode()
-        if status_bytes != seen.status:
+        status_bytes = _encoded(status)
+        if status_bytes is None or status_bytes != seen.status:
             problem = status_problem(status, self.n)
             if problem is None:
                 measured[: self.n] = status.joint_position_measured
@@ -157,8 +167,8 @@ class MessageMonitor(LeafSystem):
             else:
                 faults.append((BAD_STATUS, problem))
         command = self._command.Eval(context)
-        command_bytes = command.encode()
-        if command_bytes != seen.command:
+        command_bytes = _encoded(command)
+        if command_bytes is None or command_bytes != seen.command:
             problem = command_problem(command, self.n)
             if problem is None:
                 measured[2 * self.n :] = command.joint_torque
@@ -180,7 +190,9 @@ class MessageMonitor(LeafSystem):
         state.get_mutable_discrete_state(self._measured).SetFromVector(measured)
         state.get_mutable_discrete_state(self._clock).SetFromVector(clock)
         state.get_mutable_abstract_state(int(self._seen)).set_value(
-            Seen(status=status_bytes, command=command_bytes, fault_text=fault_text)
+            Seen(
+                status=status_bytes or b"", command=command_bytes or b"", fault_text=fault_text
+            )
         )
 
     def _calc_state(self, context, output) -> None:

@@ -154,12 +154,14 @@ class SafetyLayer(Diagram):
             braking.GetOutputPort("actuation"), switch.GetInputPort("braking_actuation")
         )
         fired = trigger.GetOutputPort("fired")
+        if not self.scenario.predictor.after_trigger:
+            # The trigger's own latch: on a caller's request the predictor goes on, and
+            # `fired` stays the trigger's decision (a first prediction is always made).
+            builder.Connect(fired, predictor.GetInputPort("fired"))
         if self.request is not None:  # the trigger's decision or the caller's
             builder.Connect(fired, self.request.GetInputPort("fired"))
             fired = self.request.GetOutputPort("braking")
         builder.Connect(fired, switch.GetInputPort("fired"))
-        if not self.scenario.predictor.after_trigger:
-            builder.Connect(fired, predictor.GetInputPort("fired"))
         if self.scenario.hold.enabled:
             builder.Connect(fired, braking.GetInputPort("fired"))
 
