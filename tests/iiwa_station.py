@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 from drake import lcmt_iiwa_command, lcmt_iiwa_status
+from pydrake.lcm import DrakeLcm
 from pydrake.manipulation import (
     IiwaCommandReceiver,
     IiwaCommandSender,
@@ -128,13 +129,13 @@ def run_station(
     guard: bool,
     duration: float = DURATION + 0.3,
     params: GuardParams | None = None,
-    log=None,
+    log_path=None,
     status_period: float = PERIOD,
 ) -> dict:
     """Simulates the arm, the user's controller and (guard=True) the guard between them on
-    `lcm` (memq://); returns the smallest true distance to the obstacles (m), the guard's
-    outputs at the end, and the simulator. `log`: a DrakeLcm (file://...?mode=w) that
-    receives IIWA_STATUS and the user's command (as params.nominal_channel)."""
+    `lcm` (memq://); returns the true distance to the obstacles over the run (m), the number
+    of commands on params.command_channel, and the guard's outputs at the end. `log_path`: an
+    LCM log to write IIWA_STATUS and the user's commands into (as params.nominal_channel)."""
     params = GuardParams() if params is None else params
     q0 = np.asarray(scenario.motion.initial, dtype=float)
     builder = DiagramBuilder()
@@ -144,9 +145,16 @@ def run_station(
     safety = builder.AddSystem(Guard(scenario=scenario, lcm=lcm, params=params)) if guard else None
     if safety is None:  # the guard has its own: one per LCM
         builder.AddSystem(LcmInterfaceSystem(lcm))
-    if log is not None:
-        lcm.Subscribe("IIWA_STATUS", lambda data: log.Publish("IIWA_STATUS", data))
-        lcm.Subscribe(user_channel, lambda data: log.Publish(params.nominal_channel, data))
+    log = [DrakeLcm(f"file://{log_path}?mode=w")] if log_path is not None else [None]
+
+    def logged(channel):  # the writer is dropped at the end: that closes its file
+        return lambda data: log[0] is not None and log[0].Publish(channel, data)
+
+    if log_path is not None:
+        lcm.Subscribe("IIWA_STATUS", logged("IIWA_STATUS"))
+        lcm.Subscribe(user_channel, logged(params.nominal_channel))
+    commands = []
+    lcm.Subscribe(params.command_channel, lambda data: commands.append(len(data)))
     state_log = LogVectorOutput(plant.get_state_output_port(), builder, PERIOD)
     diagram = builder.Build()
     simulator = Simulator(diagram)
@@ -155,14 +163,14 @@ def run_station(
     if safety is not None:
         safety.warm_up()
     simulator.AdvanceTo(duration)
+    log[0] = None
     x = state_log.FindLog(simulator.get_context()).data().T
     distance = make_model(scenario).clearance.distances_along(x[:, :N])
     result = {
         "min_distance_m": float(distance.min()),
         "distance": distance,
         "time": state_log.FindLog(simulator.get_context()).sample_times(),
-        "simulator": simulator,
-        "guard": safety,
+        "commands": len(commands),
     }
     if safety is not None:
         guard_context = safety.GetMyContextFromRoot(simulator.get_context())

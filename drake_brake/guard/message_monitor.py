@@ -190,9 +190,7 @@ class MessageMonitor(LeafSystem):
         state.get_mutable_discrete_state(self._measured).SetFromVector(measured)
         state.get_mutable_discrete_state(self._clock).SetFromVector(clock)
         state.get_mutable_abstract_state(int(self._seen)).set_value(
-            Seen(
-                status=status_bytes or b"", command=command_bytes or b"", fault_text=fault_text
-            )
+            Seen(status=status_bytes or b"", command=command_bytes or b"", fault_text=fault_text)
         )
 
     def _calc_state(self, context, output) -> None:

@@ -52,7 +52,8 @@ def validate_guard_params(params: GuardParams, control_period: float) -> GuardPa
             raise DrakeBrakeError(f"{field}: must be an LCM channel name (no spaces), got {name!r}")
         if name in channels:
             raise DrakeBrakeError(
-                f"{field}: '{name}' is also the {channels[name]}; each channel must differ"
+                f"{field}: '{name}' is also the {channels[name].replace('_', ' ')}; each "
+                "channel must differ"
             )
         channels[name] = field
     return params
