@@ -6,11 +6,12 @@ import numpy as np
 import pytest
 from iiwa_station import DURATION, run_station
 from pydrake.lcm import DrakeLcm
+from pydrake.systems.analysis import Simulator
 
 from drake_brake.commands.cli import main as cli
 from drake_brake.errors import DrakeBrakeError
-from drake_brake.guard import GuardParams
-from drake_brake.guard.message_monitor import STATUS_TIMEOUT
+from drake_brake.guard import Guard, GuardParams
+from drake_brake.guard.message_monitor import BAD_STATUS, STATUS_TIMEOUT
 from drake_brake.guard.replay import format_replay, replay
 from drake_brake.scenario import load_scenario
 
@@ -132,3 +133,16 @@ def test_a_file_that_is_not_a_log_is_refused(tmp_path, capsys):
     text.write_text("not a log\n")
     assert cli(["guard", "--scenario", SCENARIO, "--replay", str(text)]) == 2
     assert "is not an LCM log" in capsys.readouterr().err
+
+
+def test_bytes_that_are_not_a_status_brake_the_guard(scenario):
+    lcm = DrakeLcm("memq://")
+    guard = Guard(scenario=scenario, lcm=lcm)
+    simulator = Simulator(guard)
+    simulator.AdvanceTo(0.003)
+    lcm.Publish("IIWA_STATUS", b"not a status")
+    simulator.AdvanceTo(0.006)  # no exception out of the subscriber: a fault
+    context = guard.GetMyContextFromRoot(simulator.get_context())
+    assert guard.GetOutputPort("fault").Eval(context)[0] == BAD_STATUS
+    assert guard.GetOutputPort("braking").Eval(context)[0] == 1.0
+    assert "12 bytes that are not an lcmt_iiwa_status" in guard.fault_text(simulator.get_context())

@@ -19,6 +19,7 @@ from drake_brake.guard.message_monitor import (
     command_problem,
     status_problem,
 )
+from drake_brake.guard.serializer import Undecodable
 
 N = 7
 PERIOD = 1e-3
@@ -162,3 +163,13 @@ def test_a_wrong_initial_state_is_refused():
     with pytest.raises(DrakeBrakeError, match=r"initial_state has shape \(3,\), expected \(14,\)"):
         MessageMonitor(n=N, period=PERIOD, status_timeout=0.01, command_timeout=0.01,
                        initial_state=np.zeros(3))  # fmt: skip
+
+
+@pytest.mark.parametrize("port", ["lcmt_iiwa_status", "lcmt_iiwa_command"])
+def test_bytes_that_do_not_decode_brake(port):
+    run = Run().stream(0.004)
+    garbage = Undecodable(data=b"\x00\x01", error="Decode error")
+    run.send(**{"status_msg" if port == "lcmt_iiwa_status" else "command_msg": garbage})
+    run.step()
+    assert run.out("fault") == (BAD_STATUS if port == "lcmt_iiwa_status" else BAD_COMMAND)
+    assert "2 bytes that are not an lcmt_iiwa_" in run.dut.fault_text(run.context)

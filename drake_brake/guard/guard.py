@@ -24,6 +24,7 @@ from pydrake.systems.primitives import Adder, Gain
 from drake_brake.guard.command_publisher import CommandPublisher
 from drake_brake.guard.message_monitor import MessageMonitor
 from drake_brake.guard.params import GuardParams, validate_guard_params
+from drake_brake.guard.serializer import TolerantSerializer
 from drake_brake.layer import SafetyLayer
 from drake_brake.model import SafetyModel, make_model, resting_state
 from drake_brake.scenario import Scenario
@@ -75,10 +76,12 @@ class Guard(Diagram):
         builder = DiagramBuilder()
         builder.AddNamedSystem("lcm", LcmInterfaceSystem(lcm))
         status = builder.AddNamedSystem(
-            "status", LcmSubscriberSystem.Make(params.status_channel, lcmt_iiwa_status, lcm)
+            "status",
+            LcmSubscriberSystem(params.status_channel, TolerantSerializer(lcmt_iiwa_status), lcm),
         )
         nominal = builder.AddNamedSystem(
-            "nominal", LcmSubscriberSystem.Make(params.nominal_channel, lcmt_iiwa_command, lcm)
+            "nominal",
+            LcmSubscriberSystem(params.nominal_channel, TolerantSerializer(lcmt_iiwa_command), lcm),
         )
         self.monitor = monitor = builder.AddNamedSystem(
             "monitor",

@@ -12,6 +12,7 @@ from pydrake.common.value import AbstractValue
 from pydrake.systems.framework import LeafSystem
 
 from drake_brake.errors import DrakeBrakeError
+from drake_brake.guard.serializer import Undecodable
 from drake_brake.systems.failsafe import SAFETY_ERRORS
 
 # The fault codes of the `fault` output (0: none). The first fault latches; later ones are not
@@ -39,7 +40,9 @@ class Seen:
 
 def status_problem(msg: lcmt_iiwa_status, n: int) -> str | None:
     """What makes a status unusable (None: nothing): its joint count or a field's size is not
-    n, or a position or velocity is not finite."""
+    n, or a position or velocity is not finite, or its bytes did not decode."""
+    if isinstance(msg, Undecodable):
+        return f"{len(msg.data)} bytes that are not an lcmt_iiwa_status ({msg.error})"
     if msg.num_joints != n:
         return f"num_joints is {msg.num_joints}, expected {n}"
     for field in ("joint_position_measured", "joint_velocity_estimated"):
@@ -53,7 +56,10 @@ def status_problem(msg: lcmt_iiwa_status, n: int) -> str | None:
 
 def command_problem(msg: lcmt_iiwa_command, n: int) -> str | None:
     """What makes a torque command unusable (None: nothing): num_torques or the size of
-    joint_torque is not n, or a torque is not finite. Positions are not read (torque mode)."""
+    joint_torque is not n, or a torque is not finite, or its bytes did not decode. Positions
+    are not read (torque mode)."""
+    if isinstance(msg, Undecodable):
+        return f"{len(msg.data)} bytes that are not an lcmt_iiwa_command ({msg.error})"
     if msg.num_torques != n or len(msg.joint_torque) != n:
         return f"num_torques is {msg.num_torques} ({len(msg.joint_torque)} entries), expected {n}"
     if not all(math.isfinite(x) for x in msg.joint_torque):
@@ -94,7 +100,8 @@ class MessageMonitor(LeafSystem):
     bytes differ from the last one read; a status that repeats itself is not news of the arm.
 
     Faults (``fault``, the first one's code; ``brake`` 1 from then on, never released): a
-    malformed status or command (status_problem, command_problem: a wrong size, a NaN), no
+    malformed status or command (status_problem, command_problem: a wrong size, a NaN, bytes
+    that are not a message: the subscribers' TolerantSerializer gives an Undecodable), no
     new valid status for longer than ``status_timeout`` since the last, no new valid command
     for longer than ``command_timeout`` since the last. ``publish`` is 1 once a valid status
     and a valid command have both arrived, and back to 0 for good on a status timeout: a guard

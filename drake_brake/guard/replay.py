@@ -16,6 +16,7 @@ from drake_brake.guard.params import GuardParams
 from drake_brake.model import make_model
 from drake_brake.paths import what_is
 from drake_brake.scenario import Scenario
+from drake_brake.systems.failsafe import SAFETY_ERRORS
 
 LOG_SYNC_WORD = b"\xed\xa1\xda\x01"  # how every event of an LCM log file begins
 # s of status time replayed after the guard braked: the braking torque's first ticks.
@@ -121,10 +122,14 @@ class _Run:
             return
         context = self.simulator.get_mutable_context()
         if channel == self.params.status_channel:
-            utime = lcmt_iiwa_status.decode(data).utime
-            self.utime0 = utime if self.utime0 is None else self.utime0
-            t = max((utime - self.utime0) / 1e6, context.get_time())
-            self._advance(t)
+            try:
+                utime = lcmt_iiwa_status.decode(data).utime
+            except SAFETY_ERRORS:  # the guard faults on it, at the time it arrived
+                utime = None
+            if utime is not None:
+                self.utime0 = utime if self.utime0 is None else self.utime0
+                self._advance(max((utime - self.utime0) / 1e6, context.get_time()))
+            t = context.get_time()
             self.statuses += 1
             self.t_last = t
         else:
