@@ -193,7 +193,7 @@ def _summary(guard, simulator) -> str:
     braking = guard.GetOutputPort("braking").Eval(context)[0] > 0.5
     fired = guard.GetOutputPort("fired").Eval(context)[0] > 0.5
     fault = guard.fault_text(simulator.get_context())
-    parts = [f"guard ran {t:.3f} s"]
+    parts = [f"guard ran {t:.3f} s at {simulator.get_actual_realtime_rate():.2f}× real time"]
     if fired:
         trigger = guard.layer.trigger
         time_fired = trigger.GetOutputPort("time_fired").Eval(

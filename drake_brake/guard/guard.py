@@ -31,6 +31,8 @@ from drake_brake.scenario import Scenario
 
 GRAVITY_ONLY = InverseDynamics.InverseDynamicsMode.kGravityCompensation
 
+GRAVITY_ONLY = InverseDynamics.InverseDynamicsMode.kGravityCompensation
+
 
 class Guard(Diagram):
     """The safety layer as a process between a controller and a driver on LCM.
@@ -75,14 +77,6 @@ class Guard(Diagram):
         n = robot.n
         builder = DiagramBuilder()
         builder.AddNamedSystem("lcm", LcmInterfaceSystem(lcm))
-        status = builder.AddNamedSystem(
-            "status",
-            LcmSubscriberSystem(params.status_channel, TolerantSerializer(lcmt_iiwa_status), lcm),
-        )
-        nominal = builder.AddNamedSystem(
-            "nominal",
-            LcmSubscriberSystem(params.nominal_channel, TolerantSerializer(lcmt_iiwa_command), lcm),
-        )
         self.monitor = monitor = builder.AddNamedSystem(
             "monitor",
             MessageMonitor(
@@ -93,6 +87,7 @@ class Guard(Diagram):
                 initial_state=resting_state(scenario, robot)[0],
             ),
         )
+        self._subscribe(builder, params, lcm)
         self.layer = layer = builder.AddNamedSystem(
             "safety_layer", SafetyLayer(scenario=scenario, model=model, brake_input=True)
         )
@@ -100,32 +95,13 @@ class Guard(Diagram):
             "publisher",
             CommandPublisher(lcm=lcm, channel=params.command_channel, period=period, n=n),
         )
-        builder.Connect(status.get_output_port(), monitor.GetInputPort("lcmt_iiwa_status"))
-        builder.Connect(nominal.get_output_port(), monitor.GetInputPort("lcmt_iiwa_command"))
         state = monitor.GetOutputPort("state")
         builder.Connect(state, layer.GetInputPort("state"))
         builder.Connect(monitor.GetOutputPort("brake"), layer.GetInputPort("brake"))
         torque_in = monitor.GetOutputPort("actuation_nominal")
         torque_out = layer.GetOutputPort("actuation")
         if params.driver_gravity:  # the channels' torques leave out the g(q) the driver adds
-            gravity = builder.AddNamedSystem(
-                "gravity",
-                InverseDynamics(
-                    robot.plant, InverseDynamics.InverseDynamicsMode.kGravityCompensation
-                ),
-            )
-            builder.Connect(state, gravity.GetInputPort("estimated_state"))
-            g = gravity.GetOutputPort("generalized_force")
-            whole = builder.AddNamedSystem("add_gravity", Adder(2, n))
-            builder.Connect(torque_in, whole.get_input_port(0))
-            builder.Connect(g, whole.get_input_port(1))
-            torque_in = whole.get_output_port()
-            minus_g = builder.AddNamedSystem("minus_gravity", Gain(-1.0, n))
-            builder.Connect(g, minus_g.get_input_port())
-            sent = builder.AddNamedSystem("remove_gravity", Adder(2, n))
-            builder.Connect(torque_out, sent.get_input_port(0))
-            builder.Connect(minus_g.get_output_port(), sent.get_input_port(1))
-            torque_out = sent.get_output_port()
+            torque_in, torque_out = self._with_gravity(builder, robot.plant, torque_in, torque_out)
         builder.Connect(torque_in, layer.GetInputPort("actuation_nominal"))
         builder.Connect(torque_out, publisher.GetInputPort("torque"))
         builder.Connect(monitor.GetOutputPort("publish"), publisher.GetInputPort("publish"))
@@ -138,6 +114,38 @@ class Guard(Diagram):
         builder.ExportOutput(state, "state")
         builder.BuildInto(self)
         self.set_name("guard")
+
+    def _subscribe(self, builder: DiagramBuilder, params: GuardParams, lcm) -> None:
+        """The status and the user's command, into the monitor."""
+        for name, channel, lcm_type in (
+            ("status", params.status_channel, lcmt_iiwa_status),
+            ("nominal", params.nominal_channel, lcmt_iiwa_command),
+        ):
+            subscriber = builder.AddNamedSystem(
+                name, LcmSubscriberSystem(channel, TolerantSerializer(lcm_type), lcm)
+            )
+            builder.Connect(
+                subscriber.get_output_port(), self.monitor.GetInputPort(lcm_type.__name__)
+            )
+
+    def _with_gravity(self, builder: DiagramBuilder, plant, torque_in, torque_out):
+        """(torque_in + g(q), torque_out − g(q)): the user's torque made whole for the layer,
+        the layer's made what the driver expects; g of the model at the measured q."""
+        n = plant.num_positions()
+        gravity = builder.AddNamedSystem("gravity", InverseDynamics(plant, GRAVITY_ONLY))
+        builder.Connect(
+            self.monitor.GetOutputPort("state"), gravity.GetInputPort("estimated_state")
+        )
+        g = gravity.GetOutputPort("generalized_force")
+        whole = builder.AddNamedSystem("add_gravity", Adder(2, n))
+        builder.Connect(torque_in, whole.get_input_port(0))
+        builder.Connect(g, whole.get_input_port(1))
+        minus_g = builder.AddNamedSystem("minus_gravity", Gain(-1.0, n))
+        builder.Connect(g, minus_g.get_input_port())
+        sent = builder.AddNamedSystem("remove_gravity", Adder(2, n))
+        builder.Connect(torque_out, sent.get_input_port(0))
+        builder.Connect(minus_g.get_output_port(), sent.get_input_port(1))
+        return whole.get_output_port(), sent.get_output_port()
 
     def warm_up(self) -> None:
         """The layer's one-time costs before the first tick (SafetyLayer.warm_up)."""
