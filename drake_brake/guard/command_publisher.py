@@ -10,26 +10,29 @@ from pydrake.systems.framework import LeafSystem
 from drake_brake.systems.failsafe import FailureLog
 
 
-def torque_command(t: float, torque: np.ndarray) -> lcmt_iiwa_command:
-    """A torque-only lcmt_iiwa_command (no positions: drake-iiwa-driver's --torque_only reads
-    joint_torque alone and loops its measured positions back to the robot itself), stamped
-    with time t (s), as Drake's IiwaCommandSender stamps it."""
+def torque_command(t: float, torque: np.ndarray, position: np.ndarray) -> lcmt_iiwa_command:
+    """An lcmt_iiwa_command of torques, its positions the measured ones (drake-iiwa-driver's
+    --torque_only reads joint_torque alone and sends the robot its own measured positions; a
+    reader that wants positions gets where the arm is), stamped with time t (s), as Drake's
+    IiwaCommandSender stamps it."""
     msg = lcmt_iiwa_command()
     msg.utime = int(round(t * 1e6))
-    msg.num_joints, msg.joint_position = 0, []
+    msg.num_joints, msg.joint_position = len(position), [float(x) for x in position]
     msg.num_torques, msg.joint_torque = len(torque), [float(x) for x in torque]
     return msg
 
 
 class CommandPublisher(LeafSystem):
-    """Publishes ``torque`` as a torque-only lcmt_iiwa_command on ``channel`` every ``period``
-    while ``publish`` is 1; sends nothing while it is 0, or when a torque is not finite.
+    """Publishes ``torque`` (and ``position``, the measured one) as an lcmt_iiwa_command on
+    ``channel`` every ``period`` while ``publish`` is 1; sends nothing while it is 0, or when a
+    torque or a position is not finite.
 
     .. pydrake_system::
 
         name: CommandPublisher
         input_ports:
         - torque
+        - position
         - publish
         output_ports: []
 
@@ -43,14 +46,16 @@ class CommandPublisher(LeafSystem):
         self._lcm, self.channel = lcm, channel
         self.failures = FailureLog()
         self._torque = self.DeclareVectorInputPort("torque", n)
+        self._position = self.DeclareVectorInputPort("position", n)
         self._publish = self.DeclareVectorInputPort("publish", 1)
         self.DeclarePeriodicPublishEvent(period, 0.0, self._send)
 
     def _send(self, context) -> None:
         if not self._publish.Eval(context)[0] > 0.5:  # NaN: silent
             return
-        torque = self._torque.Eval(context)
-        if not np.all(np.isfinite(torque)):
-            self.failures.record(context.get_time(), f"torque not finite: {torque}")
+        torque, position = self._torque.Eval(context), self._position.Eval(context)
+        if not (np.all(np.isfinite(torque)) and np.all(np.isfinite(position))):
+            self.failures.record(context.get_time(), f"not finite: τ {torque}, q {position}")
             return
-        self._lcm.Publish(self.channel, torque_command(context.get_time(), torque).encode())
+        msg = torque_command(context.get_time(), torque, position)
+        self._lcm.Publish(self.channel, msg.encode())

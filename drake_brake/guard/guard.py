@@ -19,7 +19,7 @@ from pydrake.lcm import DrakeLcmInterface
 from pydrake.systems.controllers import InverseDynamics
 from pydrake.systems.framework import Diagram, DiagramBuilder
 from pydrake.systems.lcm import LcmInterfaceSystem, LcmSubscriberSystem
-from pydrake.systems.primitives import Adder, Gain
+from pydrake.systems.primitives import Adder, Demultiplexer, Gain
 
 from drake_brake.guard.command_publisher import CommandPublisher
 from drake_brake.guard.message_monitor import MessageMonitor
@@ -50,12 +50,13 @@ class Guard(Diagram):
         - state
 
     Reads ``params.status_channel`` (lcmt_iiwa_status) and ``params.nominal_channel``
-    (lcmt_iiwa_command, its joint_torque) on ``lcm``, and publishes the layer's torque as a
-    torque-only lcmt_iiwa_command on ``params.command_channel`` every control period of the
-    scenario. Outputs: ``actuation`` (the torque it sends, N·m, without g(q) when the driver
-    adds it), ``publish`` (1 while it sends), ``braking`` (1 once the trigger fired or a fault
-    asked), ``fired`` (the trigger's decision), ``fault`` (MessageMonitor's code),
-    ``predicted_distance`` (d̂, m) and ``state`` (the [q; q̇] it read). The diagram has its own
+    (lcmt_iiwa_command, its joint_torque) on ``lcm``, and publishes the layer's torque as an
+    lcmt_iiwa_command (its positions the measured ones) on ``params.command_channel`` every
+    control period of the scenario. Outputs: ``actuation`` (the torque it sends, N·m, without
+    g(q) when the driver adds it), ``publish`` (1 while it sends), ``braking`` (1 once the
+    trigger fired or a fault asked), ``fired`` (the trigger's decision), ``fault``
+    (MessageMonitor's code), ``predicted_distance`` (d̂, m) and ``state`` (the [q; q̇] it
+    read). The diagram has its own
     LcmInterfaceSystem: in a simulator it handles every subscription on ``lcm``, its own and
     those of any other system on the same ``lcm``.
     """
@@ -105,6 +106,9 @@ class Guard(Diagram):
         builder.Connect(torque_in, layer.GetInputPort("actuation_nominal"))
         builder.Connect(torque_out, publisher.GetInputPort("torque"))
         builder.Connect(monitor.GetOutputPort("publish"), publisher.GetInputPort("publish"))
+        q = builder.AddNamedSystem("measured_position", Demultiplexer([n, n]))
+        builder.Connect(state, q.get_input_port())
+        builder.Connect(q.get_output_port(0), publisher.GetInputPort("position"))
         builder.ExportOutput(torque_out, "actuation")
         builder.ExportOutput(monitor.GetOutputPort("publish"), "publish")
         builder.ExportOutput(layer.GetOutputPort("braking"), "braking")
