@@ -38,7 +38,7 @@ from drake_brake.layer.parts import (
 )
 from drake_brake.model import SafetyModel, make_model, payload_range_plants
 from drake_brake.scenario import Scenario, validate_scenario
-from drake_brake.systems import BrakingTrajectoryPredictor, TorqueSwitch
+from drake_brake.systems import BrakeRequest, BrakingTrajectoryPredictor, TorqueSwitch
 
 
 class SafetyLayer(Diagram):
@@ -50,6 +50,7 @@ class SafetyLayer(Diagram):
         input_ports:
         - state
         - actuation_nominal
+        - brake (with brake_input)
         output_ports:
         - actuation
         - fired
@@ -61,6 +62,7 @@ class SafetyLayer(Diagram):
         - residual (with detection.enabled)
         - residual_threshold (with detection.enabled)
         - contact (with detection.enabled)
+        - braking (with brake_input)
 
     ``state`` is the arm's measured [q; q̇] (2n), ``actuation_nominal`` the controller's torque
     (n, N·m); ``actuation`` is the torque to send. ``fired`` (1 once the trigger fired: it
@@ -75,6 +77,11 @@ class SafetyLayer(Diagram):
     at the corners of the declared ranges if already built; ``clock`` times the ticks (its
     wall time against the deadline); ``end_effector``: whether predictions carry their
     end-effector path (a forward kinematics a row; the Meshcat drawing computes its own).
+
+    ``brake_input``: the layer also has a ``brake`` input (1, or NaN: brake now), for a caller
+    that detects a fault of its own (a lost or broken measurement); it brakes as the trigger's
+    firing does (the switch, the hold), and ``braking`` is 1 while either asks. The caller
+    latches its own request: the layer reads it afresh every tick.
     """
 
     def __init__(
@@ -86,6 +93,7 @@ class SafetyLayer(Diagram):
         corners: Sequence[MultibodyPlant] | None = None,
         clock: Clock = system_clock,
         end_effector: bool = False,
+        brake_input: bool = False,
     ):
         super().__init__()
         validate_scenario(scenario)
@@ -118,6 +126,9 @@ class SafetyLayer(Diagram):
         self.switch = builder.AddNamedSystem("torque_switch", TorqueSwitch(n=robot.n))
         self.estimator = builder.AddNamedSystem(
             "state_estimator", make_state_estimator(scenario, robot, self.corners)
+        )
+        self.request = (
+            builder.AddNamedSystem("brake_request", BrakeRequest()) if brake_input else None
         )
         self.trigger = builder.AddNamedSystem(
             "trigger",
@@ -152,9 +163,14 @@ class SafetyLayer(Diagram):
             braking.GetOutputPort("actuation"), switch.GetInputPort("braking_actuation")
         )
         fired = trigger.GetOutputPort("fired")
-        builder.Connect(fired, switch.GetInputPort("fired"))
         if not self.scenario.predictor.after_trigger:
+            # The trigger's own latch: on a caller's request the predictor goes on, and
+            # `fired` stays the trigger's decision (a first prediction is always made).
             builder.Connect(fired, predictor.GetInputPort("fired"))
+        if self.request is not None:  # the trigger's decision or the caller's
+            builder.Connect(fired, self.request.GetInputPort("fired"))
+            fired = self.request.GetOutputPort("braking")
+        builder.Connect(fired, switch.GetInputPort("fired"))
         if self.scenario.hold.enabled:
             builder.Connect(fired, braking.GetInputPort("fired"))
 
@@ -181,6 +197,9 @@ class SafetyLayer(Diagram):
             builder.ExportOutput(self.detector.GetOutputPort("residual"), "residual")
             builder.ExportOutput(self.detector.GetOutputPort("threshold"), "residual_threshold")
             builder.ExportOutput(self.detector.GetOutputPort("contact"), "contact")
+        if self.request is not None:
+            builder.ExportInput(self.request.GetInputPort("brake"), "brake")
+            builder.ExportOutput(self.request.GetOutputPort("braking"), "braking")
 
     def warm_up(self) -> None:
         """Predicts and bounds once from the arm at rest at motion.initial, outside any Context,
