@@ -32,6 +32,7 @@ import math
 import numba
 import numpy as np
 
+import drake_brake.kernel  # noqa: F401  (before any njit: the keyed numba cache)
 from drake_brake.errors import DrakeBrakeError
 
 SLOTS = 8  # enough for the few configurations a tick near ε measures, and the tick before's

@@ -12,6 +12,8 @@ import math
 import numba
 import numpy as np
 
+import drake_brake.kernel  # noqa: F401  (before any njit: the keyed numba cache)
+
 _EPS = 1e-12
 
 

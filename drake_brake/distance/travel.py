@@ -19,6 +19,8 @@ import math
 import numba
 import numpy as np
 
+import drake_brake.kernel  # noqa: F401  (before any njit: the keyed numba cache)
+
 NO_BREAKS = np.empty(0, dtype=np.int64)  # a prediction of one path
 
 

@@ -29,6 +29,8 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+import drake_brake.kernel  # noqa: F401  (before any njit: the keyed numba cache)
+
 
 def _sparse_scan(L, P, D, above):
     """One pass: (best, best_row, next), next ≥ 0 the row to measure before the walk can go on

@@ -7,7 +7,9 @@ runs in Python. numba is imported only when a kernel is used (importing this pac
 Compiled code is cached on disk (`cache=True`) under $XDG_CACHE_HOME/drake_brake/numba/<key>,
 <key> a hash of every kernel module's source and numba's version: numba's own cache checks only
 the file that defines a function, not the kernels it inlines from other files, so an edit to
-chain.py would otherwise leave bang_bang.py's cached code stale.
+chain.py would otherwise leave bang_bang.py's cached code stale. The package's other compiled
+functions (OTHER_KERNELS, whose modules import this package first) share it: numba's default
+writes beside the module, which a read-only install does not allow.
 """
 
 from __future__ import annotations
@@ -21,33 +23,49 @@ import numba
 from numba.core import caching
 
 _HERE = Path(__file__).resolve().parent
+_PACKAGE = _HERE.parent
+# The modules outside kernel/ with numba functions (cache=True), relative to the package.
+OTHER_KERNELS = (
+    "distance/anchors.py",
+    "distance/segments.py",
+    "distance/travel.py",
+    "distance/walk.py",
+    "prediction/base.py",
+)
+
+
+def kernel_sources() -> list[Path]:
+    """Every module whose compiled functions this cache holds (its key's sources)."""
+    return [*sorted(_HERE.glob("*.py")), *(_PACKAGE / name for name in OTHER_KERNELS)]
 
 
 def cache_dir() -> Path:
     """Where this source's compiled kernels are cached."""
     digest = hashlib.sha256(numba.__version__.encode())
-    for path in sorted(_HERE.glob("*.py")):
-        digest.update(path.name.encode() + path.read_bytes())
+    for path in kernel_sources():
+        digest.update(f"{path.parent.name}/{path.name}".encode() + path.read_bytes())
     base = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache")
     return base / "drake_brake" / "numba" / digest.hexdigest()[:16]
 
 
 class _KernelCacheLocator(caching._SourceFileBackedLocatorMixin, caching._CacheLocator):
-    """numba's cache locator for this package's functions only: cache_dir()."""
+    """numba's cache locator for the kernel sources' functions only: cache_dir()."""
 
     _path = None
 
     def __init__(self, py_func, py_file):
         self._py_file = py_file
         self._lineno = py_func.__code__.co_firstlineno
-        self._cache_path = str(self._path / Path(py_file).stem)
+        source = Path(py_file).resolve()
+        self._cache_path = str(self._path / source.parent.name / source.stem)
 
     def get_cache_path(self):
         return self._cache_path
 
     @classmethod
     def from_function(cls, py_func, py_file):
-        if Path(py_file).resolve().parent != _HERE:
+        source = Path(py_file).resolve()
+        if source.parent != _HERE and source not in {_PACKAGE / n for n in OTHER_KERNELS}:
             return None
         if cls._path is None:
             cls._path = cache_dir()

@@ -9,6 +9,7 @@ import math
 import numba
 import numpy as np
 
+import drake_brake.kernel  # noqa: F401  (before any njit: the keyed numba cache)
 from drake_brake.braking import BrakingLaw, Propagation
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.robot import Robot
