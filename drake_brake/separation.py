@@ -99,9 +99,4 @@ def format_separation(summary: dict) -> list[str]:
             f"{s['distance_at_trigger_m']:.3f} m at the trigger, "
             f"{s['min_distance_after_trigger_m']:.3f} m at least after"
         )
-    if s.get("speed_bound_exceeded"):
-        lines.append(
-            "  WARNING: a moving obstacle is faster than its declared speed_bound: this run is "
-            "outside what the safety layer covers"
-        )
-    return lines
+    return lines  # speed_bound_exceeded: a warning (drake_brake/warnings.py)

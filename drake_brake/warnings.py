@@ -146,6 +146,16 @@ def _bounds(s: dict) -> list[RunWarning]:
                 "this run is outside what the safety layer covers",
             )
         )
+    separation = s.get("separation") or {}
+    if separation.get("speed_bound_exceeded"):
+        out.append(
+            RunWarning(
+                "speed_bound_exceeded",
+                "a moving obstacle is faster than its declared speed_bound (peak "
+                f"{separation['human_peak_speed_m_s']:.2f} m/s): this run is outside what the "
+                "safety layer covers",
+            )
+        )
     return out
 
 

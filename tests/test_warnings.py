@@ -67,6 +67,13 @@ CONDITIONS = {
     "mass_scale_bound_exceeded": {"mass_scale_bound_exceeded": True, "mass_scale": 1.1},
     "model_bound_exceeded": {"model_bound_exceeded": True},
     "guarantee_missed": {"guarantee_margin_m": -0.0003},
+    "speed_bound_exceeded": {
+        "separation": {
+            "speed_bound_exceeded": True,
+            "human_speed_m_s": 0.5,
+            "human_peak_speed_m_s": 1.25,
+        }
+    },
 }
 
 
@@ -115,6 +122,28 @@ def test_the_message_carries_the_runs_figures_and_prints_as_a_warning():
     )
     assert w.as_dict() == {"code": "payload_bound_exceeded", "message": w.message}
     assert format_warnings([w.as_dict()]) == [f"  WARNING: {w.message}"]
+
+
+def test_an_obstacle_faster_than_its_bound_is_warned_from_the_separation(monkeypatch):
+    """separation_summary's flag (a declared speed_bound below the motion's peak) becomes the
+    speed_bound_exceeded warning; within the bound, none."""
+    from drake_brake.separation import separation_summary
+
+    scenario = load_scenario("coffee")
+    (person,) = [o for o in scenario.scene.obstacles if o.moves()]
+    figures = {"t": [], "ee": None, "distance": None, "trigger_time": None, "stop_time": None}
+    within = separation_summary(scenario, **figures, noise_margin=0.0)
+    assert _codes({**CLEAN, **within}) == []
+    slow = dataclasses.replace(person.motion, speed_bound=0.1)
+    monkeypatch.setattr(person, "motion", slow)
+    beyond = separation_summary(scenario, **figures, noise_margin=0.0)
+    (w,) = from_summary({**CLEAN, **beyond})
+    peak = beyond["separation"]["human_peak_speed_m_s"]
+    assert w.code == "speed_bound_exceeded" and peak > 0.1
+    assert w.message == (
+        f"a moving obstacle is faster than its declared speed_bound (peak {peak:.2f} m/s): "
+        "this run is outside what the safety layer covers"
+    )
 
 
 @pytest.fixture
