@@ -15,10 +15,10 @@ MAX_CONTROL_PERIOD = 0.1  # s
 # that the scenario's check needs no system.
 OVERRUN_MODES = ("brake", "hold")
 # s, 10 kHz: below it a run of a few seconds is millions of ticks, each with a prediction (a
-# run that never ends, in practice; 1e-7 s did not finish in hours).
+# run that never ends, in practice).
 MIN_CONTROL_PERIOD = 1e-4
-# s, the finest varying-inertia step Δ: 0.14 s per prediction of a 0.16 s stop at 1e-4 (1e-9
-# would be 10⁸ steps per prediction, hours per tick).
+# s, the finest varying-inertia step Δ: a prediction is stop time / Δ steps, over a thousand
+# at this Δ for a stop of a fraction of a second (1e-9 would be 10⁸ steps, hours per tick).
 MIN_PREDICTION_STEP = 1e-4
 # m: the largest size or coordinate a scene's obstacle may have. An arm's cell is a few metres
 # across; past this bound a value is a slip (1e308 overflows Drake's shape and pose arithmetic)

@@ -93,7 +93,7 @@ def check_finite_state(q: np.ndarray, v: np.ndarray) -> None:
         raise DrakeBrakeError(f"dynamics: the state must be finite, got q = {q}, v = {v}")
 
 
-try:  # numpy's own kernels, without the ~3–4 µs of np.linalg's Python wrappers per call
+try:  # numpy's own kernels, without np.linalg's Python wrappers' checks on every call
     from numpy.linalg._umath_linalg import eigh_lo as _eigh_lo
     from numpy.linalg._umath_linalg import solve1 as _solve1
 except ImportError:  # pragma: no cover - another numpy layout: the public functions
@@ -112,8 +112,8 @@ def solve(M: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 def largest_generalized_eigenvalue(A: np.ndarray, B: np.ndarray) -> float:
     """λ_max of A x = λ B x (A symmetric, B symmetric positive definite): LAPACK's dsygvd, as
-    scipy.linalg.eigh(A, B, eigvals_only=True)[-1] (the same result) without its ~18 µs of
-    checks; scipy's own call, which raises, when LAPACK reports a failure."""
+    scipy.linalg.eigh(A, B, eigvals_only=True)[-1] (the same result) without its checks on
+    every call; scipy's own call, which raises, when LAPACK reports a failure."""
     w, _, info = lapack.dsygvd(A, B, jobz="N")
     if info == 0:
         return float(w[-1])

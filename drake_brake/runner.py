@@ -96,11 +96,11 @@ class _StopAfterRest:
 @contextlib.contextmanager
 def frozen_heap():
     """Within it, the objects that existed when it began (the diagrams and models built
-    before: ~190,000 in a run) are out of the garbage collector's passes (gc.freeze), so that a
+    before: a great many) are out of the garbage collector's passes (gc.freeze), so that a
     collection within a control tick traverses only what the run itself allocated, as a
-    real-time process would set itself up: a generation-1 pass over them took 1.05 ms in a
-    sphere_real tick, the whole period. Given back after (gc.unfreeze, unless frozen before),
-    so that a campaign's finished runs are still collected."""
+    real-time process would set itself up: a pass over all of them can take a whole control
+    period (benchmarks/latency.py times the ticks). Given back after (gc.unfreeze, unless frozen
+    before), so that a campaign's finished runs are still collected."""
     frozen_before = gc.get_freeze_count() > 0
     gc.freeze()
     try:

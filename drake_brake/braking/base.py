@@ -140,8 +140,8 @@ class BrakingLaw(abc.ABC):
             u = small_region(u, v, p.small_region_velocity)
         elif p.smoothing == "oscillation_check":
             u = oscillation_check(u, *modes, v, self.control_period)
-        # The oscillation check can turn a joint-damping ũ out of the box (by up to 28 % of the
-        # limit on the LWR); clipped here, ũ is what __call__ sends, so predictors integrate that.
+        # The oscillation check can turn a joint-damping ũ out of the box; clipped here, ũ is
+        # what __call__ sends, so predictors integrate that.
         # (np.clip's own result, without its Python wrapper: u_min < u_max.)
         return np.minimum(np.maximum(u, u_min), u_max)
 

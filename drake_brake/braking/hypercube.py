@@ -72,7 +72,7 @@ class Hypercube(BrakingLaw):
     propagation = Propagation.MODAL_BANG_BANG
     needs_modes = True
     # start: its modes stop one by one, inside the midpoint scheme's longer steps too, and the
-    # midpoint rule measured no better (50-state campaign, Δ = 0.01 s).
+    # midpoint rule is no better for it (benchmarks/prediction.py runs both schemes).
 
     def modes(self, M, decomposition):
         """M's modes aligned to the joints (align_modes); the oscillation check uses them too."""

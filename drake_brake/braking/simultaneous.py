@@ -25,8 +25,8 @@ def simultaneous_ratio(tau_base: np.ndarray, u_min: np.ndarray, u_max: np.ndarra
     """
     # Algorithm 2 prints min |τ_base/τ_limit|; the ratio fitting τ_base into the box is its inverse.
     # A |τ_base| at or below _AT_REST is rest to within rounding (and would overflow the ratio);
-    # NaN entries fail every test and are left out. Scalar Python: for n = 7 it is ~5× faster
-    # than the same in numpy (whose per-call overhead dominates such small arrays).
+    # NaN entries fail every test and are left out. Scalar Python: for n = 7 it is faster than
+    # the same in numpy (whose per-call overhead dominates such small arrays).
     r = math.inf
     for t, lo, hi in zip(tau_base.tolist(), u_min.tolist(), u_max.tolist(), strict=True):
         if t > _AT_REST:
@@ -57,8 +57,8 @@ class Simultaneous(BrakingLaw):
     name = "simultaneous"
     propagation = Propagation.MODAL_BANG_BANG
     # Its modes all stop together at the end, so the midpoint rule's longer steps (2Δ) hold no
-    # mode past its stop: measured over the 50-state campaign at Δ = 0.01 s, 0.9 mm final error
-    # with midpoint against 4.0 mm with start.
+    # mode past its stop, and its second-order error is the smaller (benchmarks/prediction.py
+    # runs both schemes).
     varying_inertia_scheme = "midpoint"
 
     def raw(self, M, v, u_min, u_max, modes):

@@ -8,7 +8,7 @@ def small_region(u: np.ndarray, v: np.ndarray, epsilon: float) -> np.ndarray:
 
     (3.11) fades each joint by its own |q̇_i|/ε. That turns the torque away from −M q̇, so the joints
     no longer stop together, and where joint axes align (small modal inertias) the per-joint fade
-    held at 1 kHz oscillates without end (16 of 50 benchmark states). One common factor keeps the
+    held at 1 kHz can oscillate without end (benchmarks/braking.py). One common factor keeps the
     direction, and q̈ = −c q̇ then brings every joint to rest at the same exponential rate.
     """
     return u * min(1.0, float(np.max(np.abs(v))) / epsilon)

@@ -47,8 +47,8 @@ def segment_distances(p1, q1, p2, q2) -> np.ndarray:
     return np.linalg.norm(gap, axis=1)
 
 
-# The compiled bounds work on 3-tuples: no array is allocated per pair (allocating the
-# segments' temporaries cost 0.35 µs a pair, 32 µs for a person against the arm).
+# The compiled bounds work on 3-tuples: no array is allocated per pair (the segments'
+# temporaries would be allocated for every pair, many for a person against the arm).
 
 
 @numba.njit(cache=True, inline="always")

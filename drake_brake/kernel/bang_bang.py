@@ -219,8 +219,8 @@ def acceleration(chain, world, opts, q, v, latch=True, ratio=True):
     g_w) under the model's ũ, the hold latch's "done" (braking/latch.py, opts' has_latch) and
     ρ = λ_max(M_w⁻¹M), or 1 where below_ratio proves it below MAX_INERTIA_RATIO (it is only
     compared with that). latch, ratio False: done False, ρ 1 — for the callers that read
-    neither (the reference computes both there and drops them; ρ is a third of a world
-    evaluation)."""
+    neither (the reference computes both there and drops them; ρ, a generalized eigenvalue, is
+    not cheap)."""
     return response(world, opts, q, v, model_terms(chain, opts, q, v), latch, ratio)
 
 

@@ -222,7 +222,7 @@ def chain_from_plant(plant: MultibodyPlant) -> Chain:
 # ---------------------------------------------------------------- kernels (numba)
 
 # The helpers are inlined into chain_terms (numba IR): one function to compile and optimize,
-# which compiles faster (~3 s, not ~4.5 s) and runs a little faster than calls between them.
+# which compiles faster, and runs a little faster, than calls between them.
 
 # Rows of chain_terms' workspace w[k, row, :], body k's world-frame quantities (3-vectors).
 _R = 0  # rows 0–2: R_WC
@@ -447,8 +447,8 @@ def workspace(chain: Chain) -> np.ndarray:
 def _finite_terms(
     parent, X_PF, axis, X_MC, mass, p_CoCcm_C, I_CCcm_C, reflected, damping, gravity, q, v, M, Cv, g
 ):
-    """chain_terms if q and v are finite (True), else False and nothing filled: the check here
-    costs ~10 ns, np.isfinite's from Python ~1 µs."""
+    """chain_terms if q and v are finite (True), else False and nothing filled: the check in
+    the compiled call, without np.isfinite's call overhead from Python."""
     for k in range(q.shape[0]):
         if not (math.isfinite(q[k]) and math.isfinite(v[k])):
             return False

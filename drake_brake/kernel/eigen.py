@@ -244,7 +244,7 @@ def eigh_into(A, w, V, e):
     if n == 0:
         return
     # QL converges in fewer sweeps with the large entries last: a serial arm's M is graded the
-    # other way (the base's joints carry the whole arm), ~20 % of the rotations saved.
+    # other way (the base's joints carry the whole arm), so it is flipped.
     flip = abs(A[0, 0]) > abs(A[n - 1, n - 1])
     _load(A, V, flip)
     tridiagonalize(V, w, e)

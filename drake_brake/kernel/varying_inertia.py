@@ -233,7 +233,7 @@ def predict_path(chain, world, opts, window, max_time, q, v):
 @numba.njit(cache=True)
 def predict_model_path(chain, opts, window, max_time, q, v):
     """predict_path on the model's own arm (no world arm: opts' has_world False), the chain
-    handed over once: from Python each array argument costs its unboxing (~0.2 µs)."""
+    handed over once: from Python each array argument costs its unboxing."""
     return predict_path(chain, chain, opts, window, max_time, q, v)
 
 

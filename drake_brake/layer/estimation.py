@@ -62,8 +62,8 @@ def latch_velocity(
     LATCH_NOISE_SIGMAS × σ of the estimate's velocity error — the filter's, carried over the
     latency (state_estimator.estimate_velocity_sigma) where it filters, the sensing's σ_v where
     it does not (the raw measurement), none without noise. The filter's σ, not the
-    measurement's: the estimate the controller latches on is the filtered one, 5–8× less noisy,
-    and 3σ_v of the raw noise let it latch while the arm still moved several times faster."""
+    measurement's: the estimate the controller latches on is the filtered one, much less noisy,
+    and 3σ_v of the raw noise would let it latch while the arm still moved."""
     sensing, rest = scenario.sensing, scenario.rest_velocity
     bounds = observer_bounds(scenario, robot, ends)
     if bounds is not None:

@@ -45,7 +45,7 @@ class StateCheck:
 
 @numba.njit(cache=True)
 def _valid(q, v, lo, hi):
-    """StateCheck's fast path in one call (~0.5 µs against ~6 µs of numpy reductions): q within
+    """StateCheck's fast path in one call (not one numpy reduction per test): q within
     [lo, hi] (False for NaN), v finite."""
     for i in range(q.shape[0]):
         if not lo[i] <= q[i] <= hi[i] or v[i] - v[i] != 0.0:
@@ -160,8 +160,8 @@ class Predictor(abc.ABC):
     # and reports in `kernel_note` which path runs ("compiled", or "python: why").
     compiles: bool = False
     kernel_note: str = "python"
-    # Whether predict fills Prediction.ee: one forward kinematics a row (~3 µs), ~10 % of a
-    # varying-inertia tick, for a drawing only (track_end_effector).
+    # Whether predict fills Prediction.ee: one forward kinematics a row, a share of the tick,
+    # for a drawing only (track_end_effector).
     end_effector: bool = True
 
     def __init__(self, *, robot: Robot, law: BrakingLaw):

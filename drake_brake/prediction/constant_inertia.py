@@ -89,7 +89,7 @@ class ConstantInertiaPredictor(Predictor):
 
     def _warm_up(self) -> None:
         """The damping kernel compiled (or loaded from numba's cache) now, not at the first
-        tick that brakes (32 ms on the plane scenario); any state will do, so whatever it
+        tick that brakes (which it would make late); any state will do, so whatever it
         raises there says nothing of the law (a too-stiff one raises at predict's own state)."""
         from drake_brake.kernel.varying_inertia import warm_up_state
 

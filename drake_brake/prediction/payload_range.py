@@ -14,9 +14,9 @@ per end (end_predictor), the varying-inertia one where it can follow another arm
   model, the end arm's acceleration from its own M, C q̇, g, re-evaluated every step;
 - unsmoothed joint damping, whatever the inner kind (plane's constant inertia included):
   world_damping.py, the controller's hold period by period in closed form over steps of frozen
-  terms (M_w q̈ = ũ + δ, linear in q̇ per clipping pattern). Against the exact one over 20
-  random drive-arm states, both ends of [0, 3] kg: ≤ 0.51 mm at the flange, stops within one
-  control period, at about a tenth of its cost (DAMPING_END_STEP, tests/test_payload_range.py);
+  terms (M_w q̈ = ũ + δ, linear in q̇ per clipping pattern): close to the exact one at a
+  fraction of its cost (DAMPING_END_STEP; tests/test_payload_range.py holds the two within
+  1 mm at the flange on random drive-arm states);
 else the exact one (RK4 of the end arm under the law's held torque, every control period):
 smoothed joint damping (oscillation_check's dead-beat is not linear, and frozen terms follow it
 badly, world_damping.UNSMOOTHED_ONLY), the bang-bang laws under another inner kind.
@@ -54,10 +54,9 @@ from drake_brake.prediction.base import (
 from drake_brake.prediction.exact import ExactPredictor
 from drake_brake.prediction.varying_inertia import VaryingInertiaPredictor
 
-# s: joint damping's end paths take midpoint steps of 2Δ with Δ = 0.02 s (frozen terms, two
-# evaluations a step). Measured against exact over 20 random drive-arm states, both ends of
-# [0, 3] kg, the flange's largest gap along the path: start Δ = 0.01 s 1.47 mm; midpoint
-# Δ = 0.01 s 0.12 mm, 0.02 s 0.51 mm (half the evaluations), 0.03 s 1.04 mm, 0.05 s 3.4 mm.
+# s: joint damping's end paths take midpoint steps of 2Δ with this Δ (frozen terms, two
+# evaluations a step): half the evaluations of Δ = 0.01 s, and still within the 1 mm of the
+# exact paths that tests/test_payload_range.py holds; a longer Δ is not.
 DAMPING_END_STEP = 0.02
 
 
@@ -124,7 +123,7 @@ class PayloadRangePredictor(Predictor):
 
     def _compiled_paths(self):
         """kernel/varying_inertia.py's CompiledRange of the inner and end paths when all of them
-        are compiled bang-bang varying-inertia loops of one model and law (sphere_real), else
+        are compiled bang-bang varying-inertia loops of one model and law, else
         None: each path predicts on its own."""
         paths = (self.inner, *self.ends)
         kernels = [getattr(p, "_kernel", None) for p in paths]

@@ -11,7 +11,7 @@ schemes place the evaluations:
   at their start and again at their predicted middle; the step is then taken from its start
   with the middle's torque and inertia (the midpoint rule).
   The evaluation rate is the same 1/Δ, the cost nearly the same, and the error second order in Δ
-  (measured over the 50-state campaign: 0.9 mm against 4.0 mm at Δ = 0.01 s, simultaneous).
+  (benchmarks/prediction.py runs both schemes; docs/comparing.md).
 
 For the bang-bang laws each modal coordinate stops at its own zero crossing inside a step instead
 of overshooting rest (modes already at rest at the middle keep the start's deceleration); for joint
@@ -79,10 +79,10 @@ def check_step(step) -> float:
 
 
 def default_scheme(law: BrakingLaw) -> str:
-    """The law's BrakingLaw.varying_inertia_scheme: midpoint for simultaneous braking (measured,
-    50-state campaign at Δ = 0.01 s: 0.9 mm midpoint vs 4.0 mm start) and joint damping (on
-    the safe side where start is not: docs/guarantee.md), start for the hypercube law (its
-    modes stop one by one inside the longer midpoint steps; midpoint no better)."""
+    """The law's BrakingLaw.varying_inertia_scheme: midpoint for simultaneous braking (the
+    smaller error: benchmarks/prediction.py) and joint damping (on the safe side where start is
+    not: docs/guarantee.md), start for the hypercube law (its modes stop one by one inside the
+    longer midpoint steps; midpoint no better)."""
     return law.varying_inertia_scheme
 
 

@@ -35,8 +35,8 @@ from drake_brake.dynamics import Dynamics, decouple, generalized_eigh
 from drake_brake.errors import DrakeBrakeError
 
 # With a smoothing the law is not linear in q̇ for a fixed clipping pattern. Frozen terms then
-# follow the exact predictor badly: oscillation_check over 20 random drive-arm states, 10.8 mm at
-# Δ = 0.01 s and still 1.6 mm at 0.002 s (2× cheaper than exact only); such laws' ends stay exact.
+# follow the exact predictor badly (oscillation_check's dead-beat end), even at steps so short
+# that they cost nearly as much as exact: such laws' ends stay exact.
 UNSMOOTHED_ONLY = (
     "varying_inertia: joint damping on another arm than the model (a payload range) needs "
     "braking.smoothing none, not '%s'; use exact"

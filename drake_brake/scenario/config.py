@@ -16,12 +16,12 @@ from drake_brake.scene import Scene
 
 DIAGRAMS_DIR = shipped("diagrams")
 # Bytes of a scenario file or text. A scenario is a page of settings (the shipped ones are a few
-# KB) and PyYAML parses about a megabyte a second: above the limit a file is a mistake (a log, a
-# data file) that would stall the command for minutes, not a scenario.
+# KB) and PyYAML is slow on large files: above the limit a file is a mistake (a log, a data
+# file) that would stall the command, not a scenario.
 MAX_SCENARIO_BYTES = 1_000_000
 MAX_LATENCY_TICKS = 100
-# Control ticks a run may last: every tick is logged (~0.7 KB in memory, 0.23 KB in
-# trajectory.npz), so 1e6 ticks (1000 s at 1 kHz) cost ~0.7 GB.
+# Control ticks a run may last: every tick is logged (under a kilobyte each, in memory and in
+# trajectory.npz), so 1e6 ticks (1000 s at 1 kHz) approach a gigabyte.
 MAX_TICKS = 1_000_000
 # Consecutive ticks a held d̂ may stand for (predictor.max_held_ticks): each lowers it again
 # by a first-order bound, which holds the better the shorter the run of them.
@@ -75,10 +75,10 @@ class PredictorConfig:
     max_held_ticks: int = 1
     # true: go on predicting after the trigger fired (d̂ logged while braking, a diagnostic of
     # the prediction's consistency); false: stop, as on the robot, and hold the prediction the
-    # trigger fired on (the default: a third of a braked run's ticks spared).
+    # trigger fired on (the default: no prediction in the ticks after the trigger).
     after_trigger: bool = False
     # true: the trigger's d̂ is the exact bound at every tick (for studies of the prediction
-    # against the true distance; every needed row measured, ~0.1–0.3 ms more a tick); false:
+    # against the true distance; every needed row measured, so each tick costs more); false:
     # above ε + margin d̂ is a lower bound (the rows that decide only: the same decisions).
     exact_distance: bool = False
     # true: the reference d̂ (distance/reference.py: every row, every pair) is computed beside
@@ -238,14 +238,13 @@ class Detection:
 
 
 def _default_simulator() -> SimulatorConfig:
-    # A continuous plant (a discrete one at 1 ms is only accurate to a millimetre or two, too
-    # coarse to judge a stop 5 cm short of an obstacle), RK2 in fixed 1 ms steps: within 1.2e-6
-    # rad and 4e-7 m (flange) of RK3 at 0.1 ms with error control on every shipped scenario, and
-    # friction down to a smoothing of 1e-4 rad/s (benchmarks/truth_integrator.py), with a third
-    # fewer derivative evaluations than RK3. Error control bought no accuracy there (RK3's was
-    # within 6e-10 rad); it took steps of 2e-16 s at event times past 1 s, and shrank its steps
-    # under friction. An arm of one's own may ask for it back: integration_scheme: runge_kutta3,
-    # use_error_control: true, accuracy: 1.0e-6.
+    # A continuous plant (a discrete one at the 1 ms tick is too coarse to judge a stop a few
+    # centimetres short of an obstacle), RK2 in fixed 1 ms steps: as close to a fine RK3
+    # reference as the stops need on every shipped scenario and with stiff joint friction, with
+    # fewer derivative evaluations than RK3, and error control bought no accuracy there while
+    # its steps collapsed at events and under friction (benchmarks/truth_integrator.py,
+    # docs/performance.md). An arm of one's own may ask for it back: integration_scheme:
+    # runge_kutta3, use_error_control: true, accuracy: 1.0e-6.
     return SimulatorConfig(
         integration_scheme="runge_kutta2", max_step_size=0.001, use_error_control=False
     )

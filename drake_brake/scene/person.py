@@ -49,7 +49,7 @@ FOREARM_RADIUS = 0.040  # assumed
 HAND_RADIUS = 0.070  # assumed: the hand with its cup
 SHOULDER_Y = TRUNK_RADIUS + UPPER_ARM_RADIUS  # m, the shoulder joints beside the trunk
 # The trunk's cylinder in this many stacked pieces (the same volume): their bounding spheres,
-# which cull the pairs before coal measures them, are 2.6× tighter than the whole trunk's.
+# which cull the pairs before coal measures them, are much tighter than the whole trunk's.
 TRUNK_SEGMENTS = 3
 
 

@@ -172,7 +172,7 @@ def _remove_contact(plant: MultibodyPlant, scene_graph: SceneGraph, inspector) -
     """No contact in the simulated world: every geometry loses its proximity role (it is drawn;
     distances are measured on the safety model's geometry, runner.collect). Filtering every pair
     would leave the plant updating SceneGraph's broad phase at each derivative evaluation for
-    nothing: measured 7–12 % of a sphere run."""
+    nothing."""
     sources = inspector.GetAllSourceIds()
     for g in inspector.GetAllGeometryIds(Role.kProximity):
         source = next(s for s in sources if inspector.BelongsToSource(g, s))

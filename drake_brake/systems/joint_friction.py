@@ -43,7 +43,7 @@ class JointFriction(LeafSystem):
     of coulomb/smoothing, over the joint's inertia a rate λ; explicit steps of h stay stable
     while h·λ < 2. With the drive train's rotors (lwr4plus_drive.urdf, the shipped scenarios:
     M_ii ≥ 1.16 kg·m²) 5 N·m at 0.01 rad/s gives h·λ ≈ 0.4 at 1 ms, and the default's fixed
-    1 ms RK2 steps stayed within 6e-6 rad of a fine reference down to 5e-4 rad/s
+    1 ms RK2 steps follow a fine reference well below that smoothing
     (benchmarks/truth_integrator.py). On the data-sheet arm (lwr4plus.urdf, joint 7's M_77 =
     7e-5 kg·m²) the same friction is stiff (a time constant of 1e-7 s): keep coulomb/smoothing
     small on its distal joints.

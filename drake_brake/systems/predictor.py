@@ -149,7 +149,7 @@ class BrakingTrajectoryPredictor(LeafSystem):
             result = self.predict(x)
         if result.prediction is None:
             self.failures.record(context.get_time(), result.error)
-        # (Built directly: dataclasses.replace costs ~5 µs a tick.)
+        # (Built directly: dataclasses.replace's field copying is slower, every tick.)
         result = PredictionResult(
             result.prediction,
             result.error,

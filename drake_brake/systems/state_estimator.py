@@ -166,12 +166,9 @@ class StateEstimator(LeafSystem):
     through M(q) left to the model's prediction. How much it lags: a constant model error is
     tracked with none (b takes it up, in ~3·bias_time); an error that appears at once (a
     payload of Δm when braking begins, ΔM q̈; a friction that switches sign) lags while b
-    converges. With joint_gain's K for sphere_real's noise and bias_time 0.02 s, a step of
-    1 rad/s² in the model's error costs at its worst 0.019 / 0.014 / 0.010 rad/s of velocity
-    for σ_a = 0.5 / 1 / 1.7 rad/s² (sphere_real's joints range over these), a ramp of
-    10 rad/s³ a steady 0.013 / 0.007 / 0.005 rad/s; the lag is linear in the error's size, a
-    true error beyond σ_a is tracked too, proportionally later. The filtered velocity's own
-    noise is then 0.006–0.011 rad/s (σ_v 0.05). Without the
+    converges, the larger the σ_a the sooner; the lag is linear in the error's size, a true
+    error beyond σ_a is tracked too, proportionally later (docs/imperfect_world.md gives the
+    lag and the filtered noise for the shipped noise figures). Without the
     observer (L = 0) the output is ``measured_state`` itself (feedthrough, bit for bit), and
     ``filtered_state`` is always the measurement then. The extrapolation is exact only as far
     as the model is the truth and L the true latency: a longer true latency is outside what
