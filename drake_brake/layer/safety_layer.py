@@ -124,11 +124,21 @@ class SafetyLayer(Diagram):
             ),
         )
         self.switch = builder.AddNamedSystem("torque_switch", TorqueSwitch(n=robot.n))
-        self.estimator = builder.AddNamedSystem(
-            "state_estimator", make_state_estimator(scenario, robot, self.corners)
-        )
         self.request = (
             builder.AddNamedSystem("brake_request", BrakeRequest()) if brake_input else None
+        )
+        self._add_observers(builder, clock)
+        self._connect(builder)
+        self._export(builder)
+        builder.BuildInto(self)
+        self.set_name("safety_layer")
+
+    def _add_observers(self, builder: DiagramBuilder, clock: Clock) -> None:
+        """The parts that watch the arm: the state estimator, the trigger (on the estimate's
+        error) and, with detection.enabled, the collision detector."""
+        scenario, model = self.scenario, self.model
+        self.estimator = builder.AddNamedSystem(
+            "state_estimator", make_state_estimator(scenario, model.robot, self.corners)
         )
         self.trigger = builder.AddNamedSystem(
             "trigger",
@@ -140,12 +150,8 @@ class SafetyLayer(Diagram):
         self.detector = None
         if scenario.detection.enabled:
             self.detector = builder.AddNamedSystem(
-                "momentum_observer", make_momentum_observer(scenario, robot, self.corners)
+                "momentum_observer", make_momentum_observer(scenario, model.robot, self.corners)
             )
-        self._connect(builder)
-        self._export(builder)
-        builder.BuildInto(self)
-        self.set_name("safety_layer")
 
     def _connect(self, builder: DiagramBuilder) -> None:
         braking, predictor, trigger, switch = (
