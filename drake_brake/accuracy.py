@@ -32,6 +32,7 @@ from drake_brake.errors import DrakeBrakeError
 from drake_brake.prediction import PREDICTORS, make_predictor
 from drake_brake.prediction.varying_inertia import SCHEMES, VaryingInertiaPredictor
 from drake_brake.robot import DEFAULT_MODEL, Robot
+from drake_brake.warnings import RunWarning, prediction_accuracy
 
 # The braking laws the campaign validates (bang-bang ones with Algorithm 3's smoothing: without it
 # they chatter at rest, and neither the truth nor a prediction has a rest point).
@@ -105,6 +106,7 @@ class CampaignResult:
     stop_time: np.ndarray  # (N,) s, predicted (inf: no rest predicted)
     true_stop_time: np.ndarray  # (N,) s, simulated (nan: no rest within the simulator's cap)
     scheme: str | None = None  # varying_inertia's scheme (start, midpoint), None for the others
+    step: float = DEFAULT_STEP  # s, the varying-inertia step Δ (the campaign's, for every row)
 
     @property
     def final_error_norm(self) -> np.ndarray:
@@ -138,6 +140,10 @@ class CampaignResult:
             "n_truth_not_at_rest": int(np.sum(~valid)),
             "n_prediction_not_at_rest": int(np.sum(~np.isfinite(self.stop_time))),
         }
+
+    def warnings(self) -> list[RunWarning]:
+        """What this row's figures do not vouch for (warnings.prediction_accuracy)."""
+        return prediction_accuracy(self.summary(), step=self.step)
 
 
 def _num(x) -> float | None:
@@ -290,6 +296,7 @@ def _run_controller(
             stop_time=np.array(acc[name]["stop"]),
             true_stop_time=np.array(acc[name]["true_stop"]),
             scheme=getattr(built[name], "scheme", None),
+            step=step,
         )
         for name in predictors
     ]
@@ -302,6 +309,11 @@ def _time_predictions(predictor, q0, v0, repeats: int, a: dict) -> None:
         predictor.predict(q0, v0)
         a["ms"].append(1e3 * (time.perf_counter() - start))
         a["cpu"].append(1e3 * (time.thread_time() - cpu))
+
+
+def format_warnings(results: Sequence[CampaignResult]) -> list[str]:
+    """One line per warning of every row, `WARNING [code]: message`."""
+    return [f"WARNING [{w.code}]: {w.message}" for r in results for w in r.warnings()]
 
 
 def format_table(results: Sequence[CampaignResult]) -> str:
@@ -369,5 +381,10 @@ def plot(results: Sequence[CampaignResult], directory: Path) -> list[Path]:
 
 
 def write_json(results: Sequence[CampaignResult], path: Path, **meta) -> None:
-    doc = {**meta, "results": [r.summary() for r in results]}
+    doc = {
+        **meta,
+        "results": [
+            {**r.summary(), "warnings": [w.as_dict() for w in r.warnings()]} for r in results
+        ],
+    }
     path.write_text(json.dumps(doc, indent=2) + "\n")

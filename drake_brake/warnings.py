@@ -210,6 +210,52 @@ def from_summary(s: dict) -> list[RunWarning]:
     return out
 
 
+# m: the largest final end-effector error ‖p̂_final − p_final‖ (4.15) the thesis measured over its
+# 50 full-speed states (§4.4, LWR-III, simultaneous braking): constant inertia (figure 4.3) and
+# the varying-inertia enhancement with a step of 0.01 s (figure 4.4). docs/arms.md cites them.
+THESIS_FINAL_ERROR_BOUND = {"constant_inertia": 0.0538, "varying_inertia": 0.0035}
+THESIS_STEP = 0.01  # s, the varying-inertia step behind its bound
+
+
+def prediction_accuracy(s: dict, *, step: float) -> list[RunWarning]:
+    """What an accuracy campaign's row (accuracy.CampaignResult.summary) does not vouch for:
+    predictions that never came to rest, simulated stops that never did, and a final error
+    beyond the thesis' bound for that predictor (`step`: the varying-inertia step, s)."""
+    row = f"{s['controller']} × {s['predictor']}"
+    out = []
+    n, missed = s["n_states"], s["n_prediction_not_at_rest"]
+    if missed:
+        out.append(
+            RunWarning(
+                "prediction_not_at_rest",
+                f"{row}: {missed} of {n} predictions never came to rest (their final point is "
+                "where the prediction gave up, not a stop); the error figures do not vouch for "
+                "them",
+            )
+        )
+    if s["n_truth_not_at_rest"]:
+        out.append(
+            RunWarning(
+                "truth_not_at_rest",
+                f"{row}: the simulated arm never came to rest in {s['n_truth_not_at_rest']} of "
+                f"{n} states; they are left out of the error figures",
+            )
+        )
+    bound = THESIS_FINAL_ERROR_BOUND.get(s["predictor"])
+    worst = s["max_final_error_m"]
+    if bound is not None and worst is not None and not worst <= bound:
+        other_step = s["predictor"] == "varying_inertia" and abs(step - THESIS_STEP) > 1e-12
+        at = f" (its Δ = {THESIS_STEP:g} s; this run's {step:g} s)" if other_step else ""
+        out.append(
+            RunWarning(
+                "prediction_error_beyond_thesis",
+                f"{row}: max final error {worst:.4f} m exceeds the thesis' {bound:g} m for "
+                f"{s['predictor']} prediction{at}: a stop may end that far from its prediction",
+            )
+        )
+    return out
+
+
 def format_warnings(warnings: list[dict]) -> list[str]:
     """The printed summary's lines, from the summary's `warnings` (dicts, as in JSON)."""
     return [f"  WARNING: {w['message']}" for w in warnings]

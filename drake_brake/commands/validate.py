@@ -15,6 +15,7 @@ from drake_brake.accuracy import (
     check_choice,
     check_run_args,
     format_table,
+    format_warnings,
     plot,
     run,
     write_json,
@@ -86,6 +87,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         scheme=args.scheme,
     )
     print(format_table(results))
+    for line in format_warnings(results):
+        print(line)
     if args.json is not None:
         write_json(
             results,
