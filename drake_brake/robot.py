@@ -10,6 +10,7 @@ arm brings its own file or names them in its scenario.
 # No `from __future__ import annotations`: yaml_load_typed reads RobotDefaults' field types.
 import dataclasses
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -20,37 +21,48 @@ from pydrake.multibody.parsing import Parser
 from pydrake.multibody.plant import MultibodyPlant
 from pydrake.multibody.tree import ModelInstanceIndex
 
+from drake_brake import arm_joints, packages
+from drake_brake.collision_meshes import prepare_urdf
 from drake_brake.errors import DrakeBrakeError
-from drake_brake.paths import shipped, what_is
+from drake_brake.packages import MODELS_DIR, MODELS_PACKAGE  # noqa: F401 (used from here)
+from drake_brake.paths import read_limited, what_is
 
-MODELS_DIR = shipped("models")
-MODELS_PACKAGE = "drake_brake_models"
 DEFAULT_MODEL = f"package://{MODELS_PACKAGE}/lwr4plus.urdf"
 DEFAULTS_SUFFIX = ".robot.yaml"
 
 # Slack on limit checks, so that a state read back from a file or a log at a limit still passes.
 _LIMIT_TOLERANCE = 1e-9
+MAX_MODEL_BYTES = 64 * 2**20  # a robot model's text (a URDF of a whole humanoid is ~1 MB)
 
 
-def make_parser(plant: MultibodyPlant) -> Parser:
-    """A Parser that resolves package://drake_brake_models/... to the project's models/."""
+def make_parser(
+    plant: MultibodyPlant,
+    *,
+    model_file: Path | None = None,
+    package_paths: Sequence[str] = (),
+    wanted: Sequence[str] = (),
+) -> Parser:
+    """A Parser that knows the packages of this run (drake_brake.packages): the project's
+    models/, the given package paths, and those found from `model_file` upwards."""
     parser = Parser(plant)
-    if not parser.package_map().Contains(MODELS_PACKAGE):
-        parser.package_map().Add(MODELS_PACKAGE, str(MODELS_DIR))
+    packages.populate(
+        parser.package_map(), model_file=model_file, package_paths=package_paths, wanted=wanted
+    )
     return parser
 
 
-def resolve_path(path: str, *, field: str, suffixes: tuple[str, ...], kind: str) -> Path:
-    """The file behind a path or package://drake_brake_models/... URL, checked to exist and to
-    end in one of `suffixes`; errors name `field` and say what `kind` of file it must be."""
+def resolve_path(
+    path: str,
+    *,
+    field: str,
+    suffixes: tuple[str, ...],
+    kind: str,
+    package_paths: Sequence[str] = (),
+) -> Path:
+    """The file behind a path or package:// URL, checked to exist and to end in one of
+    `suffixes`; errors name `field` and say what `kind` of file it must be."""
     if path.startswith("package://"):
-        package, _, rest = path[len("package://") :].partition("/")
-        if package != MODELS_PACKAGE:
-            raise DrakeBrakeError(
-                f"{field}: unknown package '{package}' in '{path}'; "
-                f"allowed: package://{MODELS_PACKAGE}/... or a file path"
-            )
-        file = MODELS_DIR / rest
+        file = packages.resolve_url(path, field=field, package_paths=package_paths)
     else:
         file = Path(path).expanduser()
     found = what_is(file)
@@ -63,13 +75,14 @@ def resolve_path(path: str, *, field: str, suffixes: tuple[str, ...], kind: str)
     return file
 
 
-def resolve_model_path(model: str) -> Path:
+def resolve_model_path(model: str, package_paths: Sequence[str] = ()) -> Path:
     """The robot model file behind a path or package:// URL; raises if there is none."""
     return resolve_path(
         model,
         field="robot model",
         suffixes=(".urdf", ".sdf", ".xml"),
         kind="a URDF (.urdf) or SDFormat (.sdf) file",
+        package_paths=package_paths,
     )
 
 
@@ -89,12 +102,22 @@ class RobotDefaults:
     sweep_amplitude: list[float] = dataclasses.field(default_factory=list)
     # kg: the maker's rated payload (the stopping report's 100 % payload); 0: not given.
     rated_payload: float = 0.0
+    # Joints welded at a position, rad or m, {name: position}: a gripper's fingers, a <mimic>
+    # joint (arm_joints.py). The safety layer sees the joints that remain.
+    locked_joints: dict[str, float] = dataclasses.field(default_factory=dict)
+    # N·m, {name: effort}: the effort limit of a revolute joint that has no actuator in the
+    # model (a URDF joint without a <transmission>); default: its URDF <limit effort=...>.
+    effort_limits: dict[str, float] = dataclasses.field(default_factory=dict)
 
 
-def load_defaults(model: str) -> RobotDefaults:
+def defaults_path(model_file: Path) -> Path:
+    """Where a model's defaults file is: beside it, `<name>.robot.yaml`."""
+    return model_file.with_name(model_file.name.rsplit(".", 1)[0] + DEFAULTS_SUFFIX)
+
+
+def load_defaults(model: str, package_paths: Sequence[str] = ()) -> RobotDefaults:
     """The defaults file beside the model (RobotDefaults() if there is none)."""
-    path = resolve_model_path(model)
-    file = path.with_name(path.name.rsplit(".", 1)[0] + DEFAULTS_SUFFIX)
+    file = defaults_path(resolve_model_path(model, package_paths))
     if not file.is_file():
         return RobotDefaults()
     try:
@@ -113,26 +136,67 @@ def _frame(given: str, default: str, *, field: str, model: str) -> str:
     )
 
 
+def _parse(plant: MultibodyPlant, model: str, path: Path, package_paths: Sequence[str]):
+    """The model's one instance in `plant`, its package:// references checked first and its
+    collision meshes made measurable (collision_meshes.py); and the model's text."""
+    text = read_limited(
+        path, limit=MAX_MODEL_BYTES, field="robot model", what="a URDF or SDFormat file"
+    ).decode("utf-8", errors="replace")
+    used = packages.referenced_packages(text)
+    parser = make_parser(plant, model_file=path, package_paths=package_paths, wanted=used)
+    packages.check_known(parser.package_map(), used, file=path, field="robot model")
+    is_urdf = path.suffix.lower() == ".urdf"
+    prepared = prepare_urdf(path, text, parser.package_map()) if is_urdf else None
+    try:
+        if prepared is None:
+            instances = parser.AddModels(str(path))
+        else:
+            instances = parser.AddModelsFromString(prepared, "urdf")
+    except RuntimeError as e:
+        fix = ""
+        if "MakeConvexHull" in str(e):
+            fix = (
+                " (a collision mesh Drake cannot measure: convert it to .obj and point the "
+                "<collision> mesh at it; a .urdf's are converted by drake_brake)"
+            )
+        raise DrakeBrakeError(f"robot model: cannot parse '{model}': {e}{fix}") from e
+    if len(instances) != 1:
+        raise DrakeBrakeError(f"robot model: '{model}' holds {len(instances)} models, not one")
+    return instances[0], (text if is_urdf else "")
+
+
 def add_robot(
     plant: MultibodyPlant,
     *,
     model: str = DEFAULT_MODEL,
     base_frame: str = "",
+    package_paths: Sequence[str] = (),
 ) -> ModelInstanceIndex:
-    """Parses the robot into an unfinalized plant and welds its base frame (default: the model's
-    defaults file's) to the world."""
-    path = resolve_model_path(model)
+    """Parses the robot into an unfinalized plant, locks the joints its defaults file locks,
+    gives actuators to the revolute joints without one (arm_joints.py) and welds its base
+    frame (default: the defaults file's) to the world, unless the model joins the world
+    itself."""
+    path = resolve_model_path(model, package_paths)
     # Parsed before its defaults are read: a broken model is named as such, not as a model
     # whose defaults file is missing.
-    try:
-        (instance,) = make_parser(plant).AddModels(str(path))
-    except ValueError as e:
-        raise DrakeBrakeError(f"robot model: '{model}' holds more than one model") from e
-    except RuntimeError as e:
-        raise DrakeBrakeError(f"robot model: cannot parse '{model}': {e}") from e
-    base_frame = _frame(
-        base_frame, load_defaults(model).base_frame, field="robot.base_frame", model=model
+    instance, urdf_text = _parse(plant, model, path, package_paths)
+    defaults = load_defaults(model, package_paths)
+    defaults_file = defaults_path(path).name
+    joints = arm_joints.urdf_joints(urdf_text) if urdf_text else {}
+    mimics = {name: j["mimic"] for name, j in joints.items() if j["mimic"]}
+    arm_joints.lock_joints(
+        plant, instance, defaults.locked_joints, mimics=mimics, defaults_file=defaults_file
     )
+    arm_joints.add_actuators(
+        plant,
+        instance,
+        urdf=joints,
+        effort_limits=defaults.effort_limits,
+        defaults_file=defaults_file,
+    )
+    if arm_joints.attaches_itself(plant, instance):
+        return instance
+    base_frame = _frame(base_frame, defaults.base_frame, field="robot.base_frame", model=model)
     if not plant.HasFrameNamed(base_frame, instance):
         raise DrakeBrakeError(f"robot model: '{model}' has no base frame '{base_frame}'")
     plant.WeldFrames(plant.world_frame(), plant.GetFrameByName(base_frame, instance))
@@ -217,8 +281,9 @@ class Robot:
         n = plant.num_positions()
         if plant.num_velocities() != n or plant.num_actuators() != n:
             raise DrakeBrakeError(
-                f"robot model: every joint must be a 1-dof actuated joint; got nq={n}, "
-                f"nv={plant.num_velocities()}, actuators={plant.num_actuators()}"
+                f"robot model: every joint must be a 1-dof actuated joint (nq={n}, "
+                f"nv={plant.num_velocities()}, actuators={plant.num_actuators()}): "
+                f"{arm_joints.describe_mismatch(plant)}"
             )
         if not plant.HasFrameNamed(ee_frame, instance):
             raise DrakeBrakeError(f"robot model: no end-effector frame '{ee_frame}'")
