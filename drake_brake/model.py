@@ -40,11 +40,13 @@ def add_scenario_world(builder: DiagramBuilder, scenario: Scenario, *, robot_pus
     its payload and mass scale) or the safety model (True: the payload it is told of)."""
     truth_model = scenario.truth.model if not robot_pushed else ""
     # The robot model's base frame, whichever file the truth is.
-    base_frame = scenario.robot.base_frame or load_defaults(scenario.robot.model).base_frame
+    paths = scenario.robot.package_paths
+    base_frame = scenario.robot.base_frame or load_defaults(scenario.robot.model, paths).base_frame
     return add_world(
         builder,
         model=truth_model or scenario.robot.model,
         base_frame=base_frame,
+        package_paths=paths,
         obstacles=scenario.scene.obstacles,
         directives=scenario.scene.directives,
         robot_pushed=robot_pushed,
@@ -61,7 +63,7 @@ def make_model(scenario: Scenario) -> SafetyModel:
         world.plant,
         world.robot_instance,
         ee_frame=scenario.robot.ee_frame,
-        defaults=load_defaults(scenario.robot.model),
+        defaults=load_defaults(scenario.robot.model, scenario.robot.package_paths),
     )
     clearance = Clearance(
         diagram=diagram,

@@ -73,6 +73,14 @@ def parse_package_path(spec: str, *, field: str) -> list[tuple[str, Path]]:
     return [(n, directory) for n in names]
 
 
+def absolute_spec(spec: str) -> str:
+    """A package path with its folder made absolute (for another process or folder)."""
+    name, sep, folder = spec.partition("=")
+    if not sep:
+        return str(Path(spec).expanduser().absolute())
+    return f"{name}={Path(folder).expanduser().absolute()}"
+
+
 def add_package_paths(specs: Iterable[str], *, field: str = "--package-path") -> None:
     """Makes every parser of this process know the packages of `specs` (the command line's)."""
     for spec in specs:

@@ -49,7 +49,8 @@ PAYLOAD_COLOR = np.array([0.9, 0.5, 0.1, 1.0])  # RGBA
 
 def ee_frame_name(scenario: Scenario) -> str:
     """The end-effector frame the payload is welded to (robot.ee_frame, or the model's default)."""
-    name = scenario.robot.ee_frame or load_defaults(scenario.robot.model).ee_frame
+    robot = scenario.robot
+    name = robot.ee_frame or load_defaults(robot.model, robot.package_paths).ee_frame
     if not name:
         raise DrakeBrakeError(
             f"robot.ee_frame: not given, and '{scenario.robot.model}' has no defaults file naming "
@@ -205,7 +206,12 @@ def payload_plant(scenario: Scenario, mass: float, scale: float = 1.0) -> Multib
     ranges with it). The scene's directives are not added (they weld obstacles, which carry no
     mass of the arm)."""
     plant = MultibodyPlant(time_step=0.0)
-    instance = add_robot(plant, model=scenario.robot.model, base_frame=scenario.robot.base_frame)
+    instance = add_robot(
+        plant,
+        model=scenario.robot.model,
+        base_frame=scenario.robot.base_frame,
+        package_paths=scenario.robot.package_paths,
+    )
     hook = payload_hook(scenario, mass, scale)
     if hook is not None:
         hook(plant, instance)

@@ -37,10 +37,12 @@ from drake_brake.commands.common import (
     ArgumentError,
     Parser,
     Terminated,
+    add_package_path_flag,
     check_writable,
     guarded,
     output_lock,
     path_arg,
+    use_package_paths,
 )
 from drake_brake.diagram import make_diagram
 from drake_brake.scenario import load_scenario, scenario_to_yaml
@@ -66,6 +68,7 @@ def _parser() -> Parser:
     p.add_argument("--workers", default=None, help="local Dask workers (default: one per core)")
     p.add_argument("--scheduler", default=None, help="address of an existing Dask scheduler")
     p.add_argument("--serial", action="store_true", help="run here, without Dask")
+    add_package_path_flag(p)
     return p
 
 
@@ -136,6 +139,9 @@ def _spec(args) -> tuple[CampaignSpec, list]:
         speed_fraction=_fraction(args.speed_fraction),
     ).validate()
     template = load_scenario(args.template)
+    # The workers are other processes: the scenario carries --package-path to them.
+    given = use_package_paths(args.package_path)
+    template.robot.package_paths = [*given, *template.robot.package_paths]
     text = scenario_to_yaml(template)
     combinations = _grid(args, template)
     for c in combinations:

@@ -103,6 +103,30 @@ class Parser(argparse.ArgumentParser):
         return "see --help"
 
 
+def add_package_path_flag(parser: argparse.ArgumentParser) -> None:
+    """--package-path DIR or NAME=DIR, repeatable: where package://NAME/... in a model points."""
+    parser.add_argument(
+        "--package-path",
+        action="append",
+        default=[],
+        metavar="DIR|NAME=DIR",
+        help="where package://NAME/... in the robot model points (repeatable): a package's "
+        "folder (named by its package.xml and its own name), or NAME=DIR; package.xml files "
+        "beside the model and above it are found without it",
+    )
+
+
+def use_package_paths(specs: Sequence[str]) -> list[str]:
+    """Makes this process's parsers know --package-path's packages (and only those: a command
+    run twice in one process starts afresh); returns them absolute (for a scenario handed to
+    other processes)."""
+    from drake_brake.packages import absolute_spec, add_package_paths, clear_package_paths
+
+    clear_package_paths()
+    add_package_paths(specs, field="--package-path")
+    return [absolute_spec(s) for s in specs]
+
+
 def path_arg(text: str | None, flag: str) -> Path | None:
     """A path argument (None if not given), refusing '' (Path('') is the working folder)."""
     if text is None:

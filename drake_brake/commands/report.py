@@ -17,7 +17,14 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from drake_brake.braking import law_names
-from drake_brake.commands.common import ArgumentError, Parser, check_writable, output_lock
+from drake_brake.commands.common import (
+    ArgumentError,
+    Parser,
+    add_package_path_flag,
+    check_writable,
+    output_lock,
+    use_package_paths,
+)
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.paths import what_is
 from drake_brake.report import ReportParams, replay, replayed, report_rows, write_report
@@ -76,6 +83,7 @@ def _parser() -> Parser:
     p.add_argument("--rated-payload", type=float, help="kg (default: the robot's defaults file's)")
     p.add_argument("--limit-scale", type=float, help="fraction of τ_max braking may use (0.5)")
     p.add_argument("--latency", type=float, help="s, sensing + actuation (default 0.002)")
+    add_package_path_flag(p)
     return p
 
 
@@ -114,6 +122,7 @@ def params_from(args) -> ReportParams:
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     args = _parser().parse_args(argv)
+    use_package_paths(args.package_path)
     if args.replay is not None:
         return _replay(Path(args.replay))
     out = Path(args.out)

@@ -31,10 +31,12 @@ from drake_brake.checks import MAX_SCENE_LENGTH
 from drake_brake.commands.common import (
     ArgumentError,
     Parser,
+    add_package_path_flag,
     check_writable,
     guarded,
     output_lock,
     path_arg,
+    use_package_paths,
 )
 from drake_brake.diagram import make_diagram
 from drake_brake.runner import RunResult, format_summary, run
@@ -75,6 +77,7 @@ def _parser() -> Parser:
         action="store_true",
         help="no Meshcat recording (and no Meshcat at all without --meshcat)",
     )
+    add_package_path_flag(p)
     return p
 
 
@@ -216,6 +219,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = _parser()
     args = parser.parse_args(argv)
     args.out, args.json = path_arg(args.out, "--out"), path_arg(args.json, "--json")
+    use_package_paths(args.package_path)
     # Validate everything before writing anything.
     scenario = load_scenario(args.scenario, override=args.scenario_text)
     sweep = _parse_sweep(args.sweep_threshold)

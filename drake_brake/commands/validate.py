@@ -20,7 +20,13 @@ from drake_brake.accuracy import (
     run,
     write_json,
 )
-from drake_brake.commands.common import Parser, check_writable, guarded
+from drake_brake.commands.common import (
+    Parser,
+    add_package_path_flag,
+    check_writable,
+    guarded,
+    use_package_paths,
+)
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.prediction import PREDICTORS
 from drake_brake.prediction.varying_inertia import SCHEMES
@@ -54,6 +60,7 @@ def _parser() -> Parser:
         help="robot model (URDF/SDFormat path or package:// URL, frames from its .robot.yaml); "
         "default: the LWR 4+",
     )
+    add_package_path_flag(p)
     return p
 
 
@@ -74,6 +81,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.scheme is not None:
         check_choice("--scheme", args.scheme, SCHEMES, all_allowed=False)
     check_output_paths(args.json, args.plots)
+    use_package_paths(args.package_path)
     resolve_model_path(args.robot)
     results = run(
         model=args.robot,

@@ -18,6 +18,7 @@ from drake_brake.checks import (
 )
 from drake_brake.distance.rows import MODES as MOVING_MODES
 from drake_brake.errors import DrakeBrakeError
+from drake_brake.packages import parse_package_path
 from drake_brake.prediction import PREDICTOR_CLASSES
 from drake_brake.robot import resolve_model_path
 from drake_brake.scenario.config import (
@@ -99,9 +100,12 @@ def validate_scenario(scenario):
     )
     _validate_overrun(scenario)
     scenario.braking.validate()
-    resolve_model_path(scenario.robot.model)
+    paths = scenario.robot.package_paths
+    for spec in paths:
+        parse_package_path(spec, field="robot.package_paths")
+    resolve_model_path(scenario.robot.model, paths)
     if scenario.truth.model:
-        resolve_model_path(scenario.truth.model)
+        resolve_model_path(scenario.truth.model, paths)
     for i, obstacle in enumerate(scenario.scene.obstacles):
         obstacle.check(f"scene.obstacles[{i}]")
     if scenario.scene.directives:

@@ -41,6 +41,10 @@ class RobotConfig:
     base_frame: str = ""
     # End-effector frame (its path is predicted, plotted and logged); empty: the model's default.
     ee_frame: str = ""
+    # Where package://NAME/... in the model points, beyond what drake_brake finds by itself (a
+    # package.xml beside the model or above it, a folder above it named NAME): each `DIR` (a
+    # package's folder) or `NAME=DIR`; relative folders from the working folder (packages.py).
+    package_paths: list[str] = dataclasses.field(default_factory=list)
     # Robot bodies whose collision geometry counts in the robot–obstacle distance; empty: all.
     # (The plane scenario watches the wrist and flange, links 5-7: the base stands on the plane.)
     monitored_bodies: list[str] = dataclasses.field(default_factory=list)

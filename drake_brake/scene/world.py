@@ -125,6 +125,7 @@ def add_world(
     directives: str = "",
     robot_pushed: bool,
     before_finalize: Callable[[MultibodyPlant, ModelInstanceIndex], None] | None = None,
+    package_paths: Sequence[str] = (),
 ) -> World:
     """Adds the robot and the obstacles (and the models of `directives`) to `builder`, on a
     continuous plant. robot_pushed=False leaves no contact at all (the simulated world); True
@@ -132,11 +133,12 @@ def add_world(
     `before_finalize`, if given, may add to the plant (e.g. geometry of its own) before it is
     finalized."""
     plant, scene_graph = AddMultibodyPlantSceneGraph(builder, time_step=0.0)
-    instance = add_robot(plant, model=model, base_frame=base_frame)
+    instance = add_robot(plant, model=model, base_frame=base_frame, package_paths=package_paths)
     if directives:
         file = resolve_directives(directives)
+        parser = make_parser(plant, package_paths=package_paths)
         try:
-            ProcessModelDirectives(LoadModelDirectives(str(file)), plant, make_parser(plant))
+            ProcessModelDirectives(LoadModelDirectives(str(file)), plant, parser)
         except RuntimeError as e:
             raise DrakeBrakeError(f"scene.directives: cannot load '{file}': {e}") from e
     for i, obstacle in enumerate(obstacles):
