@@ -183,10 +183,10 @@ def describe_mismatch(plant: MultibodyPlant) -> str:
     actuated = {
         plant.get_joint_actuator(a).joint().index() for a in plant.GetJointActuatorIndices()
     }
-    for index in plant.GetJointIndices():
-        joint = plant.get_joint(index)
-        if joint.num_positions() == 0:
-            continue
+    joints = [
+        plant.get_joint(j) for j in plant.GetJointIndices() if plant.get_joint(j).num_positions()
+    ]
+    for joint in joints:  # a free base first: its joint comes last, added by Finalize
         if joint.num_positions() != 1 or joint.num_velocities() != 1:
             if joint.parent_body().index() == plant.world_body().index():
                 return (
@@ -194,12 +194,14 @@ def describe_mismatch(plant: MultibodyPlant) -> str:
                     f"'{joint.name()}' to the world): weld it, `base_frame: "
                     f"{joint.child_body().name()}` in the model's defaults file (.robot.yaml)"
                 )
+    for joint in joints:
+        if joint.num_positions() != 1 or joint.num_velocities() != 1:
             return (
                 f"joint '{joint.name()}' is a {joint.type_name()} joint with "
                 f"{joint.num_positions()} positions; lock it (`locked_joints` in the model's "
                 "defaults file) or make it a revolute joint"
             )
-        if index not in actuated:
+        if joint.index() not in actuated:
             return (
                 f"joint '{joint.name()}' ({joint.type_name()}) has no actuator: give it a "
                 "<transmission> in the URDF, `effort_limits` in the model's defaults file, or "
