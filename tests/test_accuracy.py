@@ -141,3 +141,22 @@ def test_the_campaign_runs_on_another_robot(lwr6, tmp_path):
     )
     assert result.final_error.shape == (3, 3)
     assert result.summary()["max_final_error_m"] < 1e-5
+
+
+def test_validate_prints_and_writes_the_rows_warnings(tmp_path, capsys):
+    """The Panda's constant-inertia prediction (limit_scale 0.5, docs/arms.md) misses the
+    thesis' bound and, from one of these two states, never comes to rest; the LWR's
+    varying-inertia one meets it."""
+    out = tmp_path / "v.json"
+    argv = ["validate", "--states", "2", "--controller", "simultaneous", "--repeats", "1"]
+    panda = ["--robot", "package://drake_brake_models/panda_drive.urdf"]
+    assert cli.main([*argv, *panda, "--predictor", "constant_inertia", "--json", str(out)]) == 0
+    printed = capsys.readouterr().out
+    (row,) = json.loads(out.read_text())["results"]
+    codes = [w["code"] for w in row["warnings"]]
+    assert codes == ["prediction_not_at_rest", "prediction_error_beyond_thesis"]
+    for w in row["warnings"]:
+        assert f"WARNING [{w['code']}]: {w['message']}" in printed
+    assert cli.main([*argv, "--predictor", "varying_inertia", "--json", str(out)]) == 0
+    assert "WARNING" not in capsys.readouterr().out
+    assert json.loads(out.read_text())["results"][0]["warnings"] == []

@@ -221,3 +221,17 @@ def test_the_shipped_files_are_the_packages_unedited():
             model=str(installed / PANDA.relative_to(DATA)),
             base_frame="panda_link0",
         )
+
+
+def test_the_unedited_panda_brakes_short_of_the_sphere():
+    """panda_sphere's motion on example-robot-data's Panda (convex hulls of its STL meshes, not
+    the project's spheres): unguarded it runs into the sphere, guarded it stops near ε."""
+    from drake_brake.runner import run
+    from drake_brake.scenario import load_scenario
+
+    model = f"robot: {{model: '{PANDA}'}}"
+    s = run(load_scenario("panda_sphere", override=f"{model}\nbraking_enabled: false")).summary
+    assert s["collided"]
+    s = run(load_scenario("panda_sphere", override=model)).summary
+    assert s["braked"] and not s["collided"]
+    assert s["threshold_m"] - 0.005 < s["min_distance_m"] < s["threshold_m"] + 0.005

@@ -2,6 +2,7 @@
 run, one-line argument errors, Ctrl-C in one line, and the lock on --out."""
 
 import signal
+from pathlib import Path
 
 import pytest
 
@@ -129,3 +130,30 @@ def test_the_lock_leaves_a_folder_it_did_not_make(tmp_path):
         with output_lock(tmp_path, "--out"):
             raise RuntimeError
     assert tmp_path.is_dir()
+
+
+def test_package_path_makes_a_models_package_known(tmp_path, capsys):
+    """example-robot-data's UR5 in a folder not named as its package:// URLs say: refused,
+    naming the package and the flag; with --package-path NAME=DIR, it runs."""
+    import shutil
+
+    from drake_brake import packages
+    from drake_brake.commands import cli
+
+    data = Path(__file__).parent / "data" / "example-robot-data"
+    shutil.copytree(data, tmp_path / "renamed")
+    ur5 = tmp_path / "renamed" / "robots" / "ur_description" / "urdf" / "ur5_robot.urdf"
+    argv = ["validate", "--states", "1", "--controller", "simultaneous", "--repeats", "1"]
+    argv += ["--predictor", "varying_inertia", "--no-progress", "--robot", str(ur5)]
+    try:
+        assert cli.main(argv) == 2
+        err = capsys.readouterr().err
+        assert "refers to package://example-robot-data/..., a package this run does not know" in err
+        assert "give --package-path example-robot-data=DIR" in err
+        flag = f"--package-path=example-robot-data={tmp_path / 'renamed'}"
+        assert cli.main([*argv, flag]) == 0
+        assert "simultaneous   varying_inertia      1" in capsys.readouterr().out
+        assert cli.main([*argv, "--package-path", str(tmp_path / "nowhere")]) == 2
+        assert "--package-path: '" in capsys.readouterr().err
+    finally:
+        packages.clear_package_paths()

@@ -1,11 +1,13 @@
 """Scenario loading: the shipped files, overrides, and errors that name the field."""
 
 import dataclasses
+import shutil
 
 import pytest
 
 from drake_brake.diagram import make_diagram
 from drake_brake.errors import DrakeBrakeError
+from drake_brake.packages import MODELS_DIR
 from drake_brake.scenario import (
     DIAGRAMS_DIR,
     Scenario,
@@ -282,3 +284,13 @@ def test_the_default_simulator_is_rk2_in_fixed_steps_of_the_control_period():
     sim = Scenario().simulator
     assert (sim.integration_scheme, sim.max_step_size) == ("runge_kutta2", 1e-3)
     assert not sim.use_error_control
+
+
+def test_robot_package_paths_are_checked_and_reach_the_model(tmp_path):
+    with pytest.raises(DrakeBrakeError, match=r"robot.package_paths: '.*nowhere' is not a folder"):
+        load_scenario("sphere", override=f"robot: {{package_paths: ['{tmp_path}/nowhere']}}")
+    models = tmp_path / "elsewhere"
+    shutil.copytree(MODELS_DIR, models)
+    override = f"robot: {{model: 'package://mine/lwr4plus.urdf', package_paths: ['mine={models}']}}"
+    scenario = load_scenario("sphere", override=override)
+    make_diagram(scenario)  # the model and its defaults file found through the package

@@ -144,3 +144,62 @@ def test_announce_logs_each_distinct_warning(caplog, fresh_log):
         announce([RunWarning("a_code", "first, distinct")])
     lines = [r.getMessage() for r in caplog.records if r.name == "drake_brake.warnings"]
     assert lines == ["WARNING [a_code]: first, distinct", "WARNING [a_code]: second"]
+
+
+# A validate row with nothing to warn of (accuracy.CampaignResult.summary's fields it reads).
+ROW = {
+    "controller": "simultaneous",
+    "predictor": "varying_inertia",
+    "n_states": 20,
+    "max_final_error_m": 0.0035,  # the thesis' bound itself passes
+    "n_truth_not_at_rest": 0,
+    "n_prediction_not_at_rest": 0,
+}
+
+
+def _codes(row, step=0.01):
+    return [w.code for w in warnings.prediction_accuracy(row, step=step)]
+
+
+def test_a_validate_row_within_the_thesis_bounds_warns_of_nothing():
+    assert _codes(ROW) == []
+    assert _codes({**ROW, "predictor": "constant_inertia", "max_final_error_m": 0.0538}) == []
+    assert _codes({**ROW, "predictor": "exact", "max_final_error_m": 1.0}) == []  # no bound
+    assert _codes({**ROW, "max_final_error_m": None}) == []  # no state came to rest: counted
+
+
+@pytest.mark.parametrize(
+    ("change", "code", "message"),
+    [
+        (
+            {"n_prediction_not_at_rest": 2},
+            "prediction_not_at_rest",
+            "simultaneous × varying_inertia: 2 of 20 predictions never came to rest",
+        ),
+        (
+            {"n_truth_not_at_rest": 1},
+            "truth_not_at_rest",
+            "simultaneous × varying_inertia: the simulated arm never came to rest in 1 of 20",
+        ),
+        (
+            {"max_final_error_m": 0.00351},
+            "prediction_error_beyond_thesis",
+            "simultaneous × varying_inertia: max final error 0.0035 m exceeds the thesis' 0.0035 "
+            "m for varying_inertia prediction: a stop",
+        ),
+        (
+            {"predictor": "constant_inertia", "max_final_error_m": float("nan")},
+            "prediction_error_beyond_thesis",
+            "simultaneous × constant_inertia: max final error nan m exceeds the thesis' 0.0538 m",
+        ),
+    ],
+)
+def test_a_validate_row_warns_of_what_it_does_not_vouch_for(change, code, message):
+    (w,) = warnings.prediction_accuracy({**ROW, **change}, step=0.01)
+    assert w.code == code
+    assert w.message.startswith(message)
+
+
+def test_the_varying_inertia_bound_names_another_step():
+    (w,) = warnings.prediction_accuracy({**ROW, "max_final_error_m": 0.01}, step=0.02)
+    assert "(its Δ = 0.01 s; this run's 0.02 s)" in w.message
