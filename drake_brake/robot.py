@@ -315,12 +315,14 @@ class Robot:
         model: str = DEFAULT_MODEL,
         base_frame: str = "",
         ee_frame: str = "",
+        package_paths: Sequence[str] = (),
     ) -> "Robot":
         """A robot on a plant of its own (continuous, no SceneGraph): for dynamics, prediction."""
         plant = MultibodyPlant(time_step=0.0)
-        instance = add_robot(plant, model=model, base_frame=base_frame)
+        instance = add_robot(plant, model=model, base_frame=base_frame, package_paths=package_paths)
         plant.Finalize()
-        return cls(plant, instance, ee_frame=ee_frame, defaults=load_defaults(model))
+        defaults = load_defaults(model, package_paths)
+        return cls(plant, instance, ee_frame=ee_frame, defaults=defaults)
 
     def check_state(self, q, v, *, check_velocity: bool = True):
         """Returns (q, v) as float arrays; raises DrakeBrakeError naming what is wrong."""

@@ -166,9 +166,9 @@ def test_the_robot_model_is_parsed_twice(sphere, monkeypatch):
     calls = []
     make_parser = drake_brake.robot.make_parser
 
-    def counting(plant):
+    def counting(plant, **kwargs):
         calls.append(plant)
-        return make_parser(plant)
+        return make_parser(plant, **kwargs)
 
     monkeypatch.setattr(drake_brake.robot, "make_parser", counting)
     make_diagram(sphere)

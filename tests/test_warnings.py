@@ -157,15 +157,15 @@ ROW = {
 }
 
 
-def _codes(row, step=0.01):
+def _row_codes(row, step=0.01):
     return [w.code for w in warnings.prediction_accuracy(row, step=step)]
 
 
 def test_a_validate_row_within_the_thesis_bounds_warns_of_nothing():
-    assert _codes(ROW) == []
-    assert _codes({**ROW, "predictor": "constant_inertia", "max_final_error_m": 0.0538}) == []
-    assert _codes({**ROW, "predictor": "exact", "max_final_error_m": 1.0}) == []  # no bound
-    assert _codes({**ROW, "max_final_error_m": None}) == []  # no state came to rest: counted
+    assert _row_codes(ROW) == []
+    assert _row_codes({**ROW, "predictor": "constant_inertia", "max_final_error_m": 0.0538}) == []
+    assert _row_codes({**ROW, "predictor": "exact", "max_final_error_m": 1.0}) == []  # no bound
+    assert _row_codes({**ROW, "max_final_error_m": None}) == []  # no state came to rest: counted
 
 
 @pytest.mark.parametrize(

@@ -138,9 +138,9 @@ def _spec(args) -> tuple[CampaignSpec, list]:
         seed=_int(args.seed, "--seed", 0, 2**32 - 1),
         speed_fraction=_fraction(args.speed_fraction),
     ).validate()
-    template = load_scenario(args.template)
     # The workers are other processes: the scenario carries --package-path to them.
     given = use_package_paths(args.package_path)
+    template = load_scenario(args.template)
     template.robot.package_paths = [*given, *template.robot.package_paths]
     text = scenario_to_yaml(template)
     combinations = _grid(args, template)
