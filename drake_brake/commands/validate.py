@@ -15,11 +15,18 @@ from drake_brake.accuracy import (
     check_choice,
     check_run_args,
     format_table,
+    format_warnings,
     plot,
     run,
     write_json,
 )
-from drake_brake.commands.common import Parser, check_writable, guarded
+from drake_brake.commands.common import (
+    Parser,
+    add_package_path_flag,
+    check_writable,
+    guarded,
+    use_package_paths,
+)
 from drake_brake.errors import DrakeBrakeError
 from drake_brake.prediction import PREDICTORS
 from drake_brake.prediction.varying_inertia import SCHEMES
@@ -53,6 +60,7 @@ def _parser() -> Parser:
         help="robot model (URDF/SDFormat path or package:// URL, frames from its .robot.yaml); "
         "default: the LWR 4+",
     )
+    add_package_path_flag(p)
     return p
 
 
@@ -73,6 +81,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.scheme is not None:
         check_choice("--scheme", args.scheme, SCHEMES, all_allowed=False)
     check_output_paths(args.json, args.plots)
+    use_package_paths(args.package_path)
     resolve_model_path(args.robot)
     results = run(
         model=args.robot,
@@ -86,6 +95,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         scheme=args.scheme,
     )
     print(format_table(results))
+    for line in format_warnings(results):
+        print(line)
     if args.json is not None:
         write_json(
             results,
