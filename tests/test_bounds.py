@@ -28,15 +28,17 @@ def test_an_arm_inside_the_ranges_errs_no_more_than_the_corners(arms):
     for _ in range(40):
         q, v = rng.uniform(-1.5, 1.5, 7), rng.uniform(-1.5, 1.5, 7)
         tau = rng.uniform(-40.0, 40.0, 7)
-        bound = bounds.model_error(model, corners, q, v, tau)
         M, Cv, g = model.terms(q, v)
+        bound = bounds.model_error((M, Cv, g), corners, q, v, tau)
         for truth in inside:
             Mt, Cvt, gt = truth.terms(q, v)
             e = M @ np.linalg.solve(Mt, tau - Cvt - gt) + Cv + g - tau
             assert np.all(np.abs(e) <= bound + 1e-9)
             worst = max(worst, float(np.max(np.abs(e))))
     assert worst > 0.5  # the error the bound covers is not nothing: N·m
-    assert not np.any(bounds.model_error(model, [], q, v, tau))  # nothing declared, no error
+    assert not np.any(
+        bounds.model_error(model.terms(q, v), [], q, v, tau)
+    )  # nothing declared, no error
 
 
 def test_friction_and_noise_bounds():

@@ -80,10 +80,27 @@ def test_the_residual_is_its_definition_at_every_tick(plant, monkeypatch):
     np.testing.assert_allclose(residual, reference, atol=1e-8)
     # Broken on purpose (Cᵀq̇ left out): the check sees it.
     monkeypatch.setattr(
-        "drake_brake.systems.momentum_observer.coriolis_transpose_v", lambda d, q, v: 0 * v
+        "drake_brake.systems.momentum_observer.coriolis_transpose_v",
+        lambda d, q, v, terms=None: 0 * v,
     )
     broken, _ = _feed(MomentumObserver(plant=plant, gain=GAIN, floor=1e9, period=T), X, U)
     assert np.max(np.abs(broken - reference)) > 1e-3
+
+
+def test_with_latency_the_state_is_paired_with_the_torque_sent_that_many_ticks_before(plant):
+    """latency_ticks = 2: the torque read at tick k acts on the measured arm over the ticks
+    k + 1 to k + 2; the observer pairs it there and gives the residual of the torque that
+    acted. The history starts at zero, so the first torques acting are zero here too."""
+    X, U = _path()
+    U[:2] = 0.0
+    reference = momentum.residual_reference(plant, X[:, :7], X[:, 7:], U, np.full(7, GAIN), T)
+    read = np.vstack([U[1:], np.zeros((1, 7))])  # read[k - 1] = U[k]: sent a tick early
+    read = np.vstack([read[1:], np.zeros((1, 7))])  # and one more: two ticks of latency
+    dut = MomentumObserver(plant=plant, gain=GAIN, floor=1e9, period=T, latency_ticks=2)
+    residual, _ = _feed(dut, X, read)
+    np.testing.assert_allclose(residual, reference, atol=1e-8)
+    unpaired, _ = _feed(MomentumObserver(plant=plant, gain=GAIN, floor=1e9, period=T), X, read)
+    assert np.max(np.abs(unpaired - reference)) > 1e-3
 
 
 def _run(external: np.ndarray | None, duration=0.5, onset=0.3):

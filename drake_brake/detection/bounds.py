@@ -33,13 +33,14 @@ NOISE_SIGMAS = 4.0  # σ: the noise's bound taken per joint (a normal value beyo
 
 
 def model_error(
-    model: Dynamics, corners: Sequence[Dynamics], q: np.ndarray, v: np.ndarray, tau: np.ndarray
+    terms, corners: Sequence[Dynamics], q: np.ndarray, v: np.ndarray, tau: np.ndarray
 ) -> np.ndarray:
-    """(n,) N·m: max over the corner arms c of |M q̈_c + C q̇ + g − τ| (0 without corners)."""
-    out = np.zeros(model.n)
+    """(n,) N·m: max over the corner arms c of |M q̈_c + C q̇ + g − τ| (0 without corners);
+    `terms` is the model's (M, C q̇ + D q̇, g) at (q, q̇) (Dynamics.terms)."""
+    M, Cv, g = terms
+    out = np.zeros(len(tau))
     if not corners:
         return out
-    M, Cv, g = model.terms(q, v)
     for corner in corners:
         Mc, Cvc, gc = corner.terms(q, v)
         a = solve(Mc, tau - Cvc - gc)

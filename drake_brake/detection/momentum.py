@@ -18,8 +18,8 @@ the trapezoid (`step`).
 
 Cᵀq̇ = ∂/∂q (½ q̇ᵀ M(q) q̇): the fast path takes it as Ṁq̇ − Cq̇, Ṁq̇ by a central difference of M
 along q̇ (`coriolis_transpose_v`, two mass matrices); the reference is the gradient of the
-kinetic energy by Drake's automatic differentiation (`coriolis_transpose_v_reference`, one mass
-matrix in AutoDiffXd: about ten times the cost).
+kinetic energy by Drake's automatic differentiation (`KineticEnergyGradient`, one mass matrix
+in AutoDiffXd: about ten times the cost).
 """
 
 from __future__ import annotations
@@ -35,12 +35,15 @@ from drake_brake.dynamics import Dynamics
 DIFFERENCE_STEP = 1e-6
 
 
-def coriolis_transpose_v(dynamics: Dynamics, q: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Cᵀ(q, q̇) q̇ as Ṁq̇ − Cq̇, Ṁq̇ ≈ (M(q + h q̇) − M(q − h q̇)) q̇ / 2h (N·m)."""
+def coriolis_transpose_v(
+    dynamics: Dynamics, q: np.ndarray, v: np.ndarray, terms=None
+) -> np.ndarray:
+    """Cᵀ(q, q̇) q̇ as Ṁq̇ − Cq̇, Ṁq̇ ≈ (M(q + h q̇) − M(q − h q̇)) q̇ / 2h (N·m); `terms`, if
+    given, is dynamics.terms(q, v) already evaluated (not evaluated again)."""
     h = DIFFERENCE_STEP
     M_plus = dynamics.mass_matrix(q + h * v)
     M_minus = dynamics.mass_matrix(q - h * v)
-    _, Cv_D, _ = dynamics.terms(q, v)
+    _, Cv_D, _ = terms if terms is not None else dynamics.terms(q, v)
     return (M_plus - M_minus) @ v / (2.0 * h) - (Cv_D - dynamics.damping * v)
 
 
@@ -58,9 +61,8 @@ class KineticEnergyGradient:
         return ExtractGradient(np.array([energy]))[0]
 
 
-def beta(dynamics: Dynamics, q: np.ndarray, v: np.ndarray, ctv: np.ndarray) -> np.ndarray:
-    """Cᵀq̇ − D q̇ − g: what the model adds to τ in ṗ (N·m), from ctv = Cᵀq̇."""
-    _, _, g = dynamics.terms(q, v)
+def beta(dynamics: Dynamics, v: np.ndarray, ctv: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """Cᵀq̇ − D q̇ − g: what the model adds to τ in ṗ (N·m), from ctv = Cᵀq̇ and g(q)."""
     return ctv - dynamics.damping * v - g
 
 

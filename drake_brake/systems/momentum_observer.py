@@ -140,9 +140,9 @@ class MomentumObserver(LeafSystem):
             tau = self._paired_torque(
                 x, np.clip(self._actuation.Eval(context), -self._effort, self._effort)
             )
-            M = self._dynamics.mass_matrix(q)
+            terms = M, _, g = self._dynamics.terms(q, v)  # once: every term below reads them
             p = M @ v
-            b = beta(self._dynamics, q, v, coriolis_transpose_v(self._dynamics, q, v))
+            b = beta(self._dynamics, v, coriolis_transpose_v(self._dynamics, q, v, terms), g)
             if x[f] == 0.0:
                 x[2 * n : 3 * n], x[f] = p, 1.0  # p(0), r(0) = 0
             else:
@@ -151,7 +151,7 @@ class MomentumObserver(LeafSystem):
                     tau, self._slice(x, 3), b, self._gain, self._period,
                 )  # fmt: skip
                 x[:n], x[n : 2 * n] = integral, r
-                bound = bounds.model_error(self._dynamics, self._corners, q, v, tau)
+                bound = bounds.model_error(terms, self._corners, q, v, tau)
                 bound += bounds.friction(v, self._viscous, self._coulomb)
                 rho = self._slice(x, 4)
                 rho += self._gain * self._period * (bound - rho)
