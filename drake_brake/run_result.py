@@ -163,7 +163,9 @@ def detection_summary(h: Handles, context) -> dict | None:
     _, threshold = _log(h.loggers["residual_threshold"], context)
     with np.errstate(divide="ignore", invalid="ignore"):
         ratio = np.abs(r[1:]) / threshold[1:]  # the first sample precedes the first update
-    ratio = np.nan_to_num(ratio, nan=0.0, posinf=np.inf)  # 0 / 0: no residual, no alarm
+    # 0 / 0 (no residual against no allowance) is no alarm; a NaN residual is the worst.
+    ratio[(r[1:] == 0.0) & (threshold[1:] == 0.0)] = 0.0
+    ratio = np.nan_to_num(ratio, nan=np.inf)
     k, joint = np.unravel_index(int(np.argmax(ratio)), ratio.shape) if ratio.size else (0, 0)
     return {
         "alarm": math.isfinite(time),
